@@ -1,0 +1,449 @@
+//! The configuration file: one TOML document with a section per concern, every key documented,
+//! defaults that reproduce the paper's setting. Unknown keys are errors.
+//!
+//! Loading goes raw TOML -> `--set key=value` overrides -> typed [`Config`] -> [`Config::validate`].
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::field::{parse_date, FieldModel, ModelKind};
+use crate::region::Bounds;
+
+/// Errors from reading or checking a configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config file {path}: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("config file {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("bad override {0:?}: expected key=value, e.g. reward.alpha=20")]
+    BadOverride(String),
+    #[error("override {key}: {message}")]
+    OverridePath { key: String, message: String },
+    #[error("invalid config: {0}")]
+    Invalid(String),
+}
+
+/// The whole configuration.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The geomagnetic field model.
+    pub field: FieldConfig,
+    /// The precomputed grid of field values.
+    pub grid: GridConfig,
+    /// The map, the training regions and the Atlantic study region.
+    pub map: MapConfig,
+    /// How navigation tasks are drawn.
+    pub task: TaskConfig,
+    /// The vehicle's motion.
+    pub motion: MotionConfig,
+    /// The reward.
+    pub reward: RewardConfig,
+    /// What the agent observes.
+    pub observation: ObservationConfig,
+}
+
+/// `[field]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FieldConfig {
+    /// Main-field model: `"igrf14"`.
+    pub model: ModelKind,
+    /// Epoch of the field, `YYYY-MM-DD` (IGRF-14 here: 2020-01-01 to 2030-01-01).
+    pub date: String,
+    /// Altitude above the WGS-84 ellipsoid, km.
+    pub altitude_km: f64,
+}
+
+impl Default for FieldConfig {
+    fn default() -> Self {
+        Self { model: ModelKind::Igrf14, date: "2025-01-01".into(), altitude_km: 0.0 }
+    }
+}
+
+impl FieldConfig {
+    /// The field model this section describes.
+    pub fn model(&self) -> Result<FieldModel, ConfigError> {
+        let date = parse_date(&self.date).map_err(|e| ConfigError::Invalid(format!("field.date: {e}")))?;
+        FieldModel::new(self.model, date, self.altitude_km).map_err(|e| ConfigError::Invalid(format!("field: {e}")))
+    }
+}
+
+/// `[grid]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GridConfig {
+    /// Cell size, degrees of longitude and latitude (0.01 degrees is about 1.1 km).
+    pub cell_deg: f64,
+    /// Directory of cached grids. Empty: `$GEONAV_CACHE_DIR`, else `$XDG_CACHE_HOME/geonav`,
+    /// else `$HOME/.cache/geonav`.
+    pub cache_dir: String,
+}
+
+impl Default for GridConfig {
+    fn default() -> Self {
+        Self { cell_deg: 0.01, cache_dir: String::new() }
+    }
+}
+
+impl GridConfig {
+    /// The directory grids are cached in.
+    pub fn cache_dir(&self) -> PathBuf {
+        if !self.cache_dir.is_empty() {
+            return PathBuf::from(&self.cache_dir);
+        }
+        if let Some(dir) = std::env::var_os("GEONAV_CACHE_DIR").filter(|d| !d.is_empty()) {
+            return PathBuf::from(dir);
+        }
+        if let Some(dir) = std::env::var_os("XDG_CACHE_HOME").filter(|d| !d.is_empty()) {
+            return PathBuf::from(dir).join("geonav");
+        }
+        match std::env::var_os("HOME").filter(|d| !d.is_empty()) {
+            Some(home) => PathBuf::from(home).join(".cache").join("geonav"),
+            None => std::env::temp_dir().join("geonav-cache"),
+        }
+    }
+}
+
+/// `[map]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MapConfig {
+    /// The navigation map; leaving it ends an episode. The paper's figures: lon 90..135, lat -35..-10.
+    pub bounds: Bounds,
+    /// Training regions by name (the paper's A-D, 5x5 degrees each). The "unknown" suite is the
+    /// map minus all of them.
+    pub regions: BTreeMap<String, Bounds>,
+    /// The paper's preliminary study region in the Atlantic (its own map): lon -43..-33, lat 10..20.
+    pub atlantic: Bounds,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        let regions = [
+            ("A", Bounds::new([90.0, 95.0], [-15.0, -10.0])),
+            ("B", Bounds::new([130.0, 135.0], [-15.0, -10.0])),
+            ("C", Bounds::new([90.0, 95.0], [-35.0, -30.0])),
+            ("D", Bounds::new([130.0, 135.0], [-35.0, -30.0])),
+        ];
+        Self {
+            bounds: Bounds::new([90.0, 135.0], [-35.0, -10.0]),
+            regions: regions.into_iter().map(|(n, b)| (n.to_string(), b)).collect(),
+            atlantic: Bounds::new([-43.0, -33.0], [10.0, 20.0]),
+        }
+    }
+}
+
+/// `[task]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TaskConfig {
+    /// Shortest start-goal great-circle distance, km (paper: 30).
+    pub min_km: f64,
+    /// Longest start-goal great-circle distance, km (paper: 50).
+    pub max_km: f64,
+    /// Steps before an episode is truncated (paper: 250).
+    pub max_steps: u32,
+    /// Tasks whose start-goal gap of some parameter is smaller than this fraction of what it would
+    /// be along that parameter's gradient are redrawn: F divides by the gap, so a near-zero gap
+    /// makes F (and the reward) explode. Not in the paper, which does not discuss it; 0 disables.
+    pub min_gap_ratio: f64,
+    /// Shortest distance of the `long` suite (beyond the paper: one step cannot reach), km.
+    pub long_min_km: f64,
+    /// Longest distance of the `long` suite, km.
+    pub long_max_km: f64,
+}
+
+impl Default for TaskConfig {
+    fn default() -> Self {
+        Self { min_km: 30.0, max_km: 50.0, max_steps: 250, min_gap_ratio: 0.05, long_min_km: 200.0, long_max_km: 500.0 }
+    }
+}
+
+/// `[motion]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionConfig {
+    /// Longest step, km: the action's step length is `(a1 + 1) / 2 * max_step_km` (paper: 50).
+    pub max_step_km: f64,
+    /// Largest yaw change per step, degrees: `psi = a0 * max_yaw_deg` (the paper's ±pi/2).
+    pub max_yaw_deg: f64,
+    /// Radius of the spherical Earth used for motion and distances, km.
+    pub earth_radius_km: f64,
+}
+
+impl Default for MotionConfig {
+    fn default() -> Self {
+        Self { max_step_km: 50.0, max_yaw_deg: 90.0, earth_radius_km: crate::geo::EARTH_RADIUS_KM }
+    }
+}
+
+/// The paper's three reward designs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RewardMode {
+    /// TD3-SR: `r_goal` on success, else 0.
+    Sparse,
+    /// TD3-ER: `r_goal` on success, else `alpha * (F_{t-1} - F_t)`.
+    Extrinsic,
+    /// TD3-ST: extrinsic plus the intrinsic parallel-approach reward.
+    Shaped,
+}
+
+/// How the intrinsic reward is paid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntrinsicScale {
+    /// The paper: `beta * (pi/4 - |lambda - lambda'|)` every step, whatever the step length.
+    PerStep,
+    /// Multiplied by `L / max_step_km`, so turning in place earns nothing (see DESIGN.md §5).
+    ByDistance,
+}
+
+/// `[reward]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardConfig {
+    /// `"sparse"`, `"extrinsic"` or `"shaped"`.
+    pub mode: RewardMode,
+    /// Reward on success (the paper's reward curves saturate at 200).
+    pub r_goal: f64,
+    /// Weight of the progress term `alpha * (F_{t-1} - F_t)` (sign: progress is rewarded; the
+    /// paper prints the opposite sign).
+    pub alpha: f64,
+    /// Weight of the intrinsic reward `beta * (pi/4 - |lambda - lambda'|)`.
+    pub beta: f64,
+    /// How the intrinsic reward is paid: `"per_step"` (paper) or `"by_distance"`.
+    pub intrinsic_scale: IntrinsicScale,
+    /// Reward for leaving the map (the episode ends, a failure). Not in the paper.
+    pub out_of_map_reward: f64,
+    /// Success threshold on the objective F (`F < zeta`). With the default grid and tasks a
+    /// straight-line approach crosses it about 1-2 km from the goal (see docs/world.md).
+    pub zeta: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            mode: RewardMode::Shaped,
+            r_goal: 200.0,
+            alpha: 50.0,
+            beta: 10.0,
+            intrinsic_scale: IntrinsicScale::PerStep,
+            out_of_map_reward: -100.0,
+            zeta: 0.01,
+        }
+    }
+}
+
+/// What the agent observes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObservationMode {
+    /// The paper's six values only: [D, I, B_H] here and at the goal, standardised.
+    Strict,
+    /// The six values plus (cos phi, sin phi) of the heading (default: the action is a relative
+    /// yaw, so the agent needs its heading; a compass gives it).
+    Heading,
+    /// The same information re-coded: current values standardised, goal-minus-current gaps
+    /// divided by their typical 40 km size, plus the heading (DESIGN.md §5). Not the paper's.
+    GapsHeading,
+}
+
+/// `[observation]`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObservationConfig {
+    /// `"strict"`, `"heading"` or `"gaps_heading"`.
+    pub mode: ObservationMode,
+    /// Global centres of [D deg, I deg, B_H nT] subtracted before scaling (never per region).
+    pub center: [f64; 3],
+    /// Global scales of [D deg, I deg, B_H nT].
+    pub scale: [f64; 3],
+    /// Typical start-goal gaps of [D deg, I deg, B_H nT] over 40 km, for `gaps_heading`.
+    pub gap_scale: [f64; 3],
+}
+
+impl Default for ObservationConfig {
+    fn default() -> Self {
+        Self {
+            mode: ObservationMode::Heading,
+            center: [0.0, -50.0, 32_000.0],
+            scale: [5.0, 10.0, 5_000.0],
+            gap_scale: [0.21, 0.48, 232.0],
+        }
+    }
+}
+
+impl Config {
+    /// Reads `path` (if any), applies `key=value` overrides, and validates the result.
+    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Self, ConfigError> {
+        let (mut table, origin) = match path {
+            Some(p) => {
+                let text =
+                    std::fs::read_to_string(p).map_err(|source| ConfigError::Read { path: p.to_path_buf(), source })?;
+                let table: toml::Table = toml::from_str(&text)
+                    .map_err(|e| ConfigError::Parse { path: p.display().to_string(), message: e.to_string() })?;
+                (table, p.display().to_string())
+            }
+            None => (toml::Table::new(), "(defaults)".to_string()),
+        };
+        for item in overrides {
+            apply_override(&mut table, item)?;
+        }
+        let config: Config = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse { path: origin, message: e.to_string() })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every value that serde's types cannot.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
+        self.field.model()?;
+        let g = &self.grid;
+        if !(g.cell_deg.is_finite() && g.cell_deg >= 0.001 && g.cell_deg <= 1.0) {
+            return bad(format!("grid.cell_deg must be within 0.001..=1 degrees, got {}", g.cell_deg));
+        }
+        let m = &self.map;
+        m.bounds.validate("map.bounds").map_err(ConfigError::Invalid)?;
+        m.atlantic.validate("map.atlantic").map_err(ConfigError::Invalid)?;
+        if m.regions.is_empty() {
+            return bad("map.regions must name at least one training region".into());
+        }
+        for (name, b) in &m.regions {
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return bad(format!("map.regions: region name {name:?} must be ASCII letters, digits or _"));
+            }
+            if RESERVED_SUITES.contains(&name.as_str()) {
+                return bad(format!("map.regions: {name:?} is reserved for a built-in suite"));
+            }
+            b.validate(&format!("map.regions.{name}")).map_err(ConfigError::Invalid)?;
+            if !m.bounds.encloses(b) {
+                return bad(format!("map.regions.{name} must lie inside map.bounds"));
+            }
+        }
+        let t = &self.task;
+        if !(t.min_km > 0.0 && t.min_km <= t.max_km && t.max_km <= 5000.0) {
+            return bad(format!("task: need 0 < min_km <= max_km <= 5000, got {} and {}", t.min_km, t.max_km));
+        }
+        if !(t.long_min_km > 0.0 && t.long_min_km <= t.long_max_km && t.long_max_km <= 5000.0) {
+            return bad(format!("task: need 0 < long_min_km <= long_max_km <= 5000, got {} and {}", t.long_min_km, t.long_max_km));
+        }
+        if t.max_steps == 0 {
+            return bad("task.max_steps must be at least 1".into());
+        }
+        if !(0.0..1.0).contains(&t.min_gap_ratio) {
+            return bad(format!("task.min_gap_ratio must be within 0..1, got {}", t.min_gap_ratio));
+        }
+        let mo = &self.motion;
+        if !(mo.max_step_km > 0.0 && mo.max_step_km.is_finite()) {
+            return bad(format!("motion.max_step_km must be positive, got {}", mo.max_step_km));
+        }
+        if !(mo.max_yaw_deg > 0.0 && mo.max_yaw_deg <= 180.0) {
+            return bad(format!("motion.max_yaw_deg must be within (0, 180], got {}", mo.max_yaw_deg));
+        }
+        if !(mo.earth_radius_km > 1000.0 && mo.earth_radius_km < 10_000.0) {
+            return bad(format!("motion.earth_radius_km looks wrong: {}", mo.earth_radius_km));
+        }
+        let r = &self.reward;
+        for (name, v) in [("r_goal", r.r_goal), ("alpha", r.alpha), ("beta", r.beta), ("out_of_map_reward", r.out_of_map_reward)] {
+            if !v.is_finite() {
+                return bad(format!("reward.{name} must be a finite number, got {v}"));
+            }
+        }
+        if !(r.zeta > 0.0 && r.zeta < 3.0) {
+            return bad(format!("reward.zeta must be within (0, 3) (F is 3 at the start), got {}", r.zeta));
+        }
+        let o = &self.observation;
+        if o.scale.iter().chain(o.gap_scale.iter()).any(|s| !(s.is_finite() && *s > 0.0)) {
+            return bad("observation.scale and observation.gap_scale must be positive".into());
+        }
+        if o.center.iter().any(|c| !c.is_finite()) {
+            return bad("observation.center must be finite".into());
+        }
+        Ok(())
+    }
+
+    /// The config as TOML, as written next to every run's results.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise config: {e}\n"))
+    }
+}
+
+/// Suite names that are not training regions.
+pub const RESERVED_SUITES: [&str; 3] = ["unknown", "atlantic", "long"];
+
+/// Sets `a.b.c = value` in a TOML table. The value is parsed as TOML (numbers, booleans, arrays,
+/// quoted strings) and taken as a bare string when it does not parse.
+fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError> {
+    let (key, raw) = item.split_once('=').ok_or_else(|| ConfigError::BadOverride(item.to_string()))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(ConfigError::BadOverride(item.to_string()));
+    }
+    let raw = raw.trim();
+    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut node = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = node.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry.as_table_mut().ok_or_else(|| ConfigError::OverridePath {
+            key: key.to_string(),
+            message: format!("{part} is not a table"),
+        })?;
+    }
+    node.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip() {
+        let c = Config::default();
+        c.validate().unwrap();
+        let back: Config = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn overrides_set_nested_keys() {
+        let c = Config::load(None, &["reward.alpha=7.5".into(), "reward.mode=sparse".into()]).unwrap();
+        assert_eq!(c.reward.alpha, 7.5);
+        assert_eq!(c.reward.mode, RewardMode::Sparse);
+    }
+
+    #[test]
+    fn unknown_keys_are_errors_that_name_the_key() {
+        let err = Config::load(None, &["reward.alpah=7".into()]).unwrap_err().to_string();
+        assert!(err.contains("alpah"), "{err}");
+        let err = Config::load(None, &["rewards.alpha=7".into()]).unwrap_err().to_string();
+        assert!(err.contains("rewards"), "{err}");
+    }
+
+    #[test]
+    fn invalid_values_are_named() {
+        let err = Config::load(None, &["reward.zeta=5".into()]).unwrap_err().to_string();
+        assert!(err.contains("reward.zeta"), "{err}");
+        let err = Config::load(None, &["field.date=2040-01-01".into()]).unwrap_err().to_string();
+        assert!(err.contains("2040-01-01"), "{err}");
+        let err = Config::load(None, &["map.regions.A.lon=[95.0, 90.0]".into()]).unwrap_err().to_string();
+        assert!(err.contains("map.regions.A"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_file_is_named() {
+        let err = Config::load(Some(Path::new("/nonexistent/geonav.toml")), &[]).unwrap_err().to_string();
+        assert!(err.contains("/nonexistent/geonav.toml"), "{err}");
+    }
+}

@@ -1,0 +1,50 @@
+//! Scoring a policy on a task suite: every task run once, in parallel, deterministically.
+
+use rayon::prelude::*;
+
+use crate::env::{EnvSpec, NavEnv};
+use crate::geo::LonLat;
+use crate::metrics::{EpisodeMetrics, EpisodeRecorder};
+use crate::policy::Policy;
+use crate::task::Task;
+
+use std::sync::Arc;
+
+/// Runs one episode of `task`; with `trace`, also returns the visited positions.
+pub fn run_episode<P: Policy + ?Sized>(env: &mut NavEnv, policy: &mut P, task: Task, trace: bool) -> (EpisodeMetrics, Vec<LonLat>) {
+    let mut obs = env.reset_to(task);
+    policy.reset();
+    let mut recorder = EpisodeRecorder::new(env.state().distance_km);
+    let mut path = if trace { vec![task.start] } else { Vec::new() };
+    loop {
+        let action = policy.act(&obs, env);
+        let step = env.step(action);
+        recorder.record(&step.info, step.reward);
+        if trace {
+            path.push(step.info.position);
+        }
+        obs = step.obs;
+        if step.terminated || step.truncated {
+            return (recorder.finish(), path);
+        }
+    }
+}
+
+/// Runs every task of `tasks` with a policy made by `make_policy` per worker thread; results in
+/// task order. Policies must be deterministic given the task for results to be reproducible.
+pub fn evaluate<P, F>(spec: &Arc<EnvSpec>, tasks: &[Task], make_policy: F) -> Vec<EpisodeMetrics>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
+    tasks
+        .par_iter()
+        .map_init(
+            || (NavEnv::new(spec.clone(), 0).ok(), make_policy()),
+            |(env, policy), task| match env {
+                Some(env) => run_episode(env, policy, *task, false).0,
+                None => EpisodeRecorder::new(0.0).finish(),
+            },
+        )
+        .collect()
+}

@@ -1,0 +1,181 @@
+//! The main geomagnetic field at a point: IGRF-14 through the `tobari` crate, behind an interface
+//! of our own so that the rest of geonav never names the crate.
+//!
+//! Coordinates are geodetic (WGS-84): longitude and latitude in degrees, altitude in km above the
+//! ellipsoid. Components are in the local geodetic frame: X north, Y east, Z down (nT).
+
+use arika::earth::geodetic::Geodetic;
+use arika::epoch::Epoch;
+use chrono::{Datelike, NaiveDate};
+use serde::{Deserialize, Serialize};
+use tobari::magnetic::{Igrf, MagneticFieldInput, MagneticFieldModel};
+
+/// The seven field elements at one point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FieldVector {
+    /// North component X, nT.
+    pub x_nt: f64,
+    /// East component Y, nT.
+    pub y_nt: f64,
+    /// Downward component Z, nT.
+    pub z_nt: f64,
+    /// Horizontal intensity H (B_H), nT.
+    pub h_nt: f64,
+    /// Total intensity F, nT.
+    pub f_nt: f64,
+    /// Declination D, degrees east of true north.
+    pub d_deg: f64,
+    /// Inclination I, degrees below the horizontal.
+    pub i_deg: f64,
+}
+
+/// Which spherical-harmonic main-field model to evaluate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// IGRF-14 (degree 13), valid 2020-01-01 to 2030-01-01 in this build.
+    Igrf14,
+}
+
+impl ModelKind {
+    /// A short stable name, used in grid cache keys.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Igrf14 => "igrf14",
+        }
+    }
+}
+
+/// Errors from setting up a field model.
+#[derive(Debug, thiserror::Error)]
+pub enum FieldError {
+    #[error("date {0:?} is not a calendar date of the form YYYY-MM-DD")]
+    BadDate(String),
+    #[error("date {date} is outside the span of {model} in this build ({from} to {to})")]
+    DateOutOfRange { date: NaiveDate, model: &'static str, from: NaiveDate, to: NaiveDate },
+    #[error("latitude {0} is outside -90..=90 degrees")]
+    BadLatitude(f64),
+    #[error("longitude {0} is outside -180..=360 degrees")]
+    BadLongitude(f64),
+    #[error("altitude {0} km is outside -10..=1000 km")]
+    BadAltitude(f64),
+}
+
+/// Parses a `YYYY-MM-DD` date.
+pub fn parse_date(s: &str) -> Result<NaiveDate, FieldError> {
+    NaiveDate::parse_from_str(s.trim(), "%Y-%m-%d").map_err(|_| FieldError::BadDate(s.to_string()))
+}
+
+/// A main-field model fixed at one epoch and altitude, ready to evaluate at many points.
+pub struct FieldModel {
+    kind: ModelKind,
+    date: NaiveDate,
+    altitude_km: f64,
+    epoch: Epoch,
+    igrf: Igrf,
+}
+
+impl FieldModel {
+    /// The model `kind` at `date`, evaluated `altitude_km` above the ellipsoid.
+    pub fn new(kind: ModelKind, date: NaiveDate, altitude_km: f64) -> Result<Self, FieldError> {
+        let (from, to) = Self::span(kind);
+        if date < from || date > to {
+            return Err(FieldError::DateOutOfRange { date, model: kind.name(), from, to });
+        }
+        if !(-10.0..=1000.0).contains(&altitude_km) {
+            return Err(FieldError::BadAltitude(altitude_km));
+        }
+        let epoch = Epoch::from_gregorian(date.year(), date.month(), date.day(), 0, 0, 0.0);
+        Ok(Self { kind, date, altitude_km, epoch, igrf: Igrf::earth() })
+    }
+
+    /// The dates a model covers. `tobari` ships the IGRF-14 2020 and 2025 coefficients and the
+    /// 2025-2030 secular variation, so this build is valid from 2020 to 2030.
+    pub fn span(kind: ModelKind) -> (NaiveDate, NaiveDate) {
+        match kind {
+            ModelKind::Igrf14 => (
+                NaiveDate::from_ymd_opt(2020, 1, 1).expect("valid date"),
+                NaiveDate::from_ymd_opt(2030, 1, 1).expect("valid date"),
+            ),
+        }
+    }
+
+    pub fn kind(&self) -> ModelKind {
+        self.kind
+    }
+
+    pub fn date(&self) -> NaiveDate {
+        self.date
+    }
+
+    pub fn altitude_km(&self) -> f64 {
+        self.altitude_km
+    }
+
+    /// The field at a point, with its coordinates checked.
+    pub fn at(&self, lon_deg: f64, lat_deg: f64) -> Result<FieldVector, FieldError> {
+        if !(-90.0..=90.0).contains(&lat_deg) {
+            return Err(FieldError::BadLatitude(lat_deg));
+        }
+        if !(-180.0..=360.0).contains(&lon_deg) {
+            return Err(FieldError::BadLongitude(lon_deg));
+        }
+        Ok(self.at_unchecked(lon_deg, lat_deg))
+    }
+
+    /// The field at a point the caller knows to be valid (grid building).
+    pub fn at_unchecked(&self, lon_deg: f64, lat_deg: f64) -> FieldVector {
+        let lat = lat_deg.to_radians();
+        let lon = lon_deg.to_radians();
+        let input = MagneticFieldInput {
+            geodetic: Geodetic { latitude: lat, longitude: lon, altitude: self.altitude_km },
+            utc: &self.epoch,
+        };
+        let [bx, by, bz] = self.igrf.field_ecef(&input);
+        // ECEF (tesla) to the local geodetic north-east-down frame (nT).
+        let (sin_lat, cos_lat) = lat.sin_cos();
+        let (sin_lon, cos_lon) = lon.sin_cos();
+        let north = (-sin_lat * cos_lon * bx - sin_lat * sin_lon * by + cos_lat * bz) * 1e9;
+        let east = (-sin_lon * bx + cos_lon * by) * 1e9;
+        let down = (-cos_lat * cos_lon * bx - cos_lat * sin_lon * by - sin_lat * bz) * 1e9;
+        FieldVector::from_components(north, east, down)
+    }
+}
+
+impl FieldVector {
+    /// Derives H, F, D and I from the north, east and down components (nT).
+    pub fn from_components(x_nt: f64, y_nt: f64, z_nt: f64) -> Self {
+        let h_nt = x_nt.hypot(y_nt);
+        let f_nt = h_nt.hypot(z_nt);
+        Self {
+            x_nt,
+            y_nt,
+            z_nt,
+            h_nt,
+            f_nt,
+            d_deg: y_nt.atan2(x_nt).to_degrees(),
+            i_deg: z_nt.atan2(h_nt).to_degrees(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates_outside_the_model_span_are_refused_by_name() {
+        let err = FieldModel::new(ModelKind::Igrf14, parse_date("2031-05-01").unwrap(), 0.0)
+            .err()
+            .expect("2031 is outside IGRF-14");
+        assert!(err.to_string().contains("2031-05-01"), "{err}");
+        assert!(matches!(parse_date("2025-13-01"), Err(FieldError::BadDate(_))));
+    }
+
+    #[test]
+    fn bad_coordinates_are_refused() {
+        let m = FieldModel::new(ModelKind::Igrf14, parse_date("2025-01-01").unwrap(), 0.0).unwrap();
+        assert!(matches!(m.at(100.0, 95.0), Err(FieldError::BadLatitude(_))));
+        assert!(matches!(m.at(400.0, 0.0), Err(FieldError::BadLongitude(_))));
+    }
+}

@@ -1,0 +1,234 @@
+//! The on-disk grid cache: one file per (model, epoch, altitude, bounds, cell size), a versioned
+//! header with a CRC-32 of the cell data, written atomically (temp file, fsync, rename) and
+//! memory-mapped on load. A missing, corrupt or mismatched file is rebuilt, with a log line that
+//! says why. Concurrent builders (several processes starting at once) serialise on a lock file.
+//!
+//! Layout, little-endian: a 256-byte header, then `nx * ny` cells of four f32 (D deg, I deg,
+//! B_H nT, F nT), row-major from the south-west corner.
+//!
+//! | offset | field |
+//! |---|---|
+//! | 0 | magic `GNAVGRID` |
+//! | 8 | format version (u32) |
+//! | 12 | header length (u32) |
+//! | 16 | model name (16 bytes, NUL-padded) |
+//! | 32 | date `YYYY-MM-DD` (16 bytes, NUL-padded) |
+//! | 48 | altitude km, lon min, lon max, lat min, lat max, cell deg (6 x f64) |
+//! | 96 | nx, ny, bytes per cell, CRC-32 of the cell data (4 x u32) |
+
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use memmap2::Mmap;
+
+use crate::field::FieldModel;
+use crate::grid::{Cell, Grid, GridSpec};
+
+pub(crate) const HEADER_LEN: usize = 256;
+const MAGIC: &[u8; 8] = b"GNAVGRID";
+const VERSION: u32 = 1;
+
+/// Errors from the cache that cannot be recovered by rebuilding.
+#[derive(Debug, thiserror::Error)]
+pub enum GridCacheError {
+    #[error("grid cache {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> GridCacheError + '_ {
+    move |source| GridCacheError::Io { path: path.to_path_buf(), source }
+}
+
+/// The file a spec is cached in, under `dir`.
+pub fn cache_path(dir: &Path, spec: &GridSpec) -> PathBuf {
+    let b = &spec.bounds;
+    dir.join(format!(
+        "grid-{}-{}-alt{}-lon{}_{}-lat{}_{}-cell{}.bin",
+        spec.model.name(),
+        spec.date,
+        spec.altitude_km,
+        b.lon[0],
+        b.lon[1],
+        b.lat[0],
+        b.lat[1],
+        spec.cell_deg
+    ))
+}
+
+/// How a grid was obtained, for logs and benchmarks.
+#[derive(Clone, Debug)]
+pub struct GridOrigin {
+    pub path: PathBuf,
+    /// `None` when the cache was valid; else why it was rebuilt.
+    pub rebuilt_because: Option<String>,
+    pub seconds: f64,
+}
+
+/// The grid of `spec`, from the cache in `dir` when valid, else built and cached.
+pub fn load_or_build(dir: &Path, spec: &GridSpec, model: &FieldModel) -> Result<(Arc<Grid>, GridOrigin), GridCacheError> {
+    let start = Instant::now();
+    let path = cache_path(dir, spec);
+    if let Ok(grid) = load(&path, spec) {
+        return Ok((grid.shared(), GridOrigin { path, rebuilt_because: None, seconds: start.elapsed().as_secs_f64() }));
+    }
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let lock_path = path.with_extension("lock");
+    let lock = OpenOptions::new().create(true).truncate(false).write(true).open(&lock_path).map_err(io_err(&lock_path))?;
+    lock.lock().map_err(io_err(&lock_path))?;
+    // Another process may have built it while we waited for the lock.
+    let reason = match load(&path, spec) {
+        Ok(grid) => {
+            return Ok((grid.shared(), GridOrigin { path, rebuilt_because: None, seconds: start.elapsed().as_secs_f64() }));
+        }
+        Err(reason) => reason,
+    };
+    tracing::info!(path = %path.display(), %reason, "building the field grid ({} x {} cells)", spec.nx(), spec.ny());
+    let grid = Grid::build(spec.clone(), model);
+    write(&path, &grid)?;
+    let grid = load(&path, spec).unwrap_or(grid);
+    drop(lock);
+    let seconds = start.elapsed().as_secs_f64();
+    tracing::info!(path = %path.display(), seconds, "field grid cached");
+    Ok((grid.shared(), GridOrigin { path, rebuilt_because: Some(reason), seconds }))
+}
+
+/// Loads and checks a cached grid; the error says why it cannot be used.
+pub fn load(path: &Path, spec: &GridSpec) -> Result<Grid, String> {
+    let file = File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    // SAFETY: the cache file is only ever replaced by rename, never written in place, so the
+    // mapped bytes do not change under us.
+    let map = unsafe { Mmap::map(&file) }.map_err(|e| format!("cannot map {}: {e}", path.display()))?;
+    let want = encode_header(spec, 0);
+    if map.len() < HEADER_LEN {
+        return Err(format!("file is {} bytes, shorter than its header", map.len()));
+    }
+    let h = &map[..HEADER_LEN];
+    if &h[0..8] != MAGIC {
+        return Err("not a geonav grid (bad magic)".into());
+    }
+    let version = u32::from_le_bytes(h[8..12].try_into().expect("4 bytes"));
+    if version != VERSION {
+        return Err(format!("format version {version}, this build reads {VERSION}"));
+    }
+    if h[12..96] != want[12..96] {
+        return Err("key mismatch (model, date, altitude, bounds or cell size differ)".into());
+    }
+    if h[96..108] != want[96..108] {
+        return Err("dimension mismatch".into());
+    }
+    if map.len() != HEADER_LEN + spec.data_bytes() {
+        return Err(format!("file is {} bytes, expected {} (truncated?)", map.len(), HEADER_LEN + spec.data_bytes()));
+    }
+    let stored = u32::from_le_bytes(h[108..112].try_into().expect("4 bytes"));
+    let actual = crc32fast::hash(&map[HEADER_LEN..]);
+    if stored != actual {
+        return Err(format!("checksum mismatch (stored {stored:08x}, data {actual:08x}): corrupt"));
+    }
+    if bytemuck::try_cast_slice::<u8, Cell>(&map[HEADER_LEN..]).is_err() {
+        return Err("cell data is misaligned".into());
+    }
+    Ok(Grid::from_mmap(spec.clone(), map))
+}
+
+/// Writes `grid` to `path` atomically: a temp file beside it, fsync, rename, fsync the directory.
+pub fn write(path: &Path, grid: &Grid) -> Result<(), GridCacheError> {
+    let data: &[u8] = bytemuck::cast_slice(grid.cells());
+    let header = encode_header(grid.spec(), crc32fast::hash(data));
+    let tmp = path.with_extension(format!("tmp.{}", std::process::id()));
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        f.write_all(&header)?;
+        f.write_all(data)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)?;
+        if let Some(dir) = path.parent() {
+            File::open(dir)?.sync_all()?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io_err(path))
+}
+
+fn encode_header(spec: &GridSpec, crc: u32) -> [u8; HEADER_LEN] {
+    let mut h = [0u8; HEADER_LEN];
+    h[0..8].copy_from_slice(MAGIC);
+    h[8..12].copy_from_slice(&VERSION.to_le_bytes());
+    h[12..16].copy_from_slice(&(HEADER_LEN as u32).to_le_bytes());
+    let name = spec.model.name().as_bytes();
+    h[16..16 + name.len()].copy_from_slice(name);
+    let date = spec.date.format("%Y-%m-%d").to_string();
+    h[32..32 + date.len()].copy_from_slice(date.as_bytes());
+    let b = &spec.bounds;
+    for (k, v) in [spec.altitude_km, b.lon[0], b.lon[1], b.lat[0], b.lat[1], spec.cell_deg].iter().enumerate() {
+        h[48 + 8 * k..56 + 8 * k].copy_from_slice(&v.to_le_bytes());
+    }
+    for (k, v) in [spec.nx() as u32, spec.ny() as u32, std::mem::size_of::<Cell>() as u32, crc].iter().enumerate() {
+        h[96 + 4 * k..100 + 4 * k].copy_from_slice(&v.to_le_bytes());
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::{parse_date, ModelKind};
+    use crate::region::Bounds;
+
+    fn setup() -> (FieldModel, GridSpec) {
+        let model = FieldModel::new(ModelKind::Igrf14, parse_date("2025-01-01").unwrap(), 0.0).unwrap();
+        let spec = GridSpec::new(&model, Bounds::new([100.0, 101.0], [-20.0, -19.0]), 0.05);
+        (model, spec)
+    }
+
+    #[test]
+    fn a_built_grid_is_cached_and_then_loaded_by_mapping() {
+        let dir = tempfile::tempdir().unwrap();
+        let (model, spec) = setup();
+        let (first, origin) = load_or_build(dir.path(), &spec, &model).unwrap();
+        assert!(origin.rebuilt_because.unwrap().contains("cannot open"));
+        let (second, origin) = load_or_build(dir.path(), &spec, &model).unwrap();
+        assert!(origin.rebuilt_because.is_none());
+        assert!(second.is_mapped());
+        assert!(first.cells() == second.cells(), "cached grid differs from the built one");
+    }
+
+    #[test]
+    fn corrupt_truncated_and_mismatched_caches_are_rebuilt_with_a_reason() {
+        let dir = tempfile::tempdir().unwrap();
+        let (model, spec) = setup();
+        let (good, origin) = load_or_build(dir.path(), &spec, &model).unwrap();
+        // Copy the cells out: the test rewrites the file in place, which the cache never does.
+        let good: Vec<Cell> = good.cells().to_vec();
+        let path = origin.path;
+        let pristine = fs::read(&path).unwrap();
+
+        let mut flipped = pristine.clone();
+        flipped[HEADER_LEN + 1000] ^= 0x40;
+        fs::write(&path, &flipped).unwrap();
+        let reason = load(&path, &spec).err().unwrap();
+        assert!(reason.contains("checksum"), "{reason}");
+        let (rebuilt, origin) = load_or_build(dir.path(), &spec, &model).unwrap();
+        assert!(origin.rebuilt_because.unwrap().contains("checksum"));
+        assert!(rebuilt.cells() == good.as_slice(), "rebuilt grid differs");
+
+        fs::write(&path, &pristine[..pristine.len() - 16]).unwrap();
+        assert!(load(&path, &spec).err().unwrap().contains("truncated"));
+
+        let mut other = pristine.clone();
+        other[0] = b'X';
+        fs::write(&path, &other).unwrap();
+        assert!(load(&path, &spec).err().unwrap().contains("magic"));
+
+        fs::write(&path, &pristine).unwrap();
+        let mut moved = spec.clone();
+        moved.altitude_km = 1.0;
+        assert!(load(&path, &moved).err().unwrap().contains("key mismatch"));
+        load(&path, &spec).unwrap();
+    }
+}

@@ -1,0 +1,38 @@
+//! What every geonav role shares: the geomagnetic world and its navigation task.
+//!
+//! # Layout
+//! - [`config`]: the TOML configuration, its defaults (the paper's setting) and validation.
+//! - [`field`]: IGRF-14 at a point (X, Y, Z, H, F, D, I), behind our own interface.
+//! - [`grid`]: the field precomputed over the map, with per-cell gradients.
+//! - [`grid_cache`]: the grid's on-disk cache (versioned, checksummed, atomic, memory-mapped).
+//! - [`geo`]: positions, great-circle motion and headings on the sphere.
+//! - [`region`]: lon/lat rectangles and the areas tasks are drawn from.
+//! - [`task`]: navigation tasks and seeded task suites.
+//! - [`objective`]: the objective F and the parallel-approach heading lambda'.
+//! - [`reward`]: the sparse, extrinsic and shaped rewards.
+//! - [`observation`]: what the agent observes, normalised by global constants.
+//! - [`env`]: the navigation MDP (`reset`, `step`).
+//! - [`world`]: config + shared grids + suites: where envs come from.
+//! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
+//! - [`policy`]: the `Policy` trait and the straight-line oracle.
+//! - [`evaluate`]: scoring a policy on a suite.
+
+pub mod config;
+pub mod env;
+pub mod evaluate;
+pub mod field;
+pub mod geo;
+pub mod grid;
+pub mod grid_cache;
+pub mod metrics;
+pub mod objective;
+pub mod observation;
+pub mod policy;
+pub mod region;
+pub mod reward;
+pub mod task;
+pub mod world;
+
+pub use config::Config;
+pub use env::{NavEnv, Step, StepInfo};
+pub use world::World;

@@ -1,0 +1,124 @@
+//! The navigation objective F and the paper's "parallel approach" heading lambda'.
+//!
+//! F (paper Eq. 2-6): `F = sum_i (B_i^T - B_i^j)^2 / (B_i^T - B_i^0)^2` over [D, I, B_H], so F is
+//! 3 at the start and 0 at the goal.
+//!
+//! lambda' (paper Eq. 3-15) is the direction in which the parameters approach their targets at
+//! the same rate. The paper solves the 2x2 system of two parameters' gradients. Here all three
+//! take part, in a least-squares sense, each row scaled by its start-goal gap, which makes
+//! lambda' the Gauss-Newton descent direction of F itself:
+//! `d = argmin_d sum_i ((B_i^T - B_i^j - g_i . d) / gap_i)^2`, `lambda' = atan2(d_north, d_east)`.
+//! With two parameters the system is square and this is exactly the paper's formula. Using all
+//! three matters in this map: D and I vary mostly with latitude there, so a pair of them is often
+//! ill-conditioned. When the 2x2 normal matrix is near-singular, lambda' falls back to the
+//! steepest-descent direction of the linearised F.
+
+use crate::grid::Gradient;
+
+/// The start-goal gaps of a task, as the reciprocals F divides by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Objective {
+    /// Target values [D deg, I deg, B_H nT] (the goal's cell).
+    pub target: [f64; 3],
+    /// `1 / (B_i^T - B_i^0)` per parameter.
+    pub inv_gap: [f64; 3],
+}
+
+impl Objective {
+    /// The objective of a task from the values at its start and goal. `None` if some gap is zero
+    /// (F would divide by zero).
+    pub fn new(start: [f64; 3], target: [f64; 3]) -> Option<Self> {
+        let mut inv_gap = [0.0; 3];
+        for i in 0..3 {
+            let gap = target[i] - start[i];
+            if gap == 0.0 || !gap.is_finite() {
+                return None;
+            }
+            inv_gap[i] = 1.0 / gap;
+        }
+        Some(Self { target, inv_gap })
+    }
+
+    /// Normalised remaining gaps `(B_i^T - B_i) / (B_i^T - B_i^0)`: 1 at the start, 0 at the goal.
+    #[inline]
+    pub fn scaled_gaps(&self, values: [f64; 3]) -> [f64; 3] {
+        [
+            (self.target[0] - values[0]) * self.inv_gap[0],
+            (self.target[1] - values[1]) * self.inv_gap[1],
+            (self.target[2] - values[2]) * self.inv_gap[2],
+        ]
+    }
+
+    /// F at a point with parameter values `values`.
+    #[inline]
+    pub fn value(&self, values: [f64; 3]) -> f64 {
+        let s = self.scaled_gaps(values);
+        s[0] * s[0] + s[1] * s[1] + s[2] * s[2]
+    }
+
+    /// lambda', radians from east counter-clockwise, at a point with `values` and gradients
+    /// `grad` (per km, [east, north]). `None` when the direction is undefined (no gap left or
+    /// no gradient).
+    #[inline]
+    pub fn parallel_approach_heading(&self, values: [f64; 3], grad: &Gradient) -> Option<f64> {
+        let s = self.scaled_gaps(values);
+        let (mut a00, mut a01, mut a11, mut b0, mut b1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..3 {
+            let gx = grad[i][0] * self.inv_gap[i];
+            let gy = grad[i][1] * self.inv_gap[i];
+            a00 += gx * gx;
+            a01 += gx * gy;
+            a11 += gy * gy;
+            b0 += gx * s[i];
+            b1 += gy * s[i];
+        }
+        let det = a00 * a11 - a01 * a01;
+        let trace = a00 + a11;
+        let (dx, dy) = if det > 1e-9 * trace * trace {
+            ((a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det)
+        } else {
+            (b0, b1)
+        };
+        (dx != 0.0 || dy != 0.0).then(|| dy.atan2(dx)).filter(|h| h.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f_is_three_at_the_start_and_zero_at_the_goal() {
+        let start = [1.0, -50.0, 31_000.0];
+        let goal = [1.2, -50.4, 31_200.0];
+        let o = Objective::new(start, goal).unwrap();
+        assert!((o.value(start) - 3.0).abs() < 1e-12);
+        assert_eq!(o.value(goal), 0.0);
+        assert!(Objective::new(start, [1.2, -50.0, 31_200.0]).is_none());
+    }
+
+    #[test]
+    fn on_a_linear_field_lambda_prime_points_at_the_goal() {
+        // B(x, y) = B0 + G [x, y] (x east, y north, km); goal 30 km away at 40 degrees.
+        let grad: Gradient = [[0.004, -0.002], [0.001, 0.012], [-1.5, 6.0]];
+        let b0 = [0.5, -45.0, 30_000.0];
+        let at = |x: f64, y: f64| [0, 1, 2].map(|i| b0[i] + grad[i][0] * x + grad[i][1] * y);
+        let h = 40f64.to_radians();
+        let (gx, gy) = (30.0 * h.cos(), 30.0 * h.sin());
+        let o = Objective::new(at(0.0, 0.0), at(gx, gy)).unwrap();
+        let lp = o.parallel_approach_heading(at(0.0, 0.0), &grad).unwrap();
+        assert!((lp - h).abs() < 1e-9, "{} vs {}", lp.to_degrees(), h.to_degrees());
+        // Halfway there it still points at the goal.
+        let lp = o.parallel_approach_heading(at(gx / 2.0, gy / 2.0), &grad).unwrap();
+        assert!((lp - h).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_singular_gradient_falls_back_to_steepest_descent() {
+        // All three gradients parallel (pointing east): only the east-west direction is known.
+        let grad: Gradient = [[0.01, 0.0], [0.02, 0.0], [5.0, 0.0]];
+        let o = Objective::new([0.0, 0.0, 0.0], [0.1, 0.2, 50.0]).unwrap();
+        let lp = o.parallel_approach_heading([0.0, 0.0, 0.0], &grad).unwrap();
+        assert!(lp.abs() < 1e-12, "expected east, got {}", lp.to_degrees());
+    }
+}

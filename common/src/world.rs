@@ -1,0 +1,114 @@
+//! The world of a run: the config, the field grids (built or loaded once, shared), and the
+//! suites tasks are drawn from.
+//!
+//! Suites: each training region by name (`A`..`D` by default), `unknown` (the map minus every
+//! training region), `long` (`unknown` with `task.long_min_km..task.long_max_km` tasks), and
+//! `atlantic` (the paper's preliminary study region, which is its own map).
+
+use std::sync::{Arc, Mutex};
+
+use crate::config::{Config, ConfigError};
+use crate::env::{EnvSpec, NavEnv};
+use crate::field::FieldModel;
+use crate::grid::{Grid, GridSpec};
+use crate::grid_cache::{self, GridCacheError, GridOrigin};
+use crate::region::{Area, Bounds};
+use crate::task::{Task, TaskError, TaskSampler};
+
+/// Errors from setting up the world.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Cache(#[from] GridCacheError),
+    #[error("unknown suite {name:?}; known suites: {known}")]
+    UnknownSuite { name: String, known: String },
+    #[error("suite {suite}: {source}")]
+    Task { suite: String, source: TaskError },
+}
+
+/// The config plus lazily built, shared grids.
+pub struct World {
+    config: Config,
+    model: FieldModel,
+    grids: Mutex<Vec<(Bounds, Arc<Grid>, GridOrigin)>>,
+}
+
+impl World {
+    /// A world from a validated config. No grid is built until a suite needs one.
+    pub fn new(config: Config) -> Result<Self, WorldError> {
+        config.validate()?;
+        let model = config.field.model()?;
+        Ok(Self { config, model, grids: Mutex::new(Vec::new()) })
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    pub fn model(&self) -> &FieldModel {
+        &self.model
+    }
+
+    /// Every suite name, training regions first.
+    pub fn suite_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.config.map.regions.keys().cloned().collect();
+        names.extend(["unknown", "long", "atlantic"].map(String::from));
+        names
+    }
+
+    /// The grid over `bounds`, from the cache or built once per process.
+    pub fn grid(&self, bounds: Bounds) -> Result<(Arc<Grid>, GridOrigin), WorldError> {
+        let mut grids = self.grids.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, g, o)) = grids.iter().find(|(b, _, _)| *b == bounds) {
+            return Ok((g.clone(), o.clone()));
+        }
+        let spec = GridSpec::new(&self.model, bounds, self.config.grid.cell_deg);
+        let (grid, origin) = grid_cache::load_or_build(&self.config.grid.cache_dir(), &spec, &self.model)?;
+        grids.push((bounds, grid.clone(), origin.clone()));
+        Ok((grid, origin))
+    }
+
+    /// The map bounds and task area of a suite.
+    pub fn suite_area(&self, suite: &str) -> Result<(Bounds, Area), WorldError> {
+        let m = &self.config.map;
+        if let Some(b) = m.regions.get(suite) {
+            return Ok((m.bounds, Area::Inside(*b)));
+        }
+        match suite {
+            "unknown" | "long" => {
+                Ok((m.bounds, Area::MapExcept { map: m.bounds, excluded: m.regions.values().copied().collect() }))
+            }
+            "atlantic" => Ok((m.atlantic, Area::Inside(m.atlantic))),
+            _ => Err(WorldError::UnknownSuite { name: suite.to_string(), known: self.suite_names().join(", ") }),
+        }
+    }
+
+    /// The env spec of a suite, ready to create envs from.
+    pub fn env_spec(&self, suite: &str) -> Result<Arc<EnvSpec>, WorldError> {
+        let (map, area) = self.suite_area(suite)?;
+        let (grid, _) = self.grid(map)?;
+        let t = &self.config.task;
+        let (min_km, max_km) = if suite == "long" { (t.long_min_km, t.long_max_km) } else { (t.min_km, t.max_km) };
+        let sampler = TaskSampler {
+            area,
+            min_km,
+            max_km,
+            min_gap_ratio: t.min_gap_ratio,
+            earth_radius_km: self.config.motion.earth_radius_km,
+        };
+        Ok(Arc::new(EnvSpec::new(&self.config, suite, grid, map, sampler)))
+    }
+
+    /// A training env of a suite.
+    pub fn env(&self, suite: &str, seed: u64) -> Result<NavEnv, WorldError> {
+        let spec = self.env_spec(suite)?;
+        NavEnv::new(spec, seed).map_err(|source| WorldError::Task { suite: suite.to_string(), source })
+    }
+
+    /// The first `n` tasks of a suite's evaluation set with `seed`.
+    pub fn tasks(&self, spec: &EnvSpec, seed: u64, n: usize) -> Result<Vec<Task>, WorldError> {
+        spec.sampler.suite(&spec.grid, seed, n).map_err(|source| WorldError::Task { suite: spec.suite.clone(), source })
+    }
+}
