@@ -105,9 +105,10 @@ impl Grid {
         let mut cells = vec![Cell::default(); nx * ny];
         cells.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
             let lat = spec.bounds.lat[0] + iy as f64 * spec.cell_deg;
+            let synthesis_row = model.row(lat);
             for (ix, cell) in row.iter_mut().enumerate() {
                 let lon = spec.bounds.lon[0] + ix as f64 * spec.cell_deg;
-                let v = model.at_unchecked(lon, lat);
+                let v = model.at_row(&synthesis_row, lon);
                 *cell = Cell { d_deg: v.d_deg as f32, i_deg: v.i_deg as f32, bh_nt: v.h_nt as f32, f_nt: v.f_nt as f32 };
             }
         });

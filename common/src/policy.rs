@@ -33,3 +33,17 @@ impl Policy for Oracle {
         env.action_for(yaw, step)
     }
 }
+
+impl<P: Policy + ?Sized> Policy for Box<P> {
+    fn name(&self) -> String {
+        (**self).name()
+    }
+
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+
+    fn act(&mut self, obs: &Observation, env: &NavEnv) -> [f32; 2] {
+        (**self).act(obs, env)
+    }
+}

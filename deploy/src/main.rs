@@ -1,1 +1,34 @@
-fn main() {}
+//! `geonav`: the command line. Thin: it parses arguments, builds a config, and calls the
+//! libraries. Every error ends in one line on stderr and a non-zero exit, never a panic.
+
+mod bench;
+mod cli;
+mod eval;
+mod field;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    init_logging(args.global.verbose);
+    let result = match args.command {
+        cli::Command::Field(a) => field::run(&args.global, a),
+        cli::Command::Eval(a) => eval::run(&args.global, a),
+        cli::Command::Bench(a) => bench::run(&args.global, a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn init_logging(verbose: bool) {
+    let default = if verbose { "debug" } else { "info" };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).init();
+}

@@ -1,14 +1,19 @@
-//! The main geomagnetic field at a point: IGRF-14 through the `tobari` crate, behind an interface
-//! of our own so that the rest of geonav never names the crate.
+//! The main geomagnetic field at a point: IGRF-14, behind an interface of our own.
+//!
+//! - [`shc`]: the official coefficients, compiled in, interpolated in time.
+//! - [`synthesis`]: the spherical-harmonic synthesis (see there for why it is hand-written).
 //!
 //! Coordinates are geodetic (WGS-84): longitude and latitude in degrees, altitude in km above the
 //! ellipsoid. Components are in the local geodetic frame: X north, Y east, Z down (nT).
 
-use arika::earth::geodetic::Geodetic;
-use arika::epoch::Epoch;
+pub mod shc;
+pub mod synthesis;
+
 use chrono::{Datelike, NaiveDate};
 use serde::{Deserialize, Serialize};
-use tobari::magnetic::{Igrf, MagneticFieldInput, MagneticFieldModel};
+
+use shc::Gauss;
+use synthesis::LatitudeRow;
 
 /// The seven field elements at one point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,7 +38,7 @@ pub struct FieldVector {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelKind {
-    /// IGRF-14 (degree 13), valid 2020-01-01 to 2030-01-01 in this build.
+    /// IGRF-14 (degree 13), 1900-01-01 to 2030-01-01 (2025-2030 by its secular variation).
     Igrf14,
 }
 
@@ -71,8 +76,7 @@ pub struct FieldModel {
     kind: ModelKind,
     date: NaiveDate,
     altitude_km: f64,
-    epoch: Epoch,
-    igrf: Igrf,
+    coeffs: Gauss,
 }
 
 impl FieldModel {
@@ -85,16 +89,17 @@ impl FieldModel {
         if !(-10.0..=1000.0).contains(&altitude_km) {
             return Err(FieldError::BadAltitude(altitude_km));
         }
-        let epoch = Epoch::from_gregorian(date.year(), date.month(), date.day(), 0, 0, 0.0);
-        Ok(Self { kind, date, altitude_km, epoch, igrf: Igrf::earth() })
+        let coeffs = match kind {
+            ModelKind::Igrf14 => shc::igrf14().at(decimal_year(date)),
+        };
+        Ok(Self { kind, date, altitude_km, coeffs })
     }
 
-    /// The dates a model covers. `tobari` ships the IGRF-14 2020 and 2025 coefficients and the
-    /// 2025-2030 secular variation, so this build is valid from 2020 to 2030.
+    /// The dates a model covers.
     pub fn span(kind: ModelKind) -> (NaiveDate, NaiveDate) {
         match kind {
             ModelKind::Igrf14 => (
-                NaiveDate::from_ymd_opt(2020, 1, 1).expect("valid date"),
+                NaiveDate::from_ymd_opt(1900, 1, 1).expect("valid date"),
                 NaiveDate::from_ymd_opt(2030, 1, 1).expect("valid date"),
             ),
         }
@@ -123,23 +128,28 @@ impl FieldModel {
         Ok(self.at_unchecked(lon_deg, lat_deg))
     }
 
-    /// The field at a point the caller knows to be valid (grid building).
+    /// The field at a point the caller knows to be valid (|lat| < 90).
     pub fn at_unchecked(&self, lon_deg: f64, lat_deg: f64) -> FieldVector {
-        let lat = lat_deg.to_radians();
-        let lon = lon_deg.to_radians();
-        let input = MagneticFieldInput {
-            geodetic: Geodetic { latitude: lat, longitude: lon, altitude: self.altitude_km },
-            utc: &self.epoch,
-        };
-        let [bx, by, bz] = self.igrf.field_ecef(&input);
-        // ECEF (tesla) to the local geodetic north-east-down frame (nT).
-        let (sin_lat, cos_lat) = lat.sin_cos();
-        let (sin_lon, cos_lon) = lon.sin_cos();
-        let north = (-sin_lat * cos_lon * bx - sin_lat * sin_lon * by + cos_lat * bz) * 1e9;
-        let east = (-sin_lon * bx + cos_lon * by) * 1e9;
-        let down = (-cos_lat * cos_lon * bx - cos_lat * sin_lon * by - sin_lat * bz) * 1e9;
-        FieldVector::from_components(north, east, down)
+        let (x, y, z) = self.row(lat_deg).field(&self.coeffs, lon_deg);
+        FieldVector::from_components(x, y, z)
     }
+
+    /// The latitude-dependent part of the synthesis, for evaluating many longitudes of a row.
+    pub fn row(&self, lat_deg: f64) -> LatitudeRow {
+        LatitudeRow::new(lat_deg.clamp(-89.999, 89.999), self.altitude_km)
+    }
+
+    /// The field at `lon_deg` of a row from [`FieldModel::row`].
+    pub fn at_row(&self, row: &LatitudeRow, lon_deg: f64) -> FieldVector {
+        let (x, y, z) = row.field(&self.coeffs, lon_deg);
+        FieldVector::from_components(x, y, z)
+    }
+}
+
+/// Year plus the elapsed fraction of it, as IGRF's epochs count time.
+fn decimal_year(date: NaiveDate) -> f64 {
+    let days = if NaiveDate::from_ymd_opt(date.year(), 2, 29).is_some() { 366.0 } else { 365.0 };
+    date.year() as f64 + date.ordinal0() as f64 / days
 }
 
 impl FieldVector {

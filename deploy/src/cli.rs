@@ -1,0 +1,131 @@
+//! The command-line interface: every subcommand and option, documented in `--help` and the README.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use geonav_common::{Config, World};
+
+#[derive(Parser, Debug)]
+#[command(name = "geonav", version, about = "Geomagnetic navigation with TD3 and multi-teacher policy distillation")]
+pub struct Cli {
+    #[command(flatten)]
+    pub global: GlobalArgs,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Options every subcommand takes.
+#[derive(Args, Debug, Clone)]
+pub struct GlobalArgs {
+    /// A TOML config file (see docs/config.md); unknown keys are errors.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override one config key, e.g. `--set reward.alpha=20` (repeatable).
+    #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Debug logging (or set RUST_LOG).
+    #[arg(long, short, global = true)]
+    pub verbose: bool,
+}
+
+impl GlobalArgs {
+    /// The validated config.
+    pub fn config(&self) -> anyhow::Result<Config> {
+        Ok(Config::load(self.config.as_deref(), &self.overrides)?)
+    }
+
+    /// The world of the validated config.
+    pub fn world(&self) -> anyhow::Result<World> {
+        World::new(self.config()?).context("setting up the world")
+    }
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// The geomagnetic field at a point, or (`field map`) the field over the map as a figure.
+    Field(FieldArgs),
+    /// Score a policy on a seeded task suite.
+    Eval(EvalArgs),
+    /// Benchmarks.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct FieldArgs {
+    #[command(subcommand)]
+    pub map: Option<FieldCommand>,
+    /// Longitude, degrees east (-180..360).
+    #[arg(long, allow_negative_numbers = true)]
+    pub lon: Option<f64>,
+    /// Latitude, degrees north (-90..90).
+    #[arg(long, allow_negative_numbers = true)]
+    pub lat: Option<f64>,
+    /// Date, YYYY-MM-DD (default: field.date of the config, 2025-01-01).
+    #[arg(long)]
+    pub date: Option<String>,
+    /// Altitude above the WGS-84 ellipsoid, km (default: field.altitude_km, 0).
+    #[arg(long, allow_negative_numbers = true)]
+    pub alt_km: Option<f64>,
+    /// Print one JSON object (keys x_nt, y_nt, z_nt, h_nt, f_nt, d_deg, i_deg).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum FieldCommand {
+    /// The paper's Fig. 3-2: total intensity over the map with the training regions.
+    Map {
+        /// Output PNG.
+        #[arg(long, default_value = "field_map.png")]
+        out: PathBuf,
+        /// Draw the Atlantic study region's map instead.
+        #[arg(long)]
+        atlantic: bool,
+    },
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The policy: `oracle`.
+    #[arg(long)]
+    pub policy: String,
+    /// The suite: a training region (A, B, C, D), `unknown`, `long` or `atlantic`.
+    #[arg(long)]
+    pub suite: String,
+    /// Number of tasks.
+    #[arg(long, default_value_t = 1000)]
+    pub tasks: usize,
+    /// Suite seed: the same seed gives the same tasks for every policy.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub what: BenchCommand,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Env steps per second on one thread with random actions, and grid build time.
+    Env {
+        /// Env steps to time.
+        #[arg(long, default_value_t = 20_000_000)]
+        steps: u64,
+        /// Suite the env draws tasks from.
+        #[arg(long, default_value = "A")]
+        suite: String,
+        /// Skip timing a fresh grid build (it takes seconds).
+        #[arg(long)]
+        no_build: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}

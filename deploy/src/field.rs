@@ -1,0 +1,44 @@
+//! `geonav field` and `geonav field map`.
+
+use anyhow::{bail, Context};
+use geonav_common::field::{parse_date, FieldModel};
+use geonav_report::field_map::{draw_field_map, LabelledRegion};
+
+use crate::cli::{FieldArgs, FieldCommand, GlobalArgs};
+
+pub fn run(global: &GlobalArgs, args: FieldArgs) -> anyhow::Result<()> {
+    let config = global.config()?;
+    if let Some(FieldCommand::Map { out, atlantic }) = args.map {
+        let world = geonav_common::World::new(config)?;
+        let c = world.config();
+        let (map, regions): (_, Vec<LabelledRegion>) = if atlantic {
+            (c.map.atlantic, vec![])
+        } else {
+            (c.map.bounds, c.map.regions.iter().map(|(name, b)| LabelledRegion { name, bounds: *b }).collect())
+        };
+        let (grid, _) = world.grid(map)?;
+        let title = format!("Total intensity F, {} at {}, {} km", c.field.model.name().to_uppercase(), c.field.date, c.field.altitude_km);
+        draw_field_map(&out, &grid, map, &regions, &title)?;
+        println!("{}", out.display());
+        return Ok(());
+    }
+    let (Some(lon), Some(lat)) = (args.lon, args.lat) else {
+        bail!("geonav field needs --lon and --lat (or the `map` subcommand)");
+    };
+    let date = match &args.date {
+        Some(d) => parse_date(d)?,
+        None => parse_date(&config.field.date)?,
+    };
+    let alt = args.alt_km.unwrap_or(config.field.altitude_km);
+    let model = FieldModel::new(config.field.model, date, alt)?;
+    let v = model.at(lon, lat).with_context(|| format!("field at lon {lon}, lat {lat}"))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        println!("{} at lon {lon} lat {lat}, {date}, {alt} km", model.kind().name());
+        println!("  X {:>12.1} nT   Y {:>10.1} nT   Z {:>10.1} nT", v.x_nt, v.y_nt, v.z_nt);
+        println!("  H {:>12.1} nT   F {:>10.1} nT", v.h_nt, v.f_nt);
+        println!("  D {:>12.4} deg  I {:>10.4} deg", v.d_deg, v.i_deg);
+    }
+    Ok(())
+}

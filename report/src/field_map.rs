@@ -1,0 +1,105 @@
+//! The paper's Fig. 3-2: total intensity F over the map, with the training regions drawn and
+//! labelled, and a colour bar in nT.
+
+use std::path::Path;
+
+use geonav_common::geo::LonLat;
+use geonav_common::grid::Grid;
+use geonav_common::region::Bounds;
+use plotters::prelude::*;
+
+use crate::font::{ensure_font, FAMILY};
+use crate::{draw_err, FigureError};
+
+/// A labelled rectangle to draw on the map.
+pub struct LabelledRegion<'a> {
+    pub name: &'a str,
+    pub bounds: Bounds,
+}
+
+/// Draws F over `grid` (which covers `map`) with `regions` outlined, to a PNG at `out`.
+pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledRegion<'_>], title: &str) -> Result<(), FigureError> {
+    ensure_font()?;
+    let err = draw_err(out);
+    let root = BitMapBackend::new(out, (1200, 720)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let (main, bar) = root.split_horizontally(1060);
+
+    // Sample the grid on a raster a few pixels per cell, and find the colour range.
+    let (cols, rows) = (450usize, 250usize);
+    let (dlon, dlat) = ((map.lon[1] - map.lon[0]) / cols as f64, (map.lat[1] - map.lat[0]) / rows as f64);
+    let mut raster = Vec::with_capacity(cols * rows);
+    for r in 0..rows {
+        for c in 0..cols {
+            let p = LonLat::new(map.lon[0] + (c as f64 + 0.5) * dlon, map.lat[0] + (r as f64 + 0.5) * dlat);
+            raster.push(grid.cell(grid.locate_clamped(p)).f_nt as f64);
+        }
+    }
+    let lo = raster.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = raster.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
+
+    let mut chart = ChartBuilder::on(&main)
+        .caption(title, (FAMILY, 26))
+        .margin(12)
+        .x_label_area_size(50)
+        .y_label_area_size(64)
+        .build_cartesian_2d(map.lon[0]..map.lon[1], map.lat[0]..map.lat[1])
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("Longitude (degrees east)")
+        .y_desc("Latitude (degrees north)")
+        .label_style((FAMILY, 16))
+        .axis_desc_style((FAMILY, 18))
+        .draw()
+        .map_err(&err)?;
+    chart
+        .draw_series(raster.iter().enumerate().map(|(k, v)| {
+            let (r, c) = (k / cols, k % cols);
+            let x0 = map.lon[0] + c as f64 * dlon;
+            let y0 = map.lat[0] + r as f64 * dlat;
+            Rectangle::new([(x0, y0), (x0 + dlon, y0 + dlat)], colour(*v).filled())
+        }))
+        .map_err(&err)?;
+    for region in regions {
+        let b = region.bounds;
+        chart
+            .draw_series(std::iter::once(Rectangle::new([(b.lon[0], b.lat[0]), (b.lon[1], b.lat[1])], RED.stroke_width(3))))
+            .map_err(&err)?;
+        let centre = ((b.lon[0] + b.lon[1]) / 2.0, (b.lat[0] + b.lat[1]) / 2.0);
+        let style = TextStyle::from((FAMILY, 30).into_font()).color(&WHITE).pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+        chart.draw_series(std::iter::once(Text::new(region.name.to_string(), centre, style))).map_err(&err)?;
+    }
+
+    // Colour bar.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(50)
+        .margin_bottom(62)
+        .margin_right(8)
+        .y_label_area_size(90)
+        .caption("F (nT)", (FAMILY, 16))
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(&err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(8)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FAMILY, 14))
+        .draw()
+        .map_err(&err)?;
+    let steps = 200;
+    cb.draw_series((0..steps).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / steps as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], colour((a + b) / 2.0).filled())
+    }))
+    .map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}

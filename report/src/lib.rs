@@ -1,0 +1,21 @@
+//! geonav's figures: real charts (axes, units, legends) as PNG.
+//!
+//! # Layout
+//! - [`font`]: finds a TrueType font on the system and registers it with plotters.
+//! - [`field_map`]: the paper's Fig. 3-2, total intensity over the map with the training regions.
+
+pub mod field_map;
+pub mod font;
+
+/// Errors from drawing a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    #[error("no usable font: {0}")]
+    Font(String),
+    #[error("cannot draw {path}: {message}")]
+    Draw { path: String, message: String },
+}
+
+pub(crate) fn draw_err<E: std::fmt::Display>(path: &std::path::Path) -> impl Fn(E) -> FigureError + '_ {
+    move |e| FigureError::Draw { path: path.display().to_string(), message: e.to_string() }
+}
