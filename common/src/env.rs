@@ -14,7 +14,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use crate::config::{Config, RewardConfig, RewardMode};
-use crate::geo::{destination, distance_and_heading, wrap_angle, LonLat};
+use crate::geo::{wrap_angle, Fix, LonLat};
 use crate::grid::{CellIndex, Grid};
 use crate::objective::Objective;
 use crate::observation::{Observation, ObservationEncoder};
@@ -118,6 +118,12 @@ pub struct Step {
 pub struct NavState {
     pub task: Task,
     pub position: LonLat,
+    /// The position with its latitude's trigonometry (shared between steps).
+    pub fix: Fix,
+    /// The goal likewise.
+    pub goal: Fix,
+    /// lambda' at the current position, kept when the reward needs it (shaped mode).
+    pub lambda_prime: Option<f64>,
     /// Current heading, radians from east counter-clockwise.
     pub heading: f64,
     pub cell: CellIndex,
@@ -190,10 +196,18 @@ impl NavEnv {
         // Sampled tasks always have non-zero gaps; a hand-made task without one gets unit gaps.
         let objective = Objective::new(values, target)
             .unwrap_or(Objective { target, inv_gap: [1.0; 3] });
-        let (distance_km, bearing_to_goal) = distance_and_heading(task.start, task.goal, spec.earth_radius_km);
+        let (fix, goal) = (Fix::new(task.start), Fix::new(task.goal));
+        let (distance_km, bearing_to_goal) = fix.range_and_heading(&goal, spec.earth_radius_km);
+        let lambda_prime = match spec.reward.mode {
+            RewardMode::Shaped => objective.parallel_approach_heading(values, &grid.gradient(cell)),
+            _ => None,
+        };
         NavState {
             task,
             position: task.start,
+            fix,
+            goal,
+            lambda_prime,
             heading: wrap_angle(task.heading),
             cell,
             values,
@@ -216,7 +230,10 @@ impl NavEnv {
     #[inline]
     pub fn lambda_prime(&self) -> Option<f64> {
         let s = &self.state;
-        s.objective.parallel_approach_heading(s.values, &self.spec.grid.gradient(s.cell))
+        match self.spec.reward.mode {
+            RewardMode::Shaped => s.lambda_prime,
+            _ => s.objective.parallel_approach_heading(s.values, &self.spec.grid.gradient(s.cell)),
+        }
     }
 
     /// F at an arbitrary point (baselines' fitness), `None` off the map.
@@ -246,28 +263,32 @@ impl NavEnv {
         }
         let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
         let heading = wrap_angle(s.heading + a[0] * spec.max_yaw);
+        let heading_sin_cos = heading.sin_cos();
         let step_fraction = (a[1] + 1.0) * 0.5;
         let step_km = step_fraction * spec.max_step_km;
-        let lambda_prime = match spec.reward.mode {
-            RewardMode::Shaped => self.lambda_prime(),
-            _ => None,
-        };
+        let shaped = spec.reward.mode == RewardMode::Shaped;
+        let lambda_prime = if shaped { s.lambda_prime } else { None };
         let bearing_before = s.bearing_to_goal;
-        let position = destination(s.position, heading, step_km, spec.earth_radius_km);
-        let on_map = spec.map.contains(position);
-        let cell = if on_map { spec.grid.locate(position) } else { None };
+        let fix = s.fix.advance(heading_sin_cos, step_km, spec.earth_radius_km);
+        let position = fix.pos;
+        let cell = if spec.map.contains(position) { spec.grid.locate(position) } else { None };
         let st = &mut self.state;
         st.heading = heading;
         st.steps += 1;
         st.position = position;
+        st.fix = fix;
         let f_before = st.f;
         let out_of_map = cell.is_none();
         if let Some(cell) = cell {
             st.cell = cell;
             st.values = spec.grid.cell(cell).params();
             st.f = st.objective.value(st.values);
+            // Computed on arrival, so that the neighbours' loads overlap the cell's.
+            if shaped {
+                st.lambda_prime = st.objective.parallel_approach_heading(st.values, &spec.grid.gradient(cell));
+            }
         }
-        let (distance_km, bearing) = distance_and_heading(position, st.task.goal, spec.earth_radius_km);
+        let (distance_km, bearing) = fix.range_and_heading(&st.goal, spec.earth_radius_km);
         st.distance_km = distance_km;
         st.bearing_to_goal = bearing;
         let success = !out_of_map && st.f < spec.reward.zeta;
@@ -283,8 +304,9 @@ impl NavEnv {
         let transition = Transition { f_before, f_after: st.f, heading, lambda_prime, step_fraction, success, out_of_map };
         let r = reward(&spec.reward, &transition);
         let outcome = st.outcome;
+        let st = &self.state;
         Step {
-            obs: self.observe(),
+            obs: spec.encoder.encode_with_heading(st.values, st.objective.target, heading_sin_cos),
             reward: r,
             terminated: matches!(outcome, Outcome::Success | Outcome::OutOfMap),
             truncated: outcome == Outcome::TimeLimit,

@@ -36,42 +36,67 @@ pub fn wrap_angle(a: f64) -> f64 {
     w
 }
 
+/// A position with the sine and cosine of its latitude, so that consecutive steps share their
+/// trigonometry (the env's hot path).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fix {
+    pub pos: LonLat,
+    pub sin_lat: f64,
+    pub cos_lat: f64,
+}
+
+impl Fix {
+    #[inline]
+    pub fn new(pos: LonLat) -> Self {
+        let (sin_lat, cos_lat) = pos.lat.to_radians().sin_cos();
+        Self { pos, sin_lat, cos_lat }
+    }
+
+    /// The fix reached by moving `distance_km` along the great circle that leaves this one with
+    /// the heading whose (sin, cos) is `heading_sin_cos`.
+    #[inline]
+    pub fn advance(&self, heading_sin_cos: (f64, f64), distance_km: f64, radius_km: f64) -> Fix {
+        // Compass bearing = pi/2 - heading, so sin(bearing) = cos(heading), cos(bearing) = sin(heading).
+        let (sin_b, cos_b) = (heading_sin_cos.1, heading_sin_cos.0);
+        let (sin_d, cos_d) = (distance_km / radius_km).sin_cos();
+        let sin_lat = (self.sin_lat * cos_d + self.cos_lat * sin_d * cos_b).clamp(-1.0, 1.0);
+        let cos_lat = (1.0 - sin_lat * sin_lat).sqrt();
+        let dlon = (sin_b * sin_d * self.cos_lat).atan2(cos_d - self.sin_lat * sin_lat);
+        let mut lon = self.pos.lon + dlon.to_degrees();
+        if lon > 180.0 {
+            lon -= 360.0;
+        } else if lon <= -180.0 {
+            lon += 360.0;
+        }
+        Fix { pos: LonLat::new(lon, sin_lat.asin().to_degrees()), sin_lat, cos_lat }
+    }
+
+    /// Great-circle distance (km) and initial heading (radians from east, counter-clockwise) to
+    /// `to`, by Vincenty's formula for the sphere (accurate at every range).
+    #[inline]
+    pub fn range_and_heading(&self, to: &Fix, radius_km: f64) -> (f64, f64) {
+        let (sin_dlon, cos_dlon) = (to.pos.lon - self.pos.lon).to_radians().sin_cos();
+        let y = to.cos_lat * sin_dlon;
+        let x = self.cos_lat * to.sin_lat - self.sin_lat * to.cos_lat * cos_dlon;
+        let along = self.sin_lat * to.sin_lat + self.cos_lat * to.cos_lat * cos_dlon;
+        let distance = radius_km * x.hypot(y).atan2(along);
+        // heading = pi/2 - bearing and bearing = atan2(y, x), so heading = atan2(x, y).
+        (distance, x.atan2(y))
+    }
+}
+
 /// The point reached from `from` by moving `distance_km` along the great circle that leaves it
 /// with `heading` (radians from east, counter-clockwise).
 #[inline]
 pub fn destination(from: LonLat, heading: f64, distance_km: f64, radius_km: f64) -> LonLat {
-    let delta = distance_km / radius_km;
-    let bearing = PI / 2.0 - heading;
-    let (sin_lat1, cos_lat1) = from.lat.to_radians().sin_cos();
-    let (sin_d, cos_d) = delta.sin_cos();
-    let (sin_b, cos_b) = bearing.sin_cos();
-    let sin_lat2 = (sin_lat1 * cos_d + cos_lat1 * sin_d * cos_b).clamp(-1.0, 1.0);
-    let lat2 = sin_lat2.asin();
-    let dlon = (sin_b * sin_d * cos_lat1).atan2(cos_d - sin_lat1 * sin_lat2);
-    let mut lon2 = from.lon + dlon.to_degrees();
-    if lon2 > 180.0 {
-        lon2 -= 360.0;
-    } else if lon2 <= -180.0 {
-        lon2 += 360.0;
-    }
-    LonLat::new(lon2, lat2.to_degrees())
+    Fix::new(from).advance(heading.sin_cos(), distance_km, radius_km).pos
 }
 
 /// Great-circle distance (km) and initial heading (radians from east, counter-clockwise) from
-/// `from` to `to`, computed together because they share their trigonometry.
+/// `from` to `to`.
 #[inline]
 pub fn distance_and_heading(from: LonLat, to: LonLat, radius_km: f64) -> (f64, f64) {
-    let (sin_lat1, cos_lat1) = from.lat.to_radians().sin_cos();
-    let (sin_lat2, cos_lat2) = to.lat.to_radians().sin_cos();
-    let dlon = (to.lon - from.lon).to_radians();
-    let (sin_dlon, cos_dlon) = dlon.sin_cos();
-    // Haversine form for the distance: accurate at short range.
-    let hav_lat = ((to.lat - from.lat).to_radians() * 0.5).sin();
-    let hav_lon = (dlon * 0.5).sin();
-    let a = hav_lat * hav_lat + cos_lat1 * cos_lat2 * hav_lon * hav_lon;
-    let distance = 2.0 * radius_km * a.sqrt().min(1.0).asin();
-    let bearing = (sin_dlon * cos_lat2).atan2(cos_lat1 * sin_lat2 - sin_lat1 * cos_lat2 * cos_dlon);
-    (distance, wrap_angle(PI / 2.0 - bearing))
+    Fix::new(from).range_and_heading(&Fix::new(to), radius_km)
 }
 
 /// Great-circle distance in km.

@@ -57,6 +57,12 @@ impl ObservationEncoder {
     /// Encodes `current` and `target` [D deg, I deg, B_H nT] and the heading (radians).
     #[inline]
     pub fn encode(&self, current: [f64; 3], target: [f64; 3], heading: f64) -> Observation {
+        self.encode_with_heading(current, target, heading.sin_cos())
+    }
+
+    /// As [`ObservationEncoder::encode`], with the heading given as its (sin, cos).
+    #[inline]
+    pub fn encode_with_heading(&self, current: [f64; 3], target: [f64; 3], heading_sin_cos: (f64, f64)) -> Observation {
         let mut v = [0.0f32; MAX_OBS_DIM];
         for i in 0..3 {
             v[i] = ((current[i] - self.center[i]) * self.inv_scale[i]) as f32;
@@ -66,7 +72,7 @@ impl ObservationEncoder {
             };
         }
         if self.mode != ObservationMode::Strict {
-            let (s, c) = heading.sin_cos();
+            let (s, c) = heading_sin_cos;
             v[6] = c as f32;
             v[7] = s as f32;
         }
