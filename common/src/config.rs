@@ -221,7 +221,7 @@ pub struct RewardConfig {
     /// Reward for leaving the map (the episode ends, a failure). Not in the paper.
     pub out_of_map_reward: f64,
     /// Success threshold on the objective F (`F < zeta`). With the default grid and tasks a
-    /// straight-line approach crosses it about 1-2 km from the goal (see docs/world.md).
+    /// straight-line approach crosses it about 1.5 km from the goal (median; see docs/world.md).
     pub zeta: f64,
 }
 
@@ -234,7 +234,7 @@ impl Default for RewardConfig {
             beta: 10.0,
             intrinsic_scale: IntrinsicScale::PerStep,
             out_of_map_reward: -100.0,
-            zeta: 0.01,
+            zeta: 0.005,
         }
     }
 }

@@ -17,7 +17,7 @@ pub fn run(global: &GlobalArgs, args: FieldArgs) -> anyhow::Result<()> {
             (c.map.bounds, c.map.regions.iter().map(|(name, b)| LabelledRegion { name, bounds: *b }).collect())
         };
         let (grid, _) = world.grid(map)?;
-        let title = format!("Total intensity F, {} at {}, {} km", c.field.model.name().to_uppercase(), c.field.date, c.field.altitude_km);
+        let title = format!("Total intensity F, {} at {}, {} km", c.field.model.display_name(), c.field.date, c.field.altitude_km);
         draw_field_map(&out, &grid, map, &regions, &title)?;
         println!("{}", out.display());
         return Ok(());

@@ -49,6 +49,13 @@ impl ModelKind {
             ModelKind::Igrf14 => "igrf14",
         }
     }
+
+    /// The name as written in figures and reports.
+    pub fn display_name(self) -> &'static str {
+        match self {
+            ModelKind::Igrf14 => "IGRF-14",
+        }
+    }
 }
 
 /// Errors from setting up a field model.

@@ -1,0 +1,84 @@
+//! The `geonav` command as a user runs it: JSON contracts, figures, and one-line errors with a
+//! non-zero exit for bad input (never a panic).
+
+use std::process::{Command, Output};
+
+fn geonav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_geonav")).args(args).output().expect("geonav runs")
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "geonav failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+/// Asserts a clean failure: non-zero exit, no panic, one `error:` line naming `needle`.
+fn assert_clean_error(out: &Output, needle: &str) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "expected failure, got success; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error")).collect();
+    assert_eq!(errors.len(), 1, "expected one error line: {stderr}");
+    assert!(errors[0].contains(needle), "error line {:?} does not name {needle:?}", errors[0]);
+}
+
+#[test]
+fn field_json_has_the_documented_keys_and_reference_values() {
+    // Reference (ppigrf 2.1.0, IGRF-14, geodetic): the first row of the committed vectors.
+    let v = stdout_json(&geonav(&["field", "--lon", "116.831795", "--lat", "-19.990760", "--json"]));
+    let want = [("x_nt", 32202.9686), ("y_nt", 507.6787), ("z_nt", -40316.3798), ("h_nt", 32206.9701), ("f_nt", 51601.3508), ("d_deg", 0.903191), ("i_deg", -51.380192)];
+    for (key, value) in want {
+        let got = v[key].as_f64().unwrap_or_else(|| panic!("key {key} missing in {v}"));
+        let tol = if key.ends_with("deg") { 0.05 } else { 10.0 };
+        assert!((got - value).abs() < tol, "{key}: {got} vs {value}");
+    }
+    assert_eq!(v.as_object().unwrap().len(), 7);
+}
+
+#[test]
+fn eval_oracle_json_has_the_documented_keys() {
+    let v = stdout_json(&geonav(&["eval", "--policy", "oracle", "--suite", "unknown", "--tasks", "200", "--seed", "3", "--json"]));
+    for key in ["suite", "policy", "tasks", "sr_permille", "spl_permille", "heading_mae_deg", "heading_rmse_deg", "tnt_steps", "ne_km"] {
+        assert!(v.get(key).is_some(), "key {key} missing in {v}");
+    }
+    assert_eq!(v["suite"], "unknown");
+    assert_eq!(v["policy"], "oracle");
+    assert_eq!(v["tasks"], 200);
+    assert!(v["sr_permille"].as_f64().unwrap() >= 990.0);
+}
+
+#[test]
+fn bench_env_reports_steps_per_second() {
+    let v = stdout_json(&geonav(&["bench", "env", "--steps", "20000", "--no-build", "--json"]));
+    assert!(v["env_steps_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["episodes"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn field_map_writes_a_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("map.png");
+    let o = geonav(&["field", "map", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(bytes.len() > 50_000, "suspiciously small figure: {} bytes", bytes.len());
+}
+
+#[test]
+fn bad_input_gives_one_line_errors() {
+    assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "E"]), "unknown suite \"E\"");
+    assert_clean_error(&geonav(&["eval", "--policy", "nobody", "--suite", "A"]), "unknown policy");
+    assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-95"]), "latitude -95");
+    assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-20", "--date", "2025-02-30"]), "2025-02-30");
+    assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-20", "--date", "2031-01-01"]), "2031-01-01");
+    assert_clean_error(&geonav(&["field", "--lon", "100"]), "--lat");
+    assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--set", "reward.alpah=3"]), "alpah");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, "[reward]\nzeta = 0.01\nbogus_key = 1\n").unwrap();
+    assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--config", cfg.to_str().unwrap()]), "bogus_key");
+    assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--config", "/nonexistent.toml"]), "/nonexistent.toml");
+    std::fs::write(&cfg, "[reward\n").unwrap();
+    assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--config", cfg.to_str().unwrap()]), "bad.toml");
+}
