@@ -16,6 +16,8 @@
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
+//! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
+//!   with its backward pass, Adam, and fused kernels (Candle, CPU).
 
 pub mod config;
 pub mod env;
@@ -25,6 +27,7 @@ pub mod geo;
 pub mod grid;
 pub mod grid_cache;
 pub mod metrics;
+pub mod nn;
 pub mod objective;
 pub mod observation;
 pub mod policy;

@@ -1,0 +1,25 @@
+//! Neural-network pieces every learning role shares, on Candle (CPU, f32): the batched MLP with
+//! an explicit backward pass, the policy network and its parameter names, Adam, and the fused
+//! element-wise kernels they use.
+//!
+//! - [`mlp`]: `k` independent 3-layer MLPs evaluated as one batched network (k = 2 for TD3's
+//!   twin critics), forward and backward.
+//! - [`policy`]: the actor network (obs -> tanh action) that the learner trains, the actor
+//!   processes run and the distiller distils; its parameter names.
+//! - [`adam`]: Adam (no weight decay) applied in place over the raw buffers.
+//! - [`kernels`]: fused CPU kernels as Candle custom ops (ReLU backward, Adam step, Polyak
+//!   averaging).
+
+pub mod adam;
+pub mod kernels;
+pub mod mlp;
+pub mod policy;
+
+/// Errors from the networks.
+#[derive(Debug, thiserror::Error)]
+pub enum NnError {
+    #[error(transparent)]
+    Candle(#[from] candle_core::Error),
+    #[error("parameter {name}: {message}")]
+    Parameter { name: String, message: String },
+}
