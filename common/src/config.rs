@@ -44,6 +44,96 @@ pub struct Config {
     pub reward: RewardConfig,
     /// What the agent observes.
     pub observation: ObservationConfig,
+    /// TD3 hyperparameters (cleanrl's names, the paper's values).
+    pub td3: Td3Config,
+    /// The training loop: budget, logging, checkpoints.
+    pub train: TrainConfig,
+}
+
+/// `[td3]`: TD3 (Fujimoto et al. 2018) with cleanrl's names and the paper's values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Td3Config {
+    /// Adam learning rate of actor and critics (paper: 3e-4; no weight decay).
+    pub learning_rate: f64,
+    /// Replay buffer capacity, transitions (paper: 50,000).
+    pub buffer_size: usize,
+    /// Discount factor (paper: 0.995).
+    pub gamma: f64,
+    /// Polyak coefficient of the target networks (0.005).
+    pub tau: f64,
+    /// Minibatch size (paper: 256).
+    pub batch_size: usize,
+    /// Std of the target policy smoothing noise (0.2).
+    pub policy_noise: f64,
+    /// Clip of the target policy smoothing noise (0.5).
+    pub noise_clip: f64,
+    /// Std of the Gaussian exploration noise added to actions (paper: 0.1).
+    pub exploration_noise: f64,
+    /// Env steps of uniformly random actions before learning starts.
+    pub learning_starts: u64,
+    /// Delay of actor and target updates, in critic updates (2).
+    pub policy_frequency: u64,
+    /// Hidden layer sizes of actor and critics (paper: [400, 300]).
+    pub hidden: [usize; 2],
+    /// Gradient updates per env step (paper: 1).
+    pub updates_per_step: u64,
+}
+
+impl Default for Td3Config {
+    fn default() -> Self {
+        Self {
+            learning_rate: 3e-4,
+            buffer_size: 50_000,
+            gamma: 0.995,
+            tau: 0.005,
+            batch_size: 256,
+            policy_noise: 0.2,
+            noise_clip: 0.5,
+            exploration_noise: 0.1,
+            learning_starts: 10_000,
+            policy_frequency: 2,
+            hidden: [400, 300],
+            updates_per_step: 1,
+        }
+    }
+}
+
+/// `[train]`: the single-process training loop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Env steps to train for (the paper: 600,000 per teacher).
+    pub total_timesteps: u64,
+    /// Run seed; every other seed derives from it.
+    pub seed: u64,
+    /// Write a CSV row every this many env steps.
+    pub log_every: u64,
+    /// Write a checkpoint every this many env steps (and at the end).
+    pub checkpoint_every: u64,
+    /// Checkpoints kept on disk (the newest ones).
+    pub keep_checkpoints: usize,
+    /// Also save the replay buffer with each checkpoint, so `--resume` continues warm.
+    pub save_replay: bool,
+    /// Episodes in the sliding window of the logged success rate.
+    pub success_window: usize,
+    /// Candle compute threads; 0: one per core when alone, set to 1 when processes share cores.
+    pub threads: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            total_timesteps: 100_000,
+            seed: 1,
+            log_every: 1_000,
+            checkpoint_every: 25_000,
+            keep_checkpoints: 3,
+            save_replay: false,
+            success_window: 100,
+            threads: 1,
+        }
+    }
 }
 
 /// `[field]`
@@ -358,6 +448,30 @@ impl Config {
         }
         if !(r.zeta > 0.0 && r.zeta < 3.0) {
             return bad(format!("reward.zeta must be within (0, 3) (F is 3 at the start), got {}", r.zeta));
+        }
+        let t = &self.td3;
+        for (name, v) in [("learning_rate", t.learning_rate), ("gamma", t.gamma), ("tau", t.tau)] {
+            if !(v > 0.0 && v <= 1.0) {
+                return bad(format!("td3.{name} must be within (0, 1], got {v}"));
+            }
+        }
+        for (name, v) in [("policy_noise", t.policy_noise), ("noise_clip", t.noise_clip), ("exploration_noise", t.exploration_noise)] {
+            if !(0.0..=10.0).contains(&v) {
+                return bad(format!("td3.{name} must be within [0, 10], got {v}"));
+            }
+        }
+        if t.batch_size == 0 || t.buffer_size < t.batch_size {
+            return bad(format!("td3: need 0 < batch_size <= buffer_size, got {} and {}", t.batch_size, t.buffer_size));
+        }
+        if t.policy_frequency == 0 || t.updates_per_step == 0 || t.hidden.contains(&0) {
+            return bad("td3.policy_frequency, td3.updates_per_step and td3.hidden must be positive".into());
+        }
+        let tr = &self.train;
+        if tr.log_every == 0 || tr.checkpoint_every == 0 || tr.keep_checkpoints == 0 || tr.success_window == 0 {
+            return bad("train.log_every, train.checkpoint_every, train.keep_checkpoints and train.success_window must be positive".into());
+        }
+        if tr.threads > 256 {
+            return bad(format!("train.threads looks wrong: {}", tr.threads));
         }
         let o = &self.observation;
         if o.scale.iter().chain(o.gap_scale.iter()).any(|s| !(s.is_finite() && *s > 0.0)) {

@@ -208,6 +208,18 @@ impl SuccessTracker {
         self.recent_successes += success as usize;
     }
 
+    /// Refills the window (resuming from a checkpoint) without counting episodes.
+    pub fn record_window_only(&mut self, success: bool) {
+        let (episodes, first) = (self.episodes, self.first_success_episode);
+        self.record(success);
+        (self.episodes, self.first_success_episode) = (episodes, first);
+    }
+
+    /// The window's outcomes, oldest first.
+    pub fn window(&self) -> Vec<bool> {
+        self.recent.iter().copied().collect()
+    }
+
     /// Success rate over the window, in [0, 1] (0 before any episode).
     pub fn recent_rate(&self) -> f64 {
         if self.recent.is_empty() { 0.0 } else { self.recent_successes as f64 / self.recent.len() as f64 }

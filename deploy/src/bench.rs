@@ -14,7 +14,51 @@ use crate::cli::{BenchArgs, BenchCommand, GlobalArgs};
 pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
         BenchCommand::Env { steps, suite, no_build, json } => bench_env(global, steps, &suite, no_build, json),
+        BenchCommand::Td3 { threads, updates, json } => bench_td3(global, threads, updates, json),
+        BenchCommand::Pendulum { steps, seed, out, json } => bench_pendulum(steps, seed, out, json),
     }
+}
+
+fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, json: bool) -> anyhow::Result<()> {
+    geonav_learner::runtime::configure(threads.max(1));
+    let config = global.config()?;
+    let r = geonav_learner::bench::bench_td3(&config.td3, updates.max(1))?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        let p = &r.profile;
+        println!("td3: {:.1} updates/s on {} thread(s), {:.3} GFLOP/update, {:.1} GFLOP/s", r.updates_per_s, r.threads, r.gflop_per_update, r.gflop_per_s);
+        println!(
+            "  time: target {:.0}%, critic fwd+bwd {:.0}%, critic adam {:.0}%, actor fwd+bwd {:.0}%, actor adam {:.0}%, polyak {:.0}%, rest (sampling, batches) {:.0}%",
+            100.0 * p.target_s,
+            100.0 * p.critic_forward_backward_s,
+            100.0 * p.critic_adam_s,
+            100.0 * p.actor_forward_backward_s,
+            100.0 * p.actor_adam_s,
+            100.0 * p.polyak_s,
+            100.0 * (1.0 - p.target_s - p.critic_forward_backward_s - p.critic_adam_s - p.actor_forward_backward_s - p.actor_adam_s - p.polyak_s)
+        );
+    }
+    Ok(())
+}
+
+fn bench_pendulum(steps: u64, seed: u64, out: Option<std::path::PathBuf>, json: bool) -> anyhow::Result<()> {
+    geonav_learner::runtime::configure(1);
+    let tmp;
+    let dir = match out {
+        Some(d) => d,
+        None => {
+            tmp = std::env::temp_dir().join(format!("geonav-pendulum-{}", std::process::id()));
+            tmp
+        }
+    };
+    let r = geonav_learner::bench::bench_pendulum(steps, seed, &dir, !json)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!("pendulum: mean_return {:.1} over 10 episodes after {} steps ({:.0} s); returns {:?}", r.mean_return, r.steps, r.train_s, r.eval_returns.iter().map(|x| x.round()).collect::<Vec<_>>());
+    }
+    Ok(())
 }
 
 #[derive(Serialize)]

@@ -47,8 +47,65 @@ pub enum Command {
     Field(FieldArgs),
     /// Score a policy on a seeded task suite.
     Eval(EvalArgs),
+    /// Train one TD3 agent in one region, in this process (the paper's serial loop).
+    Train(TrainArgs),
+    /// Figures from logs.
+    Plot(PlotArgs),
     /// Benchmarks.
     Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Training region (a suite name: A, B, C, D, or any other suite).
+    #[arg(long)]
+    pub region: String,
+    /// Reward design: sparse (TD3-SR), extrinsic (TD3-ER), shaped (TD3-ST). Default: reward.mode.
+    #[arg(long)]
+    pub reward: Option<String>,
+    /// Env steps (default: train.total_timesteps).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Run seed (default: train.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory (default: results/train-<region>-<reward>-s<seed>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue from the newest usable checkpoint in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Tasks of the region's suite to evaluate the final policy on (0: skip).
+    #[arg(long, default_value_t = 1000)]
+    pub eval_tasks: usize,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    #[command(subcommand)]
+    pub what: PlotCommand,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum PlotCommand {
+    /// Reward curves (Fig. 5.1 panel) from training runs, overlaid.
+    Curves {
+        /// Run directories or their episodes.csv files.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output PNG.
+        #[arg(long, default_value = "curves.png")]
+        out: PathBuf,
+        /// Figure title.
+        #[arg(long, default_value = "Reward curves")]
+        title: String,
+        /// Moving-average window, episodes.
+        #[arg(long, default_value_t = 100)]
+        window: usize,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -88,7 +145,8 @@ pub enum FieldCommand {
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    /// The policy: `oracle`.
+    /// The policy: `oracle`, or a checkpoint (a `.safetensors` file, a run directory or its
+    /// `checkpoints/` directory: the newest usable checkpoint).
     #[arg(long)]
     pub policy: String,
     /// The suite: a training region (A, B, C, D), `unknown`, `long` or `atlantic`.
@@ -124,6 +182,33 @@ pub enum BenchCommand {
         /// Skip timing a fresh grid build (it takes seconds).
         #[arg(long)]
         no_build: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// TD3 updates per second with the paper's sizes on a filled replay buffer.
+    Td3 {
+        /// Candle compute threads.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Updates to time.
+        #[arg(long, default_value_t = 1000)]
+        updates: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Train TD3 on Pendulum-v1 and print the mean return of 10 evaluation episodes.
+    Pendulum {
+        /// Env steps.
+        #[arg(long, default_value_t = 20_000)]
+        steps: u64,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory (default: a temporary directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,

@@ -5,6 +5,8 @@ mod bench;
 mod cli;
 mod eval;
 mod field;
+mod plot;
+mod train;
 
 use std::process::ExitCode;
 
@@ -16,6 +18,8 @@ fn main() -> ExitCode {
     let result = match args.command {
         cli::Command::Field(a) => field::run(&args.global, a),
         cli::Command::Eval(a) => eval::run(&args.global, a),
+        cli::Command::Train(a) => train::run(&args.global, a),
+        cli::Command::Plot(a) => plot::run(a),
         cli::Command::Bench(a) => bench::run(&args.global, a),
     };
     match result {

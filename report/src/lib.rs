@@ -3,7 +3,9 @@
 //! # Layout
 //! - [`font`]: finds a TrueType font on the system and registers it with plotters.
 //! - [`field_map`]: the paper's Fig. 3-2, total intensity over the map with the training regions.
+//! - [`curves`]: reward curves (the paper's Fig. 5.1 panels) from training logs.
 
+pub mod curves;
 pub mod field_map;
 pub mod font;
 

@@ -1,0 +1,25 @@
+//! `geonav plot ...`: figures from logs.
+
+use std::path::PathBuf;
+
+use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+
+use crate::cli::{PlotArgs, PlotCommand};
+
+pub fn run(args: PlotArgs) -> anyhow::Result<()> {
+    match args.what {
+        PlotCommand::Curves { runs, out, title, window } => {
+            let mut curves = Vec::new();
+            for run in runs {
+                let csv: PathBuf = if run.is_dir() { run.join("episodes.csv") } else { run.clone() };
+                let label = if run.is_dir() { run.file_name() } else { run.parent().and_then(|p| p.file_name()) }
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| csv.display().to_string());
+                curves.push(Curve { label, points: read_episodes_csv(&csv)? });
+            }
+            draw_reward_curves(&out, &curves, &title, window.max(1))?;
+            println!("{}", out.display());
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,81 @@
+//! `geonav train`: one TD3 agent in one region, in this process; then its reward curve and an
+//! evaluation of the final policy on the region's suite.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use geonav_common::config::RewardMode;
+use geonav_common::evaluate::evaluate;
+use geonav_common::metrics::SuiteSummary;
+use geonav_learner::train::{train, TrainOptions};
+use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use serde::Serialize;
+
+use crate::cli::{GlobalArgs, TrainArgs};
+use crate::eval::{policy_by_name, print_table};
+
+#[derive(Serialize)]
+struct Report {
+    out_dir: PathBuf,
+    region: String,
+    reward: RewardMode,
+    train: geonav_learner::TrainSummary,
+    eval: Option<SuiteSummary>,
+}
+
+pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
+    let mut overrides = global.overrides.clone();
+    if let Some(r) = &args.reward {
+        overrides.push(format!("reward.mode={r:?}"));
+    }
+    if let Some(s) = args.steps {
+        overrides.push(format!("train.total_timesteps={s}"));
+    }
+    if let Some(s) = args.seed {
+        overrides.push(format!("train.seed={s}"));
+    }
+    let config = geonav_common::Config::load(global.config.as_deref(), &overrides)?;
+    geonav_learner::runtime::configure(config.train.threads);
+    let world = geonav_common::World::new(config.clone())?;
+    let mode = config.reward.mode;
+    let mode_name = serde_json::to_value(mode)?.as_str().unwrap_or("reward").to_string();
+    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
+    let mut env = world.env(&args.region, config.train.seed)?;
+    let summary = train(&mut env, &config, &TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json })?;
+
+    let episodes = read_episodes_csv(&out_dir.join("episodes.csv"))?;
+    let curve = Curve { label: format!("TD3 {mode_name}, region {}", args.region), points: episodes };
+    draw_reward_curves(&out_dir.join("reward_curve.png"), &[curve], &format!("Region {}: reward curve", args.region), 100)?;
+
+    let eval = if args.eval_tasks > 0 {
+        let spec = world.env_spec(&args.region)?;
+        let policy = policy_by_name(out_dir.to_str().context("output path is not UTF-8")?, spec.obs_dim())?;
+        let tasks = world.tasks(&spec, 0, args.eval_tasks)?;
+        Some(SuiteSummary::new(&args.region, &format!("TD3 {mode_name}"), &evaluate(&spec, &tasks, || policy.clone())))
+    } else {
+        None
+    };
+    let report = Report { out_dir: out_dir.clone(), region: args.region.clone(), reward: mode, train: summary, eval };
+    std::fs::write(out_dir.join("train_report.json"), serde_json::to_string_pretty(&report)?)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        let t = &report.train;
+        println!(
+            "trained {} steps ({} updates, {} episodes) in {:.0} s ({:.0} steps/s); first success at episode {}; SR over the last {} episodes {:.0} per mille",
+            t.env_steps,
+            t.updates,
+            t.episodes,
+            t.wall_s,
+            t.steps_per_s,
+            t.first_success_episode.map_or("never".into(), |e| e.to_string()),
+            config.train.success_window,
+            1000.0 * t.recent_success_rate
+        );
+        if let Some(e) = &report.eval {
+            print_table(e);
+        }
+        println!("outputs in {}", out_dir.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,321 @@
+//! Checkpoints: one safetensors file per checkpoint holding every network (actor, twin critics,
+//! both targets) and both optimisers' moments, with the counters, RNG states and config as JSON
+//! in the file's metadata (`geonav` key). Written atomically (temp file, fsync, rename, fsync of
+//! the directory) as `checkpoints/step-<env steps>.safetensors`; the newest `keep` are kept.
+//! Optionally the replay buffer goes beside it as `step-<env steps>.replay.safetensors`.
+//!
+//! Loading validates the metadata, every tensor's name, dtype, shape and finiteness, and says
+//! exactly what is wrong; [`load_latest`] falls back to older checkpoints when the newest is
+//! unusable, logging why.
+
+use std::collections::HashMap;
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use candle_core::{Device, Tensor};
+use geonav_common::nn::adam::Adam;
+use geonav_common::nn::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
+use geonav_common::nn::policy::{check_tensor, PolicyNet, PolicyShape};
+use geonav_common::nn::NnError;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::replay::ReplayBuffer;
+use crate::td3::{Profile, Td3};
+
+/// Bumped when the layout changes; older files are refused by name.
+pub const FORMAT_VERSION: u32 = 1;
+const META_KEY: &str = "geonav";
+
+/// Errors from saving or loading checkpoints.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("checkpoint {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("checkpoint {path} is unusable: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+    #[error("no usable checkpoint in {dir}{details}")]
+    NoneUsable { dir: PathBuf, details: String },
+}
+
+/// Everything besides tensors that a resumed run needs.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TrainState {
+    pub format_version: u32,
+    pub env_steps: u64,
+    pub episodes: u64,
+    pub first_success_episode: Option<u64>,
+    pub updates: u64,
+    pub actor_adam_t: u64,
+    pub critic_adam_t: u64,
+    pub noise_rng: Pcg64Mcg,
+    pub explore_rng: Pcg64Mcg,
+    pub shape: PolicyShape,
+    /// The run's whole config, as TOML.
+    pub config_toml: String,
+    /// Successes of the last episodes (oldest first), for the sliding success rate.
+    pub recent_successes: Vec<bool>,
+    /// Whether a replay file was written beside this checkpoint.
+    pub has_replay: bool,
+}
+
+/// A loaded checkpoint.
+pub struct Loaded {
+    pub path: PathBuf,
+    pub td3: Td3,
+    pub state: TrainState,
+    pub replay: Option<ReplayBuffer>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
+}
+
+fn invalid(path: &Path, reason: impl Into<String>) -> CheckpointError {
+    CheckpointError::Invalid { path: path.to_path_buf(), reason: reason.into() }
+}
+
+/// The checkpoint directory of a run directory.
+pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoints")
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    let tmp = path.with_extension(format!("tmp.{}", std::process::id()));
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)?;
+        if let Some(dir) = path.parent() {
+            File::open(dir)?.sync_all()?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io(path))
+}
+
+fn named_mlp(prefix: &str, mlp: &Mlp) -> Vec<(String, Tensor)> {
+    PARAM_NAMES.iter().zip(&mlp.params).map(|(n, p)| (format!("{prefix}{n}"), p.clone())).collect()
+}
+
+fn named_adam(prefix: &str, adam: &Adam, mlp: &Mlp) -> Result<Vec<(String, Tensor)>, NnError> {
+    let mut out = Vec::new();
+    for (i, (n, p)) in PARAM_NAMES.iter().zip(&mlp.params).enumerate() {
+        out.push((format!("{prefix}m.{n}"), Tensor::from_slice(&adam.m[i], p.dims(), &Device::Cpu)?));
+        out.push((format!("{prefix}v.{n}"), Tensor::from_slice(&adam.v[i], p.dims(), &Device::Cpu)?));
+    }
+    Ok(out)
+}
+
+/// Saves a checkpoint into `dir` and prunes old ones; returns its path.
+pub fn save(dir: &Path, td3: &Td3, state: &TrainState, replay: Option<&ReplayBuffer>, keep: usize) -> Result<PathBuf, CheckpointError> {
+    fs::create_dir_all(dir).map_err(io(dir))?;
+    let path = dir.join(format!("step-{:012}.safetensors", state.env_steps));
+    let to_err = |e: NnError| invalid(&path, e.to_string());
+    let mut tensors = named_mlp("actor.", &td3.actor.mlp);
+    tensors.extend(named_mlp("actor_target.", &td3.actor_target.mlp));
+    tensors.extend(named_mlp("critic.", &td3.critic));
+    tensors.extend(named_mlp("critic_target.", &td3.critic_target));
+    tensors.extend(named_adam("adam.actor.", &td3.actor_opt, &td3.actor.mlp).map_err(to_err)?);
+    tensors.extend(named_adam("adam.critic.", &td3.critic_opt, &td3.critic).map_err(to_err)?);
+    let state = TrainState { has_replay: replay.is_some(), ..state.clone() };
+    let meta = HashMap::from([(META_KEY.to_string(), serde_json::to_string(&state).map_err(|e| invalid(&path, e.to_string()))?)]);
+    if let Some(rb) = replay {
+        save_replay(&replay_path(&path), rb)?;
+    }
+    let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
+    write_atomic(&path, &bytes)?;
+    prune(dir, keep);
+    Ok(path)
+}
+
+fn replay_path(checkpoint: &Path) -> PathBuf {
+    checkpoint.with_extension("replay.safetensors")
+}
+
+fn save_replay(path: &Path, rb: &ReplayBuffer) -> Result<(), CheckpointError> {
+    let dev = Device::Cpu;
+    let err = |e: candle_core::Error| invalid(path, e.to_string());
+    let (c, o, a) = (rb.capacity, rb.obs_dim, rb.act_dim);
+    let tensors = vec![
+        ("obs", Tensor::from_slice(&rb.obs, (c, o), &dev).map_err(err)?),
+        ("next_obs", Tensor::from_slice(&rb.next_obs, (c, o), &dev).map_err(err)?),
+        ("actions", Tensor::from_slice(&rb.actions, (c, a), &dev).map_err(err)?),
+        ("rewards", Tensor::from_slice(&rb.rewards, c, &dev).map_err(err)?),
+        ("terminated", Tensor::from_slice(&rb.terminated, c, &dev).map_err(err)?),
+    ];
+    let meta = serde_json::json!({ "len": rb.len, "pos": rb.pos, "rng": rb.rng, "capacity": c, "obs_dim": o, "act_dim": a });
+    let bytes = safetensors::serialize(tensors, Some(HashMap::from([(META_KEY.to_string(), meta.to_string())])))
+        .map_err(|e| invalid(path, e.to_string()))?;
+    write_atomic(path, &bytes)
+}
+
+/// Checkpoint files in `dir`, newest first.
+pub fn list(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = fs::read_dir(dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    files.retain(|p| {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        name.starts_with("step-") && name.ends_with(".safetensors") && !name.ends_with(".replay.safetensors")
+    });
+    files.sort();
+    files.reverse();
+    files
+}
+
+fn prune(dir: &Path, keep: usize) {
+    for old in list(dir).into_iter().skip(keep) {
+        let _ = fs::remove_file(replay_path(&old));
+        let _ = fs::remove_file(&old);
+    }
+}
+
+/// Reads a file's tensors and `geonav` metadata, refusing anything malformed.
+fn read(path: &Path) -> Result<(HashMap<String, Tensor>, String), CheckpointError> {
+    let bytes = fs::read(path).map_err(io(path))?;
+    let (_, metadata) = safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| invalid(path, format!("not a safetensors file: {e}")))?;
+    let meta = metadata
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(META_KEY))
+        .cloned()
+        .ok_or_else(|| invalid(path, "no geonav metadata (not a geonav checkpoint)"))?;
+    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| invalid(path, format!("bad tensor data: {e}")))?;
+    Ok((tensors, meta))
+}
+
+/// Loads one checkpoint file.
+pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
+    let (tensors, meta) = read(path)?;
+    let state: TrainState = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
+    if state.format_version != FORMAT_VERSION {
+        return Err(invalid(path, format!("format version {}, this build reads {FORMAT_VERSION}", state.format_version)));
+    }
+    let config: geonav_common::Config = toml::from_str(&state.config_toml).map_err(|e| invalid(path, format!("bad config in metadata: {e}")))?;
+    let shape = state.shape;
+    if shape.hidden != config.td3.hidden {
+        return Err(invalid(path, format!("hidden sizes {:?} do not match the config's {:?}", shape.hidden, config.td3.hidden)));
+    }
+    let to_err = |e: NnError| invalid(path, e.to_string());
+    let mlp = |prefix: &str, head: Head, k_shape| read_mlp(&tensors, path, prefix, head, k_shape);
+    let critic_shape = Td3::critic_shape(&shape);
+    let actor = mlp("actor.", Head::Tanh, shape.mlp())?;
+    let actor_target = mlp("actor_target.", Head::Tanh, shape.mlp())?;
+    let critic = mlp("critic.", Head::Linear, critic_shape)?;
+    let critic_target = mlp("critic_target.", Head::Linear, critic_shape)?;
+    let adam = |prefix: &str, net: &Mlp, t: u64| -> Result<Adam, CheckpointError> {
+        let mut opt = Adam::new(config.td3.learning_rate, &net.param_sizes());
+        opt.t = t;
+        for (i, (n, p)) in PARAM_NAMES.iter().zip(&net.params).enumerate() {
+            for (which, slot) in [("m", &mut opt.m[i]), ("v", &mut opt.v[i])] {
+                let name = format!("{prefix}{which}.{n}");
+                let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
+                check_tensor(&name, t, p.dims()).map_err(to_err)?;
+                *slot = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(|e| invalid(path, e.to_string()))?;
+            }
+        }
+        Ok(opt)
+    };
+    let actor_opt = adam("adam.actor.", &actor, state.actor_adam_t)?;
+    let critic_opt = adam("adam.critic.", &critic, state.critic_adam_t)?;
+    let td3 = Td3 {
+        cfg: config.td3.clone(),
+        shape,
+        actor: PolicyNet { shape, mlp: actor },
+        actor_target: PolicyNet { shape, mlp: actor_target },
+        critic,
+        critic_target,
+        actor_opt,
+        critic_opt,
+        rng: state.noise_rng.clone(),
+        updates: state.updates,
+        profile: Profile::default(),
+    };
+    let replay = if state.has_replay { Some(load_replay(&replay_path(path), shape)?) } else { None };
+    Ok(Loaded { path: path.to_path_buf(), td3, state, replay })
+}
+
+/// The network stored under `prefix`, every tensor checked.
+fn read_mlp(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, head: Head, shape: MlpShape) -> Result<Mlp, CheckpointError> {
+    let mut params = Vec::new();
+    for (n, want) in PARAM_NAMES.iter().zip(shape.param_shapes()) {
+        let name = format!("{prefix}{n}");
+        let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
+        check_tensor(&name, t, &want).map_err(|e| invalid(path, e.to_string()))?;
+        params.push(t.clone());
+    }
+    Mlp::from_params(shape, head, params).map_err(|e| invalid(path, e.to_string()))
+}
+
+fn load_replay(path: &Path, shape: PolicyShape) -> Result<ReplayBuffer, CheckpointError> {
+    let (tensors, meta) = read(path)?;
+    let meta: serde_json::Value = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
+    let field = |k: &str| meta.get(k).and_then(|v| v.as_u64()).ok_or_else(|| invalid(path, format!("metadata lacks {k}")));
+    let (capacity, len, pos) = (field("capacity")? as usize, field("len")? as usize, field("pos")? as usize);
+    if field("obs_dim")? as usize != shape.obs_dim || field("act_dim")? as usize != shape.act_dim || len > capacity || pos >= capacity.max(1) {
+        return Err(invalid(path, "replay dimensions do not match the checkpoint"));
+    }
+    let rng: Pcg64Mcg = serde_json::from_value(meta["rng"].clone()).map_err(|e| invalid(path, format!("bad replay rng: {e}")))?;
+    let mut rb = ReplayBuffer::new(shape.obs_dim, shape.act_dim, capacity, 0);
+    for (name, dst, dims) in [
+        ("obs", &mut rb.obs, vec![capacity, shape.obs_dim]),
+        ("next_obs", &mut rb.next_obs, vec![capacity, shape.obs_dim]),
+        ("actions", &mut rb.actions, vec![capacity, shape.act_dim]),
+        ("rewards", &mut rb.rewards, vec![capacity]),
+        ("terminated", &mut rb.terminated, vec![capacity]),
+    ] {
+        let t = tensors.get(name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
+        check_tensor(name, t, &dims).map_err(|e| invalid(path, e.to_string()))?;
+        *dst = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(|e| invalid(path, e.to_string()))?;
+    }
+    rb.len = len;
+    rb.pos = pos;
+    rb.rng = rng;
+    Ok(rb)
+}
+
+/// The newest checkpoint in `dir` that loads; older ones are tried when newer ones fail.
+pub fn load_latest(dir: &Path) -> Result<Loaded, CheckpointError> {
+    let mut reasons = Vec::new();
+    for path in list(dir) {
+        match load(&path) {
+            Ok(loaded) => {
+                if !reasons.is_empty() {
+                    tracing::warn!(path = %path.display(), skipped = %reasons.join("; "), "using an older checkpoint");
+                }
+                return Ok(loaded);
+            }
+            Err(e) => {
+                tracing::warn!("{e}");
+                reasons.push(e.to_string());
+            }
+        }
+    }
+    let details = if reasons.is_empty() { String::new() } else { format!(": {}", reasons.join("; ")) };
+    Err(CheckpointError::NoneUsable { dir: dir.to_path_buf(), details })
+}
+
+/// Loads only the policy (the actor) of a checkpoint file or of the newest usable checkpoint of
+/// a run directory or checkpoint directory, for evaluation and actor processes.
+pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError> {
+    let file = if path.is_dir() {
+        let dir = if checkpoint_dir(path).is_dir() { checkpoint_dir(path) } else { path.to_path_buf() };
+        return load_latest(&dir).map(|l| (l.td3.actor, l.path));
+    } else {
+        path.to_path_buf()
+    };
+    if !file.exists() {
+        return Err(invalid(&file, "no such file or directory"));
+    }
+    let (tensors, meta) = read(&file)?;
+    let state: TrainState = serde_json::from_str(&meta).map_err(|e| invalid(&file, format!("bad metadata: {e}")))?;
+    let mlp = read_mlp(&tensors, &file, "actor.", Head::Tanh, state.shape.mlp())?;
+    Ok((PolicyNet { shape: state.shape, mlp }, file))
+}

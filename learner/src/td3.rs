@@ -1,0 +1,183 @@
+//! TD3 (Fujimoto et al. 2018): twin critics, clipped target policy smoothing, delayed actor and
+//! target updates. The update reads in the paper's (and cleanrl's) order in [`Td3::update`].
+
+use std::time::Instant;
+
+use candle_core::{Device, Tensor};
+use geonav_common::config::Td3Config;
+use geonav_common::nn::adam::Adam;
+use geonav_common::nn::kernels::Polyak;
+use geonav_common::nn::mlp::{Head, Mlp, MlpShape};
+use geonav_common::nn::policy::{PolicyNet, PolicyShape};
+use geonav_common::nn::NnError;
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use crate::replay::Batch;
+
+/// The learner's networks, optimisers and counters.
+pub struct Td3 {
+    pub cfg: Td3Config,
+    pub shape: PolicyShape,
+    pub actor: PolicyNet,
+    pub actor_target: PolicyNet,
+    /// Twin critics `Q1, Q2` as one batched network (`k = 2`), input `[obs, action]`.
+    pub critic: Mlp,
+    pub critic_target: Mlp,
+    pub actor_opt: Adam,
+    pub critic_opt: Adam,
+    /// Target policy smoothing noise.
+    pub rng: Pcg64Mcg,
+    /// Critic updates done.
+    pub updates: u64,
+    /// Where the time of the last updates went (for `geonav bench td3`).
+    pub profile: Profile,
+}
+
+/// Losses of one update.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct UpdateStats {
+    pub qf1_loss: f32,
+    pub qf2_loss: f32,
+    /// Present on the updates that also trained the actor.
+    pub actor_loss: Option<f32>,
+}
+
+/// Accumulated seconds per phase.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Profile {
+    pub target_s: f64,
+    pub critic_forward_backward_s: f64,
+    pub critic_adam_s: f64,
+    pub actor_forward_backward_s: f64,
+    pub actor_adam_s: f64,
+    pub polyak_s: f64,
+}
+
+/// A standard normal sample by Box-Muller.
+pub fn gaussian<R: rand::Rng + ?Sized>(rng: &mut R) -> f64 {
+    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+impl Td3 {
+    /// Fresh networks (targets equal to the online networks), seeded.
+    pub fn new(cfg: &Td3Config, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self, NnError> {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let shape = PolicyShape { obs_dim, act_dim, hidden: cfg.hidden };
+        let actor = PolicyNet::init(shape, &mut rng)?;
+        let critic = Mlp::init(Self::critic_shape(&shape), Head::Linear, &mut rng)?;
+        let actor_opt = Adam::new(cfg.learning_rate, &actor.mlp.param_sizes());
+        let critic_opt = Adam::new(cfg.learning_rate, &critic.param_sizes());
+        Ok(Self {
+            cfg: cfg.clone(),
+            shape,
+            actor_target: PolicyNet { shape, mlp: actor.mlp.deep_copy()? },
+            critic_target: critic.deep_copy()?,
+            actor,
+            critic,
+            actor_opt,
+            critic_opt,
+            rng,
+            updates: 0,
+            profile: Profile::default(),
+        })
+    }
+
+    /// The twin critics' shape for a policy shape.
+    pub fn critic_shape(shape: &PolicyShape) -> MlpShape {
+        MlpShape { k: 2, input: shape.obs_dim + shape.act_dim, hidden: shape.hidden, output: 1 }
+    }
+
+    /// One TD3 update on a minibatch.
+    pub fn update(&mut self, b: &Batch) -> Result<UpdateStats, NnError> {
+        let c = self.cfg.clone();
+        let batch = b.obs.dim(0)?;
+        let t0 = Instant::now();
+        // Target: clipped noise on the target policy's action, min of the twin target critics,
+        // bootstrap masked by termination (not by truncation).
+        let noise = self.smoothing_noise(batch)?;
+        let next_actions = (self.actor_target.act_batch(&b.next_obs)? + noise)?.clamp(-1f32, 1f32)?;
+        let q_next = self.critic_target.forward(&twin(&b.next_obs, &next_actions)?)?.y;
+        let min_q = q_next.min(0)?;
+        let y = (&b.rewards + (b.terminated.affine(-c.gamma, c.gamma)? * min_q)?)?;
+        let t1 = Instant::now();
+        // Critics: mean squared TD error of each, summed (cleanrl's qf_loss = qf1_loss + qf2_loss).
+        let acts = self.critic.forward(&twin(&b.obs, &b.actions)?)?;
+        let diff = acts.y.broadcast_sub(&y.unsqueeze(0)?)?;
+        let losses = diff.sqr()?.mean_keepdim(1)?.flatten_all()?.to_vec1::<f32>()?;
+        let (grads, _) = self.critic.backward(&acts, &(diff * (2.0 / batch as f64))?, true, false)?;
+        let t2 = Instant::now();
+        self.critic_opt.step(&self.critic.params.iter().collect::<Vec<_>>(), &grads)?;
+        let t3 = Instant::now();
+        self.profile.target_s += (t1 - t0).as_secs_f64();
+        self.profile.critic_forward_backward_s += (t2 - t1).as_secs_f64();
+        self.profile.critic_adam_s += (t3 - t2).as_secs_f64();
+        self.updates += 1;
+        let mut stats = UpdateStats { qf1_loss: losses[0], qf2_loss: losses[1], actor_loss: None };
+        // Delayed policy update: maximise Q1(s, pi(s)), then move the targets.
+        if self.updates % c.policy_frequency == 0 {
+            stats.actor_loss = Some(self.actor_step(&b.obs)?);
+            let t4 = Instant::now();
+            let tau = Polyak { tau: c.tau as f32 };
+            for (t, o) in self.actor_target.mlp.params.iter().zip(&self.actor.mlp.params) {
+                t.inplace_op2(o, &tau)?;
+            }
+            for (t, o) in self.critic_target.params.iter().zip(&self.critic.params) {
+                t.inplace_op2(o, &tau)?;
+            }
+            self.profile.polyak_s += t4.elapsed().as_secs_f64();
+        }
+        Ok(stats)
+    }
+
+    /// The actor's step: loss `-mean Q1(s, pi(s))`, gradient through Q1 into the actor.
+    fn actor_step(&mut self, obs: &Tensor) -> Result<f32, NnError> {
+        let t0 = Instant::now();
+        let batch = obs.dim(0)?;
+        let a = self.actor.mlp.forward(&obs.unsqueeze(0)?)?;
+        let q1 = self.critic.select(0)?;
+        let qa = q1.forward(&Tensor::cat(&[obs, &a.y.squeeze(0)?], 1)?.unsqueeze(0)?)?;
+        let loss = -qa.y.mean_all()?.to_scalar::<f32>()?;
+        let dq = Tensor::full(-1.0f32 / batch as f32, (1, batch, 1), &Device::Cpu)?;
+        let (_, dx) = q1.backward(&qa, &dq, false, true)?;
+        let da = dx.expect("input gradient requested").narrow(2, self.shape.obs_dim, self.shape.act_dim)?;
+        let (grads, _) = self.actor.mlp.backward(&a, &da, true, false)?;
+        let t1 = Instant::now();
+        self.actor_opt.step(&self.actor.mlp.params.iter().collect::<Vec<_>>(), &grads)?;
+        self.profile.actor_forward_backward_s += (t1 - t0).as_secs_f64();
+        self.profile.actor_adam_s += t1.elapsed().as_secs_f64();
+        Ok(loss)
+    }
+
+    /// `clip(N(0, policy_noise), -noise_clip, noise_clip)` of shape `[batch, act_dim]`.
+    fn smoothing_noise(&mut self, batch: usize) -> Result<Tensor, NnError> {
+        let (std, clip) = (self.cfg.policy_noise, self.cfg.noise_clip);
+        let v: Vec<f32> = (0..batch * self.shape.act_dim).map(|_| (gaussian(&mut self.rng) * std).clamp(-clip, clip) as f32).collect();
+        Ok(Tensor::from_vec(v, (batch, self.shape.act_dim), &Device::Cpu)?)
+    }
+
+    /// Floating-point operations of one update (2 per multiply-add), counting the matmuls: the
+    /// target actor and twin target critics forward, the twin critics forward and backward
+    /// (weight and hidden-input gradients), and, every `policy_frequency` updates, the actor
+    /// forward and backward through Q1.
+    pub fn flops_per_update(&self) -> f64 {
+        let b = self.cfg.batch_size;
+        let critic = Self::critic_shape(&self.shape);
+        let q1 = MlpShape { k: 1, ..critic };
+        let actor = self.shape.mlp();
+        let fwd = |s: MlpShape| s.forward_macs(b) as f64;
+        // Backward: weight gradients cost one forward; input gradients of layers 2-3 (and of
+        // layer 1 when the input gradient is needed) cost about another.
+        let critic_step = fwd(actor) + fwd(critic) + fwd(critic) + 2.0 * fwd(critic);
+        let actor_step = fwd(actor) + fwd(q1) + fwd(q1) + 2.0 * fwd(actor);
+        2.0 * (critic_step + actor_step / self.cfg.policy_frequency as f64)
+    }
+}
+
+/// `[obs, action]` stacked twice: the input of the twin critics, `[2, batch, obs + act]`.
+fn twin(obs: &Tensor, actions: &Tensor) -> candle_core::Result<Tensor> {
+    let x = Tensor::cat(&[obs, actions], 1)?;
+    Tensor::stack(&[&x, &x], 0)
+}

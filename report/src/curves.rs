@@ -1,0 +1,107 @@
+//! Reward curves (the paper's Fig. 5.1 panels): episodic return per episode, raw and as a
+//! moving average, one colour per run.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::font::{ensure_font, FAMILY};
+use crate::{draw_err, FigureError};
+
+/// One run's curve: a label and `(episode, return)` points.
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Reads `episode` and `return` columns of an `episodes.csv` written by the training loop.
+pub fn read_episodes_csv(path: &Path) -> Result<Vec<(f64, f64)>, FigureError> {
+    let bad = |m: String| FigureError::Draw { path: path.display().to_string(), message: m };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or_else(|| bad("empty file".into()))?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| bad(format!("no column {name:?}")));
+    let (ie, ir) = (col("episode")?, col("return")?);
+    let mut points = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(format!("line {}: bad number", k + 2)));
+        points.push((num(ie)?, num(ir)?));
+    }
+    Ok(points)
+}
+
+/// Moving average over `window` points (shorter at the start).
+pub fn moving_average(points: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(points.len());
+    let mut sum = 0.0;
+    for (i, (x, y)) in points.iter().enumerate() {
+        sum += y;
+        if i >= window {
+            sum -= points[i - window].1;
+        }
+        out.push((*x, sum / (i + 1).min(window) as f64));
+    }
+    out
+}
+
+/// Draws the curves to a PNG.
+pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usize) -> Result<(), FigureError> {
+    ensure_font()?;
+    let err = draw_err(out);
+    let all = || curves.iter().flat_map(|c| c.points.iter());
+    let x_max = all().map(|p| p.0).fold(1.0, f64::max);
+    let (mut y_min, mut y_max) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+    if !y_min.is_finite() {
+        (y_min, y_max) = (0.0, 1.0);
+    }
+    let pad = 0.05 * (y_max - y_min).max(1.0);
+    let root = BitMapBackend::new(out, (1000, 620)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FAMILY, 24))
+        .margin(14)
+        .x_label_area_size(48)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..x_max, (y_min - pad)..(y_max + pad))
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc("Episode")
+        .y_desc("Episodic return")
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .draw()
+        .map_err(&err)?;
+    for (i, c) in curves.iter().enumerate() {
+        let colour = Palette99::pick(i).to_rgba();
+        chart.draw_series(LineSeries::new(c.points.iter().copied(), colour.mix(0.18))).map_err(&err)?;
+        chart
+            .draw_series(LineSeries::new(moving_average(&c.points, window), colour.stroke_width(2)))
+            .map_err(&err)?
+            .label(format!("{} (mean of {window})", c.label))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FAMILY, 15))
+        .draw()
+        .map_err(&err)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moving_average_of_a_ramp() {
+        let p: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, i as f64)).collect();
+        let m = moving_average(&p, 2);
+        assert_eq!(m.iter().map(|p| p.1).collect::<Vec<_>>(), vec![0.0, 0.5, 1.5, 2.5, 3.5]);
+    }
+}
