@@ -60,6 +60,17 @@ pub struct TrainState {
     pub has_replay: bool,
 }
 
+/// The replay file's metadata.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct ReplayMeta {
+    capacity: usize,
+    obs_dim: usize,
+    act_dim: usize,
+    len: usize,
+    pos: usize,
+    rng: Pcg64Mcg,
+}
+
 /// A loaded checkpoint.
 pub struct Loaded {
     pub path: PathBuf,
@@ -150,8 +161,9 @@ fn save_replay(path: &Path, rb: &ReplayBuffer) -> Result<(), CheckpointError> {
         ("rewards", Tensor::from_slice(&rb.rewards, c, &dev).map_err(err)?),
         ("terminated", Tensor::from_slice(&rb.terminated, c, &dev).map_err(err)?),
     ];
-    let meta = serde_json::json!({ "len": rb.len, "pos": rb.pos, "rng": rb.rng, "capacity": c, "obs_dim": o, "act_dim": a });
-    let bytes = safetensors::serialize(tensors, Some(HashMap::from([(META_KEY.to_string(), meta.to_string())])))
+    let meta = ReplayMeta { capacity: c, obs_dim: o, act_dim: a, len: rb.len, pos: rb.pos, rng: rb.rng.clone() };
+    let meta = serde_json::to_string(&meta).map_err(|e| invalid(path, e.to_string()))?;
+    let bytes = safetensors::serialize(tensors, Some(HashMap::from([(META_KEY.to_string(), meta)])))
         .map_err(|e| invalid(path, e.to_string()))?;
     write_atomic(path, &bytes)
 }
@@ -256,13 +268,11 @@ fn read_mlp(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, head: 
 
 fn load_replay(path: &Path, shape: PolicyShape) -> Result<ReplayBuffer, CheckpointError> {
     let (tensors, meta) = read(path)?;
-    let meta: serde_json::Value = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
-    let field = |k: &str| meta.get(k).and_then(|v| v.as_u64()).ok_or_else(|| invalid(path, format!("metadata lacks {k}")));
-    let (capacity, len, pos) = (field("capacity")? as usize, field("len")? as usize, field("pos")? as usize);
-    if field("obs_dim")? as usize != shape.obs_dim || field("act_dim")? as usize != shape.act_dim || len > capacity || pos >= capacity.max(1) {
+    let meta: ReplayMeta = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
+    let ReplayMeta { capacity, len, pos, rng, .. } = meta;
+    if meta.obs_dim != shape.obs_dim || meta.act_dim != shape.act_dim || len > capacity || capacity > 100_000_000 || pos >= capacity.max(1) {
         return Err(invalid(path, "replay dimensions do not match the checkpoint"));
     }
-    let rng: Pcg64Mcg = serde_json::from_value(meta["rng"].clone()).map_err(|e| invalid(path, format!("bad replay rng: {e}")))?;
     let mut rb = ReplayBuffer::new(shape.obs_dim, shape.act_dim, capacity, 0);
     for (name, dst, dims) in [
         ("obs", &mut rb.obs, vec![capacity, shape.obs_dim]),
@@ -318,4 +328,122 @@ pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError>
     let state: TrainState = serde_json::from_str(&meta).map_err(|e| invalid(&file, format!("bad metadata: {e}")))?;
     let mlp = read_mlp(&tensors, &file, "actor.", Head::Tanh, state.shape.mlp())?;
     Ok((PolicyNet { shape: state.shape, mlp }, file))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use geonav_common::config::Td3Config;
+    use rand::SeedableRng;
+
+    fn state(td3: &Td3, env_steps: u64) -> TrainState {
+        TrainState {
+            format_version: FORMAT_VERSION,
+            env_steps,
+            episodes: 7,
+            first_success_episode: Some(3),
+            updates: td3.updates,
+            actor_adam_t: td3.actor_opt.t,
+            critic_adam_t: td3.critic_opt.t,
+            noise_rng: td3.rng.clone(),
+            explore_rng: Pcg64Mcg::seed_from_u64(1),
+            shape: td3.shape,
+            config_toml: geonav_common::Config { td3: td3.cfg.clone(), ..Default::default() }.to_toml(),
+            recent_successes: vec![false, true],
+            has_replay: false,
+        }
+    }
+
+    fn small() -> Td3 {
+        let cfg = Td3Config { hidden: [8, 6], batch_size: 4, buffer_size: 16, ..Td3Config::default() };
+        let mut td3 = Td3::new(&cfg, 3, 2, 1).unwrap();
+        let mut rb = ReplayBuffer::new(3, 2, 16, 2);
+        for k in 0..16 {
+            let v = k as f32 / 16.0;
+            rb.push(&[v, -v, 0.5], &[v, 0.1], v, &[v, v, v], k % 5 == 0);
+        }
+        for _ in 0..4 {
+            td3.update(&rb.sample(4).unwrap()).unwrap();
+        }
+        td3
+    }
+
+    fn values(t: &[Tensor]) -> Vec<Vec<f32>> {
+        t.iter().map(|p| p.flatten_all().unwrap().to_vec1().unwrap()).collect()
+    }
+
+    #[test]
+    fn a_checkpoint_round_trips_every_network_and_counter() {
+        let dir = tempfile::tempdir().unwrap();
+        let td3 = small();
+        let mut rb = ReplayBuffer::new(3, 2, 16, 9);
+        rb.push(&[1.0, 2.0, 3.0], &[0.5, -0.5], 1.5, &[3.0, 2.0, 1.0], true);
+        let path = save(dir.path(), &td3, &state(&td3, 100), Some(&rb), 3).unwrap();
+        let l = load(&path).unwrap();
+        assert_eq!(values(&l.td3.actor.mlp.params), values(&td3.actor.mlp.params));
+        assert_eq!(values(&l.td3.critic_target.params), values(&td3.critic_target.params));
+        assert_eq!(l.td3.critic_opt.v, td3.critic_opt.v);
+        assert_eq!((l.td3.updates, l.td3.actor_opt.t, l.state.env_steps, l.state.episodes), (4, 2, 100, 7));
+        let r = l.replay.unwrap();
+        assert_eq!((r.len, r.pos, r.rewards[0], r.terminated[0]), (1, 1, 1.5, 1.0));
+        let (policy, _) = load_policy(dir.path()).unwrap();
+        assert_eq!(values(&policy.mlp.params), values(&td3.actor.mlp.params));
+    }
+
+    #[test]
+    fn corrupt_and_hostile_checkpoints_are_refused_by_name_and_the_previous_one_is_used() {
+        let dir = tempfile::tempdir().unwrap();
+        let td3 = small();
+        save(dir.path(), &td3, &state(&td3, 100), None, 5).unwrap();
+        let newer = save(dir.path(), &td3, &state(&td3, 200), None, 5).unwrap();
+        let good = fs::read(&newer).unwrap();
+
+        // Truncated: the newest is skipped, the older one loads.
+        fs::write(&newer, &good[..good.len() / 2]).unwrap();
+        let err = load(&newer).err().unwrap().to_string();
+        assert!(err.contains("step-000000000200"), "{err}");
+        assert_eq!(load_latest(dir.path()).unwrap().state.env_steps, 100);
+
+        // A huge declared header length.
+        let mut hostile = good.clone();
+        hostile[..8].copy_from_slice(&u64::MAX.to_le_bytes());
+        fs::write(&newer, &hostile).unwrap();
+        assert!(load(&newer).err().unwrap().to_string().contains("not a safetensors file"));
+
+        // A NaN in a weight: named.
+        let mut t = td3.actor.mlp.params[2].flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        t[3] = f32::NAN;
+        let bad = Td3 { actor: PolicyNet { shape: td3.shape, mlp: Mlp { params: {
+            let mut p = td3.actor.mlp.params.clone();
+            p[2] = Tensor::from_vec(t, td3.actor.mlp.params[2].dims(), &Device::Cpu).unwrap();
+            p
+        }, ..td3.actor.mlp.clone() } }, ..small() };
+        let nan = save(dir.path(), &bad, &state(&bad, 300), None, 5).unwrap();
+        let err = load(&nan).err().unwrap().to_string();
+        assert!(err.contains("actor.fc2.weight") && err.contains("non-finite"), "{err}");
+
+        // A file that is not a geonav checkpoint, and one with a future format version.
+        fs::write(&newer, safetensors::serialize(Vec::<(&str, Tensor)>::new(), None).unwrap()).unwrap();
+        assert!(load(&newer).err().unwrap().to_string().contains("no geonav metadata"));
+        let mut st = state(&td3, 200);
+        st.format_version = 99;
+        save(dir.path(), &td3, &st, None, 5).unwrap();
+        assert!(load(&newer).err().unwrap().to_string().contains("format version 99"));
+
+        // Newest (300, NaN) and 200 (future version) are skipped; 100 is used.
+        assert_eq!(load_latest(dir.path()).unwrap().state.env_steps, 100);
+        let empty = tempfile::tempdir().unwrap();
+        assert!(matches!(load_latest(empty.path()), Err(CheckpointError::NoneUsable { .. })));
+    }
+
+    #[test]
+    fn old_checkpoints_are_pruned() {
+        let dir = tempfile::tempdir().unwrap();
+        let td3 = small();
+        for s in 1..=5 {
+            save(dir.path(), &td3, &state(&td3, s * 10), None, 2).unwrap();
+        }
+        let names: Vec<String> = list(dir.path()).iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        assert_eq!(names, vec!["step-000000000050.safetensors", "step-000000000040.safetensors"]);
+    }
 }

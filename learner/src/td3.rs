@@ -181,3 +181,85 @@ fn twin(obs: &Tensor, actions: &Tensor) -> candle_core::Result<Tensor> {
     let x = Tensor::cat(&[obs, actions], 1)?;
     Tensor::stack(&[&x, &x], 0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(t: &Tensor, values: &[f32]) {
+        let src = Tensor::from_slice(values, t.dims(), &Device::Cpu).unwrap();
+        t.inplace_op2(&src, &Polyak { tau: 1.0 }).unwrap();
+    }
+
+    /// A case computed by hand. All critic weights and hidden biases are zero, so each critic
+    /// outputs its last bias whatever the input: online Q1 = 0.5, Q2 = 2.0; target Q1' = 1.0,
+    /// Q2' = 3.0. Rewards [1, -2], terminated [0, 1], gamma 0.9:
+    /// y = r + (1 - d) * gamma * min(Q1', Q2') = [1 + 0.9 * 1, -2] = [1.9, -2.0];
+    /// qf1_loss = ((0.5 - 1.9)^2 + (0.5 + 2)^2) / 2 = 4.105; qf2_loss = ((2 - 1.9)^2 + (2 + 2)^2) / 2 = 8.005.
+    /// Adam's first step moves each bias by lr * sign(grad): grad(b_Q1) = mean(2 (Q1 - y)) = 1.1,
+    /// grad(b_Q2) = 4.1, so b_Q1 -> 0.5 - 0.01, b_Q2 -> 2.0 - 0.01; the zero weights get zero
+    /// gradients and stay; the actor's loss is -Q1 = -0.49 after the critic step and its gradient
+    /// is zero (Q1 ignores the action); with tau = 0.5
+    /// the target biases move halfway: 1.0 -> 0.745, 3.0 -> 2.495.
+    #[test]
+    fn target_losses_and_first_step_match_hand_computation() {
+        let cfg = Td3Config { hidden: [4, 3], gamma: 0.9, learning_rate: 0.01, tau: 0.5, policy_frequency: 1, batch_size: 2, ..Td3Config::default() };
+        let mut td3 = Td3::new(&cfg, 2, 1, 0).unwrap();
+        for net in [&td3.critic, &td3.critic_target] {
+            for p in &net.params {
+                set(p, &vec![0.0; p.elem_count()]);
+            }
+        }
+        set(&td3.critic.params[5], &[0.5, 2.0]);
+        set(&td3.critic_target.params[5], &[1.0, 3.0]);
+        let actor_before: Vec<Vec<f32>> = td3.actor.mlp.params.iter().map(|p| p.flatten_all().unwrap().to_vec1().unwrap()).collect();
+        let dev = Device::Cpu;
+        let batch = Batch {
+            obs: Tensor::new(&[[0.3f32, -0.1], [0.2, 0.4]], &dev).unwrap(),
+            actions: Tensor::new(&[[0.5f32], [-0.5]], &dev).unwrap(),
+            rewards: Tensor::new(&[[1.0f32], [-2.0]], &dev).unwrap(),
+            next_obs: Tensor::new(&[[0.1f32, 0.1], [0.0, 0.2]], &dev).unwrap(),
+            terminated: Tensor::new(&[[0.0f32], [1.0]], &dev).unwrap(),
+        };
+        let s = td3.update(&batch).unwrap();
+        assert!((s.qf1_loss - 4.105).abs() < 1e-5, "qf1_loss {}", s.qf1_loss);
+        assert!((s.qf2_loss - 8.005).abs() < 1e-5, "qf2_loss {}", s.qf2_loss);
+        // The actor step follows the critic step: -Q1 with Q1's bias already at 0.49.
+        assert!((s.actor_loss.unwrap() + 0.49).abs() < 1e-5, "actor loss {:?}", s.actor_loss);
+        let b = td3.critic.params[5].flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        assert!((b[0] - 0.49).abs() < 1e-5 && (b[1] - 1.99).abs() < 1e-5, "{b:?}");
+        let w = td3.critic.params[4].abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
+        assert_eq!(w, 0.0);
+        let bt = td3.critic_target.params[5].flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        assert!((bt[0] - 0.745).abs() < 1e-5 && (bt[1] - 2.495).abs() < 1e-5, "{bt:?}");
+        let actor_after: Vec<Vec<f32>> = td3.actor.mlp.params.iter().map(|p| p.flatten_all().unwrap().to_vec1().unwrap()).collect();
+        assert_eq!(actor_before, actor_after);
+    }
+
+    #[test]
+    fn termination_masks_the_bootstrap_and_its_absence_keeps_it() {
+        // With terminated = 0 the target includes gamma * min Q'; with 1 it is the reward alone.
+        let cfg = Td3Config { hidden: [4, 3], gamma: 0.5, batch_size: 1, ..Td3Config::default() };
+        let run = |terminated: f32| {
+            let mut td3 = Td3::new(&cfg, 1, 1, 0).unwrap();
+            for net in [&td3.critic, &td3.critic_target] {
+                for p in &net.params {
+                    set(p, &vec![0.0; p.elem_count()]);
+                }
+            }
+            set(&td3.critic_target.params[5], &[4.0, 6.0]);
+            let dev = Device::Cpu;
+            let b = Batch {
+                obs: Tensor::new(&[[0.0f32]], &dev).unwrap(),
+                actions: Tensor::new(&[[0.0f32]], &dev).unwrap(),
+                rewards: Tensor::new(&[[1.0f32]], &dev).unwrap(),
+                next_obs: Tensor::new(&[[0.0f32]], &dev).unwrap(),
+                terminated: Tensor::new(&[[terminated]], &dev).unwrap(),
+            };
+            // Online Q = 0, so qf1_loss = y^2.
+            td3.update(&b).unwrap().qf1_loss.sqrt()
+        };
+        assert!((run(0.0) - 3.0).abs() < 1e-6, "1 + 0.5 * min(4, 6) = 3");
+        assert!((run(1.0) - 1.0).abs() < 1e-6, "terminal: y = r = 1");
+    }
+}
