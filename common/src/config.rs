@@ -119,6 +119,11 @@ pub struct TrainConfig {
     pub success_window: usize,
     /// Candle compute threads; 0: one per core when alone, set to 1 when processes share cores.
     pub threads: usize,
+    /// Training episodes end as failures (terminated, with `reward.out_of_map_reward`) once F
+    /// exceeds this: the vehicle is lost (F = 12 is about twice the start distance). Keeps
+    /// random-walk episodes from filling the buffer with returns of -10^5. 0 disables (the
+    /// paper). Evaluation never uses it.
+    pub lost_f: f64,
 }
 
 impl Default for TrainConfig {
@@ -132,6 +137,7 @@ impl Default for TrainConfig {
             save_replay: false,
             success_window: 100,
             threads: 1,
+            lost_f: 0.0,
         }
     }
 }
@@ -293,6 +299,18 @@ pub enum IntrinsicScale {
     ByDistance,
 }
 
+/// The potential whose change the extrinsic reward pays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Potential {
+    /// The paper: `alpha * (F_{t-1} - F_t)`. F grows with the square of the distance, so a
+    /// vehicle that wanders 500 km off earns about -alpha * 500 per step.
+    F,
+    /// `alpha * (sqrt(F_{t-1}) - sqrt(F_t))`: sqrt(F) grows like the distance (about sqrt(3)
+    /// at the start), so per-step rewards stay bounded by the step length. Not the paper's.
+    SqrtF,
+}
+
 /// `[reward]`
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -304,6 +322,8 @@ pub struct RewardConfig {
     /// Weight of the progress term `alpha * (F_{t-1} - F_t)` (sign: progress is rewarded; the
     /// paper prints the opposite sign).
     pub alpha: f64,
+    /// The potential of the progress term: `"f"` (paper) or `"sqrt_f"`.
+    pub potential: Potential,
     /// Weight of the intrinsic reward `beta * (pi/4 - |lambda - lambda'|)`.
     pub beta: f64,
     /// How the intrinsic reward is paid: `"per_step"` (paper) or `"by_distance"`.
@@ -321,6 +341,7 @@ impl Default for RewardConfig {
             mode: RewardMode::Shaped,
             r_goal: 200.0,
             alpha: 50.0,
+            potential: Potential::F,
             beta: 10.0,
             intrinsic_scale: IntrinsicScale::PerStep,
             out_of_map_reward: -100.0,
@@ -341,13 +362,17 @@ pub enum ObservationMode {
     /// The same information re-coded: current values standardised, goal-minus-current gaps
     /// divided by their typical 40 km size, plus the heading (DESIGN.md §5). Not the paper's.
     GapsHeading,
+    /// Scale-free re-coding: current values standardised, the unit vector of the scaled gaps,
+    /// the log of their norm, plus the heading (9 values). Near the goal the gaps shrink to
+    /// nothing; their direction does not. Not the paper's.
+    DirectionHeading,
 }
 
 /// `[observation]`
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservationConfig {
-    /// `"strict"`, `"heading"` or `"gaps_heading"`.
+    /// `"strict"`, `"heading"`, `"gaps_heading"` or `"direction_heading"`.
     pub mode: ObservationMode,
     /// Global centres of [D deg, I deg, B_H nT] subtracted before scaling (never per region).
     pub center: [f64; 3],
@@ -469,6 +494,9 @@ impl Config {
         let tr = &self.train;
         if tr.log_every == 0 || tr.checkpoint_every == 0 || tr.keep_checkpoints == 0 || tr.success_window == 0 {
             return bad("train.log_every, train.checkpoint_every, train.keep_checkpoints and train.success_window must be positive".into());
+        }
+        if !(tr.lost_f == 0.0 || tr.lost_f > 3.0) || !tr.lost_f.is_finite() {
+            return bad(format!("train.lost_f must be 0 (off) or above 3 (F at the start), got {}", tr.lost_f));
         }
         if tr.threads > 256 {
             return bad(format!("train.threads looks wrong: {}", tr.threads));

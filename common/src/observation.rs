@@ -6,7 +6,7 @@
 use crate::config::{ObservationConfig, ObservationMode};
 
 /// The longest observation of any mode.
-pub const MAX_OBS_DIM: usize = 8;
+pub const MAX_OBS_DIM: usize = 9;
 
 /// An observation; `as_slice()` gives the `dim()` values the policy consumes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,6 +51,7 @@ impl ObservationEncoder {
         match self.mode {
             ObservationMode::Strict => 6,
             ObservationMode::Heading | ObservationMode::GapsHeading => 8,
+            ObservationMode::DirectionHeading => 9,
         }
     }
 
@@ -64,17 +65,29 @@ impl ObservationEncoder {
     #[inline]
     pub fn encode_with_heading(&self, current: [f64; 3], target: [f64; 3], heading_sin_cos: (f64, f64)) -> Observation {
         let mut v = [0.0f32; MAX_OBS_DIM];
+        let gaps = [0, 1, 2].map(|i| (target[i] - current[i]) * self.inv_gap_scale[i]);
+        let norm = (gaps[0] * gaps[0] + gaps[1] * gaps[1] + gaps[2] * gaps[2]).sqrt();
         for i in 0..3 {
             v[i] = ((current[i] - self.center[i]) * self.inv_scale[i]) as f32;
             v[3 + i] = match self.mode {
-                ObservationMode::GapsHeading => ((target[i] - current[i]) * self.inv_gap_scale[i]) as f32,
+                ObservationMode::GapsHeading => gaps[i] as f32,
+                ObservationMode::DirectionHeading => if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 },
                 _ => ((target[i] - self.center[i]) * self.inv_scale[i]) as f32,
             };
         }
-        if self.mode != ObservationMode::Strict {
-            let (s, c) = heading_sin_cos;
-            v[6] = c as f32;
-            v[7] = s as f32;
+        let (s, c) = heading_sin_cos;
+        match self.mode {
+            ObservationMode::Strict => {}
+            ObservationMode::Heading | ObservationMode::GapsHeading => {
+                v[6] = c as f32;
+                v[7] = s as f32;
+            }
+            ObservationMode::DirectionHeading => {
+                // log of the norm; 1e-3 of a typical 40 km gap is about 40 m.
+                v[6] = norm.max(1e-3).ln() as f32;
+                v[7] = c as f32;
+                v[8] = s as f32;
+            }
         }
         Observation { values: v, len: self.dim() as u8 }
     }
@@ -99,5 +112,12 @@ mod tests {
         for k in 3..6 {
             assert!((o.as_slice()[k] - 1.0).abs() < 1e-4, "{:?}", o.as_slice());
         }
+        cfg.mode = ObservationMode::DirectionHeading;
+        let o = ObservationEncoder::new(&cfg).encode(cur, tgt, 0.0);
+        assert_eq!(o.dim(), 9);
+        for k in 3..6 {
+            assert!((o.as_slice()[k] - 1.0 / 3f32.sqrt()).abs() < 1e-4, "{:?}", o.as_slice());
+        }
+        assert!((o.as_slice()[6] - 3f32.sqrt().ln()).abs() < 1e-4 && (o.as_slice()[7] - 1.0).abs() < 1e-6);
     }
 }

@@ -2,7 +2,7 @@
 
 use std::f64::consts::FRAC_PI_4;
 
-use crate::config::{IntrinsicScale, RewardConfig, RewardMode};
+use crate::config::{IntrinsicScale, Potential, RewardConfig, RewardMode};
 use crate::geo::wrap_angle;
 
 /// What happened in one step, as the reward sees it.
@@ -31,7 +31,10 @@ pub fn reward(cfg: &RewardConfig, t: &Transition) -> f64 {
     let extrinsic = match (cfg.mode, t.success) {
         (_, true) => cfg.r_goal,
         (RewardMode::Sparse, false) => 0.0,
-        (_, false) => cfg.alpha * (t.f_before - t.f_after),
+        (_, false) => match cfg.potential {
+            Potential::F => cfg.alpha * (t.f_before - t.f_after),
+            Potential::SqrtF => cfg.alpha * (t.f_before.sqrt() - t.f_after.sqrt()),
+        },
     };
     match cfg.mode {
         RewardMode::Shaped => extrinsic + intrinsic(cfg, t),
@@ -65,6 +68,13 @@ mod tests {
         assert!(reward(&cfg, &t(3.0, 2.0, 0.0)) > 0.0);
         assert!(reward(&cfg, &t(2.0, 3.0, 0.0)) < 0.0);
         assert_eq!(reward(&cfg, &Transition { success: true, ..t(1.0, 0.0, 0.0) }), cfg.r_goal);
+    }
+
+    #[test]
+    fn the_sqrt_potential_pays_the_change_of_sqrt_f() {
+        let cfg = RewardConfig { mode: RewardMode::Extrinsic, potential: Potential::SqrtF, alpha: 2.0, ..Default::default() };
+        assert!((reward(&cfg, &t(4.0, 1.0, 0.0)) - 2.0).abs() < 1e-12);
+        assert!((reward(&cfg, &t(1.0, 9.0, 0.0)) + 4.0).abs() < 1e-12);
     }
 
     #[test]

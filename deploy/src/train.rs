@@ -8,6 +8,7 @@ use geonav_common::config::RewardMode;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_learner::train::{train, TrainOptions};
+use geonav_learner::train_env::NavTrainEnv;
 use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
 use serde::Serialize;
 
@@ -40,7 +41,7 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let mode = config.reward.mode;
     let mode_name = serde_json::to_value(mode)?.as_str().unwrap_or("reward").to_string();
     let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
-    let mut env = world.env(&args.region, config.train.seed)?;
+    let mut env = NavTrainEnv::new(world.env(&args.region, config.train.seed)?, &config);
     let summary = train(&mut env, &config, &TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json })?;
 
     let episodes = read_episodes_csv(&out_dir.join("episodes.csv"))?;

@@ -26,6 +26,45 @@ pub trait TrainEnv {
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> EnvStep;
 }
 
+/// The navigation env as the training loop sees it: optionally ending episodes early, as
+/// failures, when the vehicle is lost (`train.lost_f`).
+pub struct NavTrainEnv {
+    pub env: NavEnv,
+    /// End the episode once F exceeds this (`None`: never).
+    pub lost_f: Option<f64>,
+    /// Reward of a lost episode's last step.
+    pub lost_reward: f32,
+}
+
+impl NavTrainEnv {
+    pub fn new(env: NavEnv, config: &geonav_common::Config) -> Self {
+        let lost_f = (config.train.lost_f > 0.0).then_some(config.train.lost_f);
+        Self { env, lost_f, lost_reward: config.reward.out_of_map_reward as f32 }
+    }
+}
+
+impl TrainEnv for NavTrainEnv {
+    fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+
+    fn act_dim(&self) -> usize {
+        2
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()> {
+        TrainEnv::reset(&mut self.env, seed, obs)
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> EnvStep {
+        let mut s = TrainEnv::step(&mut self.env, action, obs);
+        if !s.terminated && self.lost_f.is_some_and(|limit| self.env.state().f > limit) {
+            s = EnvStep { reward: self.lost_reward, terminated: true, truncated: false, success: false };
+        }
+        s
+    }
+}
+
 impl TrainEnv for NavEnv {
     fn obs_dim(&self) -> usize {
         NavEnv::obs_dim(self)
