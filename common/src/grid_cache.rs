@@ -17,7 +17,6 @@
 //! | 96 | nx, ny, bytes per cell, CRC-32 of the cell data (4 x u32) |
 
 use std::fs::{self, File, OpenOptions};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -137,22 +136,7 @@ pub fn load(path: &Path, spec: &GridSpec) -> Result<Grid, String> {
 pub fn write(path: &Path, grid: &Grid) -> Result<(), GridCacheError> {
     let data: &[u8] = bytemuck::cast_slice(grid.cells());
     let header = encode_header(grid.spec(), crc32fast::hash(data));
-    let tmp = path.with_extension(format!("tmp.{}", std::process::id()));
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        f.write_all(&header)?;
-        f.write_all(data)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)?;
-        if let Some(dir) = path.parent() {
-            File::open(dir)?.sync_all()?;
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(io_err(path))
+    crate::atomic_file::write_atomic(path, &[&header, data]).map_err(io_err(path))
 }
 
 fn encode_header(spec: &GridSpec, crc: u32) -> [u8; HEADER_LEN] {

@@ -5,6 +5,7 @@
 //! - [`field`]: IGRF-14 at a point (X, Y, Z, H, F, D, I), behind our own interface.
 //! - [`grid`]: the field precomputed over the map, with per-cell gradients.
 //! - [`grid_cache`]: the grid's on-disk cache (versioned, checksummed, atomic, memory-mapped).
+//! - [`atomic_file`]: crash-safe file replacement (temp file, fsync, rename).
 //! - [`geo`]: positions, great-circle motion and headings on the sphere.
 //! - [`region`]: lon/lat rectangles and the areas tasks are drawn from.
 //! - [`task`]: navigation tasks and seeded task suites.
@@ -19,6 +20,7 @@
 //! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
 //!   with its backward pass, Adam, and fused kernels (Candle, CPU).
 
+pub mod atomic_file;
 pub mod config;
 pub mod env;
 pub mod evaluate;

@@ -19,40 +19,32 @@ fn contiguous_mut<'a>(s: &'a mut CpuStorage, l: &Layout, what: &str) -> Result<&
     }
 }
 
-/// `grad * (activation > 0)`: the backward pass of a ReLU, given its output.
-pub struct ReluBackward;
-
-impl CustomOp2 for ReluBackward {
-    fn name(&self) -> &'static str {
-        "relu-backward"
-    }
-
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        let act = contiguous(s1, l1, "relu-backward activation")?;
-        let grad = contiguous(s2, l2, "relu-backward gradient")?;
-        if act.len() != grad.len() {
-            candle_core::bail!("relu-backward: {} activations, {} gradients", act.len(), grad.len());
-        }
-        let out: Vec<f32> = act.iter().zip(grad).map(|(a, g)| if *a > 0.0 { *g } else { 0.0 }).collect();
-        Ok((CpuStorage::F32(out), l1.shape().clone()))
-    }
+/// `grad * f'(y)` for an activation whose derivative is a function of its output `y`: one pass,
+/// one allocation.
+pub struct ActivationBackward {
+    name: &'static str,
+    derivative: fn(f32) -> f32,
 }
 
-/// `grad * (1 - y^2)`: the backward pass of tanh, given its output `y`.
-pub struct TanhBackward;
+/// The backward pass of a ReLU, given its output: `grad * (y > 0)`.
+pub const RELU_BACKWARD: ActivationBackward = ActivationBackward { name: "relu-backward", derivative: |y| if y > 0.0 { 1.0 } else { 0.0 } };
 
-impl CustomOp2 for TanhBackward {
+/// The backward pass of tanh, given its output: `grad * (1 - y^2)`.
+pub const TANH_BACKWARD: ActivationBackward = ActivationBackward { name: "tanh-backward", derivative: |y| 1.0 - y * y };
+
+impl CustomOp2 for ActivationBackward {
     fn name(&self) -> &'static str {
-        "tanh-backward"
+        self.name
     }
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        let y = contiguous(s1, l1, "tanh-backward output")?;
-        let grad = contiguous(s2, l2, "tanh-backward gradient")?;
+        let y = contiguous(s1, l1, self.name)?;
+        let grad = contiguous(s2, l2, self.name)?;
         if y.len() != grad.len() {
-            candle_core::bail!("tanh-backward: {} outputs, {} gradients", y.len(), grad.len());
+            candle_core::bail!("{}: {} outputs, {} gradients", self.name, y.len(), grad.len());
         }
-        let out: Vec<f32> = y.iter().zip(grad).map(|(y, g)| g * (1.0 - y * y)).collect();
+        let d = self.derivative;
+        let out: Vec<f32> = y.iter().zip(grad).map(|(y, g)| g * d(*y)).collect();
         Ok((CpuStorage::F32(out), l1.shape().clone()))
     }
 }

@@ -10,7 +10,7 @@
 use candle_core::{DType, Device, Tensor};
 use rand::RngExt;
 
-use super::kernels::{ReluBackward, TanhBackward};
+use super::kernels::{RELU_BACKWARD, TANH_BACKWARD};
 use super::NnError;
 
 /// The output non-linearity.
@@ -135,7 +135,7 @@ impl Mlp {
         let ones = Tensor::ones((k, 1, batch), DType::F32, a.x.device())?;
         let dz3 = match self.head {
             Head::Linear => dy.contiguous()?,
-            Head::Tanh => a.y.apply_op2_no_bwd(&dy.contiguous()?, &TanhBackward)?,
+            Head::Tanh => a.y.apply_op2_no_bwd(&dy.contiguous()?, &TANH_BACKWARD)?,
         };
         let mut grads = Vec::with_capacity(if param_grads { 6 } else { 0 });
         let layer = |input: &Tensor, dz: &Tensor, grads: &mut Vec<Tensor>| -> Result<(), NnError> {
@@ -146,9 +146,9 @@ impl Mlp {
             Ok(())
         };
         layer(&a.h2, &dz3, &mut grads)?;
-        let dz2 = a.h2.apply_op2_no_bwd(&dz3.matmul(&p[4].transpose(1, 2)?)?, &ReluBackward)?;
+        let dz2 = a.h2.apply_op2_no_bwd(&dz3.matmul(&p[4].transpose(1, 2)?)?, &RELU_BACKWARD)?;
         layer(&a.h1, &dz2, &mut grads)?;
-        let dz1 = a.h1.apply_op2_no_bwd(&dz2.matmul(&p[2].transpose(1, 2)?)?, &ReluBackward)?;
+        let dz1 = a.h1.apply_op2_no_bwd(&dz2.matmul(&p[2].transpose(1, 2)?)?, &RELU_BACKWARD)?;
         layer(&a.x, &dz1, &mut grads)?;
         // Collected last layer first; return in parameter order.
         if param_grads {
