@@ -17,6 +17,7 @@
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
+//! - [`wire`]: the messages between processes and their checked codec.
 //! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
 //!   with its backward pass, Adam, and fused kernels (Candle, CPU).
 
@@ -36,6 +37,7 @@ pub mod policy;
 pub mod region;
 pub mod reward;
 pub mod task;
+pub mod wire;
 pub mod world;
 
 pub use config::Config;
