@@ -78,6 +78,10 @@ pub struct Td3Config {
     pub hidden: [usize; 2],
     /// Gradient updates per env step (paper: 1).
     pub updates_per_step: u64,
+    /// Weight of `mean(z^2)` added to the actor loss, `z` the actor's pre-tanh output. Keeps the
+    /// tanh head out of saturation, where its gradient vanishes and an action (here: the step
+    /// length) can stick at a bound for good. 0 in the paper and in cleanrl.
+    pub preactivation_l2: f64,
 }
 
 impl Default for Td3Config {
@@ -95,6 +99,7 @@ impl Default for Td3Config {
             policy_frequency: 2,
             hidden: [400, 300],
             updates_per_step: 1,
+            preactivation_l2: 0.0,
         }
     }
 }
@@ -330,6 +335,9 @@ pub struct RewardConfig {
     pub intrinsic_scale: IntrinsicScale,
     /// Reward for leaving the map (the episode ends, a failure). Not in the paper.
     pub out_of_map_reward: f64,
+    /// Added to the reward of every step that does not succeed (a time penalty when negative).
+    /// 0 in the paper.
+    pub step_reward: f64,
     /// Success threshold on the objective F (`F < zeta`). With the default grid and tasks a
     /// straight-line approach crosses it about 1.5 km from the goal (median; see docs/world.md).
     pub zeta: f64,
@@ -345,6 +353,7 @@ impl Default for RewardConfig {
             beta: 10.0,
             intrinsic_scale: IntrinsicScale::PerStep,
             out_of_map_reward: -100.0,
+            step_reward: 0.0,
             zeta: 0.005,
         }
     }
@@ -466,7 +475,7 @@ impl Config {
             return bad(format!("motion.earth_radius_km looks wrong: {}", mo.earth_radius_km));
         }
         let r = &self.reward;
-        for (name, v) in [("r_goal", r.r_goal), ("alpha", r.alpha), ("beta", r.beta), ("out_of_map_reward", r.out_of_map_reward)] {
+        for (name, v) in [("r_goal", r.r_goal), ("alpha", r.alpha), ("beta", r.beta), ("out_of_map_reward", r.out_of_map_reward), ("step_reward", r.step_reward)] {
             if !v.is_finite() {
                 return bad(format!("reward.{name} must be a finite number, got {v}"));
             }
@@ -480,7 +489,7 @@ impl Config {
                 return bad(format!("td3.{name} must be within (0, 1], got {v}"));
             }
         }
-        for (name, v) in [("policy_noise", t.policy_noise), ("noise_clip", t.noise_clip), ("exploration_noise", t.exploration_noise)] {
+        for (name, v) in [("policy_noise", t.policy_noise), ("noise_clip", t.noise_clip), ("exploration_noise", t.exploration_noise), ("preactivation_l2", t.preactivation_l2)] {
             if !(0.0..=10.0).contains(&v) {
                 return bad(format!("td3.{name} must be within [0, 10], got {v}"));
             }

@@ -36,7 +36,8 @@ pub fn reward(cfg: &RewardConfig, t: &Transition) -> f64 {
             Potential::SqrtF => cfg.alpha * (t.f_before.sqrt() - t.f_after.sqrt()),
         },
     };
-    match cfg.mode {
+    let time = if t.success { 0.0 } else { cfg.step_reward };
+    time + match cfg.mode {
         RewardMode::Shaped => extrinsic + intrinsic(cfg, t),
         _ => extrinsic,
     }
@@ -99,6 +100,13 @@ mod tests {
         assert!(intrinsic(&cfg, &t(3.0, 3.0, 0.3 + 1.0)) < 0.0);
         let cfg = RewardConfig { intrinsic_scale: IntrinsicScale::ByDistance, ..cfg };
         assert!((intrinsic(&cfg, &t(3.0, 3.0, 0.3)) - best * 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_step_reward_applies_to_every_step_but_success() {
+        let cfg = RewardConfig { mode: RewardMode::Sparse, step_reward: -1.0, ..Default::default() };
+        assert_eq!(reward(&cfg, &t(3.0, 2.0, 0.0)), -1.0);
+        assert_eq!(reward(&cfg, &Transition { success: true, ..t(1.0, 0.0, 0.0) }), 200.0);
     }
 
     #[test]

@@ -139,11 +139,20 @@ impl Td3 {
         let a = self.actor.mlp.forward(&obs.unsqueeze(0)?)?;
         let q1 = self.critic.select(0)?;
         let qa = q1.forward(&Tensor::cat(&[obs, &a.y.squeeze(0)?], 1)?.unsqueeze(0)?)?;
-        let loss = -qa.y.mean_all()?.to_scalar::<f32>()?;
+        let mut loss = -qa.y.mean_all()?.to_scalar::<f32>()?;
         let dq = Tensor::full(-1.0f32 / batch as f32, (1, batch, 1), &Device::Cpu)?;
         let (_, dx) = q1.backward(&qa, &dq, false, true)?;
         let da = dx.expect("input gradient requested").narrow(2, self.shape.obs_dim, self.shape.act_dim)?;
-        let (grads, _) = self.actor.mlp.backward(&a, &da, true, false)?;
+        // Optional penalty lambda * mean(z^2) on the pre-tanh output: dL/dz = 2 lambda z / (B * act_dim).
+        let l2 = self.cfg.preactivation_l2;
+        let dz = if l2 > 0.0 {
+            let n = (batch * self.shape.act_dim) as f64;
+            loss += (l2 * a.z.sqr()?.mean_all()?.to_scalar::<f32>()? as f64) as f32;
+            Some((&a.z * (2.0 * l2 / n))?)
+        } else {
+            None
+        };
+        let (grads, _) = self.actor.mlp.backward_with(&a, &da, dz.as_ref(), true, false)?;
         let t1 = Instant::now();
         self.actor_opt.step(&self.actor.mlp.params.iter().collect::<Vec<_>>(), &grads)?;
         self.profile.actor_forward_backward_s += (t1 - t0).as_secs_f64();

@@ -66,6 +66,8 @@ pub struct Activations {
     pub x: Tensor,
     pub h1: Tensor,
     pub h2: Tensor,
+    /// The last layer's output before the head (equal to `y` for a linear head).
+    pub z: Tensor,
     /// The output, `[k, batch, out]`.
     pub y: Tensor,
 }
@@ -121,22 +123,31 @@ impl Mlp {
         let h2 = h1.matmul(&p[2])?.broadcast_add(&p[3])?.relu()?;
         let z = h2.matmul(&p[4])?.broadcast_add(&p[5])?;
         let y = match self.head {
-            Head::Linear => z,
+            Head::Linear => z.clone(),
             Head::Tanh => z.tanh()?,
         };
-        Ok(Activations { x: x.clone(), h1, h2, y })
+        Ok(Activations { x: x.clone(), h1, h2, z, y })
     }
 
     /// Backward pass from `dy = dL/dy`. Returns the parameter gradients (in `params` order) when
     /// `param_grads`, and `dL/dx` when `input_grad`.
     pub fn backward(&self, a: &Activations, dy: &Tensor, param_grads: bool, input_grad: bool) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
+        self.backward_with(a, dy, None, param_grads, input_grad)
+    }
+
+    /// As [`Mlp::backward`], plus `dz_extra = dL/dz` of a loss term on the pre-head output
+    /// (e.g. a penalty that keeps a tanh head out of saturation).
+    pub fn backward_with(&self, a: &Activations, dy: &Tensor, dz_extra: Option<&Tensor>, param_grads: bool, input_grad: bool) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
         let p = &self.params;
         let (k, batch) = (a.x.dim(0)?, a.x.dim(1)?);
         let ones = Tensor::ones((k, 1, batch), DType::F32, a.x.device())?;
-        let dz3 = match self.head {
+        let mut dz3 = match self.head {
             Head::Linear => dy.contiguous()?,
             Head::Tanh => a.y.apply_op2_no_bwd(&dy.contiguous()?, &TANH_BACKWARD)?,
         };
+        if let Some(extra) = dz_extra {
+            dz3 = (dz3 + extra)?;
+        }
         let mut grads = Vec::with_capacity(if param_grads { 6 } else { 0 });
         let layer = |input: &Tensor, dz: &Tensor, grads: &mut Vec<Tensor>| -> Result<(), NnError> {
             if param_grads {
@@ -203,6 +214,17 @@ mod tests {
                 close(&grads[i], store.get(v).unwrap(), PARAM_NAMES[i]);
             }
             close(dx.as_ref().unwrap(), store.get(&xv).unwrap(), "input");
+
+            // With a penalty 0.3 * sum(z^2) on the pre-head output: dL/dz gains 0.6 z.
+            let z = h2.matmul(&vars[4]).unwrap().broadcast_add(&vars[5]).unwrap();
+            let yz = if head == Head::Tanh { z.tanh().unwrap() } else { z.clone() };
+            let loss = (((yz - &target).unwrap().sqr().unwrap().sum_all().unwrap() * 0.5).unwrap() + (z.sqr().unwrap().sum_all().unwrap() * 0.3).unwrap()).unwrap();
+            let store = loss.backward().unwrap();
+            let extra = (&acts.z * 0.6).unwrap();
+            let (grads, _) = mlp.backward_with(&acts, &dy, Some(&extra), true, false).unwrap();
+            for (i, v) in vars.iter().enumerate() {
+                close(&grads[i], store.get(v).unwrap(), PARAM_NAMES[i]);
+            }
         }
     }
 }

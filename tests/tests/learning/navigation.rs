@@ -10,19 +10,10 @@ use geonav_learner::train::{train, TrainOptions};
 use geonav_learner::train_env::NavTrainEnv;
 use geonav_learner::Td3;
 
-/// The settings of docs/learning.md's region-A result, with a shorter budget.
+/// The shipped tuned setting (`configs/tuned.toml`, docs/learning.md) with a shorter budget.
 fn config(steps: u64) -> Config {
-    let overrides: Vec<String> = [
-        "observation.mode=direction_heading",
-        "reward.intrinsic_scale=by_distance",
-        "reward.potential=sqrt_f",
-        "train.lost_f=12",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain([format!("train.total_timesteps={steps}"), "train.seed=2".into()])
-    .collect();
-    Config::load(None, &overrides).unwrap()
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tuned.toml");
+    Config::load(Some(&path), &[format!("train.total_timesteps={steps}"), "train.seed=2".into()]).unwrap()
 }
 
 #[test]
