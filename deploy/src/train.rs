@@ -63,13 +63,14 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     } else {
         let t = &report.train;
         println!(
-            "trained {} steps ({} updates, {} episodes) in {:.0} s ({:.0} steps/s); first success at episode {}; SR over the last {} episodes {:.0} per mille",
+            "trained {} steps ({} updates, {} episodes) in {:.0} s ({:.0} steps/s); first success at episode {} (under the policy: {}); SR over the last {} episodes {:.0} per mille",
             t.env_steps,
             t.updates,
             t.episodes,
             t.wall_s,
             t.steps_per_s,
             t.first_success_episode.map_or("never".into(), |e| e.to_string()),
+            t.first_policy_success_episode.map_or("never".into(), |e| e.to_string()),
             config.train.success_window,
             1000.0 * t.recent_success_rate
         );

@@ -45,6 +45,8 @@ pub struct TrainState {
     pub env_steps: u64,
     pub episodes: u64,
     pub first_success_episode: Option<u64>,
+    #[serde(default)]
+    pub first_policy_success_episode: Option<u64>,
     pub updates: u64,
     pub actor_adam_t: u64,
     pub critic_adam_t: u64,
@@ -327,6 +329,7 @@ mod tests {
             env_steps,
             episodes: 7,
             first_success_episode: Some(3),
+            first_policy_success_episode: None,
             updates: td3.updates,
             actor_adam_t: td3.actor_opt.t,
             critic_adam_t: td3.critic_opt.t,

@@ -44,6 +44,9 @@ pub struct TrainSummary {
     pub updates: u64,
     pub episodes: u64,
     pub first_success_episode: Option<u64>,
+    /// The episode of the first success under the learned policy (after `learning_starts`;
+    /// the random warm-up is the same for every reward mode, so this is what they differ in).
+    pub first_policy_success_episode: Option<u64>,
     /// Success rate over the last `train.success_window` episodes, in [0, 1].
     pub recent_success_rate: f64,
     /// Mean return of the last `train.success_window` episodes.
@@ -100,6 +103,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
     let mut tracker = SuccessTracker::new(t.success_window);
     let mut recent_returns = std::collections::VecDeque::with_capacity(t.success_window);
     let (mut td3, mut replay, mut explore_rng, mut env_steps, mut warmup_until);
+    let mut resumed_first_policy_success = None;
     if opts.resume {
         let loaded = checkpoint::load_latest(&ckpt_dir).context("resuming")?;
         anyhow::ensure!(
@@ -116,6 +120,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
         explore_rng = loaded.state.explore_rng;
         tracker.episodes = loaded.state.episodes;
         tracker.first_success_episode = loaded.state.first_success_episode;
+        resumed_first_policy_success = loaded.state.first_policy_success_episode;
         for s in &loaded.state.recent_successes {
             tracker.record_window_only(*s);
         }
@@ -155,6 +160,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
     let start = Instant::now();
     let (mut last_log_t, mut last_log_step) = (Instant::now(), env_steps);
     let mut last_checkpoint = None;
+    let mut first_policy_success = if opts.resume { resumed_first_policy_success } else { None };
 
     while env_steps < t.total_timesteps {
         if env_steps < c.learning_starts {
@@ -175,6 +181,9 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
         std::mem::swap(&mut obs, &mut next_obs);
         if s.terminated || s.truncated {
             tracker.record(s.success);
+            if s.success && env_steps > c.learning_starts && first_policy_success.is_none() {
+                first_policy_success = Some(tracker.episodes);
+            }
             if recent_returns.len() == t.success_window {
                 recent_returns.pop_front();
             }
@@ -229,6 +238,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
                 env_steps,
                 episodes: tracker.episodes,
                 first_success_episode: tracker.first_success_episode,
+                first_policy_success_episode: first_policy_success,
                 updates: td3.updates,
                 actor_adam_t: td3.actor_opt.t,
                 critic_adam_t: td3.critic_opt.t,
@@ -250,6 +260,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
         updates: td3.updates,
         episodes: tracker.episodes,
         first_success_episode: tracker.first_success_episode,
+        first_policy_success_episode: first_policy_success,
         recent_success_rate: tracker.recent_rate(),
         recent_return: if recent_returns.is_empty() { 0.0 } else { recent_returns.iter().sum::<f64>() / recent_returns.len() as f64 },
         wall_s,
