@@ -13,7 +13,7 @@ fn ok(out: Output) -> Output {
     out
 }
 
-const TINY: [&str; 8] = ["--set", "td3.hidden=[32,32]", "--set", "td3.learning_starts=200", "--set", "train.log_every=100", "--set", "train.checkpoint_every=300"];
+const TINY: [&str; 8] = ["--set", "td3.hidden=[32,32]", "--set", "td3.learning_starts=300", "--set", "train.log_every=100", "--set", "train.checkpoint_every=300"];
 
 fn last_row(csv: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(csv).unwrap();
@@ -30,7 +30,8 @@ fn train_writes_its_outputs_resumes_and_its_checkpoint_evaluates() {
     let o = ok(geonav(&args));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(report["train"]["env_steps"], 600);
-    assert_eq!(report["train"]["updates"], 400);
+    // Updates start once `learning_starts` (300) transitions are in: 600 - 300.
+    assert_eq!(report["train"]["updates"], 300);
     assert_eq!(report["eval"]["tasks"], 20);
 
     let header = std::fs::read_to_string(out.join("progress.csv")).unwrap().lines().next().unwrap().to_string();
@@ -41,16 +42,16 @@ fn train_writes_its_outputs_resumes_and_its_checkpoint_evaluates() {
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     assert!(config.contains("mode = \"extrinsic\""), "{config}");
 
-    // Resume to 900 steps: counters continue from the checkpoint.
-    let mut args = vec!["train", "--region", "B", "--reward", "extrinsic", "--steps", "900", "--seed", "4", "--out", out_s, "--resume", "--eval-tasks", "0", "--json"];
+    // Resume to 1200 steps: counters continue from the checkpoint.
+    let mut args = vec!["train", "--region", "B", "--reward", "extrinsic", "--steps", "1200", "--seed", "4", "--out", out_s, "--resume", "--eval-tasks", "0", "--json"];
     args.extend(TINY);
     let o = ok(geonav(&args));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(report["train"]["env_steps"], 900);
-    // Without a saved replay buffer, 200 steps refill it before updates resume: 400 + 100.
-    assert_eq!(report["train"]["updates"], 500);
+    assert_eq!(report["train"]["env_steps"], 1200);
+    // Without a saved replay buffer, 300 steps refill it before updates resume: 300 + 300.
+    assert_eq!(report["train"]["updates"], 600);
     let row = last_row(&out.join("progress.csv"));
-    assert_eq!((row[0].as_str(), row[1].as_str()), ("900", "500"));
+    assert_eq!((row[0].as_str(), row[1].as_str()), ("1200", "600"));
 
     // The checkpoint evaluates with the standard keys.
     let o = ok(geonav(&["eval", "--policy", out_s, "--suite", "B", "--tasks", "30", "--json"]));

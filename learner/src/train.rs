@@ -195,7 +195,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
             ep_len = 0;
             env.reset(None, &mut obs)?;
         }
-        if env_steps >= warmup_until && replay.len >= c.batch_size {
+        if env_steps > warmup_until && replay.len >= c.batch_size {
             for _ in 0..c.updates_per_step {
                 let batch = replay.sample(c.batch_size)?;
                 let u = td3.update(&batch)?;
