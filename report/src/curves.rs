@@ -69,6 +69,8 @@ pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usi
         .configure_mesh()
         .x_desc("Episode")
         .y_desc("Episodic return")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
         .label_style((FAMILY, 15))
         .axis_desc_style((FAMILY, 17))
         .draw()
