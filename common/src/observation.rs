@@ -65,29 +65,36 @@ impl ObservationEncoder {
     #[inline]
     pub fn encode_with_heading(&self, current: [f64; 3], target: [f64; 3], heading_sin_cos: (f64, f64)) -> Observation {
         let mut v = [0.0f32; MAX_OBS_DIM];
-        let gaps = [0, 1, 2].map(|i| (target[i] - current[i]) * self.inv_gap_scale[i]);
-        let norm = (gaps[0] * gaps[0] + gaps[1] * gaps[1] + gaps[2] * gaps[2]).sqrt();
         for i in 0..3 {
             v[i] = ((current[i] - self.center[i]) * self.inv_scale[i]) as f32;
-            v[3 + i] = match self.mode {
-                ObservationMode::GapsHeading => gaps[i] as f32,
-                ObservationMode::DirectionHeading => if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 },
-                _ => ((target[i] - self.center[i]) * self.inv_scale[i]) as f32,
-            };
         }
         let (s, c) = heading_sin_cos;
         match self.mode {
-            ObservationMode::Strict => {}
-            ObservationMode::Heading | ObservationMode::GapsHeading => {
-                v[6] = c as f32;
-                v[7] = s as f32;
+            ObservationMode::Strict | ObservationMode::Heading => {
+                for i in 0..3 {
+                    v[3 + i] = ((target[i] - self.center[i]) * self.inv_scale[i]) as f32;
+                }
+            }
+            ObservationMode::GapsHeading => {
+                for i in 0..3 {
+                    v[3 + i] = ((target[i] - current[i]) * self.inv_gap_scale[i]) as f32;
+                }
             }
             ObservationMode::DirectionHeading => {
+                let gaps = [0, 1, 2].map(|i| (target[i] - current[i]) * self.inv_gap_scale[i]);
+                let norm = (gaps[0] * gaps[0] + gaps[1] * gaps[1] + gaps[2] * gaps[2]).sqrt();
+                for i in 0..3 {
+                    v[3 + i] = if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 };
+                }
                 // log of the norm; 1e-3 of a typical 40 km gap is about 40 m.
                 v[6] = norm.max(1e-3).ln() as f32;
                 v[7] = c as f32;
                 v[8] = s as f32;
             }
+        }
+        if matches!(self.mode, ObservationMode::Heading | ObservationMode::GapsHeading) {
+            v[6] = c as f32;
+            v[7] = s as f32;
         }
         Observation { values: v, len: self.dim() as u8 }
     }
