@@ -44,15 +44,13 @@ fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, json: bool) -> a
 
 fn bench_pendulum(steps: u64, seed: u64, out: Option<std::path::PathBuf>, json: bool) -> anyhow::Result<()> {
     geonav_learner::runtime::configure(1);
-    let tmp;
-    let dir = match out {
-        Some(d) => d,
-        None => {
-            tmp = std::env::temp_dir().join(format!("geonav-pendulum-{}", std::process::id()));
-            tmp
-        }
-    };
-    let r = geonav_learner::bench::bench_pendulum(steps, seed, &dir, !json)?;
+    let temporary = out.is_none();
+    let dir = out.unwrap_or_else(|| std::env::temp_dir().join(format!("geonav-pendulum-{}", std::process::id())));
+    let result = geonav_learner::bench::bench_pendulum(steps, seed, &dir, !json);
+    if temporary {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let r = result?;
     if json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
