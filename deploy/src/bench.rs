@@ -110,7 +110,7 @@ fn bench_env(global: &GlobalArgs, steps: u64, suite: &str, no_build: bool, json:
         grid_bytes: grid.data_bytes(),
         grid_load_s: if origin.rebuilt_because.is_none() { origin.seconds } else { f64::NAN },
         grid_build_s,
-        grid_build_threads: rayon_threads(),
+        grid_build_threads: rayon::current_num_threads(),
     };
     if json {
         println!("{}", serde_json::to_string(&r)?);
@@ -122,8 +122,4 @@ fn bench_env(global: &GlobalArgs, steps: u64, suite: &str, no_build: bool, json:
         }
     }
     Ok(())
-}
-
-fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }

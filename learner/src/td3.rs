@@ -109,7 +109,7 @@ impl Td3 {
         let losses = diff.sqr()?.mean_keepdim(1)?.flatten_all()?.to_vec1::<f32>()?;
         let (grads, _) = self.critic.backward(&acts, &(diff * (2.0 / batch as f64))?, true, false)?;
         let t2 = Instant::now();
-        self.critic_opt.step(&self.critic.params.iter().collect::<Vec<_>>(), &grads)?;
+        self.critic_opt.step(&self.critic.params, &grads)?;
         let t3 = Instant::now();
         self.profile.target_s += (t1 - t0).as_secs_f64();
         self.profile.critic_forward_backward_s += (t2 - t1).as_secs_f64();
@@ -154,7 +154,7 @@ impl Td3 {
         };
         let (grads, _) = self.actor.mlp.backward_with(&a, &da, dz.as_ref(), true, false)?;
         let t1 = Instant::now();
-        self.actor_opt.step(&self.actor.mlp.params.iter().collect::<Vec<_>>(), &grads)?;
+        self.actor_opt.step(&self.actor.mlp.params, &grads)?;
         self.profile.actor_forward_backward_s += (t1 - t0).as_secs_f64();
         self.profile.actor_adam_s += t1.elapsed().as_secs_f64();
         Ok(loss)

@@ -78,6 +78,11 @@ struct Window {
     actor: (f64, u64),
 }
 
+fn add(acc: &mut (f64, u64), x: f64) {
+    acc.0 += x;
+    acc.1 += 1;
+}
+
 fn mean((sum, n): (f64, u64)) -> String {
     if n == 0 { String::new() } else { format!("{}", sum / n as f64) }
 }
@@ -103,7 +108,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
     let mut tracker = SuccessTracker::new(t.success_window);
     let mut recent_returns = std::collections::VecDeque::with_capacity(t.success_window);
     let (mut td3, mut replay, mut explore_rng, mut env_steps, mut warmup_until);
-    let mut resumed_first_policy_success = None;
+    let mut first_policy_success = None;
     if opts.resume {
         let loaded = checkpoint::load_latest(&ckpt_dir).context("resuming")?;
         anyhow::ensure!(
@@ -120,7 +125,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
         explore_rng = loaded.state.explore_rng;
         tracker.episodes = loaded.state.episodes;
         tracker.first_success_episode = loaded.state.first_success_episode;
-        resumed_first_policy_success = loaded.state.first_policy_success_episode;
+        first_policy_success = loaded.state.first_policy_success_episode;
         for s in &loaded.state.recent_successes {
             tracker.record_window_only(*s);
         }
@@ -160,7 +165,6 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
     let start = Instant::now();
     let (mut last_log_t, mut last_log_step) = (Instant::now(), env_steps);
     let mut last_checkpoint = None;
-    let mut first_policy_success = if opts.resume { resumed_first_policy_success } else { None };
 
     while env_steps < t.total_timesteps {
         if env_steps < c.learning_starts {
@@ -188,8 +192,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
                 recent_returns.pop_front();
             }
             recent_returns.push_back(ep_return);
-            window.returns.0 += ep_return;
-            window.returns.1 += 1;
+            add(&mut window.returns, ep_return);
             writeln!(episodes_csv, "{},{},{},{},{}", tracker.episodes, env_steps, ep_return, ep_len, s.success as u8)?;
             ep_return = 0.0;
             ep_len = 0;
@@ -199,13 +202,10 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
             for _ in 0..c.updates_per_step {
                 let batch = replay.sample(c.batch_size)?;
                 let u = td3.update(&batch)?;
-                window.qf1.0 += u.qf1_loss as f64;
-                window.qf1.1 += 1;
-                window.qf2.0 += u.qf2_loss as f64;
-                window.qf2.1 += 1;
+                add(&mut window.qf1, u.qf1_loss as f64);
+                add(&mut window.qf2, u.qf2_loss as f64);
                 if let Some(a) = u.actor_loss {
-                    window.actor.0 += a as f64;
-                    window.actor.1 += 1;
+                    add(&mut window.actor, a as f64);
                     policy = td3.actor.snapshot()?;
                 }
             }

@@ -36,7 +36,7 @@ impl Adam {
     }
 
     /// One step: `params[i] -= lr * m_hat / (sqrt(v_hat) + eps)` with `grads[i]`.
-    pub fn step(&mut self, params: &[&Tensor], grads: &[Tensor]) -> Result<(), NnError> {
+    pub fn step(&mut self, params: &[Tensor], grads: &[Tensor]) -> Result<(), NnError> {
         if params.len() != self.m.len() || grads.len() != self.m.len() {
             return Err(NnError::Parameter {
                 name: "adam".into(),
@@ -79,7 +79,7 @@ mod tests {
         let p = Tensor::new(&[1.0f32, -2.0, 3.0], &Device::Cpu).unwrap();
         let mut adam = Adam::new(0.1, &[3]);
         for g in [[0.5f32, -1.0, 2.0], [0.1, 0.3, -0.2], [-1.0, 0.0, 1.0]] {
-            adam.step(&[&p], &[Tensor::new(&g, &Device::Cpu).unwrap()]).unwrap();
+            adam.step(std::slice::from_ref(&p), &[Tensor::new(&g, &Device::Cpu).unwrap()]).unwrap();
         }
         let got = p.to_vec1::<f32>().unwrap();
         for (a, b) in got.iter().zip([0.848_441_3f32, -1.824_142_3, 2.771_249_5]) {
