@@ -122,6 +122,29 @@ pub struct PolicySnapshot {
 }
 
 impl PolicySnapshot {
+    /// Every parameter, flattened in the order of `mlp().param_shapes()` (the wire form of a
+    /// policy: `wire::message::PolicyWeights::params`).
+    pub fn to_flat(&self) -> Vec<f32> {
+        self.w.concat()
+    }
+
+    /// A snapshot from flat parameters (as [`PolicySnapshot::to_flat`] writes them); `None`
+    /// when the count does not match the shape.
+    pub fn from_flat(shape: PolicyShape, params: &[f32]) -> Option<Self> {
+        let sizes: Vec<usize> = shape.mlp().param_shapes().iter().map(|s| s.iter().product()).collect();
+        if sizes.iter().sum::<usize>() != params.len() {
+            return None;
+        }
+        let mut w = Vec::with_capacity(sizes.len());
+        let mut at = 0;
+        for n in sizes {
+            w.push(params[at..at + n].to_vec());
+            at += n;
+        }
+        let [h1, h2] = shape.hidden;
+        Some(Self { shape, w, a1: vec![0.0; h1], a2: vec![0.0; h2] })
+    }
+
     /// The deterministic action for one observation, written to `action`.
     pub fn act_into(&mut self, obs: &[f32], action: &mut [f32]) {
         let [h1, h2] = self.shape.hidden;
@@ -200,6 +223,10 @@ mod tests {
         let named: HashMap<String, Tensor> = net.named_tensors("actor.").unwrap().into_iter().collect();
         let back = PolicyNet::from_named_tensors(&named, "actor.", shape).unwrap();
         assert_eq!(back.snapshot().unwrap().act2(&obs), got);
+
+        let flat = net.snapshot().unwrap().to_flat();
+        assert_eq!(PolicySnapshot::from_flat(shape, &flat).unwrap().act2(&obs), got, "the wire form acts the same");
+        assert!(PolicySnapshot::from_flat(shape, &flat[1..]).is_none());
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use bincode::config::{self, Configuration, Limit, LittleEndian, Varint};
 
-use super::message::{Body, Message, Role, MAGIC, WIRE_VERSION};
+use super::message::{Body, Control, ExperienceView, Header, Message, Role, MAGIC, WIRE_VERSION};
 use crate::nn::policy::PolicyShape;
 
 /// The largest message accepted, bytes (a 400-300 policy is about 0.5 MB; a batch of 4096
@@ -47,6 +47,8 @@ pub enum Reject {
     BadShape(String),
     #[error("non-finite value in {0}")]
     NonFinite(&'static str),
+    #[error("a {0} message on a channel that does not carry them")]
+    UnexpectedKind(&'static str),
 }
 
 impl Reject {
@@ -62,6 +64,7 @@ impl Reject {
             Reject::WrongRole(_) => "wrong_role",
             Reject::BadShape(_) => "bad_shape",
             Reject::NonFinite(_) => "non_finite",
+            Reject::UnexpectedKind(_) => "unexpected_kind",
         }
     }
 }
@@ -103,6 +106,47 @@ pub fn decode(bytes: &[u8], expect: &Expectation) -> Result<Message, Reject> {
 /// Checks everything a peer controls.
 pub fn validate(msg: &Message, expect: &Expectation) -> Result<(), Reject> {
     let h = &msg.header;
+    validate_header(h, expect)?;
+    match &msg.body {
+        Body::Experience(b) => validate_experience(h, &b.view(), expect)?,
+        Body::Policy(p) => {
+            if h.sender.role != Role::Learner && h.sender.role != Role::Distiller {
+                return Err(Reject::WrongRole(h.sender.role));
+            }
+            if p.shape != expect.policy {
+                return Err(Reject::BadShape(format!("policy shape {:?}, expected {:?}", p.shape, expect.policy)));
+            }
+            let want: usize = p.shape.mlp().param_shapes().iter().map(|s| s.iter().product::<usize>()).sum();
+            if p.params.len() != want {
+                return Err(Reject::BadShape(format!("{} policy parameters, expected {want}", p.params.len())));
+            }
+            if p.params.iter().any(|x| !x.is_finite()) {
+                return Err(Reject::NonFinite("policy parameters"));
+            }
+        }
+        Body::Stats(s) => {
+            if h.sender.role != Role::Actor {
+                return Err(Reject::WrongRole(h.sender.role));
+            }
+            if s.episodes.len() > MAX_BATCH {
+                return Err(Reject::BadShape(format!("{} episodes in one report", s.episodes.len())));
+            }
+            if s.episodes.iter().any(|e| !e.episodic_return.is_finite()) {
+                return Err(Reject::NonFinite("episodic returns"));
+            }
+        }
+        Body::Control(c) => {
+            // Only actors join; only learners and the supervisor grant credits or stop.
+            if (h.sender.role == Role::Actor) != matches!(c, Control::Join) {
+                return Err(Reject::WrongRole(h.sender.role));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks the envelope: magic, format version, run and region.
+pub fn validate_header(h: &Header, expect: &Expectation) -> Result<(), Reject> {
     if h.magic != MAGIC {
         return Err(Reject::BadMagic(h.magic));
     }
@@ -120,65 +164,40 @@ pub fn validate(msg: &Message, expect: &Expectation) -> Result<(), Reject> {
             return Err(Reject::WrongRegion(h.sender.region.clone()));
         }
     }
-    match &msg.body {
-        Body::Experience(b) => {
-            if h.sender.role != Role::Actor {
-                return Err(Reject::WrongRole(h.sender.role));
-            }
-            let n = b.rewards.len();
-            let (o, a) = (b.obs_dim as usize, b.act_dim as usize);
-            if o != expect.obs_dim || a != expect.act_dim {
-                return Err(Reject::BadShape(format!("obs_dim {o} act_dim {a}, expected {} and {}", expect.obs_dim, expect.act_dim)));
-            }
-            if n == 0 || n > MAX_BATCH || b.obs.len() != n * o || b.next_obs.len() != n * o || b.actions.len() != n * a || b.terminated.len() != n {
-                return Err(Reject::BadShape(format!(
-                    "{n} rewards with {} obs, {} next_obs, {} actions, {} terminated values",
-                    b.obs.len(),
-                    b.next_obs.len(),
-                    b.actions.len(),
-                    b.terminated.len()
-                )));
-            }
-            if b.terminated.iter().any(|t| *t > 1) {
-                return Err(Reject::BadShape("terminated flags must be 0 or 1".into()));
-            }
-            for (name, v) in [("obs", &b.obs), ("next_obs", &b.next_obs), ("actions", &b.actions), ("rewards", &b.rewards)] {
-                if v.iter().any(|x| !x.is_finite()) {
-                    return Err(Reject::NonFinite(name));
-                }
-            }
-            if b.actions.iter().any(|x| x.abs() > 1.0) {
-                return Err(Reject::BadShape("actions outside [-1, 1]".into()));
-            }
+    Ok(())
+}
+
+/// Checks an experience batch, header and body, whether it was decoded from bytes or read in
+/// place from shared memory.
+pub fn validate_experience(h: &Header, b: &ExperienceView<'_>, expect: &Expectation) -> Result<(), Reject> {
+    validate_header(h, expect)?;
+    if h.sender.role != Role::Actor {
+        return Err(Reject::WrongRole(h.sender.role));
+    }
+    let n = b.rewards.len();
+    let (o, a) = (b.obs_dim, b.act_dim);
+    if o != expect.obs_dim || a != expect.act_dim {
+        return Err(Reject::BadShape(format!("obs_dim {o} act_dim {a}, expected {} and {}", expect.obs_dim, expect.act_dim)));
+    }
+    if n == 0 || n > MAX_BATCH || b.obs.len() != n * o || b.next_obs.len() != n * o || b.actions.len() != n * a || b.terminated.len() != n {
+        return Err(Reject::BadShape(format!(
+            "{n} rewards with {} obs, {} next_obs, {} actions, {} terminated values",
+            b.obs.len(),
+            b.next_obs.len(),
+            b.actions.len(),
+            b.terminated.len()
+        )));
+    }
+    if b.terminated.iter().any(|t| *t > 1) {
+        return Err(Reject::BadShape("terminated flags must be 0 or 1".into()));
+    }
+    for (name, v) in [("obs", b.obs), ("next_obs", b.next_obs), ("actions", b.actions), ("rewards", b.rewards)] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(Reject::NonFinite(name));
         }
-        Body::Policy(p) => {
-            if h.sender.role != Role::Learner && h.sender.role != Role::Distiller {
-                return Err(Reject::WrongRole(h.sender.role));
-            }
-            if p.shape != expect.policy {
-                return Err(Reject::BadShape(format!("policy shape {:?}, expected {:?}", p.shape, expect.policy)));
-            }
-            let want: usize = p.shape.mlp().param_shapes().iter().map(|s| s.iter().product::<usize>()).sum();
-            if p.params.len() != want {
-                return Err(Reject::BadShape(format!("{} policy parameters, expected {want}", p.params.len())));
-            }
-            if p.params.iter().any(|x| !x.is_finite()) {
-                return Err(Reject::NonFinite("policy parameters"));
-            }
-        }
-        Body::Stats(s) => {
-            if s.episodes.len() > MAX_BATCH {
-                return Err(Reject::BadShape(format!("{} episodes in one report", s.episodes.len())));
-            }
-            if s.episodes.iter().any(|e| !e.episodic_return.is_finite()) {
-                return Err(Reject::NonFinite("episodic returns"));
-            }
-        }
-        Body::Control(_) => {
-            if h.sender.role == Role::Actor {
-                return Err(Reject::WrongRole(h.sender.role));
-            }
-        }
+    }
+    if b.actions.iter().any(|x| x.abs() > 1.0) {
+        return Err(Reject::BadShape("actions outside [-1, 1]".into()));
     }
     Ok(())
 }
@@ -217,7 +236,7 @@ mod tests {
     }
 
     fn header(role: Role, region: &str) -> Header {
-        Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id("run-1"), sender: Sender { role, region: region.into(), index: 0 }, incarnation: 7, seq: 3, policy_version: 2 }
+        Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id("run-1"), sender: Sender { role, region: region.into(), index: 0 }, incarnation: 7, seq: 3, policy_version: 2, sent_ns: 0 }
     }
 
     fn experience() -> Message {
@@ -250,7 +269,7 @@ mod tests {
             body: Body::Policy(PolicyWeights { version: 4, shape: shape(), params: vec![0.5; 2 * 3 + 3 + 3 * 2 + 2 + 2 + 1] }),
         };
         let stats = Message { header: header(Role::Actor, "A"), body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: 3.5, length: 7, success: true }] }) };
-        let ctl = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Credits { transitions: 512 }) };
+        let ctl = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Credits { actor: 0, incarnation: 7, granted: 512, random_until: 0 }) };
         for m in [experience(), policy, stats, ctl] {
             assert_eq!(decode(&encode(&m).unwrap(), &expect()).unwrap(), m);
         }
@@ -289,6 +308,14 @@ mod tests {
         // Weights from an actor are refused: only learners and the distiller publish them.
         let forged = Message { header: header(Role::Actor, "A"), body: Body::Policy(PolicyWeights { version: 9, shape: shape(), params: vec![0.0; 20] }) };
         assert_eq!(decode(&encode(&forged).unwrap(), &e).unwrap_err().kind(), "wrong_role");
+        // An actor cannot grant itself credits, and only actors join.
+        let credits = Control::Credits { actor: 0, incarnation: 7, granted: u64::MAX, random_until: 0 };
+        let self_granted = Message { header: header(Role::Actor, "A"), body: Body::Control(credits) };
+        assert_eq!(decode(&encode(&self_granted).unwrap(), &e).unwrap_err().kind(), "wrong_role");
+        let learner_join = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Join) };
+        assert_eq!(decode(&encode(&learner_join).unwrap(), &e).unwrap_err().kind(), "wrong_role");
+        let join = Message { header: header(Role::Actor, "A"), body: Body::Control(Control::Join) };
+        assert!(decode(&encode(&join).unwrap(), &e).is_ok());
     }
 
     #[test]

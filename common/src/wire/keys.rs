@@ -1,8 +1,15 @@
-//! The key space, defined once: `geonav/<run>/{exp,policy,teacher,stats,ctl}/<region>/<id>`.
+//! The key space, defined once: `geonav/<run>/{exp,policy,teacher,stats,ctl,alive}/<region>/<id>`.
 //! zenoh key expressions and iceoryx2 service names are the same strings, so two runs on one
 //! machine (different `<run>`) never see each other's traffic on either transport.
+//!
+//! `<id>` is an actor's index (`0`, `1`, ...) or a role name (`learner`, `supervisor`,
+//! `distiller`). On iceoryx2 every sender of a channel and region meets in one service, named
+//! by the subscription string (`geonav/<run>/exp/A/*`); `alive` keys are zenoh liveliness
+//! tokens and iceoryx2 node names.
 
 use std::fmt;
+
+use super::message::Role;
 
 /// What a key carries.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -15,9 +22,14 @@ pub enum Channel {
     Teacher,
     /// Episode statistics, actor -> learner and supervisor.
     Stats,
-    /// Control (credits, stop), learner or supervisor -> actors.
+    /// Control (credits, stop), learner or supervisor -> actors; join, actor -> learner.
     Ctl,
+    /// Liveliness: one token (zenoh) or node name (iceoryx2) per live process.
+    Alive,
 }
+
+/// Every channel.
+pub const CHANNELS: [Channel; 6] = [Channel::Exp, Channel::Policy, Channel::Teacher, Channel::Stats, Channel::Ctl, Channel::Alive];
 
 impl Channel {
     pub fn as_str(self) -> &'static str {
@@ -27,6 +39,7 @@ impl Channel {
             Channel::Teacher => "teacher",
             Channel::Stats => "stats",
             Channel::Ctl => "ctl",
+            Channel::Alive => "alive",
         }
     }
 }
@@ -88,6 +101,16 @@ impl KeySpace {
         Ok(format!("geonav/{}/{}/{}/*", self.run, channel.as_str(), region))
     }
 
+    /// The id segment of a role's process: an actor's index, or the role's name.
+    pub fn peer_id(role: Role, index: u32) -> String {
+        match role {
+            Role::Actor => index.to_string(),
+            Role::Learner => "learner".into(),
+            Role::Distiller => "distiller".into(),
+            Role::Supervisor => "supervisor".into(),
+        }
+    }
+
     /// Parses a key of this run back into its parts (`None` for anything else).
     pub fn parse(&self, key: &str) -> Option<Key> {
         let mut parts = key.split('/');
@@ -95,7 +118,7 @@ impl KeySpace {
         if root != "geonav" || run != self.run || parts.next().is_some() {
             return None;
         }
-        let channel = [Channel::Exp, Channel::Policy, Channel::Teacher, Channel::Stats, Channel::Ctl].into_iter().find(|c| c.as_str() == channel)?;
+        let channel = CHANNELS.into_iter().find(|c| c.as_str() == channel)?;
         self.key(channel, region, id).ok()
     }
 }

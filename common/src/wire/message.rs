@@ -38,8 +38,23 @@ pub struct Header {
     pub incarnation: u64,
     /// Per (sender, incarnation), starting at 0, one per message.
     pub seq: u64,
-    /// The policy version the sender acted with (experience) or publishes (weights).
+    /// The policy version the sender acted with (experience; [`NO_POLICY`] for random
+    /// warm-up actions) or publishes (weights).
     pub policy_version: u64,
+    /// When it was sent: `CLOCK_MONOTONIC` nanoseconds of the sender's host (comparable only
+    /// on one host; used for latency measurements).
+    pub sent_ns: u64,
+}
+
+/// The policy version of experience gathered with uniformly random actions.
+pub const NO_POLICY: u64 = u64::MAX;
+
+/// Nanoseconds of `CLOCK_MONOTONIC`, the clock every process on a host shares.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
 /// Transitions of one actor, as structure of arrays.
@@ -59,6 +74,55 @@ pub struct ExperienceBatch {
 
 impl ExperienceBatch {
     /// Transitions in the batch.
+    pub fn len(&self) -> usize {
+        self.rewards.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rewards.is_empty()
+    }
+
+    /// The batch as borrowed slices.
+    pub fn view(&self) -> ExperienceView<'_> {
+        ExperienceView {
+            obs_dim: self.obs_dim as usize,
+            act_dim: self.act_dim as usize,
+            obs: &self.obs,
+            actions: &self.actions,
+            rewards: &self.rewards,
+            next_obs: &self.next_obs,
+            terminated: &self.terminated,
+        }
+    }
+
+    /// An owned copy of a view.
+    pub fn from_view(v: &ExperienceView<'_>) -> Self {
+        Self {
+            obs_dim: v.obs_dim as u16,
+            act_dim: v.act_dim as u16,
+            obs: v.obs.to_vec(),
+            actions: v.actions.to_vec(),
+            rewards: v.rewards.to_vec(),
+            next_obs: v.next_obs.to_vec(),
+            terminated: v.terminated.to_vec(),
+        }
+    }
+}
+
+/// Experience as borrowed slices: what a receiver reads, whether the batch was decoded from
+/// bytes (zenoh) or lies in a shared-memory sample (iceoryx2). Validated before use.
+#[derive(Clone, Copy, Debug)]
+pub struct ExperienceView<'a> {
+    pub obs_dim: usize,
+    pub act_dim: usize,
+    pub obs: &'a [f32],
+    pub actions: &'a [f32],
+    pub rewards: &'a [f32],
+    pub next_obs: &'a [f32],
+    pub terminated: &'a [u8],
+}
+
+impl ExperienceView<'_> {
     pub fn len(&self) -> usize {
         self.rewards.len()
     }
@@ -90,12 +154,19 @@ pub struct EpisodeStats {
     pub episodes: Vec<EpisodeStat>,
 }
 
-/// Control from a learner (or the supervisor) to actors.
+/// Control: flow-control credits and stop (learner to actors), join (actor to learner).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Control {
-    /// The receiver may send this many more transitions (Reverb-style rate limiting).
-    Credits { transitions: u64 },
-    /// Stop cleanly.
+    /// Reverb-style rate limiting. Actor `actor` in its incarnation `incarnation` may send
+    /// transitions until it has sent `granted` of them to this learner incarnation
+    /// (cumulative, so a lost or repeated grant is harmless); its first `random_until` of them
+    /// are the uniformly random warm-up.
+    Credits { actor: u32, incarnation: u64, granted: u64, random_until: u64 },
+    /// An actor (its incarnation is in the header) asks for credits and the newest weights;
+    /// repeated while it has no credits, so it also survives a lost message or a restarted
+    /// learner.
+    Join,
+    /// Stop cleanly: the learner's budget is spent.
     Stop,
 }
 

@@ -11,6 +11,9 @@ use serde::{Deserialize, Serialize};
 use crate::field::{parse_date, FieldModel, ModelKind};
 use crate::region::Bounds;
 
+pub mod system;
+pub use system::{Backend, SystemConfig, TransportConfig, ZenohConfig};
+
 /// Errors from reading or checking a configuration.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -48,6 +51,10 @@ pub struct Config {
     pub td3: Td3Config,
     /// The training loop: budget, logging, checkpoints.
     pub train: TrainConfig,
+    /// The distributed system: regions, actors, rate limit, restarts.
+    pub system: SystemConfig,
+    /// The transport between processes.
+    pub transport: TransportConfig,
 }
 
 /// `[td3]`: TD3 (Fujimoto et al. 2018) with cleanrl's names and the paper's values.
@@ -405,7 +412,18 @@ impl Default for ObservationConfig {
 impl Config {
     /// Reads `path` (if any), applies `key=value` overrides, and validates the result.
     pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Self, ConfigError> {
-        let (mut table, origin) = match path {
+        Self::load_layered(None, path, overrides)
+    }
+
+    /// Like [`Config::load`], over a base layer (a preset: its name and TOML text): keys of the
+    /// file replace the preset's, and `--set` overrides replace both.
+    pub fn load_layered(base: Option<(&str, &str)>, path: Option<&Path>, overrides: &[String]) -> Result<Self, ConfigError> {
+        let mut table = match base {
+            Some((name, text)) => toml::from_str::<toml::Table>(text)
+                .map_err(|e| ConfigError::Parse { path: format!("preset {name}"), message: e.to_string() })?,
+            None => toml::Table::new(),
+        };
+        let (file_table, origin) = match path {
             Some(p) => {
                 let text =
                     std::fs::read_to_string(p).map_err(|source| ConfigError::Read { path: p.to_path_buf(), source })?;
@@ -413,8 +431,9 @@ impl Config {
                     .map_err(|e| ConfigError::Parse { path: p.display().to_string(), message: e.to_string() })?;
                 (table, p.display().to_string())
             }
-            None => (toml::Table::new(), "(defaults)".to_string()),
+            None => (toml::Table::new(), base.map_or("(defaults)".to_string(), |(n, _)| format!("preset {n}"))),
         };
+        merge(&mut table, file_table);
         for item in overrides {
             apply_override(&mut table, item)?;
         }
@@ -517,6 +536,9 @@ impl Config {
         if o.center.iter().any(|c| !c.is_finite()) {
             return bad("observation.center must be finite".into());
         }
+        let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
+        self.system.validate(&regions).map_err(ConfigError::Invalid)?;
+        self.transport.validate().map_err(ConfigError::Invalid)?;
         Ok(())
     }
 
@@ -528,6 +550,18 @@ impl Config {
 
 /// Suite names that are not training regions.
 pub const RESERVED_SUITES: [&str; 3] = ["unknown", "atlantic", "long"];
+
+/// Deep-merges `top` into `base`: tables merge key by key, anything else is replaced.
+fn merge(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => merge(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
 
 /// Sets `a.b.c = value` in a TOML table. The value is parsed as TOML (numbers, booleans, arrays,
 /// quoted strings) and taken as a bare string when it does not parse.
@@ -590,6 +624,22 @@ mod tests {
         assert!(err.contains("2040-01-01"), "{err}");
         let err = Config::load(None, &["map.regions.A.lon=[95.0, 90.0]".into()]).unwrap_err().to_string();
         assert!(err.contains("map.regions.A"), "{err}");
+    }
+
+    #[test]
+    fn layers_merge_preset_then_file_then_overrides() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("c.toml");
+        std::fs::write(&file, "[td3]\nbatch_size = 64\n[system]\nactors_per_region = 3\n").unwrap();
+        let preset = "[td3]\nbatch_size = 32\nlearning_starts = 7\n[train]\nseed = 9\n";
+        let c = Config::load_layered(Some(("p", preset)), Some(&file), &["train.seed=11".into()]).unwrap();
+        assert_eq!((c.td3.batch_size, c.td3.learning_starts, c.train.seed, c.system.actors_per_region), (64, 7, 11, 3));
+        let err = Config::load_layered(Some(("p", "[td3]\nbatch_sise = 1\n")), None, &[]).unwrap_err().to_string();
+        assert!(err.contains("batch_sise") && err.contains("preset p"), "{err}");
+        let err = Config::load(None, &["system.regions=[\"Z\"]".into()]).unwrap_err().to_string();
+        assert!(err.contains("system.regions"), "{err}");
+        let err = Config::load(None, &["transport.backend=shm".into()]).unwrap_err().to_string();
+        assert!(err.contains("shm"), "{err}");
     }
 
     #[test]

@@ -1,0 +1,15 @@
+//! The actor role: one process per (region, index). It steps envs of its region with the newest
+//! policy it has received (plus exploration noise; uniformly random during the learner's
+//! warm-up), writes transitions in place into experience blocks, sends them as the learner's
+//! credits allow, and reports finished episodes.
+//!
+//! # Layout
+//! - [`actor`]: the process's loop and its summary.
+//! - [`credits`]: the actor's side of the rate limit (grants per learner incarnation).
+//! - [`newest_policy`]: the weights in use, replaced as newer ones arrive.
+
+pub mod actor;
+pub mod credits;
+pub mod newest_policy;
+
+pub use actor::{run_actor, ActorOptions, ActorSummary};

@@ -1,0 +1,199 @@
+//! `[system]` and `[transport]`: the distributed actor-learner system (issue 4). The serial
+//! loop (`geonav train`) ignores both sections.
+
+use serde::{Deserialize, Serialize};
+
+/// `[system]`: who runs, and the rate limit between actors and learners.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SystemConfig {
+    /// The regions that get a learner (a teacher each) and actors, by name in `map.regions`.
+    pub regions: Vec<String>,
+    /// Actor processes per region.
+    pub actors_per_region: u32,
+    /// Envs stepped in turn inside one actor process.
+    pub envs_per_actor: u32,
+    /// Transitions per experience batch (at most 256, the shared-memory block's capacity).
+    pub batch_transitions: u32,
+    /// The learner publishes its weights every this many updates (and to every actor that
+    /// joins).
+    pub publish_every: u64,
+    /// Reverb-style rate limit: how many transitions the actors may run ahead of the
+    /// samples-per-insert ratio `td3.batch_size * td3.updates_per_step` (the error band, in
+    /// transitions). With one actor and a small band the run is the paper's serial loop.
+    pub rate_error_band: u64,
+    /// Credits an actor may hold at once (0: `batch_transitions`).
+    pub credits_per_actor: u64,
+    /// The learner trains (true) or only ingests (false: `geonav bench system` with updates
+    /// off; experience then flows as fast as the actors make it).
+    pub updates: bool,
+    /// Learners write `status.json` (read by the supervisor's display) this often, ms.
+    pub status_every_ms: u64,
+    /// Actors report finished episodes at least this often, ms.
+    pub stats_every_ms: u64,
+    /// A peer unheard-of for this long (and not shown alive by the transport) is dropped from
+    /// the rate limiter, ms.
+    pub peer_timeout_ms: u64,
+    /// First restart delay of a crashed process, ms; doubles per crash up to
+    /// `restart_backoff_max_ms`, and resets after a minute of health.
+    pub restart_backoff_ms: u64,
+    pub restart_backoff_max_ms: u64,
+    /// Restarts of one process before the supervisor gives up on the run.
+    pub max_restarts: u32,
+    /// Stop the whole run after this many seconds of wall time (0: no limit; learners
+    /// checkpoint on the way out).
+    pub wall_budget_s: u64,
+}
+
+impl Default for SystemConfig {
+    fn default() -> Self {
+        Self {
+            regions: vec!["A".into(), "B".into(), "C".into(), "D".into()],
+            actors_per_region: 1,
+            envs_per_actor: 1,
+            batch_transitions: 32,
+            publish_every: 32,
+            rate_error_band: 64,
+            credits_per_actor: 0,
+            updates: true,
+            status_every_ms: 1000,
+            stats_every_ms: 500,
+            peer_timeout_ms: 5000,
+            restart_backoff_ms: 500,
+            restart_backoff_max_ms: 10_000,
+            max_restarts: 10,
+            wall_budget_s: 0,
+        }
+    }
+}
+
+/// Which transport carries the messages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// iceoryx2 zero-copy shared memory (one host).
+    Ipc,
+    /// zenoh pub/sub over TCP (any host).
+    Zenoh,
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "ipc" => Ok(Backend::Ipc),
+            "zenoh" => Ok(Backend::Zenoh),
+            other => Err(format!("unknown transport {other:?}: expected ipc or zenoh")),
+        }
+    }
+}
+
+/// `[transport]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TransportConfig {
+    pub backend: Backend,
+    /// A send waits at most this long for a full receiver before it fails (and is counted):
+    /// never forever, so a killed receiver cannot hang its senders.
+    pub send_timeout_ms: u64,
+    /// Messages a subscriber buffers per connected sender before senders wait (iceoryx2
+    /// subscriber buffer; zenoh FIFO handler).
+    pub buffer: usize,
+    pub zenoh: ZenohConfig,
+}
+
+impl Default for TransportConfig {
+    fn default() -> Self {
+        Self { backend: Backend::Ipc, send_timeout_ms: 5000, buffer: 16, zenoh: ZenohConfig::default() }
+    }
+}
+
+/// `[transport.zenoh]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ZenohConfig {
+    /// `peer` or `client` (or `router`).
+    pub mode: String,
+    /// Endpoints this process listens on (`tcp/127.0.0.1:7447`). `geonav run` fills these.
+    pub listen: Vec<String>,
+    /// Endpoints this process dials. Only one side of a pair dials (zenoh issue 2806).
+    pub connect: Vec<String>,
+    /// Multicast scouting (off: peers meet only through the explicit endpoints).
+    pub multicast_scouting: bool,
+    /// First TCP port of a one-host run: learner `i` (in `system.regions` order) listens on
+    /// `base_port + i`. 0: derived from the run name, so two runs do not collide.
+    pub base_port: u16,
+    /// Largest message zenoh accepts, bytes (its default is 1 GiB).
+    pub max_message_bytes: usize,
+}
+
+impl Default for ZenohConfig {
+    fn default() -> Self {
+        Self {
+            mode: "peer".into(),
+            listen: Vec::new(),
+            connect: Vec::new(),
+            multicast_scouting: false,
+            base_port: 0,
+            max_message_bytes: 32 << 20,
+        }
+    }
+}
+
+impl SystemConfig {
+    /// Credits one actor may hold.
+    pub fn credits_per_actor(&self) -> u64 {
+        if self.credits_per_actor == 0 { self.batch_transitions as u64 } else { self.credits_per_actor }
+    }
+
+    pub fn validate(&self, regions: &[&str]) -> Result<(), String> {
+        if self.regions.is_empty() {
+            return Err("system.regions must name at least one region".into());
+        }
+        for r in &self.regions {
+            if !regions.contains(&r.as_str()) {
+                return Err(format!("system.regions: {r:?} is not in map.regions ({})", regions.join(", ")));
+            }
+        }
+        if self.actors_per_region == 0 || self.actors_per_region > 64 {
+            return Err(format!("system.actors_per_region must be 1..=64, got {}", self.actors_per_region));
+        }
+        if self.envs_per_actor == 0 || self.envs_per_actor > 1024 {
+            return Err(format!("system.envs_per_actor must be 1..=1024, got {}", self.envs_per_actor));
+        }
+        if self.batch_transitions == 0 || self.batch_transitions > 256 {
+            return Err(format!("system.batch_transitions must be 1..=256, got {}", self.batch_transitions));
+        }
+        if self.publish_every == 0 || self.status_every_ms == 0 || self.stats_every_ms == 0 || self.peer_timeout_ms == 0 {
+            return Err("system.publish_every, status_every_ms, stats_every_ms and peer_timeout_ms must be positive".into());
+        }
+        if self.restart_backoff_ms == 0 || self.restart_backoff_max_ms < self.restart_backoff_ms {
+            return Err("system.restart_backoff_ms must be positive and at most system.restart_backoff_max_ms".into());
+        }
+        Ok(())
+    }
+}
+
+impl TransportConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.send_timeout_ms == 0 {
+            return Err("transport.send_timeout_ms must be positive".into());
+        }
+        if self.buffer == 0 || self.buffer > 4096 {
+            return Err(format!("transport.buffer must be 1..=4096, got {}", self.buffer));
+        }
+        let z = &self.zenoh;
+        if !["peer", "client", "router"].contains(&z.mode.as_str()) {
+            return Err(format!("transport.zenoh.mode must be peer, client or router, got {:?}", z.mode));
+        }
+        for e in z.listen.iter().chain(&z.connect) {
+            if !e.contains('/') {
+                return Err(format!("transport.zenoh endpoint {e:?} must look like tcp/HOST:PORT"));
+            }
+        }
+        if z.max_message_bytes < (1 << 20) {
+            return Err("transport.zenoh.max_message_bytes must be at least 1 MiB (a policy is about 0.5 MB)".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,249 @@
+//! The `zenoh` backend: zenoh 1.x pub/sub, any host.
+//!
+//! - Explicit everything: mode, listen and connect endpoints from `[transport.zenoh]`,
+//!   multicast and gossip scouting off unless configured, a maximum message size.
+//! - Nothing dropped silently: publishers use `CongestionControl::Block` (zenoh's default,
+//!   `Drop`, loses samples under load) over TCP links, which are reliable (zenoh's
+//!   `Reliability` is only a routing marker, and unstable, so it is left at its default,
+//!   reliable). Subscribers use a bounded FIFO (`transport.buffer` x 64 messages) that makes
+//!   zenoh wait rather than drop when it is full.
+//! - Liveliness: every process declares a token on its `alive` key; [`ZenohTransport::alive`]
+//!   follows the tokens of a region through a liveliness subscriber with history.
+//! - Messages are bincode 2 with a size limit (the codec), checked on arrival.
+
+use std::collections::BTreeSet;
+
+use geonav_common::config::{Backend, TransportConfig};
+use geonav_common::wire::codec::{self, Expectation, RejectCounters};
+use geonav_common::wire::keys::Channel;
+use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
+use zenoh::handlers::FifoChannelHandler;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::qos::CongestionControl;
+use zenoh::sample::{Sample, SampleKind};
+use zenoh::{Session, Wait};
+
+use crate::block::{check_dims, ExperienceBlock};
+use crate::{accept, ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError};
+
+/// A zenoh session and this process's liveliness token.
+pub struct ZenohTransport {
+    session: Session,
+    identity: Identity,
+    fifo: usize,
+    _token: LivelinessToken,
+    /// Liveliness subscribers by region, with the ids they have seen declared.
+    watchers: Vec<(String, Subscriber<FifoChannelHandler<Sample>>, BTreeSet<String>)>,
+}
+
+/// `["a","b"]` (quotes and backslashes, which no endpoint has, are dropped).
+fn json_list(items: &[String]) -> String {
+    let quoted: Vec<String> = items.iter().map(|s| format!("\"{}\"", s.replace('\\', "").replace('"', ""))).collect();
+    format!("[{}]", quoted.join(","))
+}
+
+/// The zenoh configuration of one process.
+pub fn zenoh_config(cfg: &TransportConfig) -> Result<zenoh::Config, TransportError> {
+    let z = &cfg.zenoh;
+    let mut c = zenoh::Config::default();
+    let mut set = |key: &str, value: String| c.insert_json5(key, &value).map_err(|e| TransportError::setup(format!("zenoh config {key} = {value}"), e));
+    set("mode", format!("\"{}\"", z.mode))?;
+    set("listen/endpoints", json_list(&z.listen))?;
+    set("connect/endpoints", json_list(&z.connect))?;
+    set("scouting/multicast/enabled", z.multicast_scouting.to_string())?;
+    set("scouting/gossip/enabled", "false".into())?;
+    set("transport/link/rx/max_message_size", z.max_message_bytes.to_string())?;
+    Ok(c)
+}
+
+impl ZenohTransport {
+    pub fn open(cfg: &TransportConfig, identity: Identity) -> Result<Self, TransportError> {
+        let config = zenoh_config(cfg)?;
+        let session = zenoh::open(config).wait().map_err(|e| TransportError::setup("zenoh session", e))?;
+        let alive = identity.key(Channel::Alive, &identity.sender.region.clone())?.to_string();
+        let token = session.liveliness().declare_token(alive.clone()).wait().map_err(|e| TransportError::setup(format!("zenoh liveliness token {alive}"), e))?;
+        Ok(Self { session, identity, fifo: cfg.buffer * 64, _token: token, watchers: Vec::new() })
+    }
+
+    fn raw_publisher(&self, key: String) -> Result<Publisher<'static>, TransportError> {
+        self.session
+            .declare_publisher(key.clone())
+            .congestion_control(CongestionControl::Block)
+            .wait()
+            .map_err(|e| TransportError::setup(format!("zenoh publisher {key}"), e))
+    }
+
+    fn raw_subscriber(&self, key: String) -> Result<Subscriber<FifoChannelHandler<Sample>>, TransportError> {
+        self.session
+            .declare_subscriber(key.clone())
+            .with(zenoh::handlers::FifoChannel::new(self.fifo))
+            .wait()
+            .map_err(|e| TransportError::setup(format!("zenoh subscriber {key}"), e))
+    }
+}
+
+impl Transport for ZenohTransport {
+    fn identity(&self) -> &Identity {
+        &self.identity
+    }
+
+    fn backend(&self) -> Backend {
+        Backend::Zenoh
+    }
+
+    fn experience_publisher(&self, obs_dim: usize, act_dim: usize) -> Result<Box<dyn ExperiencePublisher>, TransportError> {
+        check_dims(obs_dim, act_dim)?;
+        let key = self.identity.key(Channel::Exp, &self.identity.sender.region)?.to_string();
+        let publisher = self.raw_publisher(key.clone())?;
+        let mut block: Box<ExperienceBlock> = bytemuck::zeroed_box();
+        block.reset(obs_dim, act_dim);
+        Ok(Box::new(ZenohExperiencePublisher { key, publisher, block, identity: self.identity.clone(), seq: 0 }))
+    }
+
+    fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
+        let region = expect.region.clone().ok_or_else(|| TransportError::Name("an experience subscriber needs a region".into()))?;
+        let key = self.identity.meeting_point(Channel::Exp, &region)?;
+        let subscriber = self.raw_subscriber(key.clone())?;
+        Ok(Box::new(ZenohExperienceSubscriber { key, subscriber, expect, rejects: RejectCounters::default() }))
+    }
+
+    fn publisher(&self, channel: Channel, region: &str) -> Result<Box<dyn MessagePublisher>, TransportError> {
+        let key = self.identity.key(channel, region)?.to_string();
+        let publisher = self.raw_publisher(key.clone())?;
+        Ok(Box::new(ZenohMessagePublisher { key, publisher, identity: self.identity.clone(), seq: 0 }))
+    }
+
+    fn subscriber(&self, channel: Channel, expect: Expectation) -> Result<Box<dyn MessageSubscriber>, TransportError> {
+        let region = expect.region.clone().ok_or_else(|| TransportError::Name("a subscriber needs a region".into()))?;
+        let key = self.identity.meeting_point(channel, &region)?;
+        let subscriber = self.raw_subscriber(key.clone())?;
+        Ok(Box::new(ZenohMessageSubscriber { key, channel, subscriber, expect, rejects: RejectCounters::default() }))
+    }
+
+    fn alive(&mut self, region: &str) -> Result<BTreeSet<String>, TransportError> {
+        if !self.watchers.iter().any(|(r, _, _)| r == region) {
+            let pattern = self.identity.meeting_point(Channel::Alive, region)?;
+            let sub = self
+                .session
+                .liveliness()
+                .declare_subscriber(pattern.clone())
+                .history(true)
+                .with(zenoh::handlers::FifoChannel::new(1024))
+                .wait()
+                .map_err(|e| TransportError::setup(format!("zenoh liveliness subscriber {pattern}"), e))?;
+            self.watchers.push((region.to_string(), sub, BTreeSet::new()));
+        }
+        let keys = self.identity.keys.clone();
+        let (_, sub, seen) = self.watchers.iter_mut().find(|(r, _, _)| r == region).expect("inserted above");
+        while let Some(sample) = sub.try_recv().map_err(|e| TransportError::receive("zenoh liveliness", e))? {
+            let Some(key) = keys.parse(sample.key_expr().as_str()) else { continue };
+            match sample.kind() {
+                SampleKind::Put => seen.insert(key.id),
+                SampleKind::Delete => seen.remove(&key.id),
+            };
+        }
+        Ok(seen.clone())
+    }
+}
+
+struct ZenohExperiencePublisher {
+    key: String,
+    publisher: Publisher<'static>,
+    block: Box<ExperienceBlock>,
+    identity: Identity,
+    seq: u64,
+}
+
+impl ExperiencePublisher for ZenohExperiencePublisher {
+    fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
+        Ok(&mut self.block)
+    }
+
+    fn send(&mut self, policy_version: u64) -> Result<usize, TransportError> {
+        if self.block.is_empty() {
+            return Ok(0);
+        }
+        let header = self.identity.header(self.seq, policy_version);
+        let view = self.block.view().map_err(|e| TransportError::send(&self.key, format!("{e:?}")))?;
+        let msg = Message { header, body: Body::Experience(ExperienceBatch::from_view(&view)) };
+        let bytes = codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?;
+        self.seq += 1;
+        let (o, a) = (self.block.obs_dim as usize, self.block.act_dim as usize);
+        self.block.reset(o, a);
+        self.publisher.put(bytes).wait().map_err(|e| TransportError::send(&self.key, e))?;
+        Ok(1)
+    }
+}
+
+struct ZenohExperienceSubscriber {
+    key: String,
+    subscriber: Subscriber<FifoChannelHandler<Sample>>,
+    expect: Expectation,
+    rejects: RejectCounters,
+}
+
+impl ExperienceSubscriber for ZenohExperienceSubscriber {
+    fn drain(&mut self, max: usize, f: &mut dyn FnMut(&Header, &ExperienceView<'_>)) -> Result<usize, TransportError> {
+        let mut n = 0;
+        while n < max {
+            let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
+                break;
+            };
+            if let Some(Message { header, body: Body::Experience(batch) }) = accept(&sample.payload().to_bytes(), Channel::Exp, &self.expect, &mut self.rejects) {
+                f(&header, &batch.view());
+                n += 1;
+            }
+        }
+        Ok(n)
+    }
+
+    fn rejects(&self) -> &RejectCounters {
+        &self.rejects
+    }
+}
+
+struct ZenohMessagePublisher {
+    key: String,
+    publisher: Publisher<'static>,
+    identity: Identity,
+    seq: u64,
+}
+
+impl MessagePublisher for ZenohMessagePublisher {
+    fn send(&mut self, body: Body, policy_version: u64) -> Result<usize, TransportError> {
+        let msg = Message { header: self.identity.header(self.seq, policy_version), body };
+        let bytes = codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?;
+        self.seq += 1;
+        self.publisher.put(bytes).wait().map_err(|e| TransportError::send(&self.key, e))?;
+        Ok(1)
+    }
+}
+
+struct ZenohMessageSubscriber {
+    key: String,
+    channel: Channel,
+    subscriber: Subscriber<FifoChannelHandler<Sample>>,
+    expect: Expectation,
+    rejects: RejectCounters,
+}
+
+impl MessageSubscriber for ZenohMessageSubscriber {
+    fn drain(&mut self, max: usize, f: &mut dyn FnMut(Message)) -> Result<usize, TransportError> {
+        let mut n = 0;
+        while n < max {
+            let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
+                break;
+            };
+            if let Some(m) = accept(&sample.payload().to_bytes(), self.channel, &self.expect, &mut self.rejects) {
+                f(m);
+                n += 1;
+            }
+        }
+        Ok(n)
+    }
+
+    fn rejects(&self) -> &RejectCounters {
+        &self.rejects
+    }
+}
