@@ -16,6 +16,9 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::Env { steps, suite, no_build, json } => bench_env(global, steps, &suite, no_build, json),
         BenchCommand::Td3 { threads, updates, json } => bench_td3(global, threads, updates, json),
         BenchCommand::Pendulum { steps, seed, out, json } => bench_pendulum(steps, seed, out, json),
+        BenchCommand::Transport { backend, batches, batch, json } => crate::bench_transport::run(&backend, batches, batch, json),
+        BenchCommand::TransportPeer { backend, run, batches, endpoint } => crate::bench_transport::peer(&backend, &run, batches, endpoint),
+        BenchCommand::System { actors, updates, steps, backend, json } => crate::bench_system::run(global, actors, updates, steps, &backend, json),
     }
 }
 

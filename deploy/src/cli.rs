@@ -53,6 +53,81 @@ pub enum Command {
     Plot(PlotArgs),
     /// Benchmarks.
     Bench(BenchArgs),
+    /// Run the whole system on this machine: a learner and its actors per region, as separate
+    /// processes, supervised (restarts with backoff, clean stop on Ctrl-C), with one progress
+    /// display. Outputs in results/<run>/.
+    Run(RunArgs),
+    /// One actor process: steps envs of its region and streams experience to its learner
+    /// (what `geonav run` starts; usable on its own with the same --config).
+    Actor(ActorArgs),
+    /// One learner process: trains TD3 on its region's experience, publishes weights.
+    Learner(LearnerArgs),
+}
+
+/// The built-in presets of `geonav run`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Preset {
+    /// About a minute: every part runs, nothing is expected to be learned (CI).
+    Smoke,
+    /// The default: four tuned teachers, 40k env steps each.
+    Quick,
+    /// The paper's setting: 600k env steps per teacher.
+    Paper,
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// The preset under --config and --set (configs/presets/<preset>.toml).
+    #[arg(long, value_enum, default_value_t = Preset::Quick)]
+    pub preset: Preset,
+    /// The transport: ipc (iceoryx2 shared memory) or zenoh (TCP). Default: transport.backend.
+    #[arg(long)]
+    pub transport: Option<String>,
+    /// The run's name (default: <preset>-<date>-<time>); outputs go to <results>/<name>/.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Where runs are written.
+    #[arg(long, default_value = "results")]
+    pub results: PathBuf,
+    /// A topology file (see docs/system.md); default: a learner and system.actors_per_region
+    /// actors for each of system.regions.
+    #[arg(long, value_name = "FILE")]
+    pub topology: Option<PathBuf>,
+    /// Continue the run --name from its checkpoints, with the config it was started with.
+    #[arg(long)]
+    pub resume: bool,
+    /// No progress display; print the final summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ActorArgs {
+    /// The run's name (its key space: processes of other runs are never seen).
+    #[arg(long)]
+    pub run: String,
+    /// The actor's region.
+    #[arg(long)]
+    pub region: String,
+    /// The actor's index within its region.
+    #[arg(long, default_value_t = 0)]
+    pub index: u32,
+}
+
+#[derive(Args, Debug)]
+pub struct LearnerArgs {
+    /// The run's name.
+    #[arg(long)]
+    pub run: String,
+    /// The learner's region.
+    #[arg(long)]
+    pub region: String,
+    /// Output directory (logs, checkpoints, status.json, summary.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue from the newest usable checkpoint in --out (a fresh start if there is none).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 #[derive(Args, Debug)]
@@ -194,6 +269,53 @@ pub enum BenchCommand {
         /// Updates to time.
         #[arg(long, default_value_t = 1000)]
         updates: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Transitions per second between two processes over a transport, and batch latency
+    /// p50/p99 under full load (keys transitions_per_s, latency_p50_us, latency_p99_us).
+    Transport {
+        /// ipc or zenoh.
+        #[arg(long, default_value = "ipc")]
+        backend: String,
+        /// Batches to send.
+        #[arg(long, default_value_t = 100_000)]
+        batches: u64,
+        /// Transitions per batch (at most 256).
+        #[arg(long, default_value_t = 256)]
+        batch: u32,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The receiving side of `bench transport` (started by it).
+    #[command(hide = true)]
+    TransportPeer {
+        #[arg(long)]
+        backend: String,
+        #[arg(long)]
+        run: String,
+        #[arg(long)]
+        batches: u64,
+        #[arg(long)]
+        endpoint: Option<String>,
+    },
+    /// Env steps per second of the whole actor-learner loop (one region, real processes), with
+    /// updates on and with updates off (keys env_steps_per_s, updates_per_s).
+    System {
+        /// Actor processes.
+        #[arg(long, default_value_t = 1)]
+        actors: u32,
+        /// Updates to time with updates on (after a 1,000-step warm-up).
+        #[arg(long, default_value_t = 2_000)]
+        updates: u64,
+        /// Env steps to time with updates off.
+        #[arg(long, default_value_t = 200_000)]
+        steps: u64,
+        /// ipc or zenoh.
+        #[arg(long, default_value = "ipc")]
+        backend: String,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,

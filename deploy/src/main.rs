@@ -2,10 +2,18 @@
 //! libraries. Every error ends in one line on stderr and a non-zero exit, never a panic.
 
 mod bench;
+mod bench_system;
+mod bench_transport;
 mod cli;
 mod eval;
 mod field;
 mod plot;
+mod presets;
+mod roles;
+mod run;
+mod signals;
+mod supervisor;
+mod topology;
 mod train;
 
 use std::process::ExitCode;
@@ -21,6 +29,9 @@ fn main() -> ExitCode {
         cli::Command::Train(a) => train::run(&args.global, a),
         cli::Command::Plot(a) => plot::run(a),
         cli::Command::Bench(a) => bench::run(&args.global, a),
+        cli::Command::Run(a) => run::run(&args.global, a),
+        cli::Command::Actor(a) => roles::actor(&args.global, a),
+        cli::Command::Learner(a) => roles::learner(&args.global, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -32,7 +43,9 @@ fn main() -> ExitCode {
 }
 
 fn init_logging(verbose: bool) {
-    let default = if verbose { "debug" } else { "info" };
+    // zenoh's own info and warnings (session open/close, "gossip is disabled") are noise here;
+    // RUST_LOG brings them back.
+    let default = if verbose { "debug" } else { "info,zenoh=error,zenoh_transport=error" };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
     tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).init();
 }

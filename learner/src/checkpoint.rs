@@ -16,7 +16,9 @@ use candle_core::{Device, Tensor};
 use geonav_common::nn::adam::Adam;
 use geonav_common::nn::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
 use geonav_common::nn::policy::{check_tensor, PolicyNet, PolicyShape};
+use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::NnError;
+use geonav_common::Config;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
@@ -59,6 +61,28 @@ pub struct TrainState {
     pub recent_successes: Vec<bool>,
     /// Whether a replay file was written beside this checkpoint.
     pub has_replay: bool,
+}
+
+impl TrainState {
+    /// The state of a run at `env_steps`.
+    pub fn capture(td3: &Td3, env_steps: u64, tracker: &SuccessTracker, first_policy_success_episode: Option<u64>, explore_rng: &Pcg64Mcg, config: &Config) -> Self {
+        Self {
+            format_version: FORMAT_VERSION,
+            env_steps,
+            episodes: tracker.episodes,
+            first_success_episode: tracker.first_success_episode,
+            first_policy_success_episode,
+            updates: td3.updates,
+            actor_adam_t: td3.actor_opt.t,
+            critic_adam_t: td3.critic_opt.t,
+            noise_rng: td3.rng.clone(),
+            explore_rng: explore_rng.clone(),
+            shape: td3.shape,
+            config_toml: config.to_toml(),
+            recent_successes: tracker.window(),
+            has_replay: false,
+        }
+    }
 }
 
 /// The replay file's metadata.

@@ -9,18 +9,28 @@
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
 //! - [`runtime`]: compute threads and allocator settings for the process.
+//! - [`train_log`]: the CSV logs both loops write.
+//! - [`distributed`]: the learner process of the actor-learner system.
+//! - [`rate_limiter`]: samples per insert, Reverb style: which updates and inserts may run.
+//! - [`ledger`]: per actor incarnation: sequence numbers (dedup, gaps), credits.
+//! - [`status`]: the live `status.json` the supervisor displays.
 //!
 //! The networks (batched MLP with its backward pass, the policy network, Adam) live in
 //! `geonav_common::nn`, shared with the actor processes and the distiller.
 
 pub mod bench;
 pub mod checkpoint;
+pub mod distributed;
+pub mod ledger;
 pub mod pendulum;
+pub mod rate_limiter;
 pub mod replay;
 pub mod runtime;
+pub mod status;
 pub mod td3;
 pub mod train;
 pub mod train_env;
+pub mod train_log;
 
 pub use td3::Td3;
 pub use train::{train, TrainOptions, TrainSummary};

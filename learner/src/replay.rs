@@ -73,6 +73,28 @@ impl ReplayBuffer {
         self.len = (self.len + 1).min(self.capacity);
     }
 
+    /// Appends a whole batch (as the learner receives them), with one bulk copy per array
+    /// and ring segment.
+    pub fn push_batch(&mut self, v: &geonav_common::wire::message::ExperienceView<'_>) {
+        let (o, a) = (self.obs_dim, self.act_dim);
+        debug_assert!(v.obs_dim == o && v.act_dim == a);
+        let mut done = 0;
+        while done < v.len() {
+            let n = (v.len() - done).min(self.capacity - self.pos);
+            let (i, j) = (self.pos, done);
+            self.obs[i * o..(i + n) * o].copy_from_slice(&v.obs[j * o..(j + n) * o]);
+            self.next_obs[i * o..(i + n) * o].copy_from_slice(&v.next_obs[j * o..(j + n) * o]);
+            self.actions[i * a..(i + n) * a].copy_from_slice(&v.actions[j * a..(j + n) * a]);
+            self.rewards[i..i + n].copy_from_slice(&v.rewards[j..j + n]);
+            for (d, t) in self.terminated[i..i + n].iter_mut().zip(&v.terminated[j..j + n]) {
+                *d = *t as f32;
+            }
+            self.pos = (self.pos + n) % self.capacity;
+            self.len = (self.len + n).min(self.capacity);
+            done += n;
+        }
+    }
+
     /// Draws `batch` transitions uniformly with replacement (the buffer must not be empty).
     pub fn sample(&mut self, batch: usize) -> candle_core::Result<Batch> {
         if self.len == 0 {
@@ -123,6 +145,27 @@ mod tests {
             assert_eq!(*tv == 1.0, *rv == 4.0);
             assert_eq!(ov[0], *rv);
         }
+    }
+
+    #[test]
+    fn a_pushed_batch_equals_its_transitions_pushed_one_by_one_across_the_wrap() {
+        let batch = geonav_common::wire::message::ExperienceBatch {
+            obs_dim: 2,
+            act_dim: 1,
+            obs: (0..10).map(|x| x as f32).collect(),
+            actions: (0..5).map(|x| x as f32 / 10.0).collect(),
+            rewards: (0..5).map(|x| -(x as f32)).collect(),
+            next_obs: (10..20).map(|x| x as f32).collect(),
+            terminated: vec![0, 1, 0, 0, 1],
+        };
+        let (mut bulk, mut single) = (ReplayBuffer::new(2, 1, 4, 1), ReplayBuffer::new(2, 1, 4, 1));
+        bulk.push(&[9.0, 9.0], &[0.0], 0.0, &[9.0, 9.0], false);
+        single.push(&[9.0, 9.0], &[0.0], 0.0, &[9.0, 9.0], false);
+        bulk.push_batch(&batch.view());
+        for i in 0..5 {
+            single.push(&batch.obs[2 * i..2 * i + 2], &batch.actions[i..i + 1], batch.rewards[i], &batch.next_obs[2 * i..2 * i + 2], batch.terminated[i] == 1);
+        }
+        assert_eq!((bulk.obs, bulk.next_obs, bulk.actions, bulk.rewards, bulk.terminated, bulk.pos, bulk.len), (single.obs, single.next_obs, single.actions, single.rewards, single.terminated, single.pos, single.len));
     }
 
     #[test]

@@ -9,9 +9,9 @@
 //! is dropped (a new one starts); without a saved replay buffer the buffer restarts empty and
 //! `learning_starts` transitions are collected with the restored policy before updates resume.
 
-use std::fs::{self, File, OpenOptions};
+use std::fs;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -23,10 +23,11 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
-use crate::checkpoint::{self, checkpoint_dir, TrainState, FORMAT_VERSION};
+use crate::checkpoint::{self, checkpoint_dir, TrainState};
 use crate::replay::ReplayBuffer;
 use crate::td3::{gaussian, Td3};
 use crate::train_env::TrainEnv;
+use crate::train_log::{open_csv, Window, EPISODE_COLUMNS, PROGRESS_COLUMNS};
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -54,46 +55,6 @@ pub struct TrainSummary {
     pub wall_s: f64,
     pub steps_per_s: f64,
     pub checkpoint: PathBuf,
-}
-
-/// Column names of `progress.csv`.
-pub const PROGRESS_COLUMNS: [&str; 9] = [
-    "global_step",
-    "updates",
-    "episodes",
-    "charts/episodic_return",
-    "charts/success_rate",
-    "losses/qf1_loss",
-    "losses/qf2_loss",
-    "losses/actor_loss",
-    "charts/SPS",
-];
-
-/// Means over the updates and episodes since the last log row.
-#[derive(Default)]
-struct Window {
-    returns: (f64, u64),
-    qf1: (f64, u64),
-    qf2: (f64, u64),
-    actor: (f64, u64),
-}
-
-fn add(acc: &mut (f64, u64), x: f64) {
-    acc.0 += x;
-    acc.1 += 1;
-}
-
-fn mean((sum, n): (f64, u64)) -> String {
-    if n == 0 { String::new() } else { format!("{}", sum / n as f64) }
-}
-
-fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<File> {
-    let exists = append && path.exists();
-    let mut f = OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(path).with_context(|| format!("opening {}", path.display()))?;
-    if !exists {
-        writeln!(f, "{}", header.join(","))?;
-    }
-    Ok(f)
 }
 
 /// Trains TD3 on `env` with `config` (`[td3]`, `[train]`), writing into `opts.out_dir`.
@@ -146,7 +107,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
     }
     let append = opts.resume;
     let mut progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &PROGRESS_COLUMNS, append)?;
-    let mut episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &["episode", "global_step", "return", "length", "success"], append)?;
+    let mut episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, append)?;
 
     let bar = if opts.progress { ProgressBar::new(t.total_timesteps) } else { ProgressBar::hidden() };
     bar.set_style(
@@ -192,7 +153,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
                 recent_returns.pop_front();
             }
             recent_returns.push_back(ep_return);
-            add(&mut window.returns, ep_return);
+            window.record_return(ep_return);
             writeln!(episodes_csv, "{},{},{},{},{}", tracker.episodes, env_steps, ep_return, ep_len, s.success as u8)?;
             ep_return = 0.0;
             ep_len = 0;
@@ -202,29 +163,15 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
             for _ in 0..c.updates_per_step {
                 let batch = replay.sample(c.batch_size)?;
                 let u = td3.update(&batch)?;
-                add(&mut window.qf1, u.qf1_loss as f64);
-                add(&mut window.qf2, u.qf2_loss as f64);
-                if let Some(a) = u.actor_loss {
-                    add(&mut window.actor, a as f64);
+                window.record_update(&u);
+                if u.actor_loss.is_some() {
                     policy = td3.actor.snapshot()?;
                 }
             }
         }
         if env_steps % t.log_every == 0 || env_steps == t.total_timesteps {
             let sps = (env_steps - last_log_step) as f64 / last_log_t.elapsed().as_secs_f64().max(1e-9);
-            writeln!(
-                progress_csv,
-                "{},{},{},{},{},{},{},{},{:.1}",
-                env_steps,
-                td3.updates,
-                tracker.episodes,
-                mean(window.returns),
-                tracker.recent_rate(),
-                mean(window.qf1),
-                mean(window.qf2),
-                mean(window.actor),
-                sps
-            )?;
+            writeln!(progress_csv, "{}", window.row(env_steps, td3.updates, tracker.episodes, tracker.recent_rate(), sps))?;
             progress_csv.flush()?;
             episodes_csv.flush()?;
             window = Window::default();
@@ -233,22 +180,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
             bar.set_message(format!("SR(last {}) {:.0} per mille, {} episodes", t.success_window, 1000.0 * tracker.recent_rate(), tracker.episodes));
         }
         if env_steps % t.checkpoint_every == 0 || env_steps == t.total_timesteps {
-            let state = TrainState {
-                format_version: FORMAT_VERSION,
-                env_steps,
-                episodes: tracker.episodes,
-                first_success_episode: tracker.first_success_episode,
-                first_policy_success_episode: first_policy_success,
-                updates: td3.updates,
-                actor_adam_t: td3.actor_opt.t,
-                critic_adam_t: td3.critic_opt.t,
-                noise_rng: td3.rng.clone(),
-                explore_rng: explore_rng.clone(),
-                shape: td3.shape,
-                config_toml: config.to_toml(),
-                recent_successes: tracker.window(),
-                has_replay: false,
-            };
+            let state = TrainState::capture(&td3, env_steps, &tracker, first_policy_success, &explore_rng, config);
             let path = checkpoint::save(&ckpt_dir, &td3, &state, t.save_replay.then_some(&replay), t.keep_checkpoints)?;
             last_checkpoint = Some(path);
         }

@@ -98,6 +98,21 @@ impl ExperienceBlock {
         self.len += 1;
     }
 
+    /// Appends the transitions of `v` (same dimensions) with one bulk copy per array; returns
+    /// how many fitted.
+    pub fn extend_from(&mut self, v: &ExperienceView<'_>) -> usize {
+        let (i, o, a) = (self.len as usize, self.obs_dim as usize, self.act_dim as usize);
+        assert!(v.obs_dim == o && v.act_dim == a, "experience of other dimensions");
+        let n = v.len().min(BLOCK_CAPACITY - i);
+        self.obs[i * o..(i + n) * o].copy_from_slice(&v.obs[..n * o]);
+        self.next_obs[i * o..(i + n) * o].copy_from_slice(&v.next_obs[..n * o]);
+        self.actions[i * a..(i + n) * a].copy_from_slice(&v.actions[..n * a]);
+        self.rewards[i..i + n].copy_from_slice(&v.rewards[..n]);
+        self.terminated[i..i + n].copy_from_slice(&v.terminated[..n]);
+        self.len += n as u32;
+        n
+    }
+
     /// Writes the envelope.
     pub fn stamp(&mut self, h: &Header) {
         let region = h.sender.region.as_bytes();
@@ -181,6 +196,10 @@ mod tests {
         assert_eq!(b.header().unwrap(), h);
         let v = b.view().unwrap();
         assert_eq!((v.len(), v.obs, v.actions, v.rewards, v.terminated), (2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0][..], &[0.5, -0.5, 0.1, 0.2][..], &[7.0, -1.0][..], &[1u8, 0][..]));
+        let mut c: Box<ExperienceBlock> = bytemuck::zeroed_box();
+        c.reset(3, 2);
+        assert_eq!(c.extend_from(&v), 2);
+        assert_eq!(c.view().unwrap().obs, v.obs);
     }
 
     #[test]

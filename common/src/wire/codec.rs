@@ -188,18 +188,24 @@ pub fn validate_experience(h: &Header, b: &ExperienceView<'_>, expect: &Expectat
             b.terminated.len()
         )));
     }
-    if b.terminated.iter().any(|t| *t > 1) {
+    // Branch-free folds: these run over every value of every batch, and vectorise.
+    if b.terminated.iter().fold(0u8, |m, t| m | (*t & !1)) != 0 {
         return Err(Reject::BadShape("terminated flags must be 0 or 1".into()));
     }
     for (name, v) in [("obs", b.obs), ("next_obs", b.next_obs), ("actions", b.actions), ("rewards", b.rewards)] {
-        if v.iter().any(|x| !x.is_finite()) {
+        if !all_finite(v) {
             return Err(Reject::NonFinite(name));
         }
     }
-    if b.actions.iter().any(|x| x.abs() > 1.0) {
+    if !b.actions.iter().fold(true, |ok, x| ok & (x.abs() <= 1.0)) {
         return Err(Reject::BadShape("actions outside [-1, 1]".into()));
     }
     Ok(())
+}
+
+/// No NaN or infinity in `v` (the exponent bits of an f32 are all ones only for those).
+fn all_finite(v: &[f32]) -> bool {
+    v.iter().fold(true, |ok, x| ok & (x.to_bits() & 0x7f80_0000 != 0x7f80_0000))
 }
 
 /// Rejects by kind; the first of each kind is logged (at warn), the rest only counted.

@@ -1,0 +1,30 @@
+//! `geonav actor` and `geonav learner`: one role per process, stopped cleanly by SIGTERM or
+//! SIGINT; the summary is printed as one JSON line on stdout.
+
+use crate::cli::{ActorArgs, GlobalArgs, LearnerArgs};
+use crate::signals::stop_flag;
+
+/// Candle threads of a role process: `train.threads`, or 1 (processes share the cores).
+fn configure_runtime(threads: usize) {
+    geonav_learner::runtime::configure(if threads == 0 { 1 } else { threads });
+}
+
+pub fn actor(global: &GlobalArgs, args: ActorArgs) -> anyhow::Result<()> {
+    let config = global.config()?;
+    configure_runtime(config.train.threads);
+    let stop = stop_flag()?;
+    let opts = geonav_actor::ActorOptions { run: args.run, region: args.region, index: args.index };
+    let summary = geonav_actor::run_actor(&config, &opts, &stop)?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(())
+}
+
+pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
+    let config = global.config()?;
+    configure_runtime(config.train.threads);
+    let stop = stop_flag()?;
+    let opts = geonav_learner::distributed::LearnerOptions { run: args.run, region: args.region, out_dir: args.out, resume: args.resume };
+    let summary = geonav_learner::distributed::run_learner(&config, &opts, &stop)?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(())
+}

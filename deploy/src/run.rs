@@ -1,0 +1,241 @@
+//! `geonav run`: the whole system on this machine. Resolves the config (preset, then --config,
+//! then --set), writes it to `results/<run>/config.toml` (every process reads that file),
+//! makes sure the grid cache exists, starts one learner and its actors per region under the
+//! supervisor, shows one progress display, and writes `results/<run>/run_summary.json` and
+//! the teachers' reward curves.
+//!
+//! `results/<run>/`: `config.toml`, `topology.toml`, `<region>/` (a learner's `progress.csv`,
+//! `episodes.csv`, `checkpoints/`, `status.json`, `summary.json`), `logs/<process>.log`,
+//! `figures/reward_curves.png`, `run_summary.json`.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Context;
+use geonav_common::config::Backend;
+use geonav_common::wire::message::run_id;
+use geonav_common::Config;
+use geonav_learner::distributed::LearnerSummary;
+use geonav_learner::status::LearnerStatus;
+use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use crate::cli::{GlobalArgs, RunArgs};
+use crate::presets::preset;
+use crate::signals::stop_flag;
+use crate::supervisor::{Backoff, Ending, Launch, Supervisor};
+use crate::topology::{ProcessRole, ProcessSpec, Topology};
+
+#[derive(Serialize)]
+struct RunSummary {
+    run: String,
+    preset: String,
+    transport: Backend,
+    ending: String,
+    wall_s: f64,
+    learners: Vec<LearnerSummary>,
+    restarts: Vec<(String, u32)>,
+}
+
+/// The port learner `i` listens on in a one-host zenoh run.
+pub fn zenoh_port(config: &Config, run: &str, i: usize) -> u16 {
+    let base = if config.transport.zenoh.base_port != 0 { config.transport.zenoh.base_port } else { 20_000 + (run_id(run) % 20_000) as u16 };
+    base + i as u16
+}
+
+/// Per-process `--set` arguments: zenoh endpoints (the learner listens, its actors dial).
+fn endpoint_overrides(config: &Config, run: &str, regions: &[String], spec: &ProcessSpec) -> Vec<String> {
+    if config.transport.backend != Backend::Zenoh || !config.transport.zenoh.listen.is_empty() || !config.transport.zenoh.connect.is_empty() {
+        return Vec::new();
+    }
+    let i = regions.iter().position(|r| *r == spec.region).unwrap_or(0);
+    let endpoint = format!("tcp/127.0.0.1:{}", zenoh_port(config, run, i));
+    match spec.role {
+        ProcessRole::Learner => vec!["--set".into(), format!("transport.zenoh.listen=[\"{endpoint}\"]")],
+        ProcessRole::Actor => vec!["--set".into(), format!("transport.zenoh.connect=[\"{endpoint}\"]")],
+    }
+}
+
+/// The command line of one process.
+pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, regions: &[String], spec: &ProcessSpec) -> Launch {
+    let mut args = vec!["--config".into(), config_path.display().to_string()];
+    args.extend(endpoint_overrides(config, run, regions, spec));
+    let (role_args, restart_args) = match spec.role {
+        ProcessRole::Learner => (
+            vec!["learner".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--out".into(), run_dir.join(&spec.region).display().to_string()],
+            vec!["--resume".into()],
+        ),
+        ProcessRole::Actor => (vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()], vec![]),
+    };
+    args.extend(role_args);
+    Launch { spec: spec.clone(), args, restart_args }
+}
+
+pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
+    let (preset_name, preset_text) = preset(args.preset);
+    let mut overrides = global.overrides.clone();
+    if let Some(t) = &args.transport {
+        let backend: Backend = t.parse().map_err(anyhow::Error::msg)?;
+        overrides.push(format!("transport.backend=\"{}\"", if backend == Backend::Ipc { "ipc" } else { "zenoh" }));
+    }
+    let name = args.name.clone().unwrap_or_else(|| format!("{preset_name}-{}", chrono::DateTime::<chrono::Utc>::from(std::time::SystemTime::now()).format("%Y%m%d-%H%M%S")));
+    geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("--name: {e}"))?;
+    let run_dir = args.results.join(&name);
+    let config_path = run_dir.join("config.toml");
+    let config = if args.resume {
+        anyhow::ensure!(config_path.exists(), "--resume: {} does not exist (no run named {name:?} in {})", config_path.display(), args.results.display());
+        Config::load(Some(&config_path), &overrides)?
+    } else {
+        anyhow::ensure!(!run_dir.exists(), "{} exists already: pass --resume to continue that run, or another --name", run_dir.display());
+        Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?
+    };
+    let mut topology = match &args.topology {
+        Some(p) => Topology::load(p)?,
+        None => Topology::from_config(&config),
+    };
+    let mut config = config;
+    if let Some(b) = topology.transport {
+        config.transport.backend = b;
+    }
+    topology.transport = Some(config.transport.backend);
+    topology.validate(&config)?;
+    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+    let run_dir = run_dir.canonicalize()?;
+    let config_path = run_dir.join("config.toml");
+    std::fs::write(&config_path, config.to_toml())?;
+    std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
+
+    let regions = topology.regions();
+    let start = std::time::Instant::now();
+    let (ending, restarts) = supervise_run(&config, &name, &run_dir, &topology, args.resume, !args.json)?;
+    let learners: Vec<LearnerSummary> = regions
+        .iter()
+        .filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()))
+        .collect();
+    let curves: Vec<Curve> = regions
+        .iter()
+        .filter_map(|r| read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points }))
+        .filter(|c| !c.points.is_empty())
+        .collect();
+    if !curves.is_empty() {
+        std::fs::create_dir_all(run_dir.join("figures"))?;
+        draw_reward_curves(&run_dir.join("figures/reward_curves.png"), &curves, "Teachers: reward curves", 100)?;
+    }
+    let summary = RunSummary {
+        run: name.clone(),
+        preset: preset_name.into(),
+        transport: config.transport.backend,
+        ending: format!("{ending:?}"),
+        wall_s: start.elapsed().as_secs_f64(),
+        learners,
+        restarts,
+    };
+    std::fs::write(run_dir.join("run_summary.json"), serde_json::to_string_pretty(&summary)?)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
+        println!("{:<8} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}", "region", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag");
+        for l in &summary.learners {
+            println!("{:<8} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}", l.region, l.env_steps, l.updates, l.episodes, 1000.0 * l.recent_success_rate, l.env_steps_per_s, l.mean_policy_lag);
+        }
+        let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
+        if !crashed.is_empty() {
+            println!("restarted: {}", crashed.join(", "));
+        }
+        println!("outputs in {}", run_dir.display());
+    }
+    match ending {
+        Ending::Finished | Ending::WallBudget => Ok(()),
+        Ending::Interrupted => anyhow::bail!("interrupted; checkpoints are in {}: continue with `geonav run --name {name} --resume`", run_dir.display()),
+    }
+}
+
+/// Starts the processes of this host for run `name` (config already written to
+/// `run_dir/config.toml`) and supervises them to the end.
+pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool, show: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+    // Build (or load) the grid cache once, before every process wants it.
+    geonav_common::World::new(config.clone()).context("preparing the grid")?;
+    let config_path = run_dir.join("config.toml");
+    let regions = topology.regions();
+    let specs: Vec<ProcessSpec> = topology.expand().into_iter().filter(|s| s.host == "localhost").collect();
+    let sys = &config.system;
+    let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts };
+    let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
+    let stop = stop_flag()?;
+    let mut sup = Supervisor::new(std::env::current_exe()?, run_dir.join("logs"), envs, backoff)?;
+    if show {
+        eprintln!("run {name}: {} processes over {:?}, outputs in {}", specs.len(), config.transport.backend, run_dir.display());
+    }
+    for spec in &specs {
+        let mut l = launch(&config_path, name, run_dir, config, &regions, spec);
+        if resume && spec.role == ProcessRole::Learner {
+            l.args.push("--resume".into());
+        }
+        sup.start(l)?;
+    }
+    let mut display = Display::new(&regions, run_dir, config.train.total_timesteps, show);
+    let wall = (sys.wall_budget_s > 0).then(|| Duration::from_secs(sys.wall_budget_s));
+    let result = sup.supervise(&stop, wall, |_| display.update());
+    display.finish();
+    result
+}
+
+/// One progress bar per region (on a terminal), or a line per region every 10 s (otherwise).
+struct Display {
+    bars: Vec<(String, ProgressBar)>,
+    run_dir: PathBuf,
+    plain: bool,
+    last_plain: std::time::Instant,
+    _multi: MultiProgress,
+}
+
+impl Display {
+    fn new(regions: &[String], run_dir: &Path, total: u64, enabled: bool) -> Self {
+        let multi = MultiProgress::with_draw_target(if enabled { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
+        let style = ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos:>7}/{len:7} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar());
+        let bars = regions
+            .iter()
+            .map(|r| {
+                let b = multi.add(ProgressBar::new(total));
+                b.set_style(style.clone());
+                b.set_prefix(format!("teacher {r}"));
+                (r.clone(), b)
+            })
+            .collect();
+        let plain = enabled && multi.is_hidden();
+        Self { bars, run_dir: run_dir.to_path_buf(), plain, last_plain: std::time::Instant::now(), _multi: multi }
+    }
+
+    fn update(&mut self) {
+        let print_plain = self.plain && self.last_plain.elapsed() >= Duration::from_secs(10);
+        for (region, bar) in &self.bars {
+            let Some(s) = LearnerStatus::read(&self.run_dir.join(region)) else { continue };
+            let msg = format!(
+                "{:>6.0} steps/s {:>5.0} upd/s  SR {:>4.0}‰  lag {:>4.0}  actors {}{}",
+                s.env_steps_per_s,
+                s.updates_per_s,
+                1000.0 * s.recent_success_rate,
+                s.policy_lag,
+                s.actors_alive,
+                if s.done { "  done" } else { "" }
+            );
+            bar.set_position(s.env_steps);
+            if print_plain {
+                eprintln!("teacher {region}: {}/{} env steps, {msg}", s.env_steps, s.total_timesteps);
+            }
+            bar.set_message(msg);
+        }
+        if print_plain {
+            self.last_plain = std::time::Instant::now();
+        }
+    }
+
+    fn finish(&mut self) {
+        self.update();
+        for (_, b) in &self.bars {
+            b.finish_and_clear();
+        }
+    }
+}

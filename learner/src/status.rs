@@ -1,0 +1,40 @@
+//! A learner's live status, `status.json` in its output directory, rewritten atomically every
+//! `system.status_every_ms`: what the supervisor's progress display shows.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+/// One learner's status.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct LearnerStatus {
+    pub region: String,
+    pub env_steps: u64,
+    pub total_timesteps: u64,
+    pub updates: u64,
+    pub episodes: u64,
+    pub env_steps_per_s: f64,
+    pub updates_per_s: f64,
+    /// Success rate over the last `train.success_window` episodes, in [0, 1].
+    pub recent_success_rate: f64,
+    /// Mean policy lag (updates between the weights an actor used and the learner's), over the
+    /// last status interval.
+    pub policy_lag: f64,
+    pub actors_alive: usize,
+    pub duplicates: u64,
+    pub gaps: u64,
+    pub rejected: u64,
+    pub done: bool,
+}
+
+impl LearnerStatus {
+    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        geonav_common::atomic_file::write_atomic(&dir.join("status.json"), &[serde_json::to_string_pretty(self)?.as_bytes()])?;
+        Ok(())
+    }
+
+    /// The status in `dir`, if one has been written and is readable.
+    pub fn read(dir: &Path) -> Option<Self> {
+        serde_json::from_slice(&std::fs::read(dir.join("status.json")).ok()?).ok()
+    }
+}

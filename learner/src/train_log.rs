@@ -1,0 +1,91 @@
+//! The CSV logs every training loop writes (serial and distributed): `progress.csv` with
+//! cleanrl's metric names, and `episodes.csv`, one row per episode.
+
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Context;
+
+use crate::td3::UpdateStats;
+
+/// Column names of `progress.csv` (the distributed learner appends [`SYSTEM_COLUMNS`]).
+pub const PROGRESS_COLUMNS: [&str; 9] = [
+    "global_step",
+    "updates",
+    "episodes",
+    "charts/episodic_return",
+    "charts/success_rate",
+    "losses/qf1_loss",
+    "losses/qf2_loss",
+    "losses/actor_loss",
+    "charts/SPS",
+];
+
+/// The distributed learner's extra `progress.csv` columns: throughput, policy lag, and what
+/// the transport dropped or refused.
+pub const SYSTEM_COLUMNS: [&str; 7] = [
+    "charts/updates_per_s",
+    "charts/policy_lag",
+    "transport/duplicates",
+    "transport/gaps",
+    "transport/rejected",
+    "transport/send_failures",
+    "actors/alive",
+];
+
+/// Column names of `episodes.csv`.
+pub const EPISODE_COLUMNS: [&str; 5] = ["episode", "global_step", "return", "length", "success"];
+
+/// Means over the updates and episodes since the last log row.
+#[derive(Default)]
+pub struct Window {
+    returns: (f64, u64),
+    qf1: (f64, u64),
+    qf2: (f64, u64),
+    actor: (f64, u64),
+}
+
+fn add(acc: &mut (f64, u64), x: f64) {
+    acc.0 += x;
+    acc.1 += 1;
+}
+
+fn mean((sum, n): (f64, u64)) -> String {
+    if n == 0 { String::new() } else { format!("{}", sum / n as f64) }
+}
+
+impl Window {
+    pub fn record_update(&mut self, u: &UpdateStats) {
+        add(&mut self.qf1, u.qf1_loss as f64);
+        add(&mut self.qf2, u.qf2_loss as f64);
+        if let Some(a) = u.actor_loss {
+            add(&mut self.actor, a as f64);
+        }
+    }
+
+    pub fn record_return(&mut self, r: f64) {
+        add(&mut self.returns, r);
+    }
+
+    /// The first [`PROGRESS_COLUMNS`] of a row, comma-separated.
+    pub fn row(&self, env_steps: u64, updates: u64, episodes: u64, success_rate: f64, sps: f64) -> String {
+        format!(
+            "{env_steps},{updates},{episodes},{},{success_rate},{},{},{},{sps:.1}",
+            mean(self.returns),
+            mean(self.qf1),
+            mean(self.qf2),
+            mean(self.actor)
+        )
+    }
+}
+
+/// Opens a CSV log, writing `header` unless appending to an existing file.
+pub fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<File> {
+    let exists = append && path.exists();
+    let mut f = OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(path).with_context(|| format!("opening {}", path.display()))?;
+    if !exists {
+        writeln!(f, "{}", header.join(","))?;
+    }
+    Ok(f)
+}
