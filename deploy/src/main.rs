@@ -47,5 +47,7 @@ fn init_logging(verbose: bool) {
     // RUST_LOG brings them back.
     let default = if verbose { "debug" } else { "info,zenoh=error,zenoh_transport=error" };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).init();
+    use std::io::IsTerminal;
+    // Colours only on a terminal: role processes log into files.
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(std::io::stderr().is_terminal()).with_target(false).init();
 }

@@ -177,7 +177,21 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
     }
     let mut display = Display::new(&regions, run_dir, config.train.total_timesteps, show);
     let wall = (sys.wall_budget_s > 0).then(|| Duration::from_secs(sys.wall_budget_s));
-    let result = sup.supervise(&stop, wall, |_| display.update());
+    // processes.json: the pid of every running process, rewritten when it changes (for
+    // operators and the fault tests).
+    let mut last_pids = Vec::new();
+    let pids_path = run_dir.join("processes.json");
+    let result = sup.supervise(&stop, wall, |s| {
+        let pids = s.pids();
+        if pids != last_pids {
+            let map: std::collections::BTreeMap<&str, u32> = pids.iter().map(|(n, p)| (n.as_str(), *p)).collect();
+            if let Ok(text) = serde_json::to_string_pretty(&map) {
+                let _ = geonav_common::atomic_file::write_atomic(&pids_path, &[text.as_bytes()]);
+            }
+            last_pids = pids;
+        }
+        display.update()
+    });
     display.finish();
     result
 }

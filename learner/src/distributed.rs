@@ -231,7 +231,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         }
 
         // Credits.
-        grant_credits(&mut ledgers, &limiter, cap, &mut *ctl_pub, &mut send_failures);
+        grant_credits(&mut ledgers, &limiter, cap, (sys.batch_transitions as u64).min(cap), &mut *ctl_pub, &mut send_failures);
 
         // Updates.
         if limiter.updates_ready() > 0 && replay.len >= c.batch_size {
@@ -367,14 +367,16 @@ fn count_failure(r: Result<usize, geonav_transport::TransportError>, failures: &
     }
 }
 
-/// Tops every known actor up to `cap` outstanding credits within the limiter's allowance, and
-/// (re)sends the grants that changed or are due for a resend.
-fn grant_credits(ledgers: &mut Ledgers, limiter: &RateLimiter, cap: u64, ctl: &mut dyn MessagePublisher, failures: &mut u64) {
+/// Tops every known actor up to `cap` outstanding credits within the limiter's allowance, in
+/// grants of at least `chunk` (so batches stay full) unless the rest of the budget is smaller,
+/// and (re)sends the grants that changed or are due for a resend.
+fn grant_credits(ledgers: &mut Ledgers, limiter: &RateLimiter, cap: u64, chunk: u64, ctl: &mut dyn MessagePublisher, failures: &mut u64) {
     let mut position = limiter.inserted + ledgers.outstanding();
     let allowance = limiter.insert_allowance();
     for l in ledgers.actors.values_mut() {
         let room = cap.saturating_sub(l.outstanding()).min(allowance.saturating_sub(position));
-        if room > 0 {
+        let last_of_budget = allowance >= limiter.total && room == allowance.saturating_sub(position);
+        if room >= chunk || (room > 0 && last_of_budget) {
             let random = limiter.random_until.saturating_sub(position).min(room);
             if random > 0 {
                 l.random_until = l.granted.max(l.received) + random;
