@@ -1,0 +1,177 @@
+//! The distributed system end to end, as real processes over both transports: `geonav run`
+//! starts learners and actors, experience arrives complete and in order, weights reach every
+//! actor, a learner killed mid-run is restarted and rejoined, and two runs side by side stay
+//! apart.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn geonav() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_geonav"));
+    c.env_remove("RUST_LOG");
+    c
+}
+
+fn ok(out: Output) -> Output {
+    assert!(out.status.success(), "geonav failed: {}\n{}", String::from_utf8_lossy(&out.stderr), String::from_utf8_lossy(&out.stdout));
+    out
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+/// The summary line an actor printed last into its log.
+fn actor_summary(run_dir: &Path, region: &str, index: u32) -> Value {
+    let log = std::fs::read_to_string(run_dir.join(format!("logs/actor-{region}-{index}.log"))).unwrap();
+    let line = log.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in actor log:\n{log}"));
+    serde_json::from_str(line).unwrap()
+}
+
+fn run_args<'a>(results: &'a str, name: &'a str, transport: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["run", "--preset", "smoke", "--results", results, "--name", name, "--transport", transport, "--json"];
+    a.extend_from_slice(extra);
+    a
+}
+
+fn check_complete(run_dir: &Path, regions: &[&str], actors: u32, total: u64) {
+    for r in regions {
+        let s = json(&run_dir.join(r).join("summary.json"));
+        assert_eq!(s["finished"], true, "{r}: {s}");
+        assert_eq!(s["env_steps"], total, "{r}: every granted transition arrived, none twice: {s}");
+        assert_eq!((s["gaps"].as_u64(), s["duplicates"].as_u64(), s["rejected"].as_u64()), (Some(0), Some(0), Some(0)), "{r}: {s}");
+        let sent: u64 = (0..actors).map(|i| actor_summary(run_dir, r, i)["env_steps"].as_u64().unwrap()).sum();
+        assert_eq!(sent, total, "{r}: the actors stepped exactly the budget");
+        for i in 0..actors {
+            let a = actor_summary(run_dir, r, i);
+            assert_eq!((a["send_failures"].as_u64(), a["unreceived_batches"].as_u64()), (Some(0), Some(0)), "actor {r}.{i}: {a}");
+            assert!(a["policies_received"].as_u64().unwrap() >= 1, "actor {r}.{i} never got weights: {a}");
+            assert_eq!(a["stopped_by_learner"], true, "actor {r}.{i}: {a}");
+        }
+        for f in ["progress.csv", "episodes.csv", "config.toml", "status.json"] {
+            assert!(run_dir.join(r).join(f).exists(), "{r}/{f} missing");
+        }
+        assert!(!std::fs::read_dir(run_dir.join(r).join("checkpoints")).unwrap().next().is_none(), "{r}: no checkpoint");
+    }
+}
+
+fn smoke(transport: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    let out = ok(geonav().args(run_args(results, "smoke", transport, &["--set", "system.actors_per_region=2"])).output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["ending"], "Finished", "{summary}");
+    let run_dir = dir.path().join("smoke");
+    check_complete(&run_dir, &["A", "B", "C", "D"], 2, 2000);
+    for f in ["config.toml", "topology.toml", "run_summary.json", "figures/reward_curves.png", "processes.json"] {
+        assert!(run_dir.join(f).exists(), "{f} missing");
+    }
+    let header = std::fs::read_to_string(run_dir.join("A/progress.csv")).unwrap().lines().next().unwrap().to_string();
+    assert!(header.starts_with("global_step,updates,episodes,charts/episodic_return") && header.contains("charts/policy_lag") && header.contains("transport/gaps"), "{header}");
+    // Updates start after the 500-step warm-up: one per env step after it.
+    assert_eq!(json(&run_dir.join("A/summary.json"))["updates"], 1500);
+}
+
+#[test]
+fn the_smoke_preset_runs_over_ipc_with_complete_experience_and_weights_everywhere() {
+    smoke("ipc");
+}
+
+#[test]
+fn the_smoke_preset_runs_over_zenoh_with_complete_experience_and_weights_everywhere() {
+    smoke("zenoh");
+}
+
+/// Waits until `f` holds, or panics after `secs`.
+fn wait_for(secs: u64, what: &str, mut f: impl FnMut() -> bool) {
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    while !f() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn env_steps(run_dir: &Path, region: &str) -> u64 {
+    std::fs::read(run_dir.join(region).join("status.json")).ok().and_then(|b| serde_json::from_slice::<Value>(&b).ok()).and_then(|v| v["env_steps"].as_u64()).unwrap_or(0)
+}
+
+fn spawn_run(results: &str, name: &str, transport: &str, extra: &[&str]) -> Child {
+    geonav().args(run_args(results, name, transport, extra)).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+fn learner_restarted_mid_run_is_rejoined(transport: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    // One region, 2 actors, a budget long enough to kill the learner in the middle.
+    let extra = ["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", "train.total_timesteps=12000", "--set", "train.checkpoint_every=2000", "--set", "system.restart_backoff_ms=200"];
+    let child = spawn_run(results, "restart", transport, &extra);
+    let run_dir: PathBuf = dir.path().join("restart");
+    wait_for(120, "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
+    let pid = json(&run_dir.join("processes.json"))["learner-A"].as_u64().unwrap();
+    // SAFETY: kill(2) on the learner's pid, which the supervisor has not reaped (it is running).
+    assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
+    let out = ok(child.wait_with_output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["ending"], "Finished", "{summary}");
+    let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
+    assert!(restarts.contains(&("learner-A".into(), 1)), "{restarts:?}");
+    assert!(restarts.iter().filter(|(n, _)| n.starts_with("actor")).all(|(_, r)| *r == 0), "actors must rejoin by themselves: {restarts:?}");
+    let s = json(&run_dir.join("A/summary.json"));
+    assert_eq!(s["finished"], true, "{s}");
+    assert_eq!(s["env_steps"], 12000, "{s}");
+    let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
+    assert!(log.contains("resuming"), "the restarted learner resumed from its checkpoint:\n{log}");
+    for i in 0..2 {
+        let a = actor_summary(&run_dir, "A", i);
+        assert_eq!(a["stopped_by_learner"], true, "actor {i} was stopped by the new learner: {a}");
+    }
+}
+
+#[test]
+fn a_learner_killed_mid_run_is_restarted_and_rejoined_by_its_actors_over_ipc() {
+    learner_restarted_mid_run_is_rejoined("ipc");
+}
+
+#[test]
+fn a_learner_killed_mid_run_is_restarted_and_rejoined_by_its_actors_over_zenoh() {
+    learner_restarted_mid_run_is_rejoined("zenoh");
+}
+
+#[test]
+fn two_runs_side_by_side_stay_isolated() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    for transport in ["ipc", "zenoh"] {
+        let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=4000"];
+        let (n1, n2) = (format!("left-{transport}"), format!("right-{transport}"));
+        let a = spawn_run(results, &n1, transport, &extra);
+        let b = spawn_run(results, &n2, transport, &extra);
+        ok(a.wait_with_output().unwrap());
+        ok(b.wait_with_output().unwrap());
+        for n in [&n1, &n2] {
+            // Any foreign batch would show as extra env steps or as a rejected message.
+            check_complete(&dir.path().join(n), &["A", "B"], 1, 4000);
+        }
+    }
+}
+
+#[test]
+fn bad_run_inputs_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    let err = |args: &[&str]| {
+        let out = geonav().args(args).output().unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    assert!(err(&["run", "--preset", "smoke", "--results", results, "--transport", "carrier-pigeon"]).contains("carrier-pigeon"));
+    assert!(err(&["run", "--preset", "smoke", "--results", results, "--name", "a/b"]).contains("a/b"));
+    assert!(err(&["run", "--preset", "smoke", "--results", results, "--set", "system.actors_per_regoin=2"]).contains("actors_per_regoin"));
+    let topo = dir.path().join("t.toml");
+    std::fs::write(&topo, "[[process]]\nrole = \"actor\"\nregion = \"A\"\n").unwrap();
+    assert!(err(&["run", "--preset", "smoke", "--results", results, "--topology", topo.to_str().unwrap()]).contains("no learner"));
+    assert!(err(&["run", "--preset", "smoke", "--results", results, "--name", "nope", "--resume"]).contains("nope"));
+}
