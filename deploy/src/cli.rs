@@ -128,6 +128,9 @@ pub struct LearnerArgs {
     /// Continue from the newest usable checkpoint in --out (a fresh start if there is none).
     #[arg(long)]
     pub resume: bool,
+    /// Grant no credits until this many actors have joined (or system.join_grace_ms passed).
+    #[arg(long, default_value_t = 0)]
+    pub expect_actors: u32,
 }
 
 #[derive(Args, Debug)]

@@ -23,7 +23,7 @@ pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
     let config = global.config()?;
     configure_runtime(config.train.threads);
     let stop = stop_flag()?;
-    let opts = geonav_learner::distributed::LearnerOptions { run: args.run, region: args.region, out_dir: args.out, resume: args.resume };
+    let opts = geonav_learner::distributed::LearnerOptions { run: args.run, region: args.region, out_dir: args.out, resume: args.resume, expected_actors: args.expect_actors };
     let summary = geonav_learner::distributed::run_learner(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())

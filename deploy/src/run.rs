@@ -58,12 +58,24 @@ fn endpoint_overrides(config: &Config, run: &str, regions: &[String], spec: &Pro
 }
 
 /// The command line of one process.
-pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, regions: &[String], spec: &ProcessSpec) -> Launch {
+pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, topology: &Topology, spec: &ProcessSpec) -> Launch {
+    let regions = topology.regions();
+    let regions = &regions[..];
     let mut args = vec!["--config".into(), config_path.display().to_string()];
     args.extend(endpoint_overrides(config, run, regions, spec));
     let (role_args, restart_args) = match spec.role {
         ProcessRole::Learner => (
-            vec!["learner".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--out".into(), run_dir.join(&spec.region).display().to_string()],
+            vec![
+                "learner".into(),
+                "--run".into(),
+                run.into(),
+                "--region".into(),
+                spec.region.clone(),
+                "--out".into(),
+                run_dir.join(&spec.region).display().to_string(),
+                "--expect-actors".into(),
+                topology.actors_of(&spec.region).to_string(),
+            ],
             vec!["--resume".into()],
         ),
         ProcessRole::Actor => (vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()], vec![]),
@@ -169,7 +181,7 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
         eprintln!("run {name}: {} processes over {:?}, outputs in {}", specs.len(), config.transport.backend, run_dir.display());
     }
     for spec in &specs {
-        let mut l = launch(&config_path, name, run_dir, config, &regions, spec);
+        let mut l = launch(&config_path, name, run_dir, config, topology, spec);
         if resume && spec.role == ProcessRole::Learner {
             l.args.push("--resume".into());
         }

@@ -137,6 +137,11 @@ impl Topology {
         out
     }
 
+    /// Actors of `region`, on every host.
+    pub fn actors_of(&self, region: &str) -> u32 {
+        self.processes.iter().filter(|g| g.role == ProcessRole::Actor && g.region == region).map(|g| g.count).sum()
+    }
+
     /// The learners' regions, in order.
     pub fn regions(&self) -> Vec<String> {
         self.processes.iter().filter(|g| g.role == ProcessRole::Learner).map(|g| g.region.clone()).collect()

@@ -42,6 +42,8 @@ pub struct LearnerOptions {
     pub out_dir: PathBuf,
     /// Continue from the newest checkpoint in `out_dir` (if there is none, start fresh).
     pub resume: bool,
+    /// Actors to wait for (up to `system.join_grace_ms`) before granting credits.
+    pub expected_actors: u32,
 }
 
 /// What a learner reports when it stops.
@@ -153,6 +155,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     let (mut log_t, mut log_steps, mut log_updates) = (Instant::now(), limiter.inserted, limiter.updates);
     let (mut status_t, mut status_steps, mut status_updates) = (Instant::now(), limiter.inserted, limiter.updates);
     let status_every = Duration::from_millis(sys.status_every_ms);
+    let join_grace = Duration::from_millis(sys.join_grace_ms);
     let mut last_checkpoint = None;
     limiter.updates = td3.updates;
 
@@ -231,7 +234,10 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         }
 
         // Credits.
-        grant_credits(&mut ledgers, &limiter, cap, (sys.batch_transitions as u64).min(cap), &mut *ctl_pub, &mut send_failures);
+        let assembled = ledgers.actors.len() >= opts.expected_actors as usize || start.elapsed() >= join_grace;
+        if assembled {
+            grant_credits(&mut ledgers, &limiter, cap, (sys.batch_transitions as u64).min(cap), &mut *ctl_pub, &mut send_failures);
+        }
 
         // Updates.
         if limiter.updates_ready() > 0 && replay.len >= c.batch_size {

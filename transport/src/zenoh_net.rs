@@ -53,6 +53,9 @@ pub fn zenoh_config(cfg: &TransportConfig) -> Result<zenoh::Config, TransportErr
     set("connect/endpoints", json_list(&z.connect))?;
     set("scouting/multicast/enabled", z.multicast_scouting.to_string())?;
     set("scouting/gossip/enabled", "false".into())?;
+    // Dial again soon when a peer is not (or no longer) there: processes start in any order and
+    // restart within a second (zenoh's default starts at 1 s and backs off to 4 s).
+    set("connect/retry", "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}".into())?;
     set("transport/link/rx/max_message_size", z.max_message_bytes.to_string())?;
     Ok(c)
 }

@@ -40,6 +40,10 @@ pub struct SystemConfig {
     pub restart_backoff_max_ms: u64,
     /// Restarts of one process before the supervisor gives up on the run.
     pub max_restarts: u32,
+    /// A learner grants no credits until the actors its topology names have joined, or this
+    /// long after it started (ms): every actor takes part from the start, and a missing one
+    /// does not hold the run.
+    pub join_grace_ms: u64,
     /// Stop the whole run after this many seconds of wall time (0: no limit; learners
     /// checkpoint on the way out).
     pub wall_budget_s: u64,
@@ -62,6 +66,7 @@ impl Default for SystemConfig {
             restart_backoff_ms: 500,
             restart_backoff_max_ms: 10_000,
             max_restarts: 10,
+            join_grace_ms: 10_000,
             wall_budget_s: 0,
         }
     }
