@@ -49,7 +49,10 @@ fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: 
     let topology = Topology::from_config(&config);
     supervise_run(&config, &name, &run_dir, &topology, false, false)?;
     let s: LearnerSummary = serde_json::from_slice(&std::fs::read(run_dir.join("A/summary.json"))?)?;
-    Ok(Phase { updates, env_steps: s.env_steps, env_steps_per_s: s.env_steps_per_s, updates_per_s: s.updates_per_s, mean_policy_lag: s.mean_policy_lag })
+    // With updates on, the rate after the warm-up is the one that matters (the warm-up runs
+    // unthrottled).
+    let env_steps_per_s = if updates { s.env_steps_per_s_training } else { s.env_steps_per_s };
+    Ok(Phase { updates, env_steps: s.env_steps, env_steps_per_s, updates_per_s: s.updates_per_s, mean_policy_lag: s.mean_policy_lag })
 }
 
 pub fn run(global: &GlobalArgs, actors: u32, updates: u64, steps: u64, backend: &str, json: bool) -> anyhow::Result<()> {
@@ -63,7 +66,7 @@ pub fn run(global: &GlobalArgs, actors: u32, updates: u64, steps: u64, backend: 
     } else {
         let (a, b) = (&r.with_updates, &r.without_updates);
         println!("system ({backend}, 1 learner, {actors} actor(s)):");
-        println!("  updates on:  {:.1} env steps/s, {:.1} updates/s, mean policy lag {:.1} updates", a.env_steps_per_s, a.updates_per_s, a.mean_policy_lag);
+        println!("  updates on:  {:.1} env steps/s after the warm-up, {:.1} updates/s, mean policy lag {:.1} updates", a.env_steps_per_s, a.updates_per_s, a.mean_policy_lag);
         println!("  updates off: {:.0} env steps/s", b.env_steps_per_s);
     }
     Ok(())

@@ -59,6 +59,8 @@ pub struct LearnerSummary {
     pub env_steps_per_s: f64,
     /// Updates per second from the first update to the end (the warm-up excluded).
     pub updates_per_s: f64,
+    /// Env steps per second over the same span (after the warm-up: the rate-limited loop).
+    pub env_steps_per_s_training: f64,
     pub mean_policy_lag: f64,
     pub duplicates: u64,
     pub gaps: u64,
@@ -151,7 +153,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     let start = Instant::now();
     let start_steps = limiter.inserted;
     let mut first_insert: Option<(Instant, u64)> = None;
-    let mut first_update: Option<(Instant, u64)> = None;
+    let mut first_update: Option<(Instant, u64, u64)> = None;
     let (mut log_t, mut log_steps, mut log_updates) = (Instant::now(), limiter.inserted, limiter.updates);
     let (mut status_t, mut status_steps, mut status_updates) = (Instant::now(), limiter.inserted, limiter.updates);
     let status_every = Duration::from_millis(sys.status_every_ms);
@@ -242,7 +244,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         // Updates.
         if limiter.updates_ready() > 0 && replay.len >= c.batch_size {
             let batch = replay.sample(c.batch_size)?;
-            first_update.get_or_insert((Instant::now(), td3.updates));
+            first_update.get_or_insert((Instant::now(), td3.updates, limiter.inserted));
             let u = td3.update(&batch)?;
             window.record_update(&u);
             limiter.updates = td3.updates;
@@ -305,6 +307,11 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
             std::thread::sleep(Duration::from_micros(200));
         }
     }
+    // Rates end here: the final checkpoint and the stop messages are not training.
+    let rate = |first: Option<(Instant, u64)>, now: u64| first.map_or(0.0, |(t, n)| (now - n) as f64 / t.elapsed().as_secs_f64().max(1e-9));
+    let env_steps_per_s = rate(first_insert, limiter.inserted);
+    let updates_per_s = rate(first_update.map(|(t, u, _)| (t, u)), limiter.updates);
+    let env_steps_per_s_training = rate(first_update.map(|(t, _, i)| (t, i)), limiter.inserted);
     let path = save(&td3, &replay, &limiter, &tracker, first_policy_success, &explore_rng, config, &ckpt_dir)?;
     let finished = limiter.finished();
     if finished {
@@ -323,8 +330,9 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         episodes: tracker.episodes,
         recent_success_rate: tracker.recent_rate(),
         wall_s,
-        env_steps_per_s: first_insert.map_or(0.0, |(t, n)| (limiter.inserted - n) as f64 / t.elapsed().as_secs_f64().max(1e-9)),
-        updates_per_s: first_update.map_or(0.0, |(t, n)| (limiter.updates - n) as f64 / t.elapsed().as_secs_f64().max(1e-9)),
+        env_steps_per_s,
+        updates_per_s,
+        env_steps_per_s_training,
         mean_policy_lag: if lag_count == 0 { 0.0 } else { lag_total / lag_count as f64 },
         duplicates: ledgers.duplicates,
         gaps: ledgers.gaps,
