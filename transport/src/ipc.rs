@@ -34,6 +34,8 @@ pub const MAX_SUBSCRIBERS: usize = 72;
 const INITIAL_SLICE: usize = 4096;
 
 type Service = ipc::Service;
+type PubSubBuilder<P> = iceoryx2::service::builder::publish_subscribe::Builder<P, (), Service>;
+type PortFactory<P> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<Service, P, ()>;
 
 /// An iceoryx2 node and the settings its ports share.
 pub struct IpcTransport {
@@ -66,39 +68,28 @@ impl IpcTransport {
         Ok(Self { node, identity, buffer: cfg.buffer, send_timeout: Duration::from_millis(cfg.send_timeout_ms) })
     }
 
-    fn experience_service(&self, region: &str) -> Result<(String, iceoryx2::service::port_factory::publish_subscribe::PortFactory<Service, ExperienceBlock, ()>), TransportError> {
-        let name = self.identity.meeting_point(Channel::Exp, region)?;
-        let service = self
-            .node
-            .service_builder(&service_name(&name)?)
-            .publish_subscribe::<ExperienceBlock>()
-            .enable_safe_overflow(false)
+    /// The service settings every geonav service shares, whatever its payload.
+    fn lossless<P: std::fmt::Debug + iceoryx2::prelude::IceoryxSend + ?Sized>(&self, b: PubSubBuilder<P>) -> PubSubBuilder<P> {
+        b.enable_safe_overflow(false)
             .history_size(0)
             .subscriber_max_buffer_size(self.buffer)
             .subscriber_max_borrowed_samples(2)
             .max_publishers(MAX_PUBLISHERS)
             .max_subscribers(MAX_SUBSCRIBERS)
             .max_nodes(MAX_PUBLISHERS + MAX_SUBSCRIBERS)
-            .open_or_create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+    }
+
+    fn experience_service(&self, region: &str) -> Result<(String, PortFactory<ExperienceBlock>), TransportError> {
+        let name = self.identity.meeting_point(Channel::Exp, region)?;
+        let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<ExperienceBlock>();
+        let service = self.lossless(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
         Ok((name, service))
     }
 
-    fn message_service(&self, channel: Channel, region: &str) -> Result<(String, iceoryx2::service::port_factory::publish_subscribe::PortFactory<Service, [u8], ()>), TransportError> {
+    fn message_service(&self, channel: Channel, region: &str) -> Result<(String, PortFactory<[u8]>), TransportError> {
         let name = self.identity.meeting_point(channel, region)?;
-        let service = self
-            .node
-            .service_builder(&service_name(&name)?)
-            .publish_subscribe::<[u8]>()
-            .enable_safe_overflow(false)
-            .history_size(0)
-            .subscriber_max_buffer_size(self.buffer)
-            .subscriber_max_borrowed_samples(2)
-            .max_publishers(MAX_PUBLISHERS)
-            .max_subscribers(MAX_SUBSCRIBERS)
-            .max_nodes(MAX_PUBLISHERS + MAX_SUBSCRIBERS)
-            .open_or_create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+        let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<[u8]>();
+        let service = self.lossless(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
         Ok((name, service))
     }
 }
