@@ -4,6 +4,8 @@ use anyhow::bail;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::NetworkPolicy;
+use geonav_baselines::{BionicPolicy, Method};
+use geonav_common::config::BaselinesConfig;
 use geonav_common::policy::{Oracle, Policy};
 use geonav_learner::checkpoint::load_policy;
 use std::path::Path;
@@ -16,7 +18,7 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
     if args.tasks == 0 {
         bail!("--tasks must be at least 1");
     }
-    let prototype = policy_by_name(&args.policy, spec.obs_dim())?;
+    let prototype = policy_by_name(&args.policy, spec.obs_dim(), &world.config().baselines)?;
     let tasks = world.tasks(&spec, args.seed, args.tasks)?;
     let episodes = evaluate(&spec, &tasks, || prototype.clone());
     let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
@@ -28,10 +30,12 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A policy every evaluation command understands: `oracle`, or a checkpoint path.
+/// A policy every evaluation command understands: `oracle`, a bionic method
+/// (`pso`, `afsa`, `de`, `ga`), or a checkpoint path.
 #[derive(Clone)]
 pub enum NamedPolicy {
     Oracle(Oracle),
+    Bionic(BionicPolicy),
     Network(NetworkPolicy),
 }
 
@@ -39,6 +43,7 @@ impl Policy for NamedPolicy {
     fn name(&self) -> String {
         match self {
             NamedPolicy::Oracle(p) => p.name(),
+            NamedPolicy::Bionic(p) => p.name(),
             NamedPolicy::Network(p) => p.name(),
         }
     }
@@ -46,19 +51,23 @@ impl Policy for NamedPolicy {
     fn act(&mut self, obs: &geonav_common::observation::Observation, env: &geonav_common::NavEnv) -> [f32; 2] {
         match self {
             NamedPolicy::Oracle(p) => p.act(obs, env),
+            NamedPolicy::Bionic(p) => p.act(obs, env),
             NamedPolicy::Network(p) => p.act(obs, env),
         }
     }
 }
 
 /// Resolves `--policy`: a built-in name or a checkpoint whose observation size must be `obs_dim`.
-pub fn policy_by_name(name: &str, obs_dim: usize) -> anyhow::Result<NamedPolicy> {
+pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -> anyhow::Result<NamedPolicy> {
     if name == "oracle" {
         return Ok(NamedPolicy::Oracle(Oracle));
     }
+    if let Some(m) = Method::from_name(name) {
+        return Ok(NamedPolicy::Bionic(BionicPolicy::new(m, baselines)));
+    }
     let path = Path::new(name);
     if !path.exists() {
-        bail!("unknown policy {name:?}: not a built-in policy (oracle) and no such checkpoint file or directory");
+        bail!("unknown policy {name:?}: not a built-in policy (oracle, pso, afsa, de, ga) and no such checkpoint file or directory");
     }
     let (net, file) = load_policy(path)?;
     if net.shape.obs_dim != obs_dim {

@@ -50,7 +50,7 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
 
     let eval = if args.eval_tasks > 0 {
         let spec = world.env_spec(&args.region)?;
-        let policy = policy_by_name(out_dir.to_str().context("output path is not UTF-8")?, spec.obs_dim())?;
+        let policy = policy_by_name(out_dir.to_str().context("output path is not UTF-8")?, spec.obs_dim(), &config.baselines)?;
         let tasks = world.tasks(&spec, 0, args.eval_tasks)?;
         Some(SuiteSummary::new(&args.region, &format!("TD3 {mode_name}"), &evaluate(&spec, &tasks, || policy.clone())))
     } else {

@@ -140,6 +140,71 @@ fn a_learner_killed_mid_run_is_restarted_and_rejoined_by_its_actors_over_zenoh()
     learner_restarted_mid_run_is_rejoined("zenoh");
 }
 
+fn killed_actor_is_replaced(transport: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    let extra = ["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", "train.total_timesteps=12000", "--set", "system.restart_backoff_ms=200"];
+    let child = spawn_run(results, "actor-kill", transport, &extra);
+    let run_dir = dir.path().join("actor-kill");
+    wait_for(120, "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
+    let pid = json(&run_dir.join("processes.json"))["actor-A-1"].as_u64().unwrap();
+    // SAFETY: kill(2) on a running child of the supervisor.
+    assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
+    let out = ok(child.wait_with_output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
+    assert!(restarts.contains(&("actor-A-1".into(), 1)) && restarts.contains(&("learner-A".into(), 0)), "{restarts:?}");
+    let s = json(&run_dir.join("A/summary.json"));
+    assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64(), s["duplicates"].as_u64()), (Some(true), Some(12000), Some(0)), "{s}");
+    let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
+    assert!(log.contains("a new incarnation of actor 1"), "the learner took the restarted actor as a new incarnation:\n{log}");
+}
+
+#[test]
+fn a_killed_actor_is_restarted_and_taken_as_a_new_incarnation_over_ipc() {
+    killed_actor_is_replaced("ipc");
+}
+
+#[test]
+fn a_killed_actor_is_restarted_and_taken_as_a_new_incarnation_over_zenoh() {
+    killed_actor_is_replaced("zenoh");
+}
+
+fn alive(pid: u64) -> bool {
+    // SAFETY: signal 0 only checks that the process exists.
+    unsafe { libc::kill(pid as libc::pid_t, 0) == 0 }
+}
+
+#[test]
+fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=12000"];
+    let child = spawn_run(results, "interrupted", "ipc", &extra);
+    let run_dir = dir.path().join("interrupted");
+    wait_for(120, "both learners to pass 3000 env steps", || env_steps(&run_dir, "A") > 3000 && env_steps(&run_dir, "B") > 3000);
+    let pids: Vec<u64> = json(&run_dir.join("processes.json")).as_object().unwrap().values().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(pids.len(), 4);
+    // SAFETY: SIGINT to the supervisor we spawned, as Ctrl-C would.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    assert!(!out.status.success(), "an interrupted run does not claim success");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(pids.iter().all(|p| !alive(*p)), "every child stopped and was reaped");
+    for r in ["A", "B"] {
+        let s = json(&run_dir.join(r).join("summary.json"));
+        assert_eq!(s["finished"], false, "{s}");
+        assert!(s["checkpoint"].is_string(), "a checkpoint on the way out: {s}");
+    }
+    let out = ok(geonav().args(["run", "--results", results, "--name", "interrupted", "--resume", "--json"]).output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["ending"], "Finished", "{summary}");
+    for r in ["A", "B"] {
+        let s = json(&run_dir.join(r).join("summary.json"));
+        assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64()), (Some(true), Some(12000)), "{s}");
+    }
+}
+
 #[test]
 fn two_runs_side_by_side_stay_isolated() {
     let dir = tempfile::tempdir().unwrap();

@@ -11,7 +11,9 @@ use serde::{Deserialize, Serialize};
 use crate::field::{parse_date, FieldModel, ModelKind};
 use crate::region::Bounds;
 
+pub mod baselines;
 pub mod system;
+pub use baselines::BaselinesConfig;
 pub use system::{Backend, SystemConfig, TransportConfig, ZenohConfig};
 
 /// Errors from reading or checking a configuration.
@@ -55,6 +57,8 @@ pub struct Config {
     pub system: SystemConfig,
     /// The transport between processes.
     pub transport: TransportConfig,
+    /// The bionic navigation baselines (PSO, AFSA, DE, GA).
+    pub baselines: BaselinesConfig,
 }
 
 /// `[td3]`: TD3 (Fujimoto et al. 2018) with cleanrl's names and the paper's values.
@@ -539,6 +543,7 @@ impl Config {
         let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
         self.system.validate(&regions).map_err(ConfigError::Invalid)?;
         self.transport.validate().map_err(ConfigError::Invalid)?;
+        self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
         Ok(())
     }
 

@@ -1,0 +1,77 @@
+//! The four bionic methods on a synthetic linear field (D, I and B_H linear in longitude and
+//! latitude, so F is a quadratic bowl around every goal): each reaches the goal on nearly all
+//! tasks, spends exactly its evaluation budget at every step, and repeats its trajectory for
+//! the same seed.
+
+use std::sync::Arc;
+
+use geonav_baselines::{BionicPolicy, Method};
+use geonav_common::env::{EnvSpec, NavEnv};
+use geonav_common::evaluate::{evaluate, run_episode};
+use geonav_common::field::ModelKind;
+use geonav_common::grid::{Cell, Grid, GridSpec};
+use geonav_common::metrics::SuiteSummary;
+use geonav_common::policy::Policy;
+use geonav_common::region::{Area, Bounds};
+use geonav_common::task::TaskSampler;
+use geonav_common::Config;
+
+fn linear_spec() -> (Config, Arc<EnvSpec>) {
+    let config = Config::default();
+    let bounds = Bounds { lon: [100.0, 110.0], lat: [-30.0, -20.0] };
+    let spec = GridSpec { model: ModelKind::Igrf14, date: geonav_common::field::parse_date("2025-01-01").unwrap(), altitude_km: 0.0, bounds, cell_deg: 0.02 };
+    let (nx, ny) = (spec.nx(), spec.ny());
+    let mut cells = Vec::with_capacity(nx * ny);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let (x, y) = (ix as f64 * 0.02 - 5.0, iy as f64 * 0.02 - 5.0);
+            let (d, i, bh) = (1.0 + 0.5 * x + 0.1 * y, -50.0 - 0.2 * x + 1.0 * y, 25_000.0 + 400.0 * x - 300.0 * y);
+            cells.push(Cell { d_deg: d as f32, i_deg: i as f32, bh_nt: bh as f32, f_nt: 50_000.0 });
+        }
+    }
+    let grid = Grid::from_cells(spec, cells).unwrap().shared();
+    let inner = Bounds { lon: [102.0, 108.0], lat: [-28.0, -22.0] };
+    let sampler = TaskSampler { area: Area::Inside(inner), min_km: 30.0, max_km: 50.0, min_gap_ratio: config.task.min_gap_ratio, earth_radius_km: config.motion.earth_radius_km };
+    (config.clone(), Arc::new(EnvSpec::new(&config, "linear", grid, bounds, sampler)))
+}
+
+#[test]
+fn every_method_reaches_the_goal_on_a_linear_field_with_an_equal_budget() {
+    let (config, spec) = linear_spec();
+    let tasks = spec.sampler.suite(&spec.grid, 1, 200).unwrap();
+    for m in Method::ALL {
+        let s = SuiteSummary::new("linear", m.name(), &evaluate(&spec, &tasks, || BionicPolicy::new(m, &config.baselines)));
+        eprintln!("{}: SR {} SPL {:.0} TNT {:.1}", m.name(), s.sr_permille, s.spl_permille, s.tnt_steps);
+        assert!(s.sr_permille >= 950.0, "{} reached the goal on {} per mille of the tasks", m.name(), s.sr_permille);
+
+        // Exactly the budget at every step.
+        let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+        let mut p = BionicPolicy::new(m, &config.baselines);
+        let obs = env.reset_to(tasks[0]);
+        for _ in 0..5 {
+            let a = p.act(&obs, &env);
+            assert_eq!(p.last_evaluations, config.baselines.evaluations_per_step, "{}", m.name());
+            if env.step(a).terminated {
+                break;
+            }
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_trajectory() {
+    let (config, spec) = linear_spec();
+    let tasks = spec.sampler.suite(&spec.grid, 2, 3).unwrap();
+    for m in Method::ALL {
+        let trace = |seed: u64| {
+            let mut cfg = config.baselines.clone();
+            cfg.seed = seed;
+            let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+            let mut p = BionicPolicy::new(m, &cfg);
+            tasks.iter().map(|t| run_episode(&mut env, &mut p, *t, true).1).collect::<Vec<_>>()
+        };
+        let (a, b, c) = (trace(7), trace(7), trace(8));
+        assert_eq!(a, b, "{}: same seed, same trajectories", m.name());
+        assert_ne!(a, c, "{}: another seed, other searches", m.name());
+    }
+}

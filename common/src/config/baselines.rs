@@ -1,0 +1,50 @@
+//! `[baselines]`: the bionic navigation methods (PSO, AFSA, DE, GA).
+
+use serde::{Deserialize, Serialize};
+
+/// `[baselines]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BaselinesConfig {
+    /// The fixed step length every method moves per step, km.
+    pub step_km: f64,
+    /// F evaluations per step, the same for every method.
+    pub evaluations_per_step: u64,
+    /// Particles, individuals or fish.
+    pub population: usize,
+    /// Seed of the searches (mixed with the task and the step number).
+    pub seed: u64,
+    /// AFSA: how far a fish sees, in units of the yaw limit (the search interval is [-1, 1]).
+    pub afsa_visual: f64,
+    /// AFSA: the longest move of a fish, same units.
+    pub afsa_step: f64,
+    /// AFSA: the crowding factor delta (a place seen by this fraction of the school is crowded).
+    pub afsa_crowding: f64,
+    /// AFSA: random tries of the prey behaviour.
+    pub afsa_try_number: usize,
+}
+
+impl Default for BaselinesConfig {
+    fn default() -> Self {
+        Self { step_km: 5.0, evaluations_per_step: 200, population: 20, seed: 0, afsa_visual: 0.3, afsa_step: 0.1, afsa_crowding: 0.618, afsa_try_number: 5 }
+    }
+}
+
+impl BaselinesConfig {
+    pub fn validate(&self, max_step_km: f64) -> Result<(), String> {
+        if !(self.step_km > 0.0 && self.step_km <= max_step_km) {
+            return Err(format!("baselines.step_km must be within 0..=motion.max_step_km ({max_step_km}), got {}", self.step_km));
+        }
+        if self.population < 2 || self.population > 1000 {
+            return Err(format!("baselines.population must be 2..=1000, got {}", self.population));
+        }
+        if self.evaluations_per_step < self.population as u64 || self.evaluations_per_step > 1_000_000 {
+            return Err(format!("baselines.evaluations_per_step must be at least baselines.population ({}) and at most 10^6, got {}", self.population, self.evaluations_per_step));
+        }
+        let positive = [self.afsa_visual, self.afsa_step].iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 2.0);
+        if !positive || !(self.afsa_crowding > 0.0 && self.afsa_crowding <= 1.0) || self.afsa_try_number == 0 {
+            return Err("baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into());
+        }
+        Ok(())
+    }
+}
