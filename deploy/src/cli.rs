@@ -62,6 +62,27 @@ pub enum Command {
     Actor(ActorArgs),
     /// One learner process: trains TD3 on its region's experience, publishes weights.
     Learner(LearnerArgs),
+    /// Distil the teachers of a run into one student (TD3-STEPD).
+    Distill(DistillArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct DistillArgs {
+    /// A run directory (`results/<run>`) whose `<region>/` directories hold the teachers.
+    #[arg(long)]
+    pub teachers: PathBuf,
+    /// Regions to distil (default: system.regions).
+    #[arg(long, value_delimiter = ',')]
+    pub regions: Option<Vec<String>>,
+    /// Output directory (default: <teachers>/student).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue from the newest usable checkpoint in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The built-in presets of `geonav run`.

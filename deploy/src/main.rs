@@ -5,6 +5,7 @@ mod bench;
 mod bench_system;
 mod bench_transport;
 mod cli;
+mod distill;
 mod eval;
 mod field;
 mod plot;
@@ -32,6 +33,7 @@ fn main() -> ExitCode {
         cli::Command::Run(a) => run::run(&args.global, a),
         cli::Command::Actor(a) => roles::actor(&args.global, a),
         cli::Command::Learner(a) => roles::learner(&args.global, a),
+        cli::Command::Distill(a) => distill::run(&args.global, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -108,7 +108,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
     move |source| CheckpointError::Io { path: path.to_path_buf(), source }
 }
 
-fn invalid(path: &Path, reason: impl Into<String>) -> CheckpointError {
+pub fn invalid(path: &Path, reason: impl Into<String>) -> CheckpointError {
     CheckpointError::Invalid { path: path.to_path_buf(), reason: reason.into() }
 }
 
@@ -122,11 +122,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
     geonav_common::atomic_file::write_atomic(path, &[bytes]).map_err(io(path))
 }
 
-fn named_mlp(prefix: &str, mlp: &Mlp) -> Vec<(String, Tensor)> {
+pub fn named_mlp(prefix: &str, mlp: &Mlp) -> Vec<(String, Tensor)> {
     PARAM_NAMES.iter().zip(&mlp.params).map(|(n, p)| (format!("{prefix}{n}"), p.clone())).collect()
 }
 
-fn named_adam(prefix: &str, adam: &Adam, mlp: &Mlp) -> Result<Vec<(String, Tensor)>, NnError> {
+pub fn named_adam(prefix: &str, adam: &Adam, mlp: &Mlp) -> Result<Vec<(String, Tensor)>, NnError> {
     let mut out = Vec::new();
     for (i, (n, p)) in PARAM_NAMES.iter().zip(&mlp.params).enumerate() {
         out.push((format!("{prefix}m.{n}"), Tensor::from_slice(&adam.m[i], p.dims(), &Device::Cpu)?));
@@ -193,7 +193,7 @@ pub fn list(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-fn prune(dir: &Path, keep: usize) {
+pub fn prune(dir: &Path, keep: usize) {
     for old in list(dir).into_iter().skip(keep) {
         let _ = fs::remove_file(replay_path(&old));
         let _ = fs::remove_file(&old);
@@ -201,7 +201,7 @@ fn prune(dir: &Path, keep: usize) {
 }
 
 /// Reads a file's tensors and `geonav` metadata, refusing anything malformed.
-fn read(path: &Path) -> Result<(HashMap<String, Tensor>, String), CheckpointError> {
+pub fn read(path: &Path) -> Result<(HashMap<String, Tensor>, String), CheckpointError> {
     let bytes = fs::read(path).map_err(io(path))?;
     let (_, metadata) = safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| invalid(path, format!("not a safetensors file: {e}")))?;
     let meta = metadata
@@ -226,28 +226,14 @@ pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
     if shape.hidden != config.td3.hidden {
         return Err(invalid(path, format!("hidden sizes {:?} do not match the config's {:?}", shape.hidden, config.td3.hidden)));
     }
-    let to_err = |e: NnError| invalid(path, e.to_string());
     let mlp = |prefix: &str, head: Head, k_shape| read_mlp(&tensors, path, prefix, head, k_shape);
     let critic_shape = Td3::critic_shape(&shape);
     let actor = mlp("actor.", Head::Tanh, shape.mlp())?;
     let actor_target = mlp("actor_target.", Head::Tanh, shape.mlp())?;
     let critic = mlp("critic.", Head::Linear, critic_shape)?;
     let critic_target = mlp("critic_target.", Head::Linear, critic_shape)?;
-    let adam = |prefix: &str, net: &Mlp, t: u64| -> Result<Adam, CheckpointError> {
-        let mut opt = Adam::new(config.td3.learning_rate, &net.param_sizes());
-        opt.t = t;
-        for (i, (n, p)) in PARAM_NAMES.iter().zip(&net.params).enumerate() {
-            for (which, slot) in [("m", &mut opt.m[i]), ("v", &mut opt.v[i])] {
-                let name = format!("{prefix}{which}.{n}");
-                let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
-                check_tensor(&name, t, p.dims()).map_err(to_err)?;
-                *slot = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(|e| invalid(path, e.to_string()))?;
-            }
-        }
-        Ok(opt)
-    };
-    let actor_opt = adam("adam.actor.", &actor, state.actor_adam_t)?;
-    let critic_opt = adam("adam.critic.", &critic, state.critic_adam_t)?;
+    let actor_opt = read_adam(&tensors, path, "adam.actor.", &actor, config.td3.learning_rate, state.actor_adam_t)?;
+    let critic_opt = read_adam(&tensors, path, "adam.critic.", &critic, config.td3.learning_rate, state.critic_adam_t)?;
     let td3 = Td3 {
         cfg: config.td3.clone(),
         shape,
@@ -265,8 +251,24 @@ pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
     Ok(Loaded { path: path.to_path_buf(), td3, state, replay })
 }
 
+/// Adam's moments for `net` stored under `prefix` (`<prefix>m.<name>`, `<prefix>v.<name>`),
+/// every tensor checked.
+pub fn read_adam(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, net: &Mlp, lr: f64, t: u64) -> Result<Adam, CheckpointError> {
+    let mut opt = Adam::new(lr, &net.param_sizes());
+    opt.t = t;
+    for (i, (n, p)) in PARAM_NAMES.iter().zip(&net.params).enumerate() {
+        for (which, slot) in [("m", &mut opt.m[i]), ("v", &mut opt.v[i])] {
+            let name = format!("{prefix}{which}.{n}");
+            let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
+            check_tensor(&name, t, p.dims()).map_err(|e| invalid(path, e.to_string()))?;
+            *slot = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(|e| invalid(path, e.to_string()))?;
+        }
+    }
+    Ok(opt)
+}
+
 /// The network stored under `prefix`, every tensor checked.
-fn read_mlp(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, head: Head, shape: MlpShape) -> Result<Mlp, CheckpointError> {
+pub fn read_mlp(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, head: Head, shape: MlpShape) -> Result<Mlp, CheckpointError> {
     let mut params = Vec::new();
     for (n, want) in PARAM_NAMES.iter().zip(shape.param_shapes()) {
         let name = format!("{prefix}{n}");
@@ -323,12 +325,37 @@ pub fn load_latest(dir: &Path) -> Result<Loaded, CheckpointError> {
     Err(CheckpointError::NoneUsable { dir: dir.to_path_buf(), details })
 }
 
-/// Loads only the policy (the actor) of a checkpoint file or of the newest usable checkpoint of
-/// a run directory or checkpoint directory, for evaluation and actor processes.
+/// The file name of a bare policy (a distilled student) in its directory.
+pub const POLICY_FILE: &str = "policy.safetensors";
+
+/// What a policy file's metadata must hold (a TD3 checkpoint's holds more).
+#[derive(Serialize, Deserialize)]
+struct PolicyMeta {
+    shape: PolicyShape,
+}
+
+/// Saves a bare policy (its `actor.` tensors and shape) atomically: what `geonav eval` and the
+/// report read for a distilled student.
+pub fn save_policy_file(path: &Path, net: &PolicyNet) -> Result<(), CheckpointError> {
+    let meta = serde_json::to_string(&PolicyMeta { shape: net.shape }).map_err(|e| invalid(path, e.to_string()))?;
+    let bytes = safetensors::serialize(named_mlp("actor.", &net.mlp), Some(HashMap::from([(META_KEY.to_string(), meta)]))).map_err(|e| invalid(path, e.to_string()))?;
+    if let Some(dir) = path.parent() {
+        fs::create_dir_all(dir).map_err(io(dir))?;
+    }
+    write_atomic(path, &bytes)
+}
+
+/// Loads only the policy (the actor) of a checkpoint file, of a policy file, or of a directory:
+/// the newest usable checkpoint of a run directory or checkpoint directory, or the
+/// `policy.safetensors` of a distillation's directory. For evaluation and actor processes.
 pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError> {
     let file = if path.is_dir() {
-        let dir = if checkpoint_dir(path).is_dir() { checkpoint_dir(path) } else { path.to_path_buf() };
-        return load_latest(&dir).map(|l| (l.td3.actor, l.path));
+        if path.join(POLICY_FILE).is_file() {
+            path.join(POLICY_FILE)
+        } else {
+            let dir = if checkpoint_dir(path).is_dir() { checkpoint_dir(path) } else { path.to_path_buf() };
+            return load_latest(&dir).map(|l| (l.td3.actor, l.path));
+        }
     } else {
         path.to_path_buf()
     };
@@ -336,9 +363,9 @@ pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError>
         return Err(invalid(&file, "no such file or directory"));
     }
     let (tensors, meta) = read(&file)?;
-    let state: TrainState = serde_json::from_str(&meta).map_err(|e| invalid(&file, format!("bad metadata: {e}")))?;
-    let mlp = read_mlp(&tensors, &file, "actor.", Head::Tanh, state.shape.mlp())?;
-    Ok((PolicyNet { shape: state.shape, mlp }, file))
+    let meta: PolicyMeta = serde_json::from_str(&meta).map_err(|e| invalid(&file, format!("bad metadata: {e}")))?;
+    let mlp = read_mlp(&tensors, &file, "actor.", Head::Tanh, meta.shape.mlp())?;
+    Ok((PolicyNet { shape: meta.shape, mlp }, file))
 }
 
 #[cfg(test)]

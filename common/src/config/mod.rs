@@ -12,8 +12,10 @@ use crate::field::{parse_date, FieldModel, ModelKind};
 use crate::region::Bounds;
 
 pub mod baselines;
+pub mod distill;
 pub mod system;
 pub use baselines::BaselinesConfig;
+pub use distill::DistillConfig;
 pub use system::{Backend, SystemConfig, TransportConfig, ZenohConfig};
 
 /// Errors from reading or checking a configuration.
@@ -59,6 +61,8 @@ pub struct Config {
     pub transport: TransportConfig,
     /// The bionic navigation baselines (PSO, AFSA, DE, GA).
     pub baselines: BaselinesConfig,
+    /// Policy distillation of the teachers into one student.
+    pub distill: DistillConfig,
 }
 
 /// `[td3]`: TD3 (Fujimoto et al. 2018) with cleanrl's names and the paper's values.
@@ -544,6 +548,7 @@ impl Config {
         self.system.validate(&regions).map_err(ConfigError::Invalid)?;
         self.transport.validate().map_err(ConfigError::Invalid)?;
         self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
+        self.distill.validate().map_err(ConfigError::Invalid)?;
         Ok(())
     }
 

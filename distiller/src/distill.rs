@@ -1,0 +1,271 @@
+//! The distillation loop: rounds of collect (the student in every region, states labelled by
+//! that region's teacher) then train (MSE, batches interleaved round robin over the regions'
+//! datasets), validated on a seeded task set per region; it stops when the mean validation SR
+//! has not improved for `distill.patience` rounds (or after `distill.max_rounds`). The best
+//! student is `policy.safetensors`.
+//!
+//! Outputs in `out_dir`: `policy.safetensors` (the best student so far), `distill.csv` (per
+//! round and region: dataset size, training loss, validation SR and SPL), `checkpoints/`
+//! (student, Adam, datasets and counters after every round, atomic, the newest usable one is
+//! resumed), `summary.json`.
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::Context;
+use candle_core::{Device, Tensor};
+use geonav_common::evaluate::evaluate;
+use geonav_common::metrics::SuiteSummary;
+use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
+use geonav_common::task::derive_seed;
+use geonav_common::{Config, World};
+use geonav_learner::checkpoint::{self, invalid, load_policy, named_adam, named_mlp, read, read_adam, read_mlp, save_policy_file, write_atomic, CheckpointError, POLICY_FILE};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::collect::{collect, RegionEnv};
+use crate::dataset::Dataset;
+use crate::interleave::dataset_of;
+use crate::student::Student;
+
+/// Where the teachers are and where the student goes.
+#[derive(Clone, Debug)]
+pub struct DistillOptions {
+    /// `(region, teacher)`: a checkpoint file, a run directory or a policy file per region.
+    pub teachers: Vec<(String, PathBuf)>,
+    pub out_dir: PathBuf,
+    pub resume: bool,
+}
+
+/// One region's validation result.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RegionScore {
+    pub region: String,
+    pub sr_permille: f64,
+    pub spl_permille: f64,
+}
+
+/// What a distillation reports.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DistillSummary {
+    pub rounds: u32,
+    pub best_round: u32,
+    /// Mean validation SR of the best student over the regions, per mille.
+    pub best_validation_sr: f64,
+    pub validation: Vec<RegionScore>,
+    pub states_per_region: Vec<(String, usize)>,
+    pub wall_s: f64,
+    pub policy: PathBuf,
+    /// Stopped by a signal before converging.
+    pub interrupted: bool,
+}
+
+const FORMAT_VERSION: u32 = 1;
+
+/// Counters of a distillation, kept in its checkpoints.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct DistillState {
+    format_version: u32,
+    /// Rounds completed.
+    round: u32,
+    best_score: f64,
+    best_round: u32,
+    since_best: u32,
+    rng: Pcg64Mcg,
+    adam_t: u64,
+    shape: PolicyShape,
+    regions: Vec<String>,
+    /// Per region: the dataset's ring position.
+    next: Vec<usize>,
+    best_validation: Vec<RegionScore>,
+}
+
+/// Runs (or resumes) a distillation of `opts.teachers` into one student.
+pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> anyhow::Result<DistillSummary> {
+    let c = &config.distill;
+    anyhow::ensure!(!opts.teachers.is_empty(), "no teachers to distil");
+    std::fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
+    let world = World::new(config.clone())?;
+    let mut teachers: Vec<PolicySnapshot> = Vec::new();
+    let mut shape = None;
+    for (region, path) in &opts.teachers {
+        let (net, file) = load_policy(path).with_context(|| format!("teacher of region {region}"))?;
+        let obs_dim = world.env_spec(region)?.obs_dim();
+        anyhow::ensure!(net.shape.obs_dim == obs_dim, "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)", file.display(), net.shape.obs_dim);
+        anyhow::ensure!(shape.is_none_or(|s| s == net.shape), "teacher {} has shape {:?}, the others {:?}: a student needs one architecture", file.display(), net.shape, shape);
+        shape = Some(net.shape);
+        teachers.push(net.snapshot()?);
+    }
+    let shape = shape.expect("at least one teacher");
+    let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
+    let ckpt_dir = checkpoint::checkpoint_dir(&opts.out_dir);
+
+    let (mut student, mut datasets, mut state) = match opts.resume.then(|| load_latest(&ckpt_dir, config, shape, &regions)).transpose()? {
+        Some(Some(loaded)) => {
+            tracing::info!(round = loaded.2.round, "resuming the distillation");
+            loaded
+        }
+        _ => {
+            let mut rng = Pcg64Mcg::seed_from_u64(c.seed);
+            let student = Student::new(shape, c.learning_rate, &mut rng)?;
+            let datasets = regions.iter().map(|_| Dataset::new(shape.obs_dim, shape.act_dim, c.dataset_capacity)).collect();
+            let state = DistillState { format_version: FORMAT_VERSION, round: 0, best_score: -1.0, best_round: 0, since_best: 0, rng, adam_t: 0, shape, regions: regions.clone(), next: vec![0; regions.len()], best_validation: Vec::new() };
+            (student, datasets, state)
+        }
+    };
+    let mut envs = Vec::new();
+    let mut validation = Vec::new();
+    for (i, region) in regions.iter().enumerate() {
+        let spec = world.env_spec(region)?;
+        envs.push(RegionEnv::new(world.env(region, derive_seed(c.seed, 100 + 1000 * state.round as u64 + i as u64))?)?);
+        let tasks = world.tasks(&spec, derive_seed(c.seed, 50_000 + i as u64), c.validation_tasks)?;
+        validation.push((spec, tasks));
+    }
+    let log_path = opts.out_dir.join("distill.csv");
+    let exists = opts.resume && log_path.exists();
+    let mut log = std::fs::OpenOptions::new().create(true).append(true).open(&log_path)?;
+    if !exists {
+        writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")?;
+    }
+    let start = Instant::now();
+    let mut interrupted = false;
+    while state.round < c.max_rounds && state.since_best < c.patience {
+        if stop.load(Ordering::Relaxed) {
+            interrupted = true;
+            break;
+        }
+        let beta = c.dagger_beta * c.dagger_decay.powi(state.round as i32);
+        let mut snapshot = student.net.snapshot()?;
+        for (i, env) in envs.iter_mut().enumerate() {
+            collect(env, &mut snapshot, &mut teachers[i], c.states_per_round, beta, &mut state.rng, &mut datasets[i])?;
+        }
+        let nonempty: Vec<usize> = (0..datasets.len()).filter(|&i| !datasets[i].is_empty()).collect();
+        let mut losses = vec![(0.0f64, 0u64); datasets.len()];
+        for u in 0..c.updates_per_round {
+            let k = dataset_of(u, &nonempty);
+            let (obs, act) = datasets[k].sample(c.batch_size, &mut state.rng);
+            let l = student.step(&obs, &act)?;
+            losses[k].0 += l as f64;
+            losses[k].1 += 1;
+        }
+        let snapshot = student.net.snapshot()?;
+        let scores: Vec<RegionScore> = regions
+            .iter()
+            .zip(&validation)
+            .map(|(region, (spec, tasks))| {
+                let s = SuiteSummary::new(region, "student", &evaluate(spec, tasks, || NetworkPolicy { name: "student".into(), snapshot: snapshot.clone() }));
+                RegionScore { region: region.clone(), sr_permille: s.sr_permille, spl_permille: s.spl_permille }
+            })
+            .collect();
+        let score = scores.iter().map(|s| s.sr_permille).sum::<f64>() / scores.len() as f64;
+        for (i, s) in scores.iter().enumerate() {
+            let loss = if losses[i].1 == 0 { f64::NAN } else { losses[i].0 / losses[i].1 as f64 };
+            writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, datasets[i].len(), s.sr_permille, s.spl_permille)?;
+        }
+        log.flush()?;
+        tracing::info!(round = state.round, validation_sr = score, "distillation round done");
+        if score > state.best_score {
+            state.best_score = score;
+            state.best_round = state.round;
+            state.since_best = 0;
+            state.best_validation = scores;
+            save_policy_file(&opts.out_dir.join(POLICY_FILE), &student.net)?;
+        } else {
+            state.since_best += 1;
+        }
+        state.round += 1;
+        state.adam_t = student.opt.t;
+        state.next = datasets.iter().map(|d| d.next).collect();
+        save(&ckpt_dir, &student, &datasets, &state)?;
+    }
+    let summary = DistillSummary {
+        rounds: state.round,
+        best_round: state.best_round,
+        best_validation_sr: state.best_score,
+        validation: state.best_validation.clone(),
+        states_per_region: regions.iter().cloned().zip(datasets.iter().map(Dataset::len)).collect(),
+        wall_s: start.elapsed().as_secs_f64(),
+        policy: opts.out_dir.join(POLICY_FILE),
+        interrupted,
+    };
+    geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[serde_json::to_string_pretty(&summary)?.as_bytes()])?;
+    Ok(summary)
+}
+
+fn tensor_err(path: &Path) -> impl Fn(candle_core::Error) -> CheckpointError + '_ {
+    move |e| invalid(path, e.to_string())
+}
+
+/// Writes `checkpoints/step-<round>.safetensors`: the student, its Adam moments, every dataset
+/// and the counters, in one atomic file; keeps the newest two.
+fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillState) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join(format!("step-{:012}.safetensors", state.round));
+    let mut tensors = named_mlp("actor.", &student.net.mlp);
+    tensors.extend(named_adam("adam.", &student.opt, &student.net.mlp)?);
+    for (i, d) in datasets.iter().enumerate() {
+        let n = d.len();
+        tensors.push((format!("dataset.{i}.obs"), Tensor::from_slice(&d.obs, (n, d.obs_dim), &Device::Cpu).map_err(tensor_err(&path))?));
+        tensors.push((format!("dataset.{i}.actions"), Tensor::from_slice(&d.actions, (n, d.act_dim), &Device::Cpu).map_err(tensor_err(&path))?));
+    }
+    let meta = HashMap::from([("geonav".to_string(), serde_json::to_string(state)?)]);
+    let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
+    write_atomic(&path, &bytes)?;
+    checkpoint::prune(dir, 2);
+    Ok(())
+}
+
+type Restored = (Student, Vec<Dataset>, DistillState);
+
+/// The newest usable checkpoint (older ones are tried when newer ones fail; each failure is
+/// logged with its reason). `None`: there is none.
+fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> anyhow::Result<Option<Restored>> {
+    let files = checkpoint::list(dir);
+    for path in &files {
+        match load(path, config, shape, regions) {
+            Ok(r) => return Ok(Some(r)),
+            Err(e) => tracing::warn!("skipping a distillation checkpoint: {e}"),
+        }
+    }
+    anyhow::ensure!(files.is_empty(), "no usable distillation checkpoint in {} (all {} refused)", dir.display(), files.len());
+    Ok(None)
+}
+
+fn load(path: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> Result<Restored, CheckpointError> {
+    let (tensors, meta) = read(path)?;
+    let state: DistillState = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
+    if state.format_version != FORMAT_VERSION {
+        return Err(invalid(path, format!("format version {}, this build reads {FORMAT_VERSION}", state.format_version)));
+    }
+    if state.shape != shape || state.regions != regions {
+        return Err(invalid(path, format!("distils {:?} with shape {:?}; asked for {regions:?} with {shape:?}", state.regions, state.shape)));
+    }
+    let mlp = read_mlp(&tensors, path, "actor.", geonav_common::nn::mlp::Head::Tanh, shape.mlp())?;
+    let opt = read_adam(&tensors, path, "adam.", &mlp, config.distill.learning_rate, state.adam_t)?;
+    let mut datasets = Vec::new();
+    for i in 0..regions.len() {
+        let mut d = Dataset::new(shape.obs_dim, shape.act_dim, config.distill.dataset_capacity);
+        for (name, dim, dst) in [("obs", shape.obs_dim, &mut d.obs), ("actions", shape.act_dim, &mut d.actions)] {
+            let key = format!("dataset.{i}.{name}");
+            let t = tensors.get(&key).ok_or_else(|| invalid(path, format!("tensor {key} is missing")))?;
+            let dims = t.dims();
+            if dims.len() != 2 || dims[1] != dim || dims[0] > d.capacity {
+                return Err(invalid(path, format!("tensor {key} has shape {dims:?}, expected [at most {}, {dim}]", d.capacity)));
+            }
+            *dst = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(tensor_err(path))?;
+            if dst.iter().any(|x| !x.is_finite()) {
+                return Err(invalid(path, format!("non-finite value in {key}")));
+            }
+        }
+        if d.obs.len() / shape.obs_dim != d.len() {
+            return Err(invalid(path, format!("dataset {i}: observations and actions differ in count")));
+        }
+        d.next = state.next.get(i).copied().unwrap_or(0) % d.capacity.max(1);
+        datasets.push(d);
+    }
+    Ok((Student { net: PolicyNet { shape, mlp }, opt }, datasets, state))
+}
