@@ -64,6 +64,21 @@ pub enum Command {
     Learner(LearnerArgs),
     /// Distil the teachers of a run into one student (TD3-STEPD).
     Distill(DistillArgs),
+    /// Evaluate every method of a run on the same tasks and write report.md, results.json and
+    /// the figures (the last stage of `geonav run`).
+    Report(ReportArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// The run directory (`results/<run>`).
+    pub run: PathBuf,
+    /// Tasks per suite (default: report.tasks of the run's config).
+    #[arg(long)]
+    pub tasks: Option<usize>,
+    /// Print the results as one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug)]

@@ -10,6 +10,7 @@ mod eval;
 mod field;
 mod plot;
 mod presets;
+mod report;
 mod roles;
 mod run;
 mod signals;
@@ -34,6 +35,7 @@ fn main() -> ExitCode {
         cli::Command::Actor(a) => roles::actor(&args.global, a),
         cli::Command::Learner(a) => roles::learner(&args.global, a),
         cli::Command::Distill(a) => distill::run(&args.global, a),
+        cli::Command::Report(a) => report::run(&args.global, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -54,6 +54,7 @@ fn endpoint_overrides(config: &Config, run: &str, regions: &[String], spec: &Pro
     match spec.role {
         ProcessRole::Learner => vec!["--set".into(), format!("transport.zenoh.listen=[\"{endpoint}\"]")],
         ProcessRole::Actor => vec!["--set".into(), format!("transport.zenoh.connect=[\"{endpoint}\"]")],
+        ProcessRole::Distiller => Vec::new(),
     }
 }
 
@@ -79,6 +80,7 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
             vec!["--resume".into()],
         ),
         ProcessRole::Actor => (vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()], vec![]),
+        ProcessRole::Distiller => (vec!["distill".into(), "--teachers".into(), run_dir.display().to_string(), "--regions".into(), regions.join(","), "--json".into()], vec!["--resume".into()]),
     };
     args.extend(role_args);
     Launch { spec: spec.clone(), args, restart_args }

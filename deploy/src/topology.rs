@@ -29,6 +29,8 @@ use serde::{Deserialize, Serialize};
 pub enum ProcessRole {
     Learner,
     Actor,
+    /// Started by `geonav run` once the teachers are trained (not part of a topology file).
+    Distiller,
 }
 
 /// One `[[process]]` group.
@@ -76,6 +78,7 @@ impl ProcessSpec {
         match self.role {
             ProcessRole::Learner => format!("learner-{}", self.region),
             ProcessRole::Actor => format!("actor-{}-{}", self.region, self.index),
+            ProcessRole::Distiller => "distiller".into(),
         }
     }
 }
@@ -103,6 +106,7 @@ impl Topology {
         let mut actors: BTreeMap<&str, u32> = BTreeMap::new();
         for g in &self.processes {
             anyhow::ensure!(config.map.regions.contains_key(&g.region), "topology: region {:?} is not in map.regions", g.region);
+            anyhow::ensure!(g.role != ProcessRole::Distiller, "topology: the distiller is not part of a topology (geonav run starts it after the teachers)");
             anyhow::ensure!(g.count >= 1 && g.count <= 64, "topology: {:?} {} count must be 1..=64, got {}", g.role, g.region, g.count);
             let m = if g.role == ProcessRole::Learner { &mut learners } else { &mut actors };
             *m.entry(&g.region).or_default() += g.count;
@@ -124,7 +128,7 @@ impl Topology {
         for g in &self.processes {
             for _ in 0..g.count {
                 let index = match g.role {
-                    ProcessRole::Learner => 0,
+                    ProcessRole::Learner | ProcessRole::Distiller => 0,
                     ProcessRole::Actor => {
                         let i = next.entry(&g.region).or_default();
                         *i += 1;

@@ -4,10 +4,14 @@
 //! - [`font`]: finds a TrueType font on the system and registers it with plotters.
 //! - [`field_map`]: the paper's Fig. 3-2, total intensity over the map with the training regions.
 //! - [`curves`]: reward curves (the paper's Fig. 5.1 panels) from training logs.
+//! - [`box_plots`]: the paper's Fig. 5.2, box plots of heading MAE/RMSE, NE and TNT per method.
+//! - [`trajectories`]: the paper's Fig. 5.3, trajectories of several tasks for every method.
 
+pub mod box_plots;
 pub mod curves;
 pub mod field_map;
 pub mod font;
+pub mod trajectories;
 
 /// Errors from drawing a figure.
 #[derive(Debug, thiserror::Error)]

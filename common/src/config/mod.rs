@@ -16,7 +16,7 @@ pub mod distill;
 pub mod system;
 pub use baselines::BaselinesConfig;
 pub use distill::DistillConfig;
-pub use system::{Backend, SystemConfig, TransportConfig, ZenohConfig};
+pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig};
 
 /// Errors from reading or checking a configuration.
 #[derive(Debug, thiserror::Error)]
@@ -63,6 +63,8 @@ pub struct Config {
     pub baselines: BaselinesConfig,
     /// Policy distillation of the teachers into one student.
     pub distill: DistillConfig,
+    /// The evaluation and report of a run.
+    pub report: ReportConfig,
 }
 
 /// `[td3]`: TD3 (Fujimoto et al. 2018) with cleanrl's names and the paper's values.
@@ -549,6 +551,7 @@ impl Config {
         self.transport.validate().map_err(ConfigError::Invalid)?;
         self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
         self.distill.validate().map_err(ConfigError::Invalid)?;
+        self.report.validate().map_err(ConfigError::Invalid)?;
         Ok(())
     }
 

@@ -202,3 +202,30 @@ impl TransportConfig {
         Ok(())
     }
 }
+
+/// `[report]`: the evaluation and report at the end of `geonav run` (and `geonav report`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReportConfig {
+    /// Tasks per suite, the same tasks for every method.
+    pub tasks: usize,
+    /// Seed of the evaluation suites.
+    pub seed: u64,
+    /// Tasks of the unknown region drawn with every method's trajectory (Fig. 5.3, at most 9).
+    pub trajectories: usize,
+}
+
+impl Default for ReportConfig {
+    fn default() -> Self {
+        Self { tasks: 1000, seed: 0, trajectories: 9 }
+    }
+}
+
+impl ReportConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.tasks == 0 || self.trajectories > 9 {
+            return Err(format!("report.tasks must be positive and report.trajectories at most 9, got {} and {}", self.tasks, self.trajectories));
+        }
+        Ok(())
+    }
+}

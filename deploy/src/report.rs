@@ -1,0 +1,216 @@
+//! `geonav report RUN_DIR` (also the last stage of `geonav run`): every method on the same
+//! seeded tasks of every suite, the paper's tables and figures, `report.md` and
+//! `results.json` in the run directory.
+//!
+//! Methods: the teachers (TD3-ST, one per region, `<run>/<region>`), the student (TD3-STEPD,
+//! `<run>/student`), the bionic baselines (AFSA, DE, GA, PSO) and the straight-line oracle.
+//! Table 3-1: SR and SPL of each teacher and of the student in every training region.
+//! Table 3-2: SR and SPL of every method in the unknown region; the same on the long-distance
+//! unknown suite (200-500 km), beyond the paper.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use geonav_common::evaluate::{evaluate, run_episode};
+use geonav_common::metrics::SuiteSummary;
+use geonav_common::{Config, NavEnv, World};
+use geonav_report::box_plots::draw_box_plots;
+use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use geonav_report::field_map::{draw_field_map, LabelledRegion};
+use geonav_report::trajectories::{draw_trajectories, TaskPaths};
+use serde::Serialize;
+
+use crate::cli::{GlobalArgs, ReportArgs};
+use crate::eval::{policy_by_name, NamedPolicy};
+
+/// One row of a table: a method's SR and SPL per suite.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub method: String,
+    pub cells: Vec<(String, f64, f64)>,
+}
+
+/// Everything the report holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReportResults {
+    pub run: String,
+    pub tasks_per_suite: usize,
+    pub suite_seed: u64,
+    pub table_3_1: Vec<Row>,
+    pub table_3_2: Vec<Row>,
+    pub long_distance: Vec<Row>,
+    pub evaluations: Vec<SuiteSummary>,
+    pub figures: Vec<PathBuf>,
+}
+
+pub fn run(global: &GlobalArgs, args: ReportArgs) -> anyhow::Result<()> {
+    let config_path = global.config.clone().unwrap_or_else(|| args.run.join("config.toml"));
+    let mut config = Config::load(Some(&config_path), &global.overrides)?;
+    if let Some(n) = args.tasks {
+        config.report.tasks = n;
+    }
+    let r = write_report(&args.run, &config)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!("report: {}", args.run.join("report.md").display());
+    }
+    Ok(())
+}
+
+fn methods(run_dir: &Path, config: &Config, regions: &[String], obs_dim: usize) -> anyhow::Result<(Vec<(String, NamedPolicy)>, Vec<(String, NamedPolicy)>)> {
+    let mut teachers = Vec::new();
+    for r in regions {
+        let p = run_dir.join(r);
+        teachers.push((format!("TD3-ST {r}"), policy_by_name(p.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
+    }
+    let mut others = Vec::new();
+    let student = run_dir.join("student");
+    if student.join(geonav_learner::checkpoint::POLICY_FILE).is_file() {
+        others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
+    }
+    for m in ["afsa", "de", "ga", "pso", "oracle"] {
+        others.push((m.to_uppercase().replace("ORACLE", "Oracle"), policy_by_name(m, obs_dim, &config.baselines)?));
+    }
+    Ok((teachers, others))
+}
+
+fn score(world: &World, suite: &str, label: &str, policy: &NamedPolicy, n: usize, seed: u64) -> anyhow::Result<SuiteSummary> {
+    let spec = world.env_spec(suite)?;
+    let tasks = world.tasks(&spec, seed, n)?;
+    let mut s = SuiteSummary::new(suite, label, &evaluate(&spec, &tasks, || policy.clone()));
+    s.policy = label.to_string();
+    Ok(s)
+}
+
+/// Evaluates, writes `report.md`, `results.json` and the figures into `run_dir`.
+pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportResults> {
+    let world = World::new(config.clone())?;
+    let rc = &config.report;
+    let regions: Vec<String> = config.system.regions.iter().filter(|r| run_dir.join(r).join("checkpoints").is_dir()).cloned().collect();
+    anyhow::ensure!(!regions.is_empty(), "{}: no teacher checkpoints (<region>/checkpoints) to report on", run_dir.display());
+    let obs_dim = world.env_spec(&regions[0])?.obs_dim();
+    let (teachers, others) = methods(run_dir, config, &regions, obs_dim)?;
+    let mut evaluations = Vec::new();
+
+    // Table 3-1: every teacher and the student in every training region.
+    let mut table_3_1 = Vec::new();
+    for (label, p) in teachers.iter().chain(others.iter().filter(|(l, _)| l == "TD3-STEPD")) {
+        let mut cells = Vec::new();
+        for r in &regions {
+            let s = score(&world, r, label, p, rc.tasks, rc.seed)?;
+            cells.push((r.clone(), s.sr_permille, s.spl_permille));
+            evaluations.push(s);
+        }
+        table_3_1.push(Row { method: label.clone(), cells });
+    }
+    // Table 3-2 and the long-distance suite: every method.
+    let mut table_3_2 = Vec::new();
+    let mut long_distance = Vec::new();
+    let mut unknown = Vec::new();
+    for (label, p) in teachers.iter().chain(others.iter()) {
+        let s = score(&world, "unknown", label, p, rc.tasks, rc.seed)?;
+        table_3_2.push(Row { method: label.clone(), cells: vec![("unknown".into(), s.sr_permille, s.spl_permille)] });
+        unknown.push((label.clone(), s.clone()));
+        evaluations.push(s);
+        let l = score(&world, "long", label, p, rc.tasks, rc.seed)?;
+        long_distance.push(Row { method: label.clone(), cells: vec![("long".into(), l.sr_permille, l.spl_permille)] });
+        evaluations.push(l);
+    }
+
+    // Figures.
+    let fig_dir = run_dir.join("figures");
+    std::fs::create_dir_all(&fig_dir)?;
+    let mut figures = Vec::new();
+    let c = world.config();
+    let labelled: Vec<LabelledRegion> = c.map.regions.iter().map(|(name, b)| LabelledRegion { name, bounds: *b }).collect();
+    let (grid, _) = world.grid(c.map.bounds)?;
+    let f = fig_dir.join("fig3_2_field_map.png");
+    draw_field_map(&f, &grid, c.map.bounds, &labelled, &format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date))?;
+    figures.push(f);
+    let curves: Vec<Curve> = regions
+        .iter()
+        .filter_map(|r| read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("TD3-ST, region {r}"), points }))
+        .filter(|c| !c.points.is_empty())
+        .collect();
+    if !curves.is_empty() {
+        let f = fig_dir.join("fig5_1_reward_curves.png");
+        draw_reward_curves(&f, &curves, "Fig. 5.1: teachers' reward curves (moving average of 100 episodes)", 100)?;
+        figures.push(f);
+    }
+    let f = fig_dir.join("fig5_2_box_plots.png");
+    draw_box_plots(&f, &unknown.iter().filter(|(l, _)| l != "Oracle").cloned().collect::<Vec<_>>(), &format!("Fig. 5.2: the unknown region, {} tasks per method", rc.tasks))?;
+    figures.push(f);
+    if rc.trajectories > 0 {
+        let spec = world.env_spec("unknown")?;
+        let tasks = world.tasks(&spec, rc.seed, rc.trajectories)?;
+        let mut env = NavEnv::new(spec.clone(), 0)?;
+        let mut panels = Vec::new();
+        for t in &tasks {
+            let mut paths = Vec::new();
+            for (label, p) in teachers.iter().chain(others.iter()) {
+                let mut p = p.clone();
+                paths.push((label.clone(), run_episode(&mut env, &mut p, *t, true).1));
+            }
+            panels.push(TaskPaths { start: t.start, goal: t.goal, paths });
+        }
+        let f = fig_dir.join("fig5_3_trajectories.png");
+        draw_trajectories(&f, &grid, &panels, "Fig. 5.3: trajectories in the unknown region (start: black dot, goal: red triangle)")?;
+        figures.push(f);
+    }
+
+    let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
+    let r = ReportResults { run, tasks_per_suite: rc.tasks, suite_seed: rc.seed, table_3_1, table_3_2, long_distance, evaluations, figures };
+    std::fs::write(run_dir.join("results.json"), serde_json::to_string_pretty(&r)?)?;
+    std::fs::write(run_dir.join("report.md"), markdown(&r, config, run_dir))?;
+    Ok(r)
+}
+
+fn table(out: &mut String, rows: &[Row]) {
+    let Some(first) = rows.first() else { return };
+    let _ = write!(out, "| method |");
+    for (suite, _, _) in &first.cells {
+        let _ = write!(out, " {suite} SR ‰ | {suite} SPL ‰ |");
+    }
+    out.push('\n');
+    out.push_str(&"|---".repeat(1 + 2 * first.cells.len()));
+    out.push_str("|\n");
+    for r in rows {
+        let _ = write!(out, "| {} |", r.method);
+        for (_, sr, spl) in &r.cells {
+            let _ = write!(out, " {sr:.0} | {spl:.0} |");
+        }
+        out.push('\n');
+    }
+}
+
+fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# geonav report: run `{}`\n", r.run);
+    let wall = std::fs::read(run_dir.join("run_summary.json")).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok()).and_then(|v| v["wall_s"].as_f64());
+    let _ = writeln!(
+        s,
+        "Teachers: {} env steps each (seed {}, reward `{:?}`, observation `{:?}`); {} tasks per suite (suite seed {}), the same tasks for every method.{}\n",
+        config.train.total_timesteps,
+        config.train.seed,
+        config.reward.mode,
+        config.observation.mode,
+        r.tasks_per_suite,
+        r.suite_seed,
+        wall.map_or(String::new(), |w| format!(" Training wall time: {w:.0} s."))
+    );
+    let _ = writeln!(s, "The config used is `config.toml`; every number below is in `results.json`.\n");
+    let _ = writeln!(s, "## Table 3-1: the training regions\n");
+    table(&mut s, &r.table_3_1);
+    let _ = writeln!(s, "\n## Table 3-2: the unknown region\n");
+    table(&mut s, &r.table_3_2);
+    let _ = writeln!(s, "\n## Beyond the paper: long-distance tasks (200-500 km) in the unknown region\n");
+    table(&mut s, &r.long_distance);
+    let _ = writeln!(s, "\n## Figures\n");
+    for f in &r.figures {
+        let rel = f.strip_prefix(run_dir).unwrap_or(f);
+        let _ = writeln!(s, "![{}]({})\n", rel.display(), rel.display());
+    }
+    s
+}
