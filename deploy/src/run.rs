@@ -34,7 +34,11 @@ struct RunSummary {
     transport: Backend,
     ending: String,
     wall_s: f64,
+    /// Wall time of each stage: teachers, distillation, report.
+    stages_s: Vec<(String, f64)>,
     learners: Vec<LearnerSummary>,
+    student: Option<geonav_distiller::DistillSummary>,
+    report: Option<PathBuf>,
     restarts: Vec<(String, u32)>,
 }
 
@@ -122,7 +126,30 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
 
     let regions = topology.regions();
     let start = std::time::Instant::now();
-    let (ending, restarts) = supervise_run(&config, &name, &run_dir, &topology, args.resume, !args.json)?;
+    let (mut ending, mut restarts) = supervise_run(&config, &name, &run_dir, &topology, args.resume, !args.json)?;
+    let mut stages_s = vec![("teachers".to_string(), start.elapsed().as_secs_f64())];
+    // The student: a supervised distiller process, once every teacher is trained.
+    let mut student = None;
+    if ending == Ending::Finished {
+        let t = std::time::Instant::now();
+        if !args.json {
+            eprintln!("run {name}: teachers trained; distilling the student");
+        }
+        let (e, r) = supervise_distiller(&config, &name, &run_dir, &topology, args.resume)?;
+        (ending, restarts) = (e, [restarts, r].concat());
+        student = std::fs::read(run_dir.join("student/summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok());
+        stages_s.push(("distillation".into(), t.elapsed().as_secs_f64()));
+    }
+    let mut report = None;
+    if ending == Ending::Finished {
+        let t = std::time::Instant::now();
+        if !args.json {
+            eprintln!("run {name}: evaluating every method and writing the report");
+        }
+        crate::report::write_report(&run_dir, &config)?;
+        report = Some(run_dir.join("report.md"));
+        stages_s.push(("report".into(), t.elapsed().as_secs_f64()));
+    }
     let learners: Vec<LearnerSummary> = regions
         .iter()
         .filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()))
@@ -142,7 +169,10 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         transport: config.transport.backend,
         ending: format!("{ending:?}"),
         wall_s: start.elapsed().as_secs_f64(),
+        stages_s,
         learners,
+        student,
+        report,
         restarts,
     };
     std::fs::write(run_dir.join("run_summary.json"), serde_json::to_string_pretty(&summary)?)?;
@@ -157,6 +187,12 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
         if !crashed.is_empty() {
             println!("restarted: {}", crashed.join(", "));
+        }
+        if let Some(s) = &summary.student {
+            println!("student: {} rounds, mean validation SR {:.0} per mille in the training regions", s.rounds, s.best_validation_sr);
+        }
+        if let Some(r) = &summary.report {
+            println!("report: {}", r.display());
         }
         println!("outputs in {}", run_dir.display());
     }
@@ -208,6 +244,22 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
     });
     display.finish();
     result
+}
+
+/// Runs the distiller as a supervised process (restarted with `--resume` if it crashes).
+fn supervise_distiller(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+    let sys = &config.system;
+    let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts };
+    let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
+    let mut sup = Supervisor::new(std::env::current_exe()?, run_dir.join("logs"), envs, backoff)?;
+    let spec = ProcessSpec { role: ProcessRole::Distiller, region: "all".into(), index: 0, host: "localhost".into() };
+    let mut l = launch(&run_dir.join("config.toml"), name, run_dir, config, topology, &spec);
+    if resume {
+        l.args.push("--resume".into());
+    }
+    sup.start(l)?;
+    let stop = stop_flag()?;
+    sup.supervise(&stop, None, |_| {})
 }
 
 /// One progress bar per region (on a terminal), or a line per region every 10 s (otherwise).
