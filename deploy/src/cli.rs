@@ -55,7 +55,7 @@ pub enum Command {
     Bench(BenchArgs),
     /// Run the whole system on this machine: a learner and its actors per region, as separate
     /// processes, supervised (restarts with backoff, clean stop on Ctrl-C), with one progress
-    /// display. Outputs in results/<run>/.
+    /// display; then the distilled student and the report. Outputs in results/<run>/.
     Run(RunArgs),
     /// One actor process: steps envs of its region and streams experience to its learner
     /// (what `geonav run` starts; usable on its own with the same --config).

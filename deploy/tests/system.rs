@@ -66,9 +66,36 @@ fn smoke(transport: &str) {
     assert_eq!(summary["ending"], "Finished", "{summary}");
     let run_dir = dir.path().join("smoke");
     check_complete(&run_dir, &["A", "B", "C", "D"], 2, 2000);
-    for f in ["config.toml", "topology.toml", "run_summary.json", "figures/reward_curves.png", "processes.json"] {
+    for f in [
+        "config.toml",
+        "topology.toml",
+        "run_summary.json",
+        "figures/reward_curves.png",
+        "processes.json",
+        "student/policy.safetensors",
+        "student/distill.csv",
+        "report.md",
+        "results.json",
+        "figures/fig3_2_field_map.png",
+        "figures/fig5_1_reward_curves.png",
+        "figures/fig5_2_box_plots.png",
+        "figures/fig5_3_trajectories.png",
+    ] {
         assert!(run_dir.join(f).exists(), "{f} missing");
     }
+    // Every stage ran and the tables have every row: 4 teachers and the student in Table 3-1;
+    // those, the four baselines and the oracle in Table 3-2 and the long-distance table.
+    let results = json(&run_dir.join("results.json"));
+    let methods = |t: &str| results[t].as_array().unwrap().iter().map(|r| r["method"].as_str().unwrap().to_string()).collect::<Vec<_>>();
+    assert_eq!(methods("table_3_1"), ["TD3-ST A", "TD3-ST B", "TD3-ST C", "TD3-ST D", "TD3-STEPD"]);
+    let all = ["TD3-ST A", "TD3-ST B", "TD3-ST C", "TD3-ST D", "TD3-STEPD", "AFSA", "DE", "GA", "PSO", "Oracle"];
+    assert_eq!(methods("table_3_2"), all);
+    assert_eq!(methods("long_distance"), all);
+    assert!(results["table_3_1"][0]["cells"].as_array().unwrap().len() == 4, "a column per training region");
+    let report = std::fs::read_to_string(run_dir.join("report.md")).unwrap();
+    assert!(report.contains("Table 3-1") && report.contains("Table 3-2") && report.contains("fig5_3_trajectories.png"), "{report}");
+    let stages: Vec<(String, f64)> = serde_json::from_value(summary["stages_s"].clone()).unwrap();
+    assert_eq!(stages.iter().map(|(s, _)| s.as_str()).collect::<Vec<_>>(), ["teachers", "distillation", "report"]);
     let header = std::fs::read_to_string(run_dir.join("A/progress.csv")).unwrap().lines().next().unwrap().to_string();
     assert!(header.starts_with("global_step,updates,episodes,charts/episodic_return") && header.contains("charts/policy_lag") && header.contains("transport/gaps"), "{header}");
     // Updates start after the 500-step warm-up: one per env step after it.
