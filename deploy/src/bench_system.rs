@@ -56,6 +56,7 @@ fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: 
 }
 
 pub fn run(global: &GlobalArgs, actors: u32, updates: u64, steps: u64, backend: &str, json: bool) -> anyhow::Result<()> {
+    crate::run::this_executable()?;
     let _: geonav_common::config::Backend = backend.parse().map_err(anyhow::Error::msg)?;
     anyhow::ensure!((1..=64).contains(&actors), "--actors must be 1..=64");
     let with_updates = phase(global, actors, backend, true, 1000 + updates)?;

@@ -66,7 +66,7 @@ pub fn run(backend: &str, batches: u64, batch: u32, json: bool) -> anyhow::Resul
     anyhow::ensure!(batches >= 1, "--batches must be positive");
     let run = format!("bench-transport-{}", std::process::id());
     let endpoint = (backend == Backend::Zenoh).then(|| free_port().map(|p| format!("tcp/127.0.0.1:{p}"))).transpose()?;
-    let mut cmd = Command::new(std::env::current_exe()?);
+    let mut cmd = Command::new(crate::run::this_executable()?);
     cmd.args(["bench", "transport-peer", "--backend", if backend == Backend::Ipc { "ipc" } else { "zenoh" }, "--run", &run, "--batches", &batches.to_string()]);
     if let Some(e) = &endpoint {
         cmd.args(["--endpoint", e]);

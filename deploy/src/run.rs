@@ -91,6 +91,7 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
 }
 
 pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
+    this_executable()?;
     let (preset_name, preset_text) = preset(args.preset);
     let mut overrides = global.overrides.clone();
     if let Some(t) = &args.transport {
@@ -211,10 +212,8 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
     let regions = topology.regions();
     let specs: Vec<ProcessSpec> = topology.expand().into_iter().filter(|s| s.host == "localhost").collect();
     let sys = &config.system;
-    let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts };
-    let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
     let stop = stop_flag()?;
-    let mut sup = Supervisor::new(std::env::current_exe()?, run_dir.join("logs"), envs, backoff)?;
+    let mut sup = supervisor_for(config, run_dir)?;
     if show {
         eprintln!("run {name}: {} processes over {:?}, outputs in {}", specs.len(), config.transport.backend, run_dir.display());
     }
@@ -246,12 +245,35 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
     result
 }
 
-/// Runs the distiller as a supervised process (restarted with `--resume` if it crashes).
-fn supervise_distiller(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+/// A supervisor with the run's restart policy, logging into `run_dir/logs`; children get one
+/// compute thread unless RAYON_NUM_THREADS says otherwise.
+fn supervisor_for(config: &Config, run_dir: &Path) -> anyhow::Result<Supervisor> {
+    let exe = this_executable()?;
     let sys = &config.system;
     let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts };
     let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
-    let mut sup = Supervisor::new(std::env::current_exe()?, run_dir.join("logs"), envs, backoff)?;
+    Supervisor::new(exe, run_dir.join("logs"), envs, backoff)
+}
+
+/// The path of this executable, resolved once per process: children (and restarts) run the
+/// binary at that path even after it has been rebuilt in place (the kernel then reports the
+/// running image as "<path> (deleted)", which cannot be started).
+pub fn this_executable() -> anyhow::Result<PathBuf> {
+    static EXE: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    if let Some(p) = EXE.get() {
+        return Ok(p.clone());
+    }
+    let p = std::env::current_exe().context("finding this executable")?;
+    let p = match p.to_str().and_then(|s| s.strip_suffix(" (deleted)")) {
+        Some(s) => PathBuf::from(s),
+        None => p,
+    };
+    Ok(EXE.get_or_init(|| p).clone())
+}
+
+/// Runs the distiller as a supervised process (restarted with `--resume` if it crashes).
+fn supervise_distiller(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+    let mut sup = supervisor_for(config, run_dir)?;
     let spec = ProcessSpec { role: ProcessRole::Distiller, region: "all".into(), index: 0, host: "localhost".into() };
     let mut l = launch(&run_dir.join("config.toml"), name, run_dir, config, topology, &spec);
     if resume {
