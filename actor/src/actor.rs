@@ -26,6 +26,8 @@ pub struct ActorOptions {
     pub run: String,
     pub region: String,
     pub index: u32,
+    /// An ablation teacher's reward (`None`: `reward.mode`).
+    pub reward: Option<geonav_common::config::RewardMode>,
 }
 
 /// What an actor did, written when it stops.
@@ -58,10 +60,19 @@ const IDLE: Duration = Duration::from_micros(500);
 
 /// Runs actor `opts` until the learner says stop or `stop` is raised.
 pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> anyhow::Result<ActorSummary> {
+    let mut config = config.clone();
+    if let Some(m) = opts.reward {
+        // This process is one ablation teacher; the run's list of ablations is not its business.
+        config.reward.mode = m;
+        config.system.ablations.clear();
+    }
+    let config = &config;
+    let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
     let sys = &config.system;
     let world = World::new(config.clone())?;
     let region_index = sys.regions.iter().position(|r| *r == opts.region).with_context(|| format!("region {:?} is not in system.regions", opts.region))? as u64;
-    let actor_seed = derive_seed(config.train.seed, 10_000 + region_index * 1_000 + opts.index as u64);
+    let reward_index = opts.reward.map_or(0, |m| 1 + m as u64);
+    let actor_seed = derive_seed(config.train.seed, 10_000 + region_index * 1_000 + reward_index * 100 + opts.index as u64);
     let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
     for e in 0..sys.envs_per_actor as u64 {
         let mut env = NavTrainEnv::new(world.env(&opts.region, derive_seed(actor_seed, e))?, config);
@@ -73,17 +84,17 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     let act_dim = slots[0].env.act_dim();
     let shape = PolicyShape { obs_dim, act_dim, hidden: config.td3.hidden };
 
-    let identity = Identity::new(&opts.run, Role::Actor, &opts.region, opts.index)?;
+    let identity = Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?;
     let incarnation = identity.incarnation;
     let run_id = identity.run_id;
     let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
-    let expect = Expectation { run_id, region: Some(opts.region.clone()), obs_dim, act_dim, policy: shape };
+    let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: shape };
     let mut exp = transport.experience_publisher(obs_dim, act_dim)?;
     let mut policy_sub = transport.subscriber(Channel::Policy, expect.clone())?;
     let mut ctl_sub = transport.subscriber(Channel::Ctl, expect.clone())?;
-    let mut ctl_pub = transport.publisher(Channel::Ctl, &opts.region)?;
-    let mut stats_pub = transport.publisher(Channel::Stats, &opts.region)?;
-    tracing::info!(region = %opts.region, index = opts.index, incarnation = format!("{incarnation:016x}"), backend = ?transport.backend(), "actor up");
+    let mut ctl_pub = transport.publisher(Channel::Ctl, &teacher)?;
+    let mut stats_pub = transport.publisher(Channel::Stats, &teacher)?;
+    tracing::info!(teacher = %teacher, index = opts.index, incarnation = format!("{incarnation:016x}"), backend = ?transport.backend(), "actor up");
 
     let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(actor_seed, 2_000_000));
     let mut credits = Credits::default();

@@ -107,13 +107,17 @@ pub enum Preset {
     Smoke,
     /// The default: four tuned teachers, 40k env steps each.
     Quick,
+    /// The quick preset plus sparse and extrinsic ablation teachers per region (Table 3-1 and
+    /// Fig. 5.1 complete).
+    Full,
     /// The paper's setting: 600k env steps per teacher.
     Paper,
 }
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// The preset under --config and --set (configs/presets/<preset>.toml).
+    /// The preset under --config and --set (configs/presets/<preset>.toml): smoke, quick,
+    /// full or paper.
     #[arg(long, value_enum, default_value_t = Preset::Quick)]
     pub preset: Preset,
     /// The transport: ipc (iceoryx2 shared memory) or zenoh (TCP). Default: transport.backend.
@@ -148,6 +152,9 @@ pub struct ActorArgs {
     /// The actor's index within its region.
     #[arg(long, default_value_t = 0)]
     pub index: u32,
+    /// An ablation teacher's reward, sparse or extrinsic (default: reward.mode).
+    #[arg(long)]
+    pub reward: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -167,6 +174,9 @@ pub struct LearnerArgs {
     /// Grant no credits until this many actors have joined (or system.join_grace_ms passed).
     #[arg(long, default_value_t = 0)]
     pub expect_actors: u32,
+    /// An ablation teacher's reward, sparse or extrinsic (default: reward.mode).
+    #[arg(long)]
+    pub reward: Option<String>,
 }
 
 #[derive(Args, Debug)]

@@ -8,6 +8,7 @@ pub fn preset(p: Preset) -> (&'static str, &'static str) {
     match p {
         Preset::Smoke => ("smoke", include_str!("../../configs/presets/smoke.toml")),
         Preset::Quick => ("quick", include_str!("../../configs/presets/quick.toml")),
+        Preset::Full => ("full", include_str!("../../configs/presets/full.toml")),
         Preset::Paper => ("paper", include_str!("../../configs/presets/paper.toml")),
     }
 }

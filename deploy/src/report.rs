@@ -59,11 +59,25 @@ pub fn run(global: &GlobalArgs, args: ReportArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn methods(run_dir: &Path, config: &Config, regions: &[String], obs_dim: usize) -> anyhow::Result<(Vec<(String, NamedPolicy)>, Vec<(String, NamedPolicy)>)> {
+/// The teachers of a run that have checkpoints: `(label, directory)`, e.g.
+/// `("TD3-ST A", <run>/A)`, `("TD3-SR A", <run>/A-sparse)`.
+pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
+    let mut out = Vec::new();
+    for r in &config.system.regions {
+        for reward in std::iter::once(None).chain(config.system.ablations.iter().copied().map(Some)) {
+            let dir = run_dir.join(geonav_common::config::teacher_id(r, reward));
+            if dir.join("checkpoints").is_dir() {
+                out.push((format!("{} {r}", reward.unwrap_or(config.reward.mode).method()), dir));
+            }
+        }
+    }
+    out
+}
+
+fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(Vec<(String, NamedPolicy)>, Vec<(String, NamedPolicy)>)> {
     let mut teachers = Vec::new();
-    for r in regions {
-        let p = run_dir.join(r);
-        teachers.push((format!("TD3-ST {r}"), policy_by_name(p.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
+    for (label, p) in teacher_dirs(run_dir, config) {
+        teachers.push((label, policy_by_name(p.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
     let mut others = Vec::new();
     let student = run_dir.join("student");
@@ -91,7 +105,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let regions: Vec<String> = config.system.regions.iter().filter(|r| run_dir.join(r).join("checkpoints").is_dir()).cloned().collect();
     anyhow::ensure!(!regions.is_empty(), "{}: no teacher checkpoints (<region>/checkpoints) to report on", run_dir.display());
     let obs_dim = world.env_spec(&regions[0])?.obs_dim();
-    let (teachers, others) = methods(run_dir, config, &regions, obs_dim)?;
+    let (teachers, others) = methods(run_dir, config, obs_dim)?;
     let mut evaluations = Vec::new();
 
     // Table 3-1: every teacher and the student in every training region.
@@ -129,9 +143,9 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let f = fig_dir.join("fig3_2_field_map.png");
     draw_field_map(&f, &grid, c.map.bounds, &labelled, &format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date))?;
     figures.push(f);
-    let curves: Vec<Curve> = regions
-        .iter()
-        .filter_map(|r| read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("TD3-ST, region {r}"), points }))
+    let curves: Vec<Curve> = teacher_dirs(run_dir, config)
+        .into_iter()
+        .filter_map(|(label, dir)| read_episodes_csv(&dir.join("episodes.csv")).ok().map(|points| Curve { label, points }))
         .filter(|c| !c.points.is_empty())
         .collect();
     if !curves.is_empty() {

@@ -49,11 +49,11 @@ pub fn zenoh_port(config: &Config, run: &str, i: usize) -> u16 {
 }
 
 /// Per-process `--set` arguments: zenoh endpoints (the learner listens, its actors dial).
-fn endpoint_overrides(config: &Config, run: &str, regions: &[String], spec: &ProcessSpec) -> Vec<String> {
+fn endpoint_overrides(config: &Config, run: &str, teachers: &[String], spec: &ProcessSpec) -> Vec<String> {
     if config.transport.backend != Backend::Zenoh || !config.transport.zenoh.listen.is_empty() || !config.transport.zenoh.connect.is_empty() {
         return Vec::new();
     }
-    let i = regions.iter().position(|r| *r == spec.region).unwrap_or(0);
+    let i = teachers.iter().position(|t| *t == spec.teacher()).unwrap_or(0);
     let endpoint = format!("tcp/127.0.0.1:{}", zenoh_port(config, run, i));
     match spec.role {
         ProcessRole::Learner => vec!["--set".into(), format!("transport.zenoh.listen=[\"{endpoint}\"]")],
@@ -64,10 +64,9 @@ fn endpoint_overrides(config: &Config, run: &str, regions: &[String], spec: &Pro
 
 /// The command line of one process.
 pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, topology: &Topology, spec: &ProcessSpec) -> Launch {
-    let regions = topology.regions();
-    let regions = &regions[..];
     let mut args = vec!["--config".into(), config_path.display().to_string()];
-    args.extend(endpoint_overrides(config, run, regions, spec));
+    args.extend(endpoint_overrides(config, run, &topology.teachers(), spec));
+    let reward: Vec<String> = spec.reward.map(|m| vec!["--reward".into(), m.name().into()]).unwrap_or_default();
     let (role_args, restart_args) = match spec.role {
         ProcessRole::Learner => (
             vec![
@@ -77,14 +76,24 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
                 "--region".into(),
                 spec.region.clone(),
                 "--out".into(),
-                run_dir.join(&spec.region).display().to_string(),
+                run_dir.join(spec.teacher()).display().to_string(),
                 "--expect-actors".into(),
-                topology.actors_of(&spec.region).to_string(),
-            ],
+                topology.actors_of(&spec.teacher()).to_string(),
+            ]
+            .into_iter()
+            .chain(reward.clone())
+            .collect(),
             vec!["--resume".into()],
         ),
-        ProcessRole::Actor => (vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()], vec![]),
-        ProcessRole::Distiller => (vec!["distill".into(), "--teachers".into(), run_dir.display().to_string(), "--regions".into(), regions.join(","), "--json".into()], vec!["--resume".into()]),
+        ProcessRole::Actor => (
+            vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()].into_iter().chain(reward).collect(),
+            vec![],
+        ),
+        // The student learns from the teachers of reward.mode: one per region.
+        ProcessRole::Distiller => {
+            let regions: Vec<String> = topology.processes.iter().filter(|g| g.role == ProcessRole::Learner && g.reward.is_none()).map(|g| g.region.clone()).collect();
+            (vec!["distill".into(), "--teachers".into(), run_dir.display().to_string(), "--regions".into(), regions.join(","), "--json".into()], vec!["--resume".into()])
+        }
     };
     args.extend(role_args);
     Launch { spec: spec.clone(), args, restart_args }
@@ -125,7 +134,7 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
     std::fs::write(&config_path, config.to_toml())?;
     std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
 
-    let regions = topology.regions();
+    let regions = topology.teachers();
     let start = std::time::Instant::now();
     let (mut ending, mut restarts) = supervise_run(&config, &name, &run_dir, &topology, args.resume, !args.json)?;
     let mut stages_s = vec![("teachers".to_string(), start.elapsed().as_secs_f64())];
@@ -181,9 +190,9 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&summary)?);
     } else {
         println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
-        println!("{:<8} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}", "region", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag");
+        println!("{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}", "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag");
         for l in &summary.learners {
-            println!("{:<8} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}", l.region, l.env_steps, l.updates, l.episodes, 1000.0 * l.recent_success_rate, l.env_steps_per_s, l.mean_policy_lag);
+            println!("{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}", l.region, l.env_steps, l.updates, l.episodes, 1000.0 * l.recent_success_rate, l.env_steps_per_s, l.mean_policy_lag);
         }
         let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
         if !crashed.is_empty() {
@@ -209,7 +218,7 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
     // Build (or load) the grid cache once, before every process wants it.
     geonav_common::World::new(config.clone()).context("preparing the grid")?;
     let config_path = run_dir.join("config.toml");
-    let regions = topology.regions();
+    let regions = topology.teachers();
     let specs: Vec<ProcessSpec> = topology.expand().into_iter().filter(|s| s.host == "localhost").collect();
     let sys = &config.system;
     let stop = stop_flag()?;
@@ -274,7 +283,7 @@ pub fn this_executable() -> anyhow::Result<PathBuf> {
 /// Runs the distiller as a supervised process (restarted with `--resume` if it crashes).
 fn supervise_distiller(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
     let mut sup = supervisor_for(config, run_dir)?;
-    let spec = ProcessSpec { role: ProcessRole::Distiller, region: "all".into(), index: 0, host: "localhost".into() };
+    let spec = ProcessSpec { role: ProcessRole::Distiller, region: "all".into(), reward: None, index: 0, host: "localhost".into() };
     let mut l = launch(&run_dir.join("config.toml"), name, run_dir, config, topology, &spec);
     if resume {
         l.args.push("--resume".into());

@@ -112,15 +112,15 @@ impl Supervisor {
                 break Ending::WallBudget;
             }
             self.poll()?;
-            // A region whose learner finished needs its actors no more.
-            let done_regions: Vec<String> = self
+            // A teacher whose learner finished needs its actors no more.
+            let done: Vec<String> = self
                 .procs
                 .iter()
                 .filter(|m| m.launch.spec.role == ProcessRole::Learner && m.state == State::Done)
-                .map(|m| m.launch.spec.region.clone())
+                .map(|m| m.launch.spec.teacher())
                 .collect();
             for m in self.procs.iter_mut() {
-                if m.launch.spec.role == ProcessRole::Actor && done_regions.contains(&m.launch.spec.region) && m.state != State::Done {
+                if m.launch.spec.role == ProcessRole::Actor && done.contains(&m.launch.spec.teacher()) && m.state != State::Done {
                     terminate(m);
                 }
             }

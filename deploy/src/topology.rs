@@ -10,16 +10,22 @@
 //! region = "A"
 //! count = 2                # actors A.0 and A.1
 //! host = "localhost"       # the host whose supervisor starts them (default localhost)
+//! [[process]]
+//! role = "learner"
+//! region = "A"
+//! reward = "sparse"        # an ablation teacher (its own learner and actors): A-sparse
 //! ```
 //!
 //! Without a file, `geonav run` uses one learner and `system.actors_per_region` actors for
-//! each of `system.regions`, all on this host.
+//! each of `system.regions` (and for each of `system.ablations` per region), all on this host.
+//! A teacher is a region and an optional ablation reward; its id (`A`, `A-sparse`) names its
+//! key-space segment and its output directory.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
-use geonav_common::config::Backend;
+use geonav_common::config::{teacher_id, Backend, RewardMode};
 use geonav_common::Config;
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +45,9 @@ pub enum ProcessRole {
 pub struct ProcessGroup {
     pub role: ProcessRole,
     pub region: String,
+    /// An ablation teacher's reward (default: `reward.mode`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reward: Option<RewardMode>,
     #[serde(default = "one")]
     pub count: u32,
     #[serde(default = "localhost")]
@@ -68,6 +77,7 @@ pub struct Topology {
 pub struct ProcessSpec {
     pub role: ProcessRole,
     pub region: String,
+    pub reward: Option<RewardMode>,
     pub index: u32,
     pub host: String,
 }
@@ -76,10 +86,23 @@ impl ProcessSpec {
     /// `learner-A`, `actor-A-0`: log file and display name.
     pub fn name(&self) -> String {
         match self.role {
-            ProcessRole::Learner => format!("learner-{}", self.region),
-            ProcessRole::Actor => format!("actor-{}-{}", self.region, self.index),
+            ProcessRole::Learner => format!("learner-{}", self.teacher()),
+            ProcessRole::Actor => format!("actor-{}-{}", self.teacher(), self.index),
             ProcessRole::Distiller => "distiller".into(),
         }
+    }
+}
+
+impl ProcessSpec {
+    /// The teacher this process belongs to: `A`, or `A-sparse` for an ablation teacher.
+    pub fn teacher(&self) -> String {
+        teacher_id(&self.region, self.reward)
+    }
+}
+
+impl ProcessGroup {
+    fn teacher(&self) -> String {
+        teacher_id(&self.region, self.reward)
     }
 }
 
@@ -88,8 +111,10 @@ impl Topology {
     pub fn from_config(config: &Config) -> Self {
         let mut processes = Vec::new();
         for r in &config.system.regions {
-            processes.push(ProcessGroup { role: ProcessRole::Learner, region: r.clone(), count: 1, host: localhost() });
-            processes.push(ProcessGroup { role: ProcessRole::Actor, region: r.clone(), count: config.system.actors_per_region, host: localhost() });
+            for reward in std::iter::once(None).chain(config.system.ablations.iter().copied().map(Some)) {
+                processes.push(ProcessGroup { role: ProcessRole::Learner, region: r.clone(), reward, count: 1, host: localhost() });
+                processes.push(ProcessGroup { role: ProcessRole::Actor, region: r.clone(), reward, count: config.system.actors_per_region, host: localhost() });
+            }
         }
         Self { transport: None, processes }
     }
@@ -102,20 +127,20 @@ impl Topology {
     /// Checks the topology against the config: known regions, exactly one learner for every
     /// region that has actors, actor counts in range.
     pub fn validate(&self, config: &Config) -> anyhow::Result<()> {
-        let mut learners: BTreeMap<&str, u32> = BTreeMap::new();
-        let mut actors: BTreeMap<&str, u32> = BTreeMap::new();
+        let mut learners: BTreeMap<String, u32> = BTreeMap::new();
+        let mut actors: BTreeMap<String, u32> = BTreeMap::new();
         for g in &self.processes {
             anyhow::ensure!(config.map.regions.contains_key(&g.region), "topology: region {:?} is not in map.regions", g.region);
             anyhow::ensure!(g.role != ProcessRole::Distiller, "topology: the distiller is not part of a topology (geonav run starts it after the teachers)");
             anyhow::ensure!(g.count >= 1 && g.count <= 64, "topology: {:?} {} count must be 1..=64, got {}", g.role, g.region, g.count);
             let m = if g.role == ProcessRole::Learner { &mut learners } else { &mut actors };
-            *m.entry(&g.region).or_default() += g.count;
+            *m.entry(g.teacher()).or_default() += g.count;
         }
-        for (region, n) in &learners {
-            anyhow::ensure!(*n == 1, "topology: region {region} has {n} learners, expected 1");
+        for (teacher, n) in &learners {
+            anyhow::ensure!(*n == 1, "topology: teacher {teacher} has {n} learners, expected 1");
         }
-        for region in actors.keys() {
-            anyhow::ensure!(learners.contains_key(region), "topology: region {region} has actors but no learner");
+        for teacher in actors.keys() {
+            anyhow::ensure!(learners.contains_key(teacher), "topology: teacher {teacher} has actors but no learner");
         }
         anyhow::ensure!(!learners.is_empty(), "topology: no learner");
         Ok(())
@@ -123,32 +148,32 @@ impl Topology {
 
     /// Every process, actors numbered per region in the order of the groups.
     pub fn expand(&self) -> Vec<ProcessSpec> {
-        let mut next: BTreeMap<&str, u32> = BTreeMap::new();
+        let mut next: BTreeMap<String, u32> = BTreeMap::new();
         let mut out = Vec::new();
         for g in &self.processes {
             for _ in 0..g.count {
                 let index = match g.role {
                     ProcessRole::Learner | ProcessRole::Distiller => 0,
                     ProcessRole::Actor => {
-                        let i = next.entry(&g.region).or_default();
+                        let i = next.entry(g.teacher()).or_default();
                         *i += 1;
                         *i - 1
                     }
                 };
-                out.push(ProcessSpec { role: g.role, region: g.region.clone(), index, host: g.host.clone() });
+                out.push(ProcessSpec { role: g.role, region: g.region.clone(), reward: g.reward, index, host: g.host.clone() });
             }
         }
         out
     }
 
-    /// Actors of `region`, on every host.
-    pub fn actors_of(&self, region: &str) -> u32 {
-        self.processes.iter().filter(|g| g.role == ProcessRole::Actor && g.region == region).map(|g| g.count).sum()
+    /// Actors of `teacher`, on every host.
+    pub fn actors_of(&self, teacher: &str) -> u32 {
+        self.processes.iter().filter(|g| g.role == ProcessRole::Actor && g.teacher() == teacher).map(|g| g.count).sum()
     }
 
-    /// The learners' regions, in order.
-    pub fn regions(&self) -> Vec<String> {
-        self.processes.iter().filter(|g| g.role == ProcessRole::Learner).map(|g| g.region.clone()).collect()
+    /// The teachers (one per learner), in order: `A`, `A-sparse`, ...
+    pub fn teachers(&self) -> Vec<String> {
+        self.processes.iter().filter(|g| g.role == ProcessRole::Learner).map(ProcessGroup::teacher).collect()
     }
 }
 

@@ -251,6 +251,23 @@ fn two_runs_side_by_side_stay_isolated() {
 }
 
 #[test]
+fn ablation_teachers_are_trained_reported_and_left_out_of_the_student() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "system.ablations=[\"sparse\", \"extrinsic\"]"];
+    ok(geonav().args(run_args(results, "ablations", "ipc", &extra)).output().unwrap());
+    let run_dir = dir.path().join("ablations");
+    check_complete(&run_dir, &["A", "A-sparse", "A-extrinsic", "B", "B-sparse", "B-extrinsic"], 1, 2000);
+    let config = std::fs::read_to_string(run_dir.join("A-sparse/config.toml")).unwrap();
+    assert!(config.contains("mode = \"sparse\""), "the ablation learner trained with its own reward");
+    let results = json(&run_dir.join("results.json"));
+    let rows: Vec<String> = results["table_3_1"].as_array().unwrap().iter().map(|r| r["method"].as_str().unwrap().to_string()).collect();
+    assert_eq!(rows, ["TD3-ST A", "TD3-SR A", "TD3-ER A", "TD3-ST B", "TD3-SR B", "TD3-ER B", "TD3-STEPD"]);
+    let distill_log = std::fs::read_to_string(run_dir.join("student/distill.csv")).unwrap();
+    assert!(distill_log.lines().skip(1).all(|l| l.split(',').nth(1).is_some_and(|r| r == "A" || r == "B")), "the student learns from the shaped teachers only:\n{distill_log}");
+}
+
+#[test]
 fn bad_run_inputs_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let results = dir.path().to_str().unwrap();

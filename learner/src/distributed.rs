@@ -44,6 +44,8 @@ pub struct LearnerOptions {
     pub resume: bool,
     /// Actors to wait for (up to `system.join_grace_ms`) before granting credits.
     pub expected_actors: u32,
+    /// An ablation teacher's reward (`None`: `reward.mode`).
+    pub reward: Option<geonav_common::config::RewardMode>,
 }
 
 /// What a learner reports when it stops.
@@ -87,6 +89,15 @@ struct Interval {
 
 /// Runs the learner of `opts.region` until its budget is spent or `stop` is raised.
 pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) -> anyhow::Result<LearnerSummary> {
+    let mut config = config.clone();
+    if let Some(m) = opts.reward {
+        // This process is one ablation teacher; the run's list of ablations is not its business.
+        config.reward.mode = m;
+        config.system.ablations.clear();
+    }
+    let config = &config;
+    // The key-space segment and the summary's name: the region, or `<region>-<reward>`.
+    let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
     let c = &config.td3;
     let t = &config.train;
     let sys = &config.system;
@@ -128,17 +139,17 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     let mut progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &[&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat(), resume)?;
     let mut episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resume)?;
 
-    let identity = Identity::new(&opts.run, Role::Learner, &opts.region, 0)?;
+    let identity = Identity::new(&opts.run, Role::Learner, &teacher, 0)?;
     let run_id = identity.run_id;
     let incarnation = identity.incarnation;
     let mut transport: Box<dyn Transport> = connect(&config.transport, identity)?;
-    let expect = Expectation { run_id, region: Some(opts.region.clone()), obs_dim, act_dim, policy: td3.shape };
+    let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: td3.shape };
     let mut exp_sub = transport.experience_subscriber(expect.clone())?;
     let mut stats_sub = transport.subscriber(Channel::Stats, expect.clone())?;
     let mut ctl_sub = transport.subscriber(Channel::Ctl, expect.clone())?;
-    let mut ctl_pub = transport.publisher(Channel::Ctl, &opts.region)?;
-    let mut policy_pub = transport.publisher(Channel::Policy, &opts.region)?;
-    tracing::info!(region = %opts.region, incarnation = format!("{incarnation:016x}"), backend = ?transport.backend(), env_steps = limiter.inserted, "learner up");
+    let mut ctl_pub = transport.publisher(Channel::Ctl, &teacher)?;
+    let mut policy_pub = transport.publisher(Channel::Policy, &teacher)?;
+    tracing::info!(teacher = %teacher, incarnation = format!("{incarnation:016x}"), backend = ?transport.backend(), env_steps = limiter.inserted, "learner up");
 
     let cap = sys.credits_per_actor();
     let mut ledgers = Ledgers::default();
@@ -216,7 +227,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
 
         // Who is alive.
         if last_liveliness.is_none_or(|t| t.elapsed() >= LIVELINESS_EVERY) {
-            let alive: BTreeSet<String> = transport.alive(&opts.region)?;
+            let alive: BTreeSet<String> = transport.alive(&teacher)?;
             let timeout = Duration::from_millis(sys.peer_timeout_ms);
             for gone in ledgers.retire(|l| {
                 let heard = l.last_heard.elapsed();
@@ -277,7 +288,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         if status_t.elapsed() >= status_every || now_done {
             let dt = status_t.elapsed().as_secs_f64().max(1e-9);
             let status = LearnerStatus {
-                region: opts.region.clone(),
+                region: teacher.clone(),
                 env_steps: limiter.inserted,
                 total_timesteps: t.total_timesteps,
                 updates: limiter.updates,
@@ -324,7 +335,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     }
     let wall_s = start.elapsed().as_secs_f64();
     let summary = LearnerSummary {
-        region: opts.region.clone(),
+        region: teacher.clone(),
         env_steps: limiter.inserted,
         updates: limiter.updates,
         episodes: tracker.episodes,

@@ -311,6 +311,38 @@ pub enum RewardMode {
     Shaped,
 }
 
+impl RewardMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardMode::Sparse => "sparse",
+            RewardMode::Extrinsic => "extrinsic",
+            RewardMode::Shaped => "shaped",
+        }
+    }
+
+    /// The paper's name of a TD3 agent trained with this reward.
+    pub fn method(self) -> &'static str {
+        match self {
+            RewardMode::Sparse => "TD3-SR",
+            RewardMode::Extrinsic => "TD3-ER",
+            RewardMode::Shaped => "TD3-ST",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        [RewardMode::Sparse, RewardMode::Extrinsic, RewardMode::Shaped].into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// A teacher's id: its region, or `<region>-<reward>` for an ablation teacher trained with a
+/// reward other than `reward.mode`. It names the teacher's key-space segment and its directory.
+pub fn teacher_id(region: &str, reward: Option<RewardMode>) -> String {
+    match reward {
+        None => region.to_string(),
+        Some(m) => format!("{region}-{}", m.name()),
+    }
+}
+
 /// How the intrinsic reward is paid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -548,6 +580,10 @@ impl Config {
         }
         let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
         self.system.validate(&regions).map_err(ConfigError::Invalid)?;
+        let a = &self.system.ablations;
+        if a.contains(&self.reward.mode) || (1..a.len()).any(|i| a[..i].contains(&a[i])) {
+            return bad(format!("system.ablations {a:?} must not repeat a reward or contain reward.mode ({:?})", self.reward.mode));
+        }
         self.transport.validate().map_err(ConfigError::Invalid)?;
         self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
         self.distill.validate().map_err(ConfigError::Invalid)?;

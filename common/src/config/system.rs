@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 pub struct SystemConfig {
     /// The regions that get a learner (a teacher each) and actors, by name in `map.regions`.
     pub regions: Vec<String>,
+    /// Ablation teachers: besides the teacher of `reward.mode`, one more per region for each of
+    /// these rewards (the `full` preset: `["sparse", "extrinsic"]`, for Table 3-1 and Fig. 5.1).
+    /// They are evaluated and reported; the student learns from the `reward.mode` teachers.
+    pub ablations: Vec<super::RewardMode>,
     /// Actor processes per region.
     pub actors_per_region: u32,
     /// Envs stepped in turn inside one actor process.
@@ -53,6 +57,7 @@ impl Default for SystemConfig {
     fn default() -> Self {
         Self {
             regions: vec!["A".into(), "B".into(), "C".into(), "D".into()],
+            ablations: Vec::new(),
             actors_per_region: 1,
             envs_per_actor: 1,
             batch_transitions: 32,
