@@ -16,7 +16,7 @@ use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::{Config, NavEnv, World};
 use geonav_report::box_plots::draw_box_plots;
-use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use geonav_report::curves::{draw_reward_curve_panels, read_episodes_csv, Curve};
 use geonav_report::field_map::{draw_field_map, LabelledRegion};
 use geonav_report::trajectories::{draw_trajectories, TaskPaths};
 use serde::Serialize;
@@ -143,14 +143,24 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let f = fig_dir.join("fig3_2_field_map.png");
     draw_field_map(&f, &grid, c.map.bounds, &labelled, &format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date))?;
     figures.push(f);
-    let curves: Vec<Curve> = teacher_dirs(run_dir, config)
-        .into_iter()
-        .filter_map(|(label, dir)| read_episodes_csv(&dir.join("episodes.csv")).ok().map(|points| Curve { label, points }))
-        .filter(|c| !c.points.is_empty())
+    // Fig. 5.1: a panel per region with its teachers (every reward mode the run trained).
+    let dirs = teacher_dirs(run_dir, config);
+    let panels: Vec<(String, Vec<Curve>)> = regions
+        .iter()
+        .map(|r| {
+            let curves = dirs
+                .iter()
+                .filter(|(label, _)| label.ends_with(&format!(" {r}")))
+                .filter_map(|(label, dir)| read_episodes_csv(&dir.join("episodes.csv")).ok().map(|points| Curve { label: label.clone(), points }))
+                .filter(|c| !c.points.is_empty())
+                .collect();
+            (format!("Region {r}"), curves)
+        })
+        .filter(|(_, c): &(String, Vec<Curve>)| !c.is_empty())
         .collect();
-    if !curves.is_empty() {
+    if !panels.is_empty() {
         let f = fig_dir.join("fig5_1_reward_curves.png");
-        draw_reward_curves(&f, &curves, "Fig. 5.1: teachers' reward curves (moving average of 100 episodes)", 100)?;
+        draw_reward_curve_panels(&f, &panels, "Fig. 5.1: teachers' reward curves per region (moving average of 100 episodes)", 100)?;
         figures.push(f);
     }
     let f = fig_dir.join("fig5_2_box_plots.png");

@@ -48,6 +48,30 @@ pub fn moving_average(points: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
 /// Draws the curves to a PNG.
 pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usize) -> Result<(), FigureError> {
     ensure_font()?;
+    let root = BitMapBackend::new(out, (1000, 620)).into_drawing_area();
+    root.fill(&WHITE).map_err(draw_err(out))?;
+    draw_panel(&root, out, curves, title, window, 24)?;
+    root.present().map_err(draw_err(out))?;
+    Ok(())
+}
+
+/// The paper's Fig. 5.1: one panel per region (`(title, curves)`, up to four, 2 x 2), each with
+/// its teachers' curves (the three reward modes when the run trained them).
+pub fn draw_reward_curve_panels(out: &Path, panels: &[(String, Vec<Curve>)], title: &str, window: usize) -> Result<(), FigureError> {
+    ensure_font()?;
+    let err = draw_err(out);
+    let root = BitMapBackend::new(out, (1600, 1100)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let (top, body) = root.split_vertically(44);
+    top.draw(&Text::new(title.to_string(), (14, 10), (FAMILY, 24).into_font())).map_err(&err)?;
+    for (area, (panel_title, curves)) in body.split_evenly((2, 2)).iter().zip(panels) {
+        draw_panel(area, out, curves, panel_title, window, 19)?;
+    }
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, out: &Path, curves: &[Curve], title: &str, window: usize, caption: u32) -> Result<(), FigureError> {
     let err = draw_err(out);
     let all = || curves.iter().flat_map(|c| c.points.iter());
     let x_max = all().map(|p| p.0).fold(1.0, f64::max);
@@ -56,10 +80,8 @@ pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usi
         (y_min, y_max) = (0.0, 1.0);
     }
     let pad = 0.05 * (y_max - y_min).max(1.0);
-    let root = BitMapBackend::new(out, (1000, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 24))
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, caption))
         .margin(14)
         .x_label_area_size(48)
         .y_label_area_size(70)
@@ -92,7 +114,6 @@ pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usi
         .label_font((FAMILY, 15))
         .draw()
         .map_err(&err)?;
-    root.present().map_err(&err)?;
     Ok(())
 }
 
