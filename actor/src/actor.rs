@@ -60,13 +60,7 @@ const IDLE: Duration = Duration::from_micros(500);
 
 /// Runs actor `opts` until the learner says stop or `stop` is raised.
 pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> anyhow::Result<ActorSummary> {
-    let mut config = config.clone();
-    if let Some(m) = opts.reward {
-        // This process is one ablation teacher; the run's list of ablations is not its business.
-        config.reward.mode = m;
-        config.system.ablations.clear();
-    }
-    let config = &config;
+    let config = &config.for_teacher(opts.reward);
     let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
     let sys = &config.system;
     let world = World::new(config.clone())?;

@@ -84,8 +84,8 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(V
     if student.join(geonav_learner::checkpoint::POLICY_FILE).is_file() {
         others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
-    for m in ["afsa", "de", "ga", "pso", "oracle"] {
-        others.push((m.to_uppercase().replace("ORACLE", "Oracle"), policy_by_name(m, obs_dim, &config.baselines)?));
+    for (label, name) in [("AFSA", "afsa"), ("DE", "de"), ("GA", "ga"), ("PSO", "pso"), ("Oracle", "oracle")] {
+        others.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines)?));
     }
     Ok((teachers, others))
 }

@@ -11,7 +11,7 @@ fn reward(name: Option<&str>) -> anyhow::Result<Option<RewardMode>> {
 use crate::signals::stop_flag;
 
 /// Candle threads of a role process: `train.threads`, or 1 (processes share the cores).
-fn configure_runtime(threads: usize) {
+pub fn configure_runtime(threads: usize) {
     geonav_learner::runtime::configure(if threads == 0 { 1 } else { threads });
 }
 

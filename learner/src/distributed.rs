@@ -21,7 +21,7 @@ use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, PolicyWeights, Role, NO_POLICY};
 use geonav_common::{Config, World};
-use geonav_transport::{connect, Identity, MessagePublisher, Transport};
+use geonav_transport::{connect, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -89,13 +89,7 @@ struct Interval {
 
 /// Runs the learner of `opts.region` until its budget is spent or `stop` is raised.
 pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) -> anyhow::Result<LearnerSummary> {
-    let mut config = config.clone();
-    if let Some(m) = opts.reward {
-        // This process is one ablation teacher; the run's list of ablations is not its business.
-        config.reward.mode = m;
-        config.system.ablations.clear();
-    }
-    let config = &config;
+    let config = &config.for_teacher(opts.reward);
     // The key-space segment and the summary's name: the region, or `<region>-<reward>`.
     let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
     let c = &config.td3;
@@ -276,7 +270,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
                 window.row(limiter.inserted, limiter.updates, tracker.episodes, tracker.recent_rate(), sps),
                 ledgers.duplicates,
                 ledgers.gaps,
-                exp_sub.rejects().total() + stats_sub.rejects().total() + ctl_sub.rejects().total(),
+                rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
                 ledgers.actors.len()
             )?;
             progress_csv.flush()?;
@@ -300,7 +294,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
                 actors_alive: ledgers.actors.len(),
                 duplicates: ledgers.duplicates,
                 gaps: ledgers.gaps,
-                rejected: exp_sub.rejects().total() + stats_sub.rejects().total() + ctl_sub.rejects().total(),
+                rejected: rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
                 done: now_done,
             };
             status.write(&opts.out_dir)?;
@@ -347,7 +341,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         mean_policy_lag: if lag_count == 0 { 0.0 } else { lag_total / lag_count as f64 },
         duplicates: ledgers.duplicates,
         gaps: ledgers.gaps,
-        rejected: exp_sub.rejects().total() + stats_sub.rejects().total() + ctl_sub.rejects().total(),
+        rejected: rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
         send_failures,
         finished,
         checkpoint: Some(path),
@@ -357,6 +351,11 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[serde_json::to_string_pretty(&summary)?.as_bytes()])?;
     tracing::info!(?summary, "learner stopping");
     Ok(summary)
+}
+
+/// Messages the learner's subscribers refused, over all of them.
+fn rejected(exp: &dyn ExperienceSubscriber, others: &[&dyn MessageSubscriber]) -> u64 {
+    exp.rejects().total() + others.iter().map(|s| s.rejects().total()).sum::<u64>()
 }
 
 fn limiter_for(config: &Config, inserted: u64, updates: u64, warmup_until: u64, random_until: u64) -> RateLimiter {

@@ -591,6 +591,18 @@ impl Config {
         Ok(())
     }
 
+    /// The config of one teacher's processes: `reward` (an ablation teacher's reward) replaces
+    /// `reward.mode`, and the run's list of ablations, which is no business of that process,
+    /// is cleared (it would otherwise contain the process's own reward mode).
+    pub fn for_teacher(&self, reward: Option<RewardMode>) -> Config {
+        let mut c = self.clone();
+        if let Some(m) = reward {
+            c.reward.mode = m;
+            c.system.ablations.clear();
+        }
+        c
+    }
+
     /// The config as TOML, as written next to every run's results.
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise config: {e}\n"))
