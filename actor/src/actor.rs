@@ -42,6 +42,8 @@ pub struct ActorSummary {
     pub send_failures: u64,
     pub policies_received: u64,
     pub rejected_messages: u64,
+    /// Batches sent again because the learner had not acknowledged them (after a broken link).
+    pub resent_batches: u64,
     pub stopped_by_learner: bool,
 }
 
@@ -55,6 +57,9 @@ struct Slot {
 
 /// How often a starving actor asks for credits and weights again.
 const JOIN_EVERY: Duration = Duration::from_millis(250);
+/// A starving actor that has heard no grant for this long sends its unacknowledged batches
+/// again.
+const RESEND_AFTER: Duration = Duration::from_secs(2);
 /// How long a starving actor sleeps between polls.
 const IDLE: Duration = Duration::from_micros(500);
 
@@ -97,6 +102,8 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     let mut pending_stats: Vec<EpisodeStat> = Vec::new();
     let mut last_stats = Instant::now();
     let mut last_join: Option<Instant> = None;
+    let mut starving_since: Option<Instant> = None;
+    let mut last_grant = (0u64, 0u64);
     let stats_every = Duration::from_millis(sys.stats_every_ms);
     let mut next_obs = vec![0.0f32; obs_dim];
     let mut action = vec![0.0f32; act_dim];
@@ -106,8 +113,18 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     while !stop.load(Ordering::Relaxed) && !summary.stopped_by_learner {
         // Control: grants addressed to this incarnation, and stop.
         ctl_sub.drain(usize::MAX, &mut |m| match m.body {
-            Body::Control(Control::Credits { actor, incarnation: inc, granted, random_until }) if actor == opts.index && inc == incarnation => {
+            Body::Control(Control::Credits { actor, incarnation: inc, granted, random_until, acked }) if actor == opts.index && inc == incarnation => {
+                if credits.learner().is_some_and(|l| l != m.header.incarnation) {
+                    exp.forget_unacknowledged();
+                }
+                // Progress (a new grant or acknowledgement) restarts the resend clock; a
+                // repeated grant does not.
+                if (granted, acked) != last_grant {
+                    starving_since = None;
+                    last_grant = (granted, acked);
+                }
                 credits.grant(m.header.incarnation, granted, random_until);
+                exp.acknowledge(acked);
             }
             Body::Control(Control::Stop) => summary.stopped_by_learner = true,
             _ => {}
@@ -124,11 +141,22 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
                 ctl_pub.send(Body::Control(Control::Join), policy.version().unwrap_or(NO_POLICY))?;
                 last_join = Some(Instant::now());
             }
+            // No word from the learner for a while: what it has not acknowledged may have
+            // been lost with a broken link. Send it again (duplicates are dropped there).
+            let since = *starving_since.get_or_insert_with(Instant::now);
+            if since.elapsed() >= RESEND_AFTER {
+                match exp.resend_unacknowledged() {
+                    Ok(n) => summary.resent_batches += n as u64,
+                    Err(e) => tracing::debug!("resending: {e}"),
+                }
+                starving_since = Some(Instant::now());
+            }
             flush_stats(&mut *stats_pub, &mut pending_stats, &mut last_stats)?;
             std::thread::sleep(IDLE);
             continue;
         }
         last_join = None;
+        starving_since = None;
 
         let n_slots = slots.len();
         let slot = &mut slots[turn];

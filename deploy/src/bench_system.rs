@@ -47,7 +47,7 @@ fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: 
     std::fs::create_dir_all(&run_dir)?;
     std::fs::write(run_dir.join("config.toml"), config.to_toml())?;
     let topology = Topology::from_config(&config);
-    supervise_run(&config, &name, &run_dir, &topology, false, false)?;
+    supervise_run(&config, &name, &run_dir, &topology, "localhost", false, false)?;
     let s: LearnerSummary = serde_json::from_slice(&std::fs::read(run_dir.join("A/summary.json"))?)?;
     // With updates on, the rate after the warm-up is the one that matters (the warm-up runs
     // unthrottled).

@@ -161,7 +161,7 @@ pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>) ->
             }
         })?;
         for (actor, incarnation) in joins {
-            ctl_pub.send(Body::Control(Control::Credits { actor, incarnation, granted: u64::MAX / 2, random_until: 0 }), NO_POLICY)?;
+            ctl_pub.send(Body::Control(Control::Credits { actor, incarnation, granted: u64::MAX / 2, random_until: 0, acked: 0 }), NO_POLICY)?;
         }
         let n = exp.drain(usize::MAX, &mut |h, v| {
             let latency = monotonic_ns().saturating_sub(h.sent_ns);

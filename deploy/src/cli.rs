@@ -57,6 +57,13 @@ pub enum Command {
     /// processes, supervised (restarts with backoff, clean stop on Ctrl-C), with one progress
     /// display; then the distilled student and the report. Outputs in results/<run>/.
     Run(RunArgs),
+    /// Start and supervise this host's processes of a multi-host topology (the same topology
+    /// file, config and run name on every host; zenoh between them). The distiller's host
+    /// then distils the student and writes the report. Run it again to continue.
+    Up(UpArgs),
+    /// An embedded zenoh router (what `geonav up` starts on the host of a topology's
+    /// `[router]`): routes between clients until SIGTERM.
+    Router,
     /// One actor process: steps envs of its region and streams experience to its learner
     /// (what `geonav run` starts; usable on its own with the same --config).
     Actor(ActorArgs),
@@ -136,6 +143,28 @@ pub struct RunArgs {
     /// Continue the run --name from its checkpoints, with the config it was started with.
     #[arg(long)]
     pub resume: bool,
+    /// No progress display; print the final summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct UpArgs {
+    /// The topology file (docs/system.md#several-hosts): the same file on every host.
+    #[arg(long, value_name = "FILE")]
+    pub topology: PathBuf,
+    /// This host: a name in the topology's [hosts] (or `localhost` without one).
+    #[arg(long)]
+    pub host: String,
+    /// The preset under --config and --set (as for `geonav run`).
+    #[arg(long, value_enum, default_value_t = Preset::Quick)]
+    pub preset: Preset,
+    /// The run's name, the same on every host (default: the topology file's stem).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Where this host writes the run.
+    #[arg(long, default_value = "results")]
+    pub results: PathBuf,
     /// No progress display; print the final summary as one JSON object.
     #[arg(long)]
     pub json: bool,

@@ -17,6 +17,7 @@ mod signals;
 mod supervisor;
 mod topology;
 mod train;
+mod up;
 
 use std::process::ExitCode;
 
@@ -32,6 +33,8 @@ fn main() -> ExitCode {
         cli::Command::Plot(a) => plot::run(a),
         cli::Command::Bench(a) => bench::run(&args.global, a),
         cli::Command::Run(a) => run::run(&args.global, a),
+        cli::Command::Up(a) => up::run(&args.global, a),
+        cli::Command::Router => roles::router(&args.global),
         cli::Command::Actor(a) => roles::actor(&args.global, a),
         cli::Command::Learner(a) => roles::learner(&args.global, a),
         cli::Command::Distill(a) => distill::run(&args.global, a),

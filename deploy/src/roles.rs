@@ -1,5 +1,5 @@
-//! `geonav actor` and `geonav learner`: one role per process, stopped cleanly by SIGTERM or
-//! SIGINT; the summary is printed as one JSON line on stdout.
+//! `geonav actor`, `geonav learner` and `geonav router`: one role per process, stopped cleanly
+//! by SIGTERM or SIGINT; the summary is printed as one JSON line on stdout.
 
 use geonav_common::config::RewardMode;
 
@@ -32,5 +32,12 @@ pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
     let opts = geonav_learner::distributed::LearnerOptions { run: args.run, region: args.region, out_dir: args.out, resume: args.resume, expected_actors: args.expect_actors, reward: reward(args.reward.as_deref())? };
     let summary = geonav_learner::distributed::run_learner(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
+    Ok(())
+}
+
+pub fn router(global: &GlobalArgs) -> anyhow::Result<()> {
+    let config = global.config()?;
+    let stop = stop_flag()?;
+    geonav_transport::zenoh_net::serve_router(&config.transport, &stop)?;
     Ok(())
 }

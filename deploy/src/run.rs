@@ -12,12 +12,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::Context;
-use geonav_common::config::Backend;
-use geonav_common::wire::message::run_id;
 use geonav_common::Config;
+use geonav_common::config::Backend;
 use geonav_learner::distributed::LearnerSummary;
 use geonav_learner::status::LearnerStatus;
-use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
@@ -42,30 +41,10 @@ struct RunSummary {
     restarts: Vec<(String, u32)>,
 }
 
-/// The port learner `i` listens on in a one-host zenoh run.
-pub fn zenoh_port(config: &Config, run: &str, i: usize) -> u16 {
-    let base = if config.transport.zenoh.base_port != 0 { config.transport.zenoh.base_port } else { 20_000 + (run_id(run) % 20_000) as u16 };
-    base + i as u16
-}
-
-/// Per-process `--set` arguments: zenoh endpoints (the learner listens, its actors dial).
-fn endpoint_overrides(config: &Config, run: &str, teachers: &[String], spec: &ProcessSpec) -> Vec<String> {
-    if config.transport.backend != Backend::Zenoh || !config.transport.zenoh.listen.is_empty() || !config.transport.zenoh.connect.is_empty() {
-        return Vec::new();
-    }
-    let i = teachers.iter().position(|t| *t == spec.teacher()).unwrap_or(0);
-    let endpoint = format!("tcp/127.0.0.1:{}", zenoh_port(config, run, i));
-    match spec.role {
-        ProcessRole::Learner => vec!["--set".into(), format!("transport.zenoh.listen=[\"{endpoint}\"]")],
-        ProcessRole::Actor => vec!["--set".into(), format!("transport.zenoh.connect=[\"{endpoint}\"]")],
-        ProcessRole::Distiller => Vec::new(),
-    }
-}
-
 /// The command line of one process.
 pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, topology: &Topology, spec: &ProcessSpec) -> Launch {
     let mut args = vec!["--config".into(), config_path.display().to_string()];
-    args.extend(endpoint_overrides(config, run, &topology.teachers(), spec));
+    args.extend(topology.process_overrides(config, run, spec));
     let reward: Vec<String> = spec.reward.map(|m| vec!["--reward".into(), m.name().into()]).unwrap_or_default();
     let (role_args, restart_args) = match spec.role {
         ProcessRole::Learner => (
@@ -85,15 +64,15 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
             .collect(),
             vec!["--resume".into()],
         ),
-        ProcessRole::Actor => (
-            vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()].into_iter().chain(reward).collect(),
-            vec![],
-        ),
+        ProcessRole::Actor => {
+            (vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()].into_iter().chain(reward).collect(), vec![])
+        }
         // The student learns from the teachers of reward.mode: one per region.
         ProcessRole::Distiller => {
             let regions: Vec<String> = topology.processes.iter().filter(|g| g.role == ProcessRole::Learner && g.reward.is_none()).map(|g| g.region.clone()).collect();
             (vec!["distill".into(), "--teachers".into(), run_dir.display().to_string(), "--regions".into(), regions.join(","), "--json".into()], vec!["--resume".into()])
         }
+        ProcessRole::Router => (vec!["router".into(), "--run".into(), run.into()], vec![]),
     };
     args.extend(role_args);
     Launch { spec: spec.clone(), args, restart_args }
@@ -128,98 +107,133 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
     }
     topology.transport = Some(config.transport.backend);
     topology.validate(&config)?;
+    anyhow::ensure!(
+        topology.has_host("localhost"),
+        "this topology names hosts ({}): start it with `geonav up --topology FILE --host NAME` on each host",
+        topology.hosts.keys().cloned().collect::<Vec<_>>().join(", ")
+    );
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let run_dir = run_dir.canonicalize()?;
     let config_path = run_dir.join("config.toml");
     std::fs::write(&config_path, config.to_toml())?;
     std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
+    let host = HostRun { config: &config, name: &name, preset: preset_name, run_dir: &run_dir, topology: &topology, host: "localhost", resume: args.resume, json: args.json, distil: true };
+    host.run()
+}
 
-    let regions = topology.teachers();
-    let start = std::time::Instant::now();
-    let (mut ending, mut restarts) = supervise_run(&config, &name, &run_dir, &topology, args.resume, !args.json)?;
-    let mut stages_s = vec![("teachers".to_string(), start.elapsed().as_secs_f64())];
-    // The student: a supervised distiller process, once every teacher is trained.
-    let mut student = None;
-    if ending == Ending::Finished {
-        let t = std::time::Instant::now();
-        if !args.json {
-            eprintln!("run {name}: teachers trained; distilling the student");
+/// What one host's supervisor does for a run: its processes, and (on the distiller's host)
+/// the student and the report once the teachers are trained.
+pub struct HostRun<'a> {
+    pub config: &'a Config,
+    pub name: &'a str,
+    pub preset: &'a str,
+    pub run_dir: &'a Path,
+    pub topology: &'a Topology,
+    pub host: &'a str,
+    pub resume: bool,
+    pub json: bool,
+    /// Distil the student and write the report here once the teachers are trained.
+    pub distil: bool,
+}
+
+impl HostRun<'_> {
+    /// Supervises this host's processes to the end, then the later stages; writes
+    /// `run_summary.json` and prints the summary.
+    pub fn run(&self) -> anyhow::Result<()> {
+        let Self { config, name, preset: preset_name, run_dir, topology, host, resume, json, distil } = *self;
+        let config = config.clone();
+        let name = name.to_string();
+        let args = RunFlags { json, resume };
+        let regions: Vec<String> = topology.processes_of(host).iter().filter(|s| s.role == ProcessRole::Learner).map(ProcessSpec::teacher).collect();
+        let start = std::time::Instant::now();
+        let (mut ending, mut restarts) = supervise_run(&config, &name, run_dir, topology, host, args.resume, !args.json)?;
+        let mut stages_s = vec![("teachers".to_string(), start.elapsed().as_secs_f64())];
+        // The student: a supervised distiller process, once every teacher is trained.
+        let mut student = None;
+        if ending == Ending::Finished && distil {
+            let t = std::time::Instant::now();
+            if !args.json {
+                eprintln!("run {name}: teachers trained; distilling the student");
+            }
+            let (e, r) = supervise_distiller(&config, &name, run_dir, topology, args.resume)?;
+            (ending, restarts) = (e, [restarts, r].concat());
+            student = std::fs::read(run_dir.join("student/summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok());
+            stages_s.push(("distillation".into(), t.elapsed().as_secs_f64()));
         }
-        let (e, r) = supervise_distiller(&config, &name, &run_dir, &topology, args.resume)?;
-        (ending, restarts) = (e, [restarts, r].concat());
-        student = std::fs::read(run_dir.join("student/summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok());
-        stages_s.push(("distillation".into(), t.elapsed().as_secs_f64()));
+        let mut report = None;
+        if ending == Ending::Finished && distil {
+            let t = std::time::Instant::now();
+            if !args.json {
+                eprintln!("run {name}: evaluating every method and writing the report");
+            }
+            crate::report::write_report(run_dir, &config)?;
+            report = Some(run_dir.join("report.md"));
+            stages_s.push(("report".into(), t.elapsed().as_secs_f64()));
+        }
+        let learners: Vec<LearnerSummary> = regions.iter().filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok())).collect();
+        let curves: Vec<Curve> = regions
+            .iter()
+            .filter_map(|r| read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points }))
+            .filter(|c| !c.points.is_empty())
+            .collect();
+        if !curves.is_empty() {
+            std::fs::create_dir_all(run_dir.join("figures"))?;
+            draw_reward_curves(&run_dir.join("figures/reward_curves.png"), &curves, "Teachers: reward curves", 100)?;
+        }
+        let summary = RunSummary {
+            run: name.clone(),
+            preset: preset_name.into(),
+            transport: config.transport.backend,
+            ending: format!("{ending:?}"),
+            wall_s: start.elapsed().as_secs_f64(),
+            stages_s,
+            learners,
+            student,
+            report,
+            restarts,
+        };
+        std::fs::write(run_dir.join("run_summary.json"), serde_json::to_string_pretty(&summary)?)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&summary)?);
+        } else {
+            println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
+            println!("{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}", "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag");
+            for l in &summary.learners {
+                println!("{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}", l.region, l.env_steps, l.updates, l.episodes, 1000.0 * l.recent_success_rate, l.env_steps_per_s, l.mean_policy_lag);
+            }
+            let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
+            if !crashed.is_empty() {
+                println!("restarted: {}", crashed.join(", "));
+            }
+            if let Some(s) = &summary.student {
+                println!("student: {} rounds, mean validation SR {:.0} per mille in the training regions", s.rounds, s.best_validation_sr);
+            }
+            if let Some(r) = &summary.report {
+                println!("report: {}", r.display());
+            }
+            println!("outputs in {}", run_dir.display());
+        }
+        match ending {
+            Ending::Finished | Ending::WallBudget => Ok(()),
+            Ending::Interrupted => anyhow::bail!("interrupted; checkpoints are in {}: continue with `geonav run --name {name} --resume` (or `geonav up` again)", run_dir.display()),
+        }
     }
-    let mut report = None;
-    if ending == Ending::Finished {
-        let t = std::time::Instant::now();
-        if !args.json {
-            eprintln!("run {name}: evaluating every method and writing the report");
-        }
-        crate::report::write_report(&run_dir, &config)?;
-        report = Some(run_dir.join("report.md"));
-        stages_s.push(("report".into(), t.elapsed().as_secs_f64()));
-    }
-    let learners: Vec<LearnerSummary> = regions
-        .iter()
-        .filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()))
-        .collect();
-    let curves: Vec<Curve> = regions
-        .iter()
-        .filter_map(|r| read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points }))
-        .filter(|c| !c.points.is_empty())
-        .collect();
-    if !curves.is_empty() {
-        std::fs::create_dir_all(run_dir.join("figures"))?;
-        draw_reward_curves(&run_dir.join("figures/reward_curves.png"), &curves, "Teachers: reward curves", 100)?;
-    }
-    let summary = RunSummary {
-        run: name.clone(),
-        preset: preset_name.into(),
-        transport: config.transport.backend,
-        ending: format!("{ending:?}"),
-        wall_s: start.elapsed().as_secs_f64(),
-        stages_s,
-        learners,
-        student,
-        report,
-        restarts,
-    };
-    std::fs::write(run_dir.join("run_summary.json"), serde_json::to_string_pretty(&summary)?)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
-    } else {
-        println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
-        println!("{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}", "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag");
-        for l in &summary.learners {
-            println!("{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}", l.region, l.env_steps, l.updates, l.episodes, 1000.0 * l.recent_success_rate, l.env_steps_per_s, l.mean_policy_lag);
-        }
-        let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
-        if !crashed.is_empty() {
-            println!("restarted: {}", crashed.join(", "));
-        }
-        if let Some(s) = &summary.student {
-            println!("student: {} rounds, mean validation SR {:.0} per mille in the training regions", s.rounds, s.best_validation_sr);
-        }
-        if let Some(r) = &summary.report {
-            println!("report: {}", r.display());
-        }
-        println!("outputs in {}", run_dir.display());
-    }
-    match ending {
-        Ending::Finished | Ending::WallBudget => Ok(()),
-        Ending::Interrupted => anyhow::bail!("interrupted; checkpoints are in {}: continue with `geonav run --name {name} --resume`", run_dir.display()),
-    }
+}
+
+struct RunFlags {
+    json: bool,
+    resume: bool,
 }
 
 /// Starts the processes of this host for run `name` (config already written to
 /// `run_dir/config.toml`) and supervises them to the end.
-pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool, show: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Topology, host: &str, resume: bool, show: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
     // Build (or load) the grid cache once, before every process wants it.
     geonav_common::World::new(config.clone()).context("preparing the grid")?;
     let config_path = run_dir.join("config.toml");
-    let regions = topology.teachers();
-    let specs: Vec<ProcessSpec> = topology.expand().into_iter().filter(|s| s.host == "localhost").collect();
+    let specs = topology.processes_of(host);
+    // Progress of the teachers whose learner runs here.
+    let regions: Vec<String> = specs.iter().filter(|s| s.role == ProcessRole::Learner).map(ProcessSpec::teacher).collect();
     let sys = &config.system;
     let stop = stop_flag()?;
     let mut sup = supervisor_for(config, run_dir)?;
@@ -322,7 +336,9 @@ impl Display {
     fn update(&mut self) {
         let print_plain = self.plain && self.last_plain.elapsed() >= Duration::from_secs(10);
         for (region, bar) in &self.bars {
-            let Some(s) = LearnerStatus::read(&self.run_dir.join(region)) else { continue };
+            let Some(s) = LearnerStatus::read(&self.run_dir.join(region)) else {
+                continue;
+            };
             let msg = format!(
                 "{:>6.0} steps/s {:>5.0} upd/s  SR {:>4.0}‰  lag {:>4.0}  actors {}{}",
                 s.env_steps_per_s,

@@ -87,7 +87,6 @@ impl Supervisor {
         spawn(&self.exe, &self.log_dir, &self.envs, launch, restart)
     }
 
-
     /// Starts a process.
     pub fn start(&mut self, launch: Launch) -> anyhow::Result<()> {
         let child = self.spawn(&launch, false)?;
@@ -113,18 +112,14 @@ impl Supervisor {
             }
             self.poll()?;
             // A teacher whose learner finished needs its actors no more.
-            let done: Vec<String> = self
-                .procs
-                .iter()
-                .filter(|m| m.launch.spec.role == ProcessRole::Learner && m.state == State::Done)
-                .map(|m| m.launch.spec.teacher())
-                .collect();
+            let done: Vec<String> = self.procs.iter().filter(|m| m.launch.spec.role == ProcessRole::Learner && m.state == State::Done).map(|m| m.launch.spec.teacher()).collect();
             for m in self.procs.iter_mut() {
                 if m.launch.spec.role == ProcessRole::Actor && done.contains(&m.launch.spec.teacher()) && m.state != State::Done {
                     terminate(m);
                 }
             }
-            if self.procs.iter().all(|m| m.state == State::Done) {
+            // A router serves the others; it is stopped with them.
+            if self.procs.iter().filter(|m| m.launch.spec.role != ProcessRole::Router).all(|m| m.state == State::Done) {
                 break Ending::Finished;
             }
             tick(self);
@@ -141,7 +136,9 @@ impl Supervisor {
             let now = Instant::now();
             match m.state {
                 State::Running => {
-                    let Some(child) = m.child.as_mut() else { continue };
+                    let Some(child) = m.child.as_mut() else {
+                        continue;
+                    };
                     if let Some(status) = child.try_wait()? {
                         m.child = None;
                         let name = m.launch.spec.name();
@@ -180,7 +177,9 @@ impl Supervisor {
         }
         let deadline = Instant::now() + GRACE;
         for m in self.procs.iter_mut() {
-            let Some(child) = m.child.as_mut() else { continue };
+            let Some(child) = m.child.as_mut() else {
+                continue;
+            };
             loop {
                 match child.try_wait() {
                     Ok(Some(_)) | Err(_) => break,

@@ -20,13 +20,22 @@
 //! each of `system.regions` (and for each of `system.ablations` per region), all on this host.
 //! A teacher is a region and an optional ablation reward; its id (`A`, `A-sparse`) names its
 //! key-space segment and its output directory.
+//!
+//! Several hosts (`geonav up --topology FILE --host NAME` on each): a `[hosts.<name>]` table
+//! per host with the `address` the others reach it at (and optional `set`, config overrides
+//! for that host's processes, such as its certificate), the processes' `host`s naming them,
+//! and zenoh between them. Links are dialled one way only (zenoh issue 2806): in peer mode
+//! each learner listens on `tcp/<its host's address>:<base_port + i>` and its actors dial it;
+//! with a `[router]` (embedded, started by `geonav up` on its host, or `external = true` for a
+//! `zenohd` run by the operator) every process is a client that dials the router.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
-use geonav_common::config::{teacher_id, Backend, RewardMode};
 use geonav_common::Config;
+use geonav_common::config::{Backend, RewardMode, teacher_id};
+use geonav_common::wire::message::run_id;
 use serde::{Deserialize, Serialize};
 
 /// A process's role.
@@ -37,6 +46,8 @@ pub enum ProcessRole {
     Actor,
     /// Started by `geonav run` once the teachers are trained (not part of a topology file).
     Distiller,
+    /// An embedded zenoh router (`[router]` of a topology; not a `[[process]]`).
+    Router,
 }
 
 /// One `[[process]]` group.
@@ -62,12 +73,46 @@ fn localhost() -> String {
     "localhost".into()
 }
 
+/// One host of a multi-host topology.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Host {
+    /// The address the other hosts reach this one at (an IP address or a DNS name).
+    pub address: String,
+    /// Config overrides for every process of this host (`KEY=VALUE`, as `--set`), applied
+    /// after the run's config: its certificate and key, its zenoh user, ...
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set: Vec<String>,
+}
+
+/// zenoh through a router: every learner and actor is a client that dials it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Router {
+    /// The host it runs on (a name in `[hosts]`), or, when `external`, its address.
+    pub host: String,
+    /// The TCP port it listens on.
+    pub port: u16,
+    /// Run by the operator (`zenohd`); `geonav up` does not start it.
+    #[serde(default)]
+    pub external: bool,
+}
+
 /// A whole topology.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Topology {
     #[serde(default)]
     pub transport: Option<Backend>,
+    /// The hosts by name (empty: everything on `localhost`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub hosts: BTreeMap<String, Host>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub router: Option<Router>,
+    /// The host that distils the student and writes the report once every teacher is trained
+    /// (default: the host of the learners, when they are all on one host).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distiller: Option<String>,
     #[serde(rename = "process")]
     pub processes: Vec<ProcessGroup>,
 }
@@ -89,6 +134,7 @@ impl ProcessSpec {
             ProcessRole::Learner => format!("learner-{}", self.teacher()),
             ProcessRole::Actor => format!("actor-{}-{}", self.teacher(), self.index),
             ProcessRole::Distiller => "distiller".into(),
+            ProcessRole::Router => "router".into(),
         }
     }
 }
@@ -116,7 +162,7 @@ impl Topology {
                 processes.push(ProcessGroup { role: ProcessRole::Actor, region: r.clone(), reward, count: config.system.actors_per_region, host: localhost() });
             }
         }
-        Self { transport: None, processes }
+        Self { transport: None, hosts: BTreeMap::new(), router: None, distiller: None, processes }
     }
 
     pub fn load(path: &Path) -> anyhow::Result<Self> {
@@ -129,9 +175,17 @@ impl Topology {
     pub fn validate(&self, config: &Config) -> anyhow::Result<()> {
         let mut learners: BTreeMap<String, u32> = BTreeMap::new();
         let mut actors: BTreeMap<String, u32> = BTreeMap::new();
+        let known_host = |h: &str| {
+            if self.hosts.is_empty() { h == "localhost" } else { self.hosts.contains_key(h) }
+        };
         for g in &self.processes {
             anyhow::ensure!(config.map.regions.contains_key(&g.region), "topology: region {:?} is not in map.regions", g.region);
-            anyhow::ensure!(g.role != ProcessRole::Distiller, "topology: the distiller is not part of a topology (geonav run starts it after the teachers)");
+            anyhow::ensure!(
+                !matches!(g.role, ProcessRole::Distiller | ProcessRole::Router),
+                "topology: role {:?} is not a [[process]] (the distiller runs after the teachers; a router is [router])",
+                g.role
+            );
+            anyhow::ensure!(known_host(&g.host), "topology: {:?} {} names host {:?}, which is not in [hosts] ({})", g.role, g.region, g.host, self.host_names());
             anyhow::ensure!(g.count >= 1 && g.count <= 64, "topology: {:?} {} count must be 1..=64, got {}", g.role, g.region, g.count);
             let m = if g.role == ProcessRole::Learner { &mut learners } else { &mut actors };
             *m.entry(g.teacher()).or_default() += g.count;
@@ -143,7 +197,90 @@ impl Topology {
             anyhow::ensure!(learners.contains_key(teacher), "topology: teacher {teacher} has actors but no learner");
         }
         anyhow::ensure!(!learners.is_empty(), "topology: no learner");
+        for (name, h) in &self.hosts {
+            anyhow::ensure!(!h.address.is_empty() && !h.address.contains(['/', ' ', '"']), "topology: host {name}: address {:?} is not a host name or IP address", h.address);
+        }
+        if let Some(r) = &self.router {
+            anyhow::ensure!(r.external || known_host(&r.host), "topology: [router] host {:?} is not in [hosts] ({}); set external = true for a zenohd at that address", r.host, self.host_names());
+            anyhow::ensure!(r.port != 0, "topology: [router] port must be set");
+        }
+        if let Some(d) = &self.distiller {
+            anyhow::ensure!(known_host(d), "topology: distiller host {d:?} is not in [hosts] ({})", self.host_names());
+        }
+        let backend = self.transport.unwrap_or(config.transport.backend);
+        let hosts: std::collections::BTreeSet<&str> = self.processes.iter().map(|g| g.host.as_str()).collect();
+        anyhow::ensure!(
+            backend == Backend::Zenoh || (hosts.len() <= 1 && self.router.is_none()),
+            "topology: processes on {} hosts (or a router) need transport = \"zenoh\"; ipc is shared memory on one host",
+            hosts.len()
+        );
         Ok(())
+    }
+
+    fn host_names(&self) -> String {
+        if self.hosts.is_empty() { "only localhost without a [hosts] table".into() } else { self.hosts.keys().cloned().collect::<Vec<_>>().join(", ") }
+    }
+
+    /// Whether `host` is a host of this topology.
+    pub fn has_host(&self, host: &str) -> bool {
+        if self.hosts.is_empty() { host == "localhost" } else { self.hosts.contains_key(host) }
+    }
+
+    /// The address the other hosts reach `host` at.
+    pub fn address(&self, host: &str) -> String {
+        self.hosts.get(host).map(|h| h.address.clone()).unwrap_or_else(|| "127.0.0.1".into())
+    }
+
+    /// The host that runs the distiller and the report: `distiller`, or the learners' host
+    /// when they share one.
+    pub fn distiller_host(&self) -> Option<String> {
+        if let Some(d) = &self.distiller {
+            return Some(d.clone());
+        }
+        let hosts: std::collections::BTreeSet<&str> = self.processes.iter().filter(|g| g.role == ProcessRole::Learner).map(|g| g.host.as_str()).collect();
+        (hosts.len() == 1).then(|| hosts.into_iter().next().unwrap_or_default().to_string())
+    }
+
+    /// The processes of `host`: its groups expanded, and the embedded router if it runs there.
+    pub fn processes_of(&self, host: &str) -> Vec<ProcessSpec> {
+        let mut specs: Vec<ProcessSpec> = self.expand().into_iter().filter(|s| s.host == host).collect();
+        if let Some(r) = self.router.as_ref().filter(|r| !r.external && r.host == host) {
+            specs.insert(0, ProcessSpec { role: ProcessRole::Router, region: "all".into(), reward: None, index: 0, host: r.host.clone() });
+        }
+        specs
+    }
+
+    /// The `--set` arguments that wire one process into the zenoh mesh (none for ipc, or when
+    /// the config names endpoints itself), then its host's own `set` overrides.
+    pub fn process_overrides(&self, config: &Config, run: &str, spec: &ProcessSpec) -> Vec<String> {
+        let z = &config.transport.zenoh;
+        let mut sets = Vec::new();
+        if config.transport.backend == Backend::Zenoh && z.listen.is_empty() && z.connect.is_empty() {
+            let list = |e: &str| format!("[\"{e}\"]");
+            match (&self.router, spec.role) {
+                (_, ProcessRole::Distiller) => {}
+                (Some(r), ProcessRole::Router) => {
+                    sets.push("transport.zenoh.mode=\"router\"".to_string());
+                    sets.push(format!("transport.zenoh.listen={}", list(&format!("tcp/{}:{}", self.address(&r.host), r.port))));
+                }
+                (Some(r), _) => {
+                    let address = if r.external { r.host.clone() } else { self.address(&r.host) };
+                    sets.push("transport.zenoh.mode=\"client\"".to_string());
+                    sets.push(format!("transport.zenoh.connect={}", list(&format!("tcp/{address}:{}", r.port))));
+                }
+                (None, ProcessRole::Router) => {}
+                (None, role) => {
+                    let teachers = self.teachers();
+                    let i = teachers.iter().position(|t| *t == spec.teacher()).unwrap_or(0);
+                    let learner_host = self.processes.iter().find(|g| g.role == ProcessRole::Learner && g.teacher() == spec.teacher()).map_or("localhost", |g| g.host.as_str());
+                    let endpoint = format!("tcp/{}:{}", self.address(learner_host), zenoh_port(config, run, i));
+                    let key = if role == ProcessRole::Learner { "listen" } else { "connect" };
+                    sets.push(format!("transport.zenoh.{key}={}", list(&endpoint)));
+                }
+            }
+        }
+        sets.extend(self.hosts.get(&spec.host).map(|h| h.set.clone()).unwrap_or_default());
+        sets.into_iter().flat_map(|s| ["--set".to_string(), s]).collect()
     }
 
     /// Every process, actors numbered per region in the order of the groups.
@@ -153,7 +290,7 @@ impl Topology {
         for g in &self.processes {
             for _ in 0..g.count {
                 let index = match g.role {
-                    ProcessRole::Learner | ProcessRole::Distiller => 0,
+                    ProcessRole::Learner | ProcessRole::Distiller | ProcessRole::Router => 0,
                     ProcessRole::Actor => {
                         let i = next.entry(g.teacher()).or_default();
                         *i += 1;
@@ -177,13 +314,19 @@ impl Topology {
     }
 }
 
+/// The port learner `i` (in topology order) listens on in peer mode.
+pub fn zenoh_port(config: &Config, run: &str, i: usize) -> u16 {
+    let base = if config.transport.zenoh.base_port != 0 { config.transport.zenoh.base_port } else { 20_000 + (run_id(run) % 20_000) as u16 };
+    base + i as u16
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn a_topology_file_expands_and_is_checked() {
-        let t: Topology = toml::from_str("transport = \"zenoh\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\n[[process]]\nrole = \"actor\"\nregion = \"A\"\ncount = 2\n[[process]]\nrole = \"actor\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
+        let t: Topology = toml::from_str("transport = \"zenoh\"\n[hosts.localhost]\naddress = \"127.0.0.1\"\n[hosts.b]\naddress = \"10.0.0.2\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\n[[process]]\nrole = \"actor\"\nregion = \"A\"\ncount = 2\n[[process]]\nrole = \"actor\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
         let c = Config::default();
         t.validate(&c).unwrap();
         let names: Vec<String> = t.expand().iter().map(ProcessSpec::name).collect();
@@ -197,5 +340,43 @@ mod tests {
         assert!(err.contains("cuont"), "{err}");
         let err = toml::from_str::<Topology>("[[process]]\nrole = \"critic\"\nregion = \"A\"\n").unwrap_err().to_string();
         assert!(err.contains("critic"), "{err}");
+    }
+
+    #[test]
+    fn the_example_topologies_are_valid_and_dial_one_way() {
+        let mut c = Config::default();
+        c.transport.backend = Backend::Zenoh;
+        c.transport.zenoh.base_port = 7450;
+        let one: Topology = toml::from_str(include_str!("../topologies/one-machine.toml")).unwrap();
+        let mut ipc = Config::default();
+        ipc.transport.backend = Backend::Ipc;
+        one.validate(&ipc).unwrap();
+        assert_eq!(one.processes_of("localhost").len(), 8);
+
+        let peer: Topology = toml::from_str(include_str!("../topologies/three-hosts.toml")).unwrap();
+        peer.validate(&c).unwrap();
+        assert_eq!(peer.distiller_host().as_deref(), Some("trainer"));
+        assert_eq!(peer.processes_of("trainer").len(), 4);
+        assert_eq!(peer.processes_of("rollout-2").len(), 8);
+        let b = peer.processes_of("trainer").into_iter().find(|s| s.region == "B").unwrap();
+        assert_eq!(peer.process_overrides(&c, "r", &b), ["--set", "transport.zenoh.listen=[\"tcp/10.0.0.1:7451\"]"]);
+        let actor = peer.processes_of("rollout-1").into_iter().find(|s| s.region == "B").unwrap();
+        assert_eq!(peer.process_overrides(&c, "r", &actor), ["--set", "transport.zenoh.connect=[\"tcp/10.0.0.1:7451\"]"]);
+        // ipc across hosts is refused by name.
+        let mut ipc_peer = peer.clone();
+        ipc_peer.transport = Some(Backend::Ipc);
+        assert!(ipc_peer.validate(&c).unwrap_err().to_string().contains("zenoh"));
+
+        let routed: Topology = toml::from_str(include_str!("../topologies/three-hosts-router.toml")).unwrap();
+        routed.validate(&c).unwrap();
+        let trainer = routed.processes_of("trainer");
+        assert_eq!(trainer[0].role, ProcessRole::Router);
+        assert_eq!(routed.process_overrides(&c, "r", &trainer[0]), ["--set", "transport.zenoh.mode=\"router\"", "--set", "transport.zenoh.listen=[\"tcp/10.0.0.1:7446\"]"]);
+        assert_eq!(routed.process_overrides(&c, "r", &trainer[1]), ["--set", "transport.zenoh.mode=\"client\"", "--set", "transport.zenoh.connect=[\"tcp/10.0.0.1:7446\"]"]);
+        assert!(routed.processes_of("rollout-1").iter().all(|s| s.role == ProcessRole::Actor));
+
+        let typo: Topology = toml::from_str("[hosts.a]\naddress = \"10.0.0.1\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
+        let err = typo.validate(&c).unwrap_err().to_string();
+        assert!(err.contains("\"b\"") && err.contains("not in [hosts]"), "{err}");
     }
 }

@@ -64,6 +64,8 @@ pub struct LearnerSummary {
     /// Env steps per second over the same span (after the warm-up: the rate-limited loop).
     pub env_steps_per_s_training: f64,
     pub mean_policy_lag: f64,
+    /// Fresh experience batches this learner process took in.
+    pub batches: u64,
     pub duplicates: u64,
     pub gaps: u64,
     pub rejected: u64,
@@ -339,6 +341,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         updates_per_s,
         env_steps_per_s_training,
         mean_policy_lag: if lag_count == 0 { 0.0 } else { lag_total / lag_count as f64 },
+        batches: ledgers.batches,
         duplicates: ledgers.duplicates,
         gaps: ledgers.gaps,
         rejected: rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
@@ -408,11 +411,12 @@ fn grant_credits(ledgers: &mut Ledgers, limiter: &RateLimiter, cap: u64, chunk: 
             l.granted = l.granted.max(l.received) + room;
             position += room;
         }
-        let due = l.granted != l.announced || l.announced_at.is_none_or(|t| t.elapsed() >= REGRANT_EVERY);
+        let due = l.granted != l.announced || l.announced_acked != l.acked() || l.announced_at.is_none_or(|t| t.elapsed() >= REGRANT_EVERY);
         if due && l.granted > 0 {
-            let msg = Body::Control(Control::Credits { actor: l.index, incarnation: l.incarnation, granted: l.granted, random_until: l.random_until });
+            let msg = Body::Control(Control::Credits { actor: l.index, incarnation: l.incarnation, granted: l.granted, random_until: l.random_until, acked: l.acked() });
             count_failure(ctl.send(msg, NO_POLICY), failures, "credits");
             l.announced = l.granted;
+            l.announced_acked = l.acked();
             l.announced_at = Some(Instant::now());
         }
     }

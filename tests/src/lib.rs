@@ -3,6 +3,10 @@
 //! # Layout
 //! - [`world`]: one default-config [`geonav_common::World`] per test process (the grid is built
 //!   or loaded once and shared).
+//! - [`netns`]: test hosts as network namespaces on a bridge, with links to cut, delay and
+//!   make lossy (the multi-host and partition tests of `deploy/tests/hosts.rs`).
+
+pub mod netns;
 
 pub mod world {
     use std::sync::OnceLock;

@@ -40,6 +40,16 @@ pub trait ExperiencePublisher {
     /// Stamps the block (sequence number, incarnation, `policy_version`, send time) and sends
     /// it. Returns how many receivers got it.
     fn send(&mut self, policy_version: u64) -> Result<usize, TransportError>;
+    /// The learner has every batch with a sequence number below `seq`: forget them.
+    fn acknowledge(&mut self, _seq: u64) {}
+    /// Sends again, in order, every batch not acknowledged yet (a broken link drops what was
+    /// queued on it; the learner drops what it already has). Returns how many. Shared memory
+    /// loses nothing while the receiver lives, so `ipc` keeps no copies and sends nothing.
+    fn resend_unacknowledged(&mut self) -> Result<usize, TransportError> {
+        Ok(0)
+    }
+    /// Forgets every unacknowledged batch (a new learner incarnation wants none of them).
+    fn forget_unacknowledged(&mut self) {}
 }
 
 /// Receives the experience of every actor of one region.

@@ -2,8 +2,13 @@
 //!
 //! - Explicit everything: mode, listen and connect endpoints from `[transport.zenoh]`,
 //!   multicast and gossip scouting off unless configured, a maximum message size.
-//! - Nothing dropped silently: publishers use `CongestionControl::Block` (zenoh's default,
-//!   `Drop`, loses samples under load) over TCP links, which are reliable (zenoh's
+//! - Nothing dropped silently: experience and statistics use `CongestionControl::Block`
+//!   (zenoh's default, `Drop`, loses samples under load); weights, credits and joins, which
+//!   are superseded or repeated, use `Drop` so a learner never waits on a dead link. A broken
+//!   link (a partition longer than the lease, or a send blocked longer than
+//!   `wait_before_close`) closes the session and drops what was queued on it, so actors keep
+//!   unacknowledged batches and send them again (`resend_unacknowledged`). TCP links are
+//!   reliable (zenoh's
 //!   `Reliability` is only a routing marker, and unstable, so it is left at its default,
 //!   reliable). Subscribers use a bounded FIFO (`transport.buffer` x 64 messages) that makes
 //!   zenoh wait rather than drop when it is full.
@@ -69,10 +74,17 @@ impl ZenohTransport {
         Ok(Self { session, identity, fifo: cfg.buffer * 64, _token: token, watchers: Vec::new() })
     }
 
-    fn raw_publisher(&self, key: String) -> Result<Publisher<'static>, TransportError> {
+    /// Experience and episode statistics wait for a full link (`Block`: nothing dropped);
+    /// weights, credits and joins, which are superseded or repeated anyway, are dropped when a
+    /// link is full (`Drop`), so a learner never stalls on one partitioned actor.
+    fn raw_publisher(&self, key: String, channel: Channel) -> Result<Publisher<'static>, TransportError> {
+        let congestion = match channel {
+            Channel::Exp | Channel::Stats => CongestionControl::Block,
+            _ => CongestionControl::Drop,
+        };
         self.session
             .declare_publisher(key.clone())
-            .congestion_control(CongestionControl::Block)
+            .congestion_control(congestion)
             .wait()
             .map_err(|e| TransportError::setup(format!("zenoh publisher {key}"), e))
     }
@@ -98,10 +110,10 @@ impl Transport for ZenohTransport {
     fn experience_publisher(&self, obs_dim: usize, act_dim: usize) -> Result<Box<dyn ExperiencePublisher>, TransportError> {
         check_dims(obs_dim, act_dim)?;
         let key = self.identity.key(Channel::Exp, &self.identity.sender.region)?.to_string();
-        let publisher = self.raw_publisher(key.clone())?;
+        let publisher = self.raw_publisher(key.clone(), Channel::Exp)?;
         let mut block: Box<ExperienceBlock> = bytemuck::zeroed_box();
         block.reset(obs_dim, act_dim);
-        Ok(Box::new(ZenohExperiencePublisher { key, publisher, block, identity: self.identity.clone(), seq: 0 }))
+        Ok(Box::new(ZenohExperiencePublisher { key, publisher, block, identity: self.identity.clone(), seq: 0, unacked: std::collections::VecDeque::new() }))
     }
 
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
@@ -113,7 +125,7 @@ impl Transport for ZenohTransport {
 
     fn publisher(&self, channel: Channel, region: &str) -> Result<Box<dyn MessagePublisher>, TransportError> {
         let key = self.identity.key(channel, region)?.to_string();
-        let publisher = self.raw_publisher(key.clone())?;
+        let publisher = self.raw_publisher(key.clone(), channel)?;
         Ok(Box::new(ZenohMessagePublisher { key, publisher, identity: self.identity.clone(), seq: 0 }))
     }
 
@@ -150,12 +162,18 @@ impl Transport for ZenohTransport {
     }
 }
 
+/// Unacknowledged batches an actor keeps for sending again (about 4 MB at most; older ones
+/// are forgotten, and missing at the learner if they were lost).
+const MAX_UNACKED: usize = 1024;
+
 struct ZenohExperiencePublisher {
     key: String,
     publisher: Publisher<'static>,
     block: Box<ExperienceBlock>,
     identity: Identity,
     seq: u64,
+    /// Sent and not acknowledged, oldest first: (sequence number, encoded message).
+    unacked: std::collections::VecDeque<(u64, zenoh::bytes::ZBytes)>,
 }
 
 impl ExperiencePublisher for ZenohExperiencePublisher {
@@ -170,12 +188,33 @@ impl ExperiencePublisher for ZenohExperiencePublisher {
         let header = self.identity.header(self.seq, policy_version);
         let view = self.block.view().map_err(|e| TransportError::send(&self.key, format!("{e:?}")))?;
         let msg = Message { header, body: Body::Experience(ExperienceBatch::from_view(&view)) };
-        let bytes = codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?;
+        let bytes = zenoh::bytes::ZBytes::from(codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?);
+        if self.unacked.len() == MAX_UNACKED {
+            self.unacked.pop_front();
+        }
+        self.unacked.push_back((self.seq, bytes.clone()));
         self.seq += 1;
         let (o, a) = (self.block.obs_dim as usize, self.block.act_dim as usize);
         self.block.reset(o, a);
         self.publisher.put(bytes).wait().map_err(|e| TransportError::send(&self.key, e))?;
         Ok(1)
+    }
+
+    fn acknowledge(&mut self, seq: u64) {
+        while self.unacked.front().is_some_and(|(s, _)| *s < seq) {
+            self.unacked.pop_front();
+        }
+    }
+
+    fn resend_unacknowledged(&mut self) -> Result<usize, TransportError> {
+        for (_, bytes) in &self.unacked {
+            self.publisher.put(bytes.clone()).wait().map_err(|e| TransportError::send(&self.key, e))?;
+        }
+        Ok(self.unacked.len())
+    }
+
+    fn forget_unacknowledged(&mut self) {
+        self.unacked.clear();
     }
 }
 
@@ -249,4 +288,19 @@ impl MessageSubscriber for ZenohMessageSubscriber {
     fn rejects(&self) -> &RejectCounters {
         &self.rejects
     }
+}
+
+/// Runs a zenoh router (`transport.zenoh.mode = "router"` and its `listen` endpoints, with the
+/// same security settings as every other process) until `stop` is set: the embedded router of
+/// a topology's `[router]`, which every learner and actor dials as a client.
+pub fn serve_router(cfg: &TransportConfig, stop: &std::sync::atomic::AtomicBool) -> Result<(), TransportError> {
+    if cfg.zenoh.mode != "router" || cfg.zenoh.listen.is_empty() {
+        return Err(TransportError::Name(format!("a router needs transport.zenoh.mode = \"router\" and listen endpoints (got mode {:?}, listen {:?})", cfg.zenoh.mode, cfg.zenoh.listen)));
+    }
+    let session = zenoh::open(zenoh_config(cfg)?).wait().map_err(|e| TransportError::setup("zenoh router", e))?;
+    tracing::info!(listen = ?cfg.zenoh.listen, zid = %session.zid(), "router up");
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    session.close().wait().map_err(|e| TransportError::setup("closing the zenoh router", e))
 }

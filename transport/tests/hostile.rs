@@ -122,7 +122,7 @@ fn hostile_puts_over_zenoh_are_counted_and_dropped() {
     session.put(format!("geonav/{run}/ctl/A/0"), stats_message(&run, "A", WIRE_VERSION, 1.0)).wait().unwrap();
     let forged = Message {
         header: Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id(&run), sender: Sender { role: Role::Actor, region: "A".into(), index: 0 }, incarnation: 1, seq: 0, policy_version: 0, sent_ns: 0 },
-        body: Body::Control(Control::Credits { actor: 0, incarnation: 1, granted: u64::MAX, random_until: 0 }),
+        body: Body::Control(Control::Credits { actor: 0, incarnation: 1, granted: u64::MAX, random_until: 0, acked: 0 }),
     };
     session.put(format!("geonav/{run}/ctl/A/0"), encode(&forged).unwrap()).wait().unwrap();
 

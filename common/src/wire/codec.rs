@@ -275,7 +275,7 @@ mod tests {
             body: Body::Policy(PolicyWeights { version: 4, shape: shape(), params: vec![0.5; 2 * 3 + 3 + 3 * 2 + 2 + 2 + 1] }),
         };
         let stats = Message { header: header(Role::Actor, "A"), body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: 3.5, length: 7, success: true }] }) };
-        let ctl = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Credits { actor: 0, incarnation: 7, granted: 512, random_until: 0 }) };
+        let ctl = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Credits { actor: 0, incarnation: 7, granted: 512, random_until: 0, acked: 0 }) };
         for m in [experience(), policy, stats, ctl] {
             assert_eq!(decode(&encode(&m).unwrap(), &expect()).unwrap(), m);
         }
@@ -291,8 +291,8 @@ mod tests {
         assert_eq!(decode(&extra, &e).unwrap_err(), Reject::Trailing);
         assert_eq!(decode(&[0xde, 0xad, 0xbe, 0xef], &e).unwrap_err().kind(), "malformed");
         let mut m = experience();
-        m.header.version = 2;
-        assert_eq!(decode(&encode(&m).unwrap(), &e).unwrap_err(), Reject::WrongVersion(2));
+        m.header.version = WIRE_VERSION + 1;
+        assert_eq!(decode(&encode(&m).unwrap(), &e).unwrap_err(), Reject::WrongVersion(WIRE_VERSION + 1));
         m = experience();
         m.header.magic = 1;
         assert_eq!(decode(&encode(&m).unwrap(), &e).unwrap_err().kind(), "bad_magic");
@@ -315,7 +315,7 @@ mod tests {
         let forged = Message { header: header(Role::Actor, "A"), body: Body::Policy(PolicyWeights { version: 9, shape: shape(), params: vec![0.0; 20] }) };
         assert_eq!(decode(&encode(&forged).unwrap(), &e).unwrap_err().kind(), "wrong_role");
         // An actor cannot grant itself credits, and only actors join.
-        let credits = Control::Credits { actor: 0, incarnation: 7, granted: u64::MAX, random_until: 0 };
+        let credits = Control::Credits { actor: 0, incarnation: 7, granted: u64::MAX, random_until: 0, acked: 0 };
         let self_granted = Message { header: header(Role::Actor, "A"), body: Body::Control(credits) };
         assert_eq!(decode(&encode(&self_granted).unwrap(), &e).unwrap_err().kind(), "wrong_role");
         let learner_join = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Join) };

@@ -7,7 +7,7 @@ use crate::nn::policy::PolicyShape;
 /// `"GNAV"`, first in every message.
 pub const MAGIC: u32 = u32::from_be_bytes(*b"GNAV");
 /// The wire format's version; a receiver refuses any other.
-pub const WIRE_VERSION: u16 = 1;
+pub const WIRE_VERSION: u16 = 2;
 
 /// Which role sent a message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -160,8 +160,10 @@ pub enum Control {
     /// Reverb-style rate limiting. Actor `actor` in its incarnation `incarnation` may send
     /// transitions until it has sent `granted` of them to this learner incarnation
     /// (cumulative, so a lost or repeated grant is harmless); its first `random_until` of them
-    /// are the uniformly random warm-up.
-    Credits { actor: u32, incarnation: u64, granted: u64, random_until: u64 },
+    /// are the uniformly random warm-up. `acked`: every experience batch of that incarnation
+    /// with a sequence number below it has arrived (the actor may forget them; later ones it
+    /// sends again if no new credits come).
+    Credits { actor: u32, incarnation: u64, granted: u64, random_until: u64, acked: u64 },
     /// An actor (its incarnation is in the header) asks for credits and the newest weights;
     /// repeated while it has no credits, so it also survives a lost message or a restarted
     /// learner.

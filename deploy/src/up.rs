@@ -1,0 +1,54 @@
+//! `geonav up --topology FILE --host NAME`: one host's share of a multi-host run. Every host
+//! resolves the same config (preset, `--config`, `--set`) and topology, writes them into its
+//! own `results/<run>/`, and supervises its processes; learners resume from their checkpoints
+//! when `up` is started again. The distiller's host then distils the student and writes the
+//! report from the teachers in its `results/<run>/`.
+
+use anyhow::Context;
+use geonav_common::Config;
+
+use crate::cli::{GlobalArgs, UpArgs};
+use crate::presets::preset;
+use crate::run::{this_executable, HostRun};
+use crate::topology::Topology;
+
+pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
+    this_executable()?;
+    let mut topology = Topology::load(&args.topology)?;
+    anyhow::ensure!(
+        topology.has_host(&args.host),
+        "--host {:?} is not a host of {} (hosts: {})",
+        args.host,
+        args.topology.display(),
+        if topology.hosts.is_empty() { "localhost".into() } else { topology.hosts.keys().cloned().collect::<Vec<_>>().join(", ") }
+    );
+    let name = match &args.name {
+        Some(n) => n.clone(),
+        None => args.topology.file_stem().and_then(|s| s.to_str()).context("--name: the topology file has no usable name")?.to_string(),
+    };
+    geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("run name {name:?}: {e}"))?;
+    let (preset_name, preset_text) = preset(args.preset);
+    let mut config = Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &global.overrides)?;
+    if let Some(b) = topology.transport {
+        config.transport.backend = b;
+    }
+    topology.transport = Some(config.transport.backend);
+    topology.validate(&config)?;
+
+    let run_dir = args.results.join(&name);
+    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+    let run_dir = run_dir.canonicalize()?;
+    let config_path = run_dir.join("config.toml");
+    let text = config.to_toml();
+    if let Ok(old) = std::fs::read_to_string(&config_path) {
+        anyhow::ensure!(
+            old == text,
+            "{} holds another config: run {name:?} was started here with a different --preset, --config or --set (use the same inputs on every host and every start, or another --name)",
+            config_path.display()
+        );
+    }
+    std::fs::write(&config_path, text)?;
+    std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
+    let distil = topology.distiller_host().as_deref() == Some(args.host.as_str());
+    HostRun { config: &config, name: &name, preset: preset_name, run_dir: &run_dir, topology: &topology, host: &args.host, resume: true, json: args.json, distil }.run()
+}

@@ -1,0 +1,197 @@
+//! Several hosts on this machine (network namespaces on a bridge, `geonav_tests::netns`): a
+//! real multi-host run with `geonav up` on each host over zenoh, the learner on one host and
+//! its actors on two others, through link cuts, packet loss and delay. Needs root and
+//! iproute2 (CI runs as root; `scripts/install-deps` installs iproute2 and nftables).
+//!
+//! Each test prints one account line:
+//! `faults injected N, batches produced P, ingested I, lost L, duplicates D, max restart ms R`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use geonav_tests::netns::Lab;
+use serde_json::Value;
+
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+/// The last JSON line a process printed into its log.
+fn last_json_line(log: &Path) -> Value {
+    let text = std::fs::read_to_string(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
+    let line = text.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in {}:\n{text}", log.display()));
+    serde_json::from_str(line).unwrap()
+}
+
+/// A topology: learner A on h1, one actor of A on each of h2 and h3; `sets` are per-host
+/// config overrides.
+fn topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)]) -> PathBuf {
+    let mut text = String::from("transport = \"zenoh\"\n");
+    for h in &lab.hosts {
+        text += &format!("[hosts.{}]\naddress = \"{}\"\n", h.name, h.address);
+        if let Some((_, set)) = sets.iter().find(|(n, _)| *n == h.name) {
+            let quoted: Vec<String> = set.iter().map(|s| format!("{s:?}")).collect();
+            text += &format!("set = [{}]\n", quoted.join(", "));
+        }
+    }
+    text += "[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"h1\"\n";
+    for h in ["h2", "h3"] {
+        text += &format!("[[process]]\nrole = \"actor\"\nregion = \"A\"\nhost = \"{h}\"\n");
+    }
+    let path = dir.join("three-hosts.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `geonav up` for `host`, inside its namespace, writing into `<dir>/<host>/`.
+fn up(lab: &Lab, dir: &Path, topology: &Path, host: &str, total: u64) -> Child {
+    let mut c = lab.command(host, env!("CARGO_BIN_EXE_geonav"));
+    c.env_remove("RUST_LOG");
+    c.args(["up", "--topology", topology.to_str().unwrap(), "--host", host, "--preset", "smoke", "--json"]);
+    c.args(["--results", dir.join(host).to_str().unwrap()]);
+    c.args(["--set", &format!("train.total_timesteps={total}"), "--set", "system.regions=[\"A\"]", "--set", "transport.zenoh.base_port=7500"]);
+    c.stdout(Stdio::piped()).stderr(Stdio::piped());
+    c.spawn().unwrap()
+}
+
+fn env_steps(run_dir: &Path) -> u64 {
+    geonav_learner_status(run_dir).map_or(0, |s| s["env_steps"].as_u64().unwrap_or(0))
+}
+
+fn geonav_learner_status(run_dir: &Path) -> Option<Value> {
+    serde_json::from_slice(&std::fs::read(run_dir.join("A/status.json")).ok()?).ok()
+}
+
+/// The tail of every log of every host under `dir` (for a failure message).
+fn logs(dir: &Path) -> String {
+    let mut out = String::new();
+    for host in ["h1", "h2", "h3"] {
+        let Ok(entries) = std::fs::read_dir(dir.join(host).join("three-hosts/logs")) else { continue };
+        for e in entries.flatten() {
+            let text = std::fs::read_to_string(e.path()).unwrap_or_default();
+            let lines: Vec<&str> = text.lines().collect();
+            out += &format!("== {host}/{}\n{}\n", e.file_name().to_string_lossy(), lines[lines.len().saturating_sub(15)..].join("\n"));
+        }
+    }
+    out
+}
+
+fn wait_for(what: &str, limit: Duration, mut f: impl FnMut() -> bool) {
+    let t = Instant::now();
+    while !f() {
+        assert!(t.elapsed() < limit, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn finish(mut child: Child, host: &str) -> Value {
+    let status = child.wait().unwrap();
+    let mut out = String::new();
+    let mut err = String::new();
+    use std::io::Read;
+    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(status.success(), "geonav up --host {host} failed: {err}\n{out}");
+    serde_json::from_str(out.lines().last().unwrap_or("")).unwrap_or_else(|e| panic!("{host}: {e}: {out}"))
+}
+
+/// Runs the three hosts (with per-host config overrides made by `sets`); `faults` gets the learner host's run directory and the lab once
+/// training is under way, injects its faults and returns how many.
+fn three_host_run(total: u64, sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, Vec<String>)>, faults: impl FnOnce(&Lab, &Path) -> u32) {
+    let mut lab = Lab::new(&["h1", "h2", "h3"]).expect("test hosts need root and iproute2");
+    let dir = tempfile::tempdir().unwrap();
+    let sets = sets(&mut lab);
+    let topo = topology(&lab, dir.path(), &sets);
+    let children: Vec<(Child, &str)> = ["h1", "h2", "h3"].into_iter().map(|h| (up(&lab, dir.path(), &topo, h, total), h)).collect();
+    let run_dir = dir.path().join("h1/three-hosts");
+    wait_for("training under way", Duration::from_secs(120), || env_steps(&run_dir) >= 1000);
+    let injected = faults(&lab, &run_dir);
+    let summaries: Vec<Value> = children.into_iter().map(|(c, h)| finish(c, h)).collect();
+    assert_eq!(summaries[0]["ending"], "Finished", "{}", summaries[0]);
+
+    let s = json(&run_dir.join("A/summary.json"));
+    assert_eq!(s["finished"], true, "{s}");
+    // A partitioned actor's unused credits go back to the pool; when it comes back, what it
+    // had in flight still counts: at most one batch of credits per actor beyond the budget.
+    let steps = s["env_steps"].as_u64().unwrap();
+    assert!((total..=total + 2 * 32).contains(&steps), "env steps {steps}: {s}");
+    assert_eq!(s["gaps"].as_u64(), Some(0), "a batch went missing for good: {s}");
+    assert_eq!(s["rejected"].as_u64(), Some(0), "{s}");
+    let mut produced = 0;
+    for h in ["h2", "h3"] {
+        let a = last_json_line(&dir.path().join(format!("{h}/three-hosts/logs/actor-A-{}.log", if h == "h2" { 0 } else { 1 })));
+        assert_eq!(a["stopped_by_learner"], true, "actor on {h}: {a}");
+        assert!(a["policies_received"].as_u64().unwrap() >= 1, "actor on {h} never got weights: {a}");
+        assert!(a["env_steps"].as_u64().unwrap() > 0, "actor on {h} did no work: {a}");
+        produced += a["batches"].as_u64().unwrap();
+    }
+    // The learner's host distilled the student and wrote the report.
+    for f in ["student/policy.safetensors", "report.md", "results.json"] {
+        assert!(run_dir.join(f).exists(), "{f} missing on h1");
+    }
+    // Every batch an actor produced was taken in exactly once: ingested + lost = produced.
+    let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
+    assert_eq!(ingested + lost, produced, "{s}");
+    println!(
+        "faults injected {injected}, batches produced {produced}, ingested {ingested}, lost {lost}, duplicates {}, max restart ms 0 (copies sent again and dropped: {})",
+        (ingested + lost).saturating_sub(produced),
+        s["duplicates"].as_u64().unwrap()
+    );
+}
+
+fn actors_alive(run_dir: &Path) -> u64 {
+    geonav_learner_status(run_dir).map_or(0, |s| s["actors_alive"].as_u64().unwrap_or(0))
+}
+
+/// Cuts the learner's host off for each of `seconds`, then heals it and waits until both
+/// actors are back and training has moved on; prints how long reconnection took.
+fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
+    for &s in seconds {
+        let at_cut = env_steps(run_dir);
+        lab.cut("h1").unwrap();
+        std::thread::sleep(Duration::from_secs(s));
+        let before = env_steps(run_dir);
+        assert!(before < 20_000, "the budget was spent before the partition of {s} s healed (cut at {at_cut})");
+        println!("partition of {s} s: env steps {at_cut} when cut, {before} when healed");
+        lab.heal("h1").unwrap();
+        let healed = Instant::now();
+        let t = Instant::now();
+        // Back: both actors, training moving on (or the budget already spent by the first
+        // actor to return).
+        let done = |d: &Path| geonav_learner_status(d).is_some_and(|s| s["done"] == true);
+        while !((actors_alive(run_dir) == 2 && env_steps(run_dir) > before + 64) || done(run_dir)) {
+            assert!(t.elapsed() < Duration::from_secs(120), "both actors not back {s} s after a partition; status {:?}\n{}", geonav_learner_status(run_dir), logs(run_dir.parent().unwrap().parent().unwrap()));
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        println!("partition of {s} s: training again {} ms after healing", healed.elapsed().as_millis());
+    }
+    seconds.len() as u32
+}
+
+#[test]
+fn three_hosts_train_and_survive_partitions_of_5_15_and_60_s() {
+    three_host_run(20_000, |_| Vec::new(), |lab, run_dir| partitions(lab, run_dir, &[5, 15, 60]));
+}
+
+#[test]
+fn three_hosts_train_over_a_lossy_and_a_slow_link() {
+    three_host_run(
+        6000,
+        |lab| {
+            // h3 reaches the learner through a relay that adds 50 ms each way.
+            let learner = format!("{}:7500", lab.host("h1").address).parse().unwrap();
+            let relay = lab.delay_relay(learner, Duration::from_millis(50)).unwrap();
+            vec![("h3", vec![format!("transport.zenoh.connect=[\"tcp/{relay}\"]")])]
+        },
+        |lab, run_dir| {
+            // h2 loses a fifth of what it receives for a while.
+            lab.drop_incoming("h2", 20).unwrap();
+            let before = env_steps(run_dir);
+            wait_for("training over the lossy link", Duration::from_secs(120), || env_steps(run_dir) > before + 1000);
+            lab.drop_incoming("h2", 0).unwrap();
+            2
+        },
+    );
+}
