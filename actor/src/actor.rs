@@ -42,6 +42,8 @@ pub struct ActorSummary {
     pub send_failures: u64,
     pub policies_received: u64,
     pub rejected_messages: u64,
+    /// Joins that could not be delivered (a paused learner's buffer was full); they repeat.
+    pub unsent_joins: u64,
     /// Batches sent again because the learner had not acknowledged them (after a broken link).
     pub resent_batches: u64,
     pub stopped_by_learner: bool,
@@ -138,7 +140,11 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
         let need_policy = !credits.is_random(pending) && policy.version().is_none();
         if credits.available() <= pending || need_policy {
             if last_join.is_none_or(|t| t.elapsed() >= JOIN_EVERY) {
-                ctl_pub.send(Body::Control(Control::Join), policy.version().unwrap_or(NO_POLICY))?;
+                // A paused or gone learner does not read its joins: a failed one is repeated.
+                if let Err(e) = ctl_pub.send(Body::Control(Control::Join), policy.version().unwrap_or(NO_POLICY)) {
+                    summary.unsent_joins += 1;
+                    tracing::debug!("join not delivered: {e}");
+                }
                 last_join = Some(Instant::now());
             }
             // No word from the learner for a while: what it has not acknowledged may have

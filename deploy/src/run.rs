@@ -273,7 +273,7 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
 fn supervisor_for(config: &Config, run_dir: &Path) -> anyhow::Result<Supervisor> {
     let exe = this_executable()?;
     let sys = &config.system;
-    let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts };
+    let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts, healthy_after: Duration::from_millis(sys.healthy_after_ms) };
     let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
     Supervisor::new(exe, run_dir.join("logs"), envs, backoff)
 }

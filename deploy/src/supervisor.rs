@@ -14,8 +14,6 @@ use anyhow::Context;
 
 use crate::topology::{ProcessRole, ProcessSpec};
 
-/// A process is healthy again after running this long: its backoff resets.
-const HEALTHY_AFTER: Duration = Duration::from_secs(60);
 /// How long children get to stop after SIGTERM before SIGKILL.
 const GRACE: Duration = Duration::from_secs(20);
 
@@ -33,7 +31,10 @@ pub struct Launch {
 pub struct Backoff {
     pub first: Duration,
     pub max: Duration,
+    /// Crashes in a row, each soon after its start, before giving up.
     pub max_restarts: u32,
+    /// A process that ran this long was healthy: its backoff and crash streak reset.
+    pub healthy_after: Duration,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,6 +51,8 @@ struct Managed {
     child: Option<Child>,
     state: State,
     restarts: u32,
+    /// Crashes in a row, each within `healthy_after` of its start.
+    streak: u32,
     delay: Duration,
     started: Instant,
 }
@@ -90,7 +93,7 @@ impl Supervisor {
     /// Starts a process.
     pub fn start(&mut self, launch: Launch) -> anyhow::Result<()> {
         let child = self.spawn(&launch, false)?;
-        self.procs.push(Managed { launch, child: Some(child), state: State::Running, restarts: 0, delay: self.backoff.first, started: Instant::now() });
+        self.procs.push(Managed { launch, child: Some(child), state: State::Running, restarts: 0, streak: 0, delay: self.backoff.first, started: Instant::now() });
         Ok(())
     }
 
@@ -147,11 +150,13 @@ impl Supervisor {
                             m.state = State::Done;
                         } else {
                             m.restarts += 1;
-                            if m.restarts > backoff.max_restarts {
-                                anyhow::bail!("{name} crashed {} times ({status}); giving up (see {}/{name}.log)", m.restarts, log_dir.display());
-                            }
-                            if m.started.elapsed() >= HEALTHY_AFTER {
+                            if m.started.elapsed() >= backoff.healthy_after {
                                 m.delay = backoff.first;
+                                m.streak = 0;
+                            }
+                            m.streak += 1;
+                            if m.streak > backoff.max_restarts {
+                                anyhow::bail!("{name} crashed {} times in a row ({status}); giving up (see {}/{name}.log)", m.streak, log_dir.display());
                             }
                             tracing::warn!(process = %name, %status, restart_in_ms = m.delay.as_millis() as u64, restarts = m.restarts, "crashed; restarting");
                             m.state = State::Waiting(now + m.delay);

@@ -215,7 +215,7 @@ fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillStat
     let meta = HashMap::from([("geonav".to_string(), serde_json::to_string(state)?)]);
     let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
     write_atomic(&path, &bytes)?;
-    checkpoint::prune(dir, 2);
+    checkpoint::prune(dir, 2, &path);
     Ok(())
 }
 

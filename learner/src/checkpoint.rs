@@ -153,7 +153,7 @@ pub fn save(dir: &Path, td3: &Td3, state: &TrainState, replay: Option<&ReplayBuf
     }
     let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
     write_atomic(&path, &bytes)?;
-    prune(dir, keep);
+    prune(dir, keep, &path);
     Ok(path)
 }
 
@@ -193,8 +193,12 @@ pub fn list(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-pub fn prune(dir: &Path, keep: usize) {
-    for old in list(dir).into_iter().skip(keep) {
+/// Removes all but the `keep` newest checkpoints up to `newest` (the one just written). Files
+/// named after a later step are not counted and left alone: a stray or hostile
+/// `step-999999999999` must not make a run delete its own checkpoints.
+pub fn prune(dir: &Path, keep: usize, newest: &Path) {
+    let ours = list(dir).into_iter().filter(|p| p.file_name() <= newest.file_name());
+    for old in ours.skip(keep) {
         let _ = fs::remove_file(replay_path(&old));
         let _ = fs::remove_file(&old);
     }

@@ -39,10 +39,15 @@ pub struct SystemConfig {
     /// the rate limiter, ms.
     pub peer_timeout_ms: u64,
     /// First restart delay of a crashed process, ms; doubles per crash up to
-    /// `restart_backoff_max_ms`, and resets after a minute of health.
+    /// `restart_backoff_max_ms` while it keeps crashing, and resets once it has run for
+    /// `healthy_after_ms`.
     pub restart_backoff_ms: u64,
     pub restart_backoff_max_ms: u64,
-    /// Restarts of one process before the supervisor gives up on the run.
+    /// A process that ran this long before it died was healthy: it is restarted after
+    /// `restart_backoff_ms` again, and its crash streak starts over, ms.
+    pub healthy_after_ms: u64,
+    /// Crashes in a row (each within `healthy_after_ms` of its start) before the supervisor
+    /// gives up on the run.
     pub max_restarts: u32,
     /// A learner grants no credits until the actors its topology names have joined, or this
     /// long after it started (ms): every actor takes part from the start, and a missing one
@@ -70,6 +75,7 @@ impl Default for SystemConfig {
             peer_timeout_ms: 5000,
             restart_backoff_ms: 500,
             restart_backoff_max_ms: 10_000,
+            healthy_after_ms: 2000,
             max_restarts: 10,
             join_grace_ms: 10_000,
             wall_budget_s: 0,

@@ -1,0 +1,299 @@
+//! Fault injection on one host, with real processes and real signals: actors killed again and
+//! again, a learner paused for 30 s, kill -9 during checkpoint writes, corrupt and hostile
+//! checkpoints, the distiller killed mid-run. Each test checks the guarantee it names and
+//! prints one account line:
+//! `faults injected N, batches produced P, ingested I, lost L, duplicates D, max restart ms R`.
+//! (Malformed traffic: `transport/tests/hostile.rs`; partitions: `tests/hosts.rs`.)
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use rand::{RngExt, SeedableRng};
+use serde_json::Value;
+
+/// One test at a time: they count the machine's iceoryx2 resources and share its two cores.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn geonav() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_geonav"));
+    c.env_remove("RUST_LOG");
+    c
+}
+
+fn ok(out: Output) -> Output {
+    assert!(out.status.success(), "geonav failed: {}\n{}", String::from_utf8_lossy(&out.stderr), String::from_utf8_lossy(&out.stdout));
+    out
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+fn try_json(path: &Path) -> Option<Value> {
+    serde_json::from_slice(&std::fs::read(path).ok()?).ok()
+}
+
+fn wait_for(secs: u64, what: &str, mut f: impl FnMut() -> bool) {
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    while !f() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn signal(pid: u64, sig: libc::c_int) {
+    // SAFETY: kill(2) on a pid of a process this test started (or its supervisor did).
+    assert_eq!(unsafe { libc::kill(pid as libc::pid_t, sig) }, 0, "signal {sig} to {pid}");
+}
+
+fn env_steps(run_dir: &Path) -> u64 {
+    try_json(&run_dir.join("A/status.json")).and_then(|v| v["env_steps"].as_u64()).unwrap_or(0)
+}
+
+fn pid_of(run_dir: &Path, process: &str) -> Option<u64> {
+    try_json(&run_dir.join("processes.json")).and_then(|v| v[process].as_u64())
+}
+
+/// iceoryx2's shared-memory files and its node and service entries on this machine.
+fn iceoryx_resources() -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for dir in ["/dev/shm", "/tmp/iceoryx2/nodes", "/tmp/iceoryx2/services"] {
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if dir != "/dev/shm" || name.starts_with("iox2_") {
+                out.insert(format!("{dir}/{name}"));
+            }
+        }
+    }
+    out
+}
+
+/// A one-region smoke run over `transport` with two actors and `total` env steps.
+fn spawn_run(results: &Path, name: &str, transport: &str, total: u64, extra: &[&str]) -> Child {
+    geonav()
+        .args(["run", "--preset", "smoke", "--results", results.to_str().unwrap(), "--name", name, "--transport", transport, "--json"])
+        .args(["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", &format!("train.total_timesteps={total}")])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn last_json_line(log: &Path) -> Value {
+    let text = std::fs::read_to_string(log).unwrap();
+    serde_json::from_str(text.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in {}", log.display()))).unwrap()
+}
+
+#[test]
+fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice() {
+    let _serial = serial();
+    let baseline = iceoryx_resources();
+    let dir = tempfile::tempdir().unwrap();
+    let total = 40_000;
+    let child = spawn_run(dir.path(), "kill-actor", "ipc", total, &[]);
+    let run_dir = dir.path().join("kill-actor");
+    wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
+    let mut restart_ms = Vec::new();
+    let kills = 5;
+    for _ in 0..kills {
+        let old = pid_of(&run_dir, "actor-A-1").unwrap();
+        signal(old, libc::SIGKILL);
+        let t = Instant::now();
+        wait_for(30, "the supervisor to restart the actor", || pid_of(&run_dir, "actor-A-1").is_some_and(|p| p != old));
+        restart_ms.push(t.elapsed().as_millis() as u64);
+        // Let it join and work before the next kill (and stay past healthy_after_ms).
+        std::thread::sleep(Duration::from_millis(2500));
+    }
+    let out = ok(child.wait_with_output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
+    assert!(restarts.contains(&("actor-A-1".into(), kills)) && restarts.contains(&("learner-A".into(), 0)), "{restarts:?}");
+    let s = json(&run_dir.join("A/summary.json"));
+    assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64(), s["duplicates"].as_u64()), (Some(true), Some(total), Some(0)), "{s}");
+    // The last incarnation got the current weights and was stopped by the learner.
+    let a = last_json_line(&run_dir.join("logs/actor-A-1.log"));
+    assert!(a["policies_received"].as_u64().unwrap() >= 1 && a["stopped_by_learner"] == true, "{a}");
+    let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
+    assert_eq!(log.matches("a new incarnation of actor 1").count() as u64, kills, "{log}");
+    // Every shared-memory resource of the run is gone again.
+    assert_eq!(iceoryx_resources(), baseline, "iceoryx2 resources left behind");
+    let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
+    println!(
+        "faults injected {kills}, batches produced {}, ingested {ingested}, lost {lost}, duplicates {}, max restart ms {}",
+        ingested + lost,
+        s["duplicates"],
+        restart_ms.iter().max().unwrap()
+    );
+}
+
+#[test]
+fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
+    let _serial = serial();
+    for transport in ["ipc", "zenoh"] {
+        let dir = tempfile::tempdir().unwrap();
+        let total = 8000;
+        let child = spawn_run(dir.path(), "pause", transport, total, &[]);
+        let run_dir = dir.path().join("pause");
+        wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
+        let learner = pid_of(&run_dir, "learner-A").unwrap();
+        signal(learner, libc::SIGSTOP);
+        std::thread::sleep(Duration::from_secs(30));
+        signal(learner, libc::SIGCONT);
+        let out = ok(child.wait_with_output().unwrap());
+        let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
+        assert!(restarts.iter().all(|(_, n)| *n == 0), "nothing crashed: {restarts:?}");
+        let s = json(&run_dir.join("A/summary.json"));
+        assert_eq!((s["env_steps"].as_u64(), s["gaps"].as_u64(), s["duplicates"].as_u64(), s["rejected"].as_u64()), (Some(total), Some(0), Some(0), Some(0)), "{transport}: {s}");
+        // Flow control held the actors: together they stepped exactly what was granted, and
+        // sent every batch.
+        let mut stepped = 0;
+        let mut produced = 0;
+        for i in 0..2 {
+            let a = last_json_line(&run_dir.join(format!("logs/actor-A-{i}.log")));
+            assert_eq!((a["send_failures"].as_u64(), a["unreceived_batches"].as_u64()), (Some(0), Some(0)), "{transport} actor {i}: {a}");
+            stepped += a["env_steps"].as_u64().unwrap();
+            produced += a["batches"].as_u64().unwrap();
+        }
+        assert_eq!(stepped, total, "{transport}");
+        // The samples-per-insert ratio is back in its band: one update per env step after the
+        // smoke preset's 500-step warm-up, as without the pause.
+        assert_eq!(s["updates"].as_u64(), Some(total - 500), "{transport}: {s}");
+        println!(
+            "{transport}: faults injected 1, batches produced {produced}, ingested {}, lost {}, duplicates {}, max restart ms 0",
+            s["batches"], s["gaps"], s["duplicates"]
+        );
+    }
+}
+
+/// The smoke preset as a config file (the tests run in `deploy/`).
+fn smoke_config() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
+}
+
+fn eval_newest(out: &Path) -> Output {
+    geonav()
+        .args(["--config", smoke_config().to_str().unwrap(), "eval", "--policy", out.to_str().unwrap(), "--suite", "A", "--tasks", "5", "--json"])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("train");
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+    let train = |resume: bool| {
+        let mut c = geonav();
+        c.args(["--config", smoke_config().to_str().unwrap(), "--set", "train.checkpoint_every=100", "--set", "train.keep_checkpoints=3"]);
+        c.args(["train", "--region", "A", "--steps", "1000000", "--eval-tasks", "0", "--json", "--out", out.to_str().unwrap()]);
+        if resume {
+            c.arg("--resume");
+        }
+        c.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+    };
+    let kills = 20;
+    for k in 0..kills {
+        let mut child = train(k > 0);
+        // Kill at a random moment once the first checkpoint exists: checkpoints are written
+        // every 100 steps, so many kills land inside a write.
+        wait_for(60, "a checkpoint", || std::fs::read_dir(out.join("checkpoints")).is_ok_and(|d| d.count() > 0));
+        std::thread::sleep(Duration::from_millis(rng.random_range(50..1500)));
+        signal(child.id() as u64, libc::SIGKILL);
+        child.wait().unwrap();
+        let e = eval_newest(&out);
+        assert!(e.status.success(), "after kill {k} no checkpoint loads: {}", String::from_utf8_lossy(&e.stderr));
+    }
+    // A corrupt newest checkpoint and a hostile one (a header length of 2^64-1) are refused by
+    // name, and the previous one is used.
+    let ckpts = out.join("checkpoints");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&ckpts).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "safetensors")).collect();
+    files.sort();
+    let newest = files.last().unwrap().clone();
+    let bytes = std::fs::read(&newest).unwrap();
+    std::fs::write(&newest, &bytes[..bytes.len() / 2]).unwrap();
+    let mut hostile = u64::MAX.to_le_bytes().to_vec();
+    hostile.extend_from_slice(b"{\"__metadata__\":{}}");
+    std::fs::write(ckpts.join("step-999999999999.safetensors"), hostile).unwrap();
+    let e = eval_newest(&out);
+    let stderr = String::from_utf8_lossy(&e.stderr);
+    assert!(e.status.success(), "the previous checkpoint is used: {stderr}");
+    assert!(stderr.contains("step-999999999999") && stderr.contains(newest.file_name().unwrap().to_str().unwrap()), "both refusals are named: {stderr}");
+    // Training resumes from it, too.
+    let mut child = train(true);
+    let hostile_name = std::ffi::OsString::from("step-999999999999.safetensors");
+    wait_for(60, "training to resume and write newer checkpoints", || {
+        std::fs::read_dir(&ckpts).unwrap().flatten().any(|e| e.file_name() > newest.file_name().unwrap().to_owned() && e.file_name() != hostile_name && !e.file_name().to_string_lossy().contains(".replay."))
+    });
+    signal(child.id() as u64, libc::SIGKILL);
+    let mut err = String::new();
+    use std::io::Read;
+    child.wait().unwrap();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(err.contains("resum"), "{err}");
+    println!("faults injected {}, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (unloadable checkpoints: 0)", kills + 2);
+}
+
+#[test]
+fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_round() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let config = smoke_config();
+    for region in ["A", "B"] {
+        ok(geonav()
+            .args(["--config", config.to_str().unwrap(), "train", "--region", region, "--steps", "1500", "--eval-tasks", "0", "--json", "--out"])
+            .arg(dir.path().join(region))
+            .output()
+            .unwrap());
+    }
+    // Enough rounds to kill it in the middle; patience high so it does not stop early.
+    let sets = ["--set", "distill.max_rounds=12", "--set", "distill.patience=12", "--set", "distill.updates_per_round=400"];
+    let distill = |resume: bool| {
+        let mut c = geonav();
+        c.args(["--config", config.to_str().unwrap()]).args(sets).args(["distill", "--regions", "A,B", "--json", "--teachers"]).arg(dir.path());
+        if resume {
+            c.arg("--resume");
+        }
+        c.stdout(Stdio::piped()).stderr(Stdio::piped());
+        c
+    };
+    let student = dir.path().join("student");
+    let mut child = distill(false).spawn().unwrap();
+    wait_for(120, "two distillation checkpoints", || std::fs::read_dir(student.join("checkpoints")).is_ok_and(|d| d.count() >= 2));
+    signal(child.id() as u64, libc::SIGKILL);
+    child.wait().unwrap();
+    let out = ok(distill(true).output().unwrap());
+    let s: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
+    assert_eq!(s["interrupted"], false, "{s}");
+    // distill.csv: one row per (round, region), every round once, and each region's dataset
+    // grows by exactly one round's states (500, up to the 2000 capacity): nothing collected
+    // twice across the kill.
+    let csv = std::fs::read_to_string(student.join("distill.csv")).unwrap();
+    let rows: Vec<(u64, String, u64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].to_string(), f[2].parse().unwrap())
+        })
+        .collect();
+    let unique: BTreeSet<(u64, &str)> = rows.iter().map(|(r, g, _)| (*r, g.as_str())).collect();
+    assert_eq!(unique.len(), rows.len(), "a round logged twice:\n{csv}");
+    let rounds = s["rounds"].as_u64().unwrap();
+    assert_eq!(rows.len() as u64, 2 * rounds, "{csv}");
+    for region in ["A", "B"] {
+        let sizes: Vec<u64> = rows.iter().filter(|(_, g, _)| g == region).map(|(_, _, n)| *n).collect();
+        let expected: Vec<u64> = (1..=sizes.len() as u64).map(|k| (500 * k).min(2000)).collect();
+        assert_eq!(sizes, expected, "{region}:\n{csv}");
+    }
+    println!("faults injected 1, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (rounds {rounds}, none repeated)");
+}
