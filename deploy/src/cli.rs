@@ -61,6 +61,10 @@ pub enum Command {
     /// file, config and run name on every host; zenoh between them). The distiller's host
     /// then distils the student and writes the report. Run it again to continue.
     Up(UpArgs),
+    /// A seeded random mix of faults (kill -9 actors and learners, pause learners) against a
+    /// running run, then one account line: faults injected, batches produced, ingested, lost,
+    /// duplicates, longest restart.
+    Chaos(ChaosArgs),
     /// An embedded zenoh router (what `geonav up` starts on the host of a topology's
     /// `[router]`): routes between clients until SIGTERM.
     Router,
@@ -149,6 +153,25 @@ pub struct RunArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct ChaosArgs {
+    /// The running run's directory (`results/<run>`, with its `processes.json`).
+    #[arg(long)]
+    pub run: PathBuf,
+    /// How long to inject faults (it stops earlier when the run ends).
+    #[arg(long, default_value_t = 1.0)]
+    pub minutes: f64,
+    /// Seed of the fault sequence.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Mean seconds between faults.
+    #[arg(long, default_value_t = 5.0)]
+    pub every_s: f64,
+    /// Print the account as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
 pub struct UpArgs {
     /// The topology file (docs/system.md#several-hosts): the same file on every host.
     #[arg(long, value_name = "FILE")]
@@ -165,6 +188,10 @@ pub struct UpArgs {
     /// Where this host writes the run.
     #[arg(long, default_value = "results")]
     pub results: PathBuf,
+    /// Check the config and topology, print the processes this host would start with their
+    /// command lines, and exit.
+    #[arg(long)]
+    pub dry_run: bool,
     /// No progress display; print the final summary as one JSON object.
     #[arg(long)]
     pub json: bool,

@@ -4,6 +4,7 @@
 mod bench;
 mod bench_system;
 mod bench_transport;
+mod chaos;
 mod cli;
 mod distill;
 mod eval;
@@ -34,6 +35,7 @@ fn main() -> ExitCode {
         cli::Command::Bench(a) => bench::run(&args.global, a),
         cli::Command::Run(a) => run::run(&args.global, a),
         cli::Command::Up(a) => up::run(&args.global, a),
+        cli::Command::Chaos(a) => chaos::run(a),
         cli::Command::Router => roles::router(&args.global),
         cli::Command::Actor(a) => roles::actor(&args.global, a),
         cli::Command::Learner(a) => roles::learner(&args.global, a),

@@ -34,6 +34,14 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
     }
     topology.transport = Some(config.transport.backend);
     topology.validate(&config)?;
+    if args.dry_run {
+        let run_dir = args.results.join(&name);
+        for spec in topology.processes_of(&args.host) {
+            let l = crate::run::launch(&run_dir.join("config.toml"), &name, &run_dir, &config, &topology, &spec);
+            println!("{}: geonav {}", spec.name(), l.args.join(" "));
+        }
+        return Ok(());
+    }
 
     let run_dir = args.results.join(&name);
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;

@@ -81,4 +81,15 @@ fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--config", "/nonexistent.toml"]), "/nonexistent.toml");
     std::fs::write(&cfg, "[reward\n").unwrap();
     assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--config", cfg.to_str().unwrap()]), "bad.toml");
+    // Cluster commands.
+    let examples = concat!(env!("CARGO_MANIFEST_DIR"), "/topologies/three-hosts.toml");
+    assert_clean_error(&geonav(&["up", "--topology", examples, "--host", "rollout-9", "--dry-run"]), "rollout-9");
+    assert_clean_error(&geonav(&["up", "--topology", "/nonexistent-topology.toml", "--host", "a"]), "/nonexistent-topology.toml");
+    let topo = dir.path().join("t.toml");
+    std::fs::write(&topo, "[hosts.a]\naddress = \"10.0.0.1\"\nadress = 1\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n").unwrap();
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "adress");
+    std::fs::write(&topo, "[hosts.a]\naddress = \"10.0.0.1\"\n[hosts.b]\naddress = \"10.0.0.2\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n[[process]]\nrole = \"actor\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run", "--set", "transport.backend=\"ipc\""]), "zenoh");
+    assert_clean_error(&geonav(&["chaos", "--run", "/nonexistent-run"]), "/nonexistent-run");
+    assert_clean_error(&geonav(&["chaos", "--run", dir.path().to_str().unwrap()]), "processes.json");
 }

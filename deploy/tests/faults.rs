@@ -297,3 +297,27 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
     }
     println!("faults injected 1, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (rounds {rounds}, none repeated)");
 }
+
+#[test]
+fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counted_once() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let total = 40_000;
+    let child = spawn_run(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"]);
+    let run_dir = dir.path().join("chaos");
+    wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
+    let out = ok(geonav().args(["chaos", "--run", run_dir.to_str().unwrap(), "--minutes", "0.5", "--seed", "3", "--every-s", "2", "--json"]).output().unwrap());
+    let account: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
+    assert!(account["faults_injected"].as_u64().unwrap() >= 3, "{account}");
+    assert_eq!(account["restarts_missing"], 0, "{account}");
+    let out = ok(child.wait_with_output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["ending"], "Finished", "{summary}");
+    let s = json(&run_dir.join("A/summary.json"));
+    assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64(), s["gaps"].as_u64()), (Some(true), Some(total), Some(0)), "{s}");
+    println!(
+        "faults injected {}, batches produced {}, ingested {}, lost {}, duplicates 0, max restart ms {} ({} actor kills, {} learner kills, {} learner pauses; copies dropped {})",
+        account["faults_injected"], account["batches_produced"], account["batches_ingested"], account["batches_lost"], account["max_restart_ms"],
+        account["actor_kills"], account["learner_kills"], account["learner_pauses"], account["duplicates_dropped"]
+    );
+}

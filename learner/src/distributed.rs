@@ -294,6 +294,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
                 recent_success_rate: tracker.recent_rate(),
                 policy_lag: if status_interval.lag_n == 0 { 0.0 } else { status_interval.lag_sum / status_interval.lag_n as f64 },
                 actors_alive: ledgers.actors.len(),
+                batches: ledgers.batches,
                 duplicates: ledgers.duplicates,
                 gaps: ledgers.gaps,
                 rejected: rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),

@@ -21,6 +21,9 @@ pub struct LearnerStatus {
     /// last status interval.
     pub policy_lag: f64,
     pub actors_alive: usize,
+    /// Fresh experience batches taken in by this learner process (since its last start).
+    #[serde(default)]
+    pub batches: u64,
     pub duplicates: u64,
     pub gaps: u64,
     pub rejected: u64,

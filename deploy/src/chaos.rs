@@ -1,0 +1,154 @@
+//! `geonav chaos --run results/<run>`: a seeded random mix of faults against a running run
+//! (`geonav run` or this host's `geonav up`), then one account line. The faults: kill -9 an
+//! actor, kill -9 a learner, pause a learner (SIGSTOP, 1-10 s, then SIGCONT). After a kill it
+//! waits for the supervisor to start the process again (a new pid in `processes.json`) and
+//! records how long that took. Only processes whose command line names the run are touched; a
+//! paused process is always resumed, also on Ctrl-C.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use geonav_learner::status::LearnerStatus;
+use rand::{RngExt, SeedableRng};
+use serde::Serialize;
+
+use crate::cli::ChaosArgs;
+use crate::signals::stop_flag;
+
+/// What a chaos session did and what the learners counted meanwhile.
+#[derive(Debug, Default, Serialize)]
+pub struct Account {
+    pub faults_injected: u64,
+    pub actor_kills: u64,
+    pub learner_kills: u64,
+    pub learner_pauses: u64,
+    /// Batches the learners know were sent: ingested + lost.
+    pub batches_produced: u64,
+    pub batches_ingested: u64,
+    /// Batches missing at the learners (skipped and never sent again).
+    pub batches_lost: u64,
+    /// Copies that arrived twice and were dropped (never counted twice).
+    pub duplicates_dropped: u64,
+    /// Longest time from a kill to the supervisor's restart, ms.
+    pub max_restart_ms: u64,
+    /// Restarts that did not happen within 30 s.
+    pub restarts_missing: u64,
+}
+
+impl std::fmt::Display for Account {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "faults injected {}, batches produced {}, ingested {}, lost {}, duplicates {}, max restart ms {}",
+            self.faults_injected, self.batches_produced, self.batches_ingested, self.batches_lost, self.duplicates_dropped, self.max_restart_ms
+        )
+    }
+}
+
+fn processes(run_dir: &Path) -> BTreeMap<String, u32> {
+    std::fs::read(run_dir.join("processes.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
+}
+
+/// Whether `pid` runs geonav for this run (its command line names the run): pids in
+/// `processes.json` may be stale, and a reused pid must never be signalled.
+fn belongs_to(pid: u32, run: &str) -> bool {
+    std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| c.split(|b| *b == 0).any(|arg| arg == run.as_bytes()))
+}
+
+fn send(pid: u32, signal: libc::c_int) -> bool {
+    // SAFETY: kill(2) on a pid checked by `belongs_to` just before.
+    unsafe { libc::kill(pid as libc::pid_t, signal) == 0 }
+}
+
+pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
+    let run_dir = args.run.canonicalize().with_context(|| format!("--run {}", args.run.display()))?;
+    anyhow::ensure!(run_dir.join("processes.json").exists(), "{}: no processes.json (is `geonav run` or `geonav up` running there?)", run_dir.display());
+    anyhow::ensure!(args.minutes > 0.0 && args.minutes.is_finite(), "--minutes must be positive, got {}", args.minutes);
+    let run = run_dir.file_name().and_then(|n| n.to_str()).context("the run directory has no name")?.to_string();
+    let stop = stop_flag()?;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(args.seed);
+    let deadline = Instant::now() + Duration::from_secs_f64(args.minutes * 60.0);
+    let mut account = Account::default();
+    while Instant::now() < deadline && !stop.load(Ordering::Relaxed) {
+        let procs = processes(&run_dir);
+        if procs.is_empty() || run_dir.join("run_summary.json").exists() {
+            tracing::info!("no process left: the run is over");
+            break;
+        }
+        let pick = |prefix: &str, rng: &mut rand_pcg::Pcg64Mcg| {
+            let names: Vec<&String> = procs.keys().filter(|n| n.starts_with(prefix)).collect();
+            (!names.is_empty()).then(|| names[rng.random_range(0..names.len())].clone())
+        };
+        let roll: f64 = rng.random();
+        let (kind, prefix) = if roll < 0.5 { ("kill", "actor-") } else if roll < 0.75 { ("kill", "learner-") } else { ("pause", "learner-") };
+        let Some(name) = pick(prefix, &mut rng) else { continue };
+        let pid = procs[&name];
+        if !belongs_to(pid, &run) {
+            std::thread::sleep(Duration::from_millis(100));
+            continue;
+        }
+        if kind == "kill" {
+            if !send(pid, libc::SIGKILL) {
+                continue;
+            }
+            tracing::info!(process = %name, pid, "kill -9");
+            if prefix == "actor-" { account.actor_kills += 1 } else { account.learner_kills += 1 }
+            let t = Instant::now();
+            loop {
+                let now = processes(&run_dir);
+                if now.get(&name).is_some_and(|p| *p != pid) {
+                    account.max_restart_ms = account.max_restart_ms.max(t.elapsed().as_millis() as u64);
+                    break;
+                }
+                if now.is_empty() {
+                    break;
+                }
+                if t.elapsed() > Duration::from_secs(30) {
+                    account.restarts_missing += 1;
+                    tracing::warn!(process = %name, "not restarted within 30 s");
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        } else {
+            let pause = Duration::from_millis(rng.random_range(1000..=10_000));
+            if !send(pid, libc::SIGSTOP) {
+                continue;
+            }
+            tracing::info!(process = %name, pid, pause_ms = pause.as_millis() as u64, "SIGSTOP");
+            account.learner_pauses += 1;
+            let t = Instant::now();
+            while t.elapsed() < pause && !stop.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            send(pid, libc::SIGCONT);
+        }
+        account.faults_injected += 1;
+        let gap = Duration::from_secs_f64(args.every_s * rng.random_range(0.5..1.5));
+        let t = Instant::now();
+        while t.elapsed() < gap && !stop.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+    for entry in std::fs::read_dir(&run_dir)?.flatten() {
+        if let Some(s) = LearnerStatus::read(&entry.path()) {
+            account.batches_ingested += s.batches;
+            account.batches_lost += s.gaps;
+            account.duplicates_dropped += s.duplicates;
+        }
+    }
+    account.batches_produced = account.batches_ingested + account.batches_lost;
+    if args.json {
+        println!("{}", serde_json::to_string(&account)?);
+    } else {
+        println!("{account}");
+        println!(
+            "({} actor kills, {} learner kills, {} learner pauses; restarts missing: {}; the learners' counters cover their current processes)",
+            account.actor_kills, account.learner_kills, account.learner_pauses, account.restarts_missing
+        );
+    }
+    Ok(())
+}
