@@ -97,7 +97,8 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
     let _serial = serial();
     let baseline = iceoryx_resources();
     let dir = tempfile::tempdir().unwrap();
-    let total = 40_000;
+    // Long enough that the last incarnation trains for a while before the budget is spent.
+    let total = 100_000;
     let child = spawn_run(dir.path(), "kill-actor", "ipc", total, &[]);
     let run_dir = dir.path().join("kill-actor");
     wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
@@ -109,7 +110,12 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
         let t = Instant::now();
         wait_for(30, "the supervisor to restart the actor", || pid_of(&run_dir, "actor-A-1").is_some_and(|p| p != old));
         restart_ms.push(t.elapsed().as_millis() as u64);
-        // Let it join and work before the next kill (and stay past healthy_after_ms).
+        // Let it join (the learner takes it as a new incarnation) and work before the next
+        // kill, and stay past healthy_after_ms.
+        let joined = restart_ms.len();
+        wait_for(60, "the restarted actor to join", || {
+            std::fs::read_to_string(run_dir.join("logs/learner-A.log")).is_ok_and(|l| l.matches("a new incarnation of actor 1").count() >= joined)
+        });
         std::thread::sleep(Duration::from_millis(2500));
     }
     let out = ok(child.wait_with_output().unwrap());

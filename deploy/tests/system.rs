@@ -138,6 +138,7 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     let run_dir: PathBuf = dir.path().join("restart");
     wait_for(120, "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
     let pid = json(&run_dir.join("processes.json"))["learner-A"].as_u64().unwrap();
+    let steps_at_kill = env_steps(&run_dir, "A");
     // SAFETY: kill(2) on the learner's pid, which the supervisor has not reaped (it is running).
     assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
     let out = ok(child.wait_with_output().unwrap());
@@ -151,6 +152,15 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     assert_eq!(s["env_steps"], 12000, "{s}");
     let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
     assert!(log.contains("resuming"), "the restarted learner resumed from its checkpoint:\n{log}");
+    // It lost at most one checkpoint interval (2000 env steps) of progress.
+    let resumed: u64 = log
+        .lines()
+        .find(|l| l.contains("resuming"))
+        .and_then(|l| l.split("env_steps=").nth(1))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no env_steps in the resume line:\n{log}"));
+    assert!(steps_at_kill <= resumed + 2000 && resumed <= steps_at_kill + 2000, "killed at >= {steps_at_kill} env steps, resumed from {resumed}");
     for i in 0..2 {
         let a = actor_summary(&run_dir, "A", i);
         assert_eq!(a["stopped_by_learner"], true, "actor {i} was stopped by the new learner: {a}");
