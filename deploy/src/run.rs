@@ -102,15 +102,11 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         None => Topology::from_config(&config),
     };
     let mut config = config;
-    if let Some(b) = topology.transport {
-        config.transport.backend = b;
-    }
-    topology.transport = Some(config.transport.backend);
-    topology.validate(&config)?;
+    topology.settle(&mut config)?;
     anyhow::ensure!(
         topology.has_host("localhost"),
         "this topology names hosts ({}): start it with `geonav up --topology FILE --host NAME` on each host",
-        topology.hosts.keys().cloned().collect::<Vec<_>>().join(", ")
+        topology.host_names()
     );
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let run_dir = run_dir.canonicalize()?;
@@ -143,19 +139,18 @@ impl HostRun<'_> {
         let Self { config, name, preset: preset_name, run_dir, topology, host, resume, json, distil } = *self;
         let config = config.clone();
         let name = name.to_string();
-        let args = RunFlags { json, resume };
         let regions: Vec<String> = topology.processes_of(host).iter().filter(|s| s.role == ProcessRole::Learner).map(ProcessSpec::teacher).collect();
         let start = std::time::Instant::now();
-        let (mut ending, mut restarts) = supervise_run(&config, &name, run_dir, topology, host, args.resume, !args.json)?;
+        let (mut ending, mut restarts) = supervise_run(&config, &name, run_dir, topology, host, resume, !json)?;
         let mut stages_s = vec![("teachers".to_string(), start.elapsed().as_secs_f64())];
         // The student: a supervised distiller process, once every teacher is trained.
         let mut student = None;
         if ending == Ending::Finished && distil {
             let t = std::time::Instant::now();
-            if !args.json {
+            if !json {
                 eprintln!("run {name}: teachers trained; distilling the student");
             }
-            let (e, r) = supervise_distiller(&config, &name, run_dir, topology, args.resume)?;
+            let (e, r) = supervise_distiller(&config, &name, run_dir, topology, resume)?;
             (ending, restarts) = (e, [restarts, r].concat());
             student = std::fs::read(run_dir.join("student/summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok());
             stages_s.push(("distillation".into(), t.elapsed().as_secs_f64()));
@@ -163,7 +158,7 @@ impl HostRun<'_> {
         let mut report = None;
         if ending == Ending::Finished && distil {
             let t = std::time::Instant::now();
-            if !args.json {
+            if !json {
                 eprintln!("run {name}: evaluating every method and writing the report");
             }
             crate::report::write_report(run_dir, &config)?;
@@ -193,7 +188,7 @@ impl HostRun<'_> {
             restarts,
         };
         std::fs::write(run_dir.join("run_summary.json"), serde_json::to_string_pretty(&summary)?)?;
-        if args.json {
+        if json {
             println!("{}", serde_json::to_string(&summary)?);
         } else {
             println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
@@ -220,10 +215,6 @@ impl HostRun<'_> {
     }
 }
 
-struct RunFlags {
-    json: bool,
-    resume: bool,
-}
 
 /// Starts the processes of this host for run `name` (config already written to
 /// `run_dir/config.toml`) and supervises them to the end.

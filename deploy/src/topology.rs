@@ -217,7 +217,18 @@ impl Topology {
         Ok(())
     }
 
-    fn host_names(&self) -> String {
+    /// Resolves the transport (the topology's `transport`, else the config's, recorded in
+    /// both) and validates the topology against the config.
+    pub fn settle(&mut self, config: &mut Config) -> anyhow::Result<()> {
+        if let Some(b) = self.transport {
+            config.transport.backend = b;
+        }
+        self.transport = Some(config.transport.backend);
+        self.validate(config)
+    }
+
+    /// The host names, for messages.
+    pub fn host_names(&self) -> String {
         if self.hosts.is_empty() { "only localhost without a [hosts] table".into() } else { self.hosts.keys().cloned().collect::<Vec<_>>().join(", ") }
     }
 

@@ -20,7 +20,7 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
         "--host {:?} is not a host of {} (hosts: {})",
         args.host,
         args.topology.display(),
-        if topology.hosts.is_empty() { "localhost".into() } else { topology.hosts.keys().cloned().collect::<Vec<_>>().join(", ") }
+        topology.host_names()
     );
     let name = match &args.name {
         Some(n) => n.clone(),
@@ -29,11 +29,7 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
     geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("run name {name:?}: {e}"))?;
     let (preset_name, preset_text) = preset(args.preset);
     let mut config = Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &global.overrides)?;
-    if let Some(b) = topology.transport {
-        config.transport.backend = b;
-    }
-    topology.transport = Some(config.transport.backend);
-    topology.validate(&config)?;
+    topology.settle(&mut config)?;
     if args.dry_run {
         let run_dir = args.results.join(&name);
         for spec in topology.processes_of(&args.host) {

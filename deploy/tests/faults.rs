@@ -7,11 +7,14 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use rand::{RngExt, SeedableRng};
+
+mod common;
+use common::{geonav, json, last_json_line, ok, try_json, wait_for};
 use serde_json::Value;
 
 /// One test at a time: they count the machine's iceoryx2 resources and share its two cores.
@@ -19,33 +22,6 @@ static SERIAL: Mutex<()> = Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn geonav() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_geonav"));
-    c.env_remove("RUST_LOG");
-    c
-}
-
-fn ok(out: Output) -> Output {
-    assert!(out.status.success(), "geonav failed: {}\n{}", String::from_utf8_lossy(&out.stderr), String::from_utf8_lossy(&out.stdout));
-    out
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
-}
-
-fn try_json(path: &Path) -> Option<Value> {
-    serde_json::from_slice(&std::fs::read(path).ok()?).ok()
-}
-
-fn wait_for(secs: u64, what: &str, mut f: impl FnMut() -> bool) {
-    let deadline = Instant::now() + Duration::from_secs(secs);
-    while !f() {
-        assert!(Instant::now() < deadline, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 fn signal(pid: u64, sig: libc::c_int) {
@@ -87,11 +63,6 @@ fn spawn_run(results: &Path, name: &str, transport: &str, total: u64, extra: &[&
         .unwrap()
 }
 
-fn last_json_line(log: &Path) -> Value {
-    let text = std::fs::read_to_string(log).unwrap();
-    serde_json::from_str(text.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in {}", log.display()))).unwrap()
-}
-
 #[test]
 fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice() {
     let _serial = serial();
@@ -101,19 +72,19 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
     let total = 100_000;
     let child = spawn_run(dir.path(), "kill-actor", "ipc", total, &[]);
     let run_dir = dir.path().join("kill-actor");
-    wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
+    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 2000);
     let mut restart_ms = Vec::new();
     let kills = 5;
     for _ in 0..kills {
         let old = pid_of(&run_dir, "actor-A-1").unwrap();
         signal(old, libc::SIGKILL);
         let t = Instant::now();
-        wait_for(30, "the supervisor to restart the actor", || pid_of(&run_dir, "actor-A-1").is_some_and(|p| p != old));
+        wait_for(Duration::from_secs(30), "the supervisor to restart the actor", || pid_of(&run_dir, "actor-A-1").is_some_and(|p| p != old));
         restart_ms.push(t.elapsed().as_millis() as u64);
         // Let it join (the learner takes it as a new incarnation) and work before the next
         // kill, and stay past healthy_after_ms.
         let joined = restart_ms.len();
-        wait_for(60, "the restarted actor to join", || {
+        wait_for(Duration::from_secs(60), "the restarted actor to join", || {
             std::fs::read_to_string(run_dir.join("logs/learner-A.log")).is_ok_and(|l| l.matches("a new incarnation of actor 1").count() >= joined)
         });
         std::thread::sleep(Duration::from_millis(2500));
@@ -148,7 +119,7 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
         let total = 8000;
         let child = spawn_run(dir.path(), "pause", transport, total, &[]);
         let run_dir = dir.path().join("pause");
-        wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
+        wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 2000);
         let learner = pid_of(&run_dir, "learner-A").unwrap();
         signal(learner, libc::SIGSTOP);
         std::thread::sleep(Duration::from_secs(30));
@@ -212,7 +183,7 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
         let mut child = train(k > 0);
         // Kill at a random moment once the first checkpoint exists: checkpoints are written
         // every 100 steps, so many kills land inside a write.
-        wait_for(60, "a checkpoint", || std::fs::read_dir(out.join("checkpoints")).is_ok_and(|d| d.count() > 0));
+        wait_for(Duration::from_secs(60), "a checkpoint", || std::fs::read_dir(out.join("checkpoints")).is_ok_and(|d| d.count() > 0));
         std::thread::sleep(Duration::from_millis(rng.random_range(50..1500)));
         signal(child.id() as u64, libc::SIGKILL);
         child.wait().unwrap();
@@ -237,7 +208,7 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     // Training resumes from it, too.
     let mut child = train(true);
     let hostile_name = std::ffi::OsString::from("step-999999999999.safetensors");
-    wait_for(60, "training to resume and write newer checkpoints", || {
+    wait_for(Duration::from_secs(60), "training to resume and write newer checkpoints", || {
         std::fs::read_dir(&ckpts).unwrap().flatten().any(|e| e.file_name() > newest.file_name().unwrap().to_owned() && e.file_name() != hostile_name && !e.file_name().to_string_lossy().contains(".replay."))
     });
     signal(child.id() as u64, libc::SIGKILL);
@@ -274,7 +245,7 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
     };
     let student = dir.path().join("student");
     let mut child = distill(false).spawn().unwrap();
-    wait_for(120, "two distillation checkpoints", || std::fs::read_dir(student.join("checkpoints")).is_ok_and(|d| d.count() >= 2));
+    wait_for(Duration::from_secs(120), "two distillation checkpoints", || std::fs::read_dir(student.join("checkpoints")).is_ok_and(|d| d.count() >= 2));
     signal(child.id() as u64, libc::SIGKILL);
     child.wait().unwrap();
     let out = ok(distill(true).output().unwrap());
@@ -311,7 +282,7 @@ fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counte
     let total = 40_000;
     let child = spawn_run(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"]);
     let run_dir = dir.path().join("chaos");
-    wait_for(120, "training under way", || env_steps(&run_dir) > 2000);
+    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 2000);
     let out = ok(geonav().args(["chaos", "--run", run_dir.to_str().unwrap(), "--minutes", "0.5", "--seed", "3", "--every-s", "2", "--json"]).output().unwrap());
     let account: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
     assert!(account["faults_injected"].as_u64().unwrap() >= 3, "{account}");

@@ -13,17 +13,9 @@ use std::time::{Duration, Instant};
 use geonav_tests::netns::Lab;
 use serde_json::Value;
 
+mod common;
+use common::{json, last_json_line, try_json, wait_for};
 
-fn json(path: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
-}
-
-/// The last JSON line a process printed into its log.
-fn last_json_line(log: &Path) -> Value {
-    let text = std::fs::read_to_string(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
-    let line = text.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in {}:\n{text}", log.display()));
-    serde_json::from_str(line).unwrap()
-}
 
 /// A topology: learner A on h1, one actor of A on each of h2 and h3; `sets` are per-host
 /// config overrides.
@@ -61,7 +53,7 @@ fn env_steps(run_dir: &Path) -> u64 {
 }
 
 fn geonav_learner_status(run_dir: &Path) -> Option<Value> {
-    serde_json::from_slice(&std::fs::read(run_dir.join("A/status.json")).ok()?).ok()
+    try_json(&run_dir.join("A/status.json"))
 }
 
 /// The tail of every log of every host under `dir` (for a failure message).
@@ -76,14 +68,6 @@ fn logs(dir: &Path) -> String {
         }
     }
     out
-}
-
-fn wait_for(what: &str, limit: Duration, mut f: impl FnMut() -> bool) {
-    let t = Instant::now();
-    while !f() {
-        assert!(t.elapsed() < limit, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
 }
 
 fn finish(mut child: Child, host: &str) -> Value {
@@ -106,7 +90,7 @@ fn three_host_run(total: u64, sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, 
     let topo = topology(&lab, dir.path(), &sets);
     let children: Vec<(Child, &str)> = ["h1", "h2", "h3"].into_iter().map(|h| (up(&lab, dir.path(), &topo, h, total), h)).collect();
     let run_dir = dir.path().join("h1/three-hosts");
-    wait_for("training under way", Duration::from_secs(120), || env_steps(&run_dir) >= 1000);
+    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) >= 1000);
     let injected = faults(&lab, &run_dir);
     let summaries: Vec<Value> = children.into_iter().map(|(c, h)| finish(c, h)).collect();
     assert_eq!(summaries[0]["ending"], "Finished", "{}", summaries[0]);
@@ -189,7 +173,7 @@ fn three_hosts_train_over_a_lossy_and_a_slow_link() {
             // h2 loses a fifth of what it receives for a while.
             lab.drop_incoming("h2", 20).unwrap();
             let before = env_steps(run_dir);
-            wait_for("training over the lossy link", Duration::from_secs(120), || env_steps(run_dir) > before + 1000);
+            wait_for(Duration::from_secs(120), "training over the lossy link", || env_steps(run_dir) > before + 1000);
             lab.drop_incoming("h2", 0).unwrap();
             2
         },

@@ -4,31 +4,17 @@
 //! apart.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Child, Stdio};
+use std::time::Duration;
 
 use serde_json::Value;
 
-fn geonav() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_geonav"));
-    c.env_remove("RUST_LOG");
-    c
-}
-
-fn ok(out: Output) -> Output {
-    assert!(out.status.success(), "geonav failed: {}\n{}", String::from_utf8_lossy(&out.stderr), String::from_utf8_lossy(&out.stdout));
-    out
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
-}
+mod common;
+use common::{geonav, json, last_json_line, ok, wait_for};
 
 /// The summary line an actor printed last into its log.
 fn actor_summary(run_dir: &Path, region: &str, index: u32) -> Value {
-    let log = std::fs::read_to_string(run_dir.join(format!("logs/actor-{region}-{index}.log"))).unwrap();
-    let line = log.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in actor log:\n{log}"));
-    serde_json::from_str(line).unwrap()
+    last_json_line(&run_dir.join(format!("logs/actor-{region}-{index}.log")))
 }
 
 fn run_args<'a>(results: &'a str, name: &'a str, transport: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
@@ -112,15 +98,6 @@ fn the_smoke_preset_runs_over_zenoh_with_complete_experience_and_weights_everywh
     smoke("zenoh");
 }
 
-/// Waits until `f` holds, or panics after `secs`.
-fn wait_for(secs: u64, what: &str, mut f: impl FnMut() -> bool) {
-    let deadline = Instant::now() + Duration::from_secs(secs);
-    while !f() {
-        assert!(Instant::now() < deadline, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
 fn env_steps(run_dir: &Path, region: &str) -> u64 {
     std::fs::read(run_dir.join(region).join("status.json")).ok().and_then(|b| serde_json::from_slice::<Value>(&b).ok()).and_then(|v| v["env_steps"].as_u64()).unwrap_or(0)
 }
@@ -136,7 +113,7 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     let extra = ["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", "train.total_timesteps=12000", "--set", "train.checkpoint_every=2000", "--set", "system.restart_backoff_ms=200"];
     let child = spawn_run(results, "restart", transport, &extra);
     let run_dir: PathBuf = dir.path().join("restart");
-    wait_for(120, "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
+    wait_for(Duration::from_secs(120), "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
     let pid = json(&run_dir.join("processes.json"))["learner-A"].as_u64().unwrap();
     let steps_at_kill = env_steps(&run_dir, "A");
     // SAFETY: kill(2) on the learner's pid, which the supervisor has not reaped (it is running).
@@ -183,7 +160,7 @@ fn killed_actor_is_replaced(transport: &str) {
     let extra = ["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", "train.total_timesteps=12000", "--set", "system.restart_backoff_ms=200"];
     let child = spawn_run(results, "actor-kill", transport, &extra);
     let run_dir = dir.path().join("actor-kill");
-    wait_for(120, "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
+    wait_for(Duration::from_secs(120), "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
     let pid = json(&run_dir.join("processes.json"))["actor-A-1"].as_u64().unwrap();
     // SAFETY: kill(2) on a running child of the supervisor.
     assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
@@ -219,7 +196,7 @@ fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
     let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=12000"];
     let child = spawn_run(results, "interrupted", "ipc", &extra);
     let run_dir = dir.path().join("interrupted");
-    wait_for(120, "both learners to pass 3000 env steps", || env_steps(&run_dir, "A") > 3000 && env_steps(&run_dir, "B") > 3000);
+    wait_for(Duration::from_secs(120), "both learners to pass 3000 env steps", || env_steps(&run_dir, "A") > 3000 && env_steps(&run_dir, "B") > 3000);
     let pids: Vec<u64> = json(&run_dir.join("processes.json")).as_object().unwrap().values().map(|v| v.as_u64().unwrap()).collect();
     assert_eq!(pids.len(), 4);
     // SAFETY: SIGINT to the supervisor we spawned, as Ctrl-C would.

@@ -1,0 +1,47 @@
+//! Helpers shared by the integration tests that drive `geonav` as processes.
+#![allow(dead_code)] // each test file uses its own subset
+
+use std::path::Path;
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// The built `geonav` binary, without the caller's RUST_LOG.
+pub fn geonav() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_geonav"));
+    c.env_remove("RUST_LOG");
+    c
+}
+
+/// Asserts success, showing stderr and stdout otherwise.
+pub fn ok(out: Output) -> Output {
+    assert!(out.status.success(), "geonav failed: {}\n{}", String::from_utf8_lossy(&out.stderr), String::from_utf8_lossy(&out.stdout));
+    out
+}
+
+/// A JSON file that must exist.
+pub fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+/// A JSON file that may not exist (yet), or be mid-rewrite.
+pub fn try_json(path: &Path) -> Option<Value> {
+    serde_json::from_slice(&std::fs::read(path).ok()?).ok()
+}
+
+/// The last JSON line a process printed into its log (its summary).
+pub fn last_json_line(log: &Path) -> Value {
+    let text = std::fs::read_to_string(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
+    let line = text.lines().rev().find(|l| l.starts_with('{')).unwrap_or_else(|| panic!("no summary in {}:\n{text}", log.display()));
+    serde_json::from_str(line).unwrap()
+}
+
+/// Waits until `f` holds, or panics naming `what` after `limit`.
+pub fn wait_for(limit: Duration, what: &str, mut f: impl FnMut() -> bool) {
+    let deadline = Instant::now() + limit;
+    while !f() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
