@@ -67,7 +67,11 @@ pub enum Command {
     Chaos(ChaosArgs),
     /// An embedded zenoh router (what `geonav up` starts on the host of a topology's
     /// `[router]`): routes between clients until SIGTERM.
-    Router,
+    Router(RouterArgs),
+    /// Make a test CA, a certificate and key per zenoh user (the router, each teacher's
+    /// learner and actors) and a password file, for local use of
+    /// `[transport.zenoh.security]`; prints the config table that uses them.
+    Credentials(CredentialsArgs),
     /// One actor process: steps envs of its region and streams experience to its learner
     /// (what `geonav run` starts; usable on its own with the same --config).
     Actor(ActorArgs),
@@ -169,6 +173,34 @@ pub struct ChaosArgs {
     /// Print the account as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct RouterArgs {
+    /// The run whose keys it routes (and guards, with access control on).
+    #[arg(long)]
+    pub run: String,
+    /// The teachers whose processes it serves, comma-separated (`A,B,A-sparse`): the subjects
+    /// of its access rules.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub teachers: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct CredentialsArgs {
+    /// The directory to write into (created; files of the same names are replaced).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Users and addresses from this topology: its teachers and its hosts' (and router's)
+    /// addresses. Without it: the teachers of the config's regions, on this machine.
+    #[arg(long, value_name = "FILE")]
+    pub topology: Option<PathBuf>,
+    /// The preset under --config and --set (for the teachers without a topology).
+    #[arg(long, value_enum, default_value_t = Preset::Quick)]
+    pub preset: Preset,
+    /// More addresses (IP or DNS name) every certificate is valid for (repeatable).
+    #[arg(long)]
+    pub address: Vec<String>,
 }
 
 #[derive(Args, Debug)]

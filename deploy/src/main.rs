@@ -6,6 +6,7 @@ mod bench_system;
 mod bench_transport;
 mod chaos;
 mod cli;
+mod credentials;
 mod distill;
 mod eval;
 mod field;
@@ -36,7 +37,8 @@ fn main() -> ExitCode {
         cli::Command::Run(a) => run::run(&args.global, a),
         cli::Command::Up(a) => up::run(&args.global, a),
         cli::Command::Chaos(a) => chaos::run(a),
-        cli::Command::Router => roles::router(&args.global),
+        cli::Command::Router(a) => roles::router(&args.global, a),
+        cli::Command::Credentials(a) => credentials::run(&args.global, a),
         cli::Command::Actor(a) => roles::actor(&args.global, a),
         cli::Command::Learner(a) => roles::learner(&args.global, a),
         cli::Command::Distill(a) => distill::run(&args.global, a),

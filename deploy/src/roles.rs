@@ -3,7 +3,7 @@
 
 use geonav_common::config::RewardMode;
 
-use crate::cli::{ActorArgs, GlobalArgs, LearnerArgs};
+use crate::cli::{ActorArgs, GlobalArgs, LearnerArgs, RouterArgs};
 
 fn reward(name: Option<&str>) -> anyhow::Result<Option<RewardMode>> {
     name.map(|n| RewardMode::from_name(n).ok_or_else(|| anyhow::anyhow!("--reward {n:?}: expected sparse, extrinsic or shaped"))).transpose()
@@ -35,9 +35,9 @@ pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn router(global: &GlobalArgs) -> anyhow::Result<()> {
+pub fn router(global: &GlobalArgs, args: RouterArgs) -> anyhow::Result<()> {
     let config = global.config()?;
     let stop = stop_flag()?;
-    geonav_transport::zenoh_net::serve_router(&config.transport, &stop)?;
+    geonav_transport::zenoh_net::serve_router(&config.transport, &args.run, &args.teachers, &stop)?;
     Ok(())
 }

@@ -72,7 +72,7 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
             let regions: Vec<String> = topology.processes.iter().filter(|g| g.role == ProcessRole::Learner && g.reward.is_none()).map(|g| g.region.clone()).collect();
             (vec!["distill".into(), "--teachers".into(), run_dir.display().to_string(), "--regions".into(), regions.join(","), "--json".into()], vec!["--resume".into()])
         }
-        ProcessRole::Router => (vec!["router".into(), "--run".into(), run.into()], vec![]),
+        ProcessRole::Router => (vec!["router".into(), "--run".into(), run.into(), "--teachers".into(), topology.teachers().join(",")], vec![]),
     };
     args.extend(role_args);
     Launch { spec: spec.clone(), args, restart_args }

@@ -28,13 +28,19 @@
 //! each learner listens on `tcp/<its host's address>:<base_port + i>` and its actors dial it;
 //! with a `[router]` (embedded, started by `geonav up` on its host, or `external = true` for a
 //! `zenohd` run by the operator) every process is a client that dials the router.
+//!
+//! Security: a `[security]` table (the keys of `[transport.zenoh.security]`: `tls`, `mtls`,
+//! `root_ca`, `certificates`, `users_file`, `access_control`) applies to every process of the
+//! run; a host's `set` can point its processes at their own copies
+//! (`transport.zenoh.security.certificates="/etc/geonav/certs"`). Relative paths are taken
+//! from the directory `geonav up` (or `run`) is started in. With `tls`, endpoints are `tls/`.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
 use geonav_common::Config;
-use geonav_common::config::{Backend, RewardMode, teacher_id};
+use geonav_common::config::{Backend, RewardMode, ZenohSecurity, teacher_id};
 use geonav_common::wire::message::run_id;
 use serde::{Deserialize, Serialize};
 
@@ -113,6 +119,9 @@ pub struct Topology {
     /// (default: the host of the learners, when they are all on one host).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distiller: Option<String>,
+    /// zenoh security for every process (`[transport.zenoh.security]` of the config otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub security: Option<ZenohSecurity>,
     #[serde(rename = "process")]
     pub processes: Vec<ProcessGroup>,
 }
@@ -162,7 +171,7 @@ impl Topology {
                 processes.push(ProcessGroup { role: ProcessRole::Actor, region: r.clone(), reward, count: config.system.actors_per_region, host: localhost() });
             }
         }
-        Self { transport: None, hosts: BTreeMap::new(), router: None, distiller: None, processes }
+        Self { transport: None, hosts: BTreeMap::new(), router: None, distiller: None, security: None, processes }
     }
 
     pub fn load(path: &Path) -> anyhow::Result<Self> {
@@ -218,12 +227,26 @@ impl Topology {
     }
 
     /// Resolves the transport (the topology's `transport`, else the config's, recorded in
-    /// both) and validates the topology against the config.
+    /// both) and the security settings (the topology's `[security]`, else the config's, with
+    /// relative paths made absolute), and validates the topology against the config.
     pub fn settle(&mut self, config: &mut Config) -> anyhow::Result<()> {
         if let Some(b) = self.transport {
             config.transport.backend = b;
         }
         self.transport = Some(config.transport.backend);
+        let mut security = self.security.clone().unwrap_or_else(|| config.transport.zenoh.security.clone());
+        let here = std::env::current_dir().context("the current directory")?;
+        for path in [&mut security.root_ca, &mut security.certificates, &mut security.users_file] {
+            if !path.is_empty() && Path::new(path.as_str()).is_relative() {
+                *path = here.join(path.as_str()).display().to_string();
+            }
+        }
+        security.validate().map_err(|e| anyhow::anyhow!("topology [security] / {e}"))?;
+        config.transport.zenoh.security = security.clone();
+        if self.security.is_some() {
+            self.security = Some(security);
+        }
+        config.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         self.validate(config)
     }
 
@@ -265,6 +288,7 @@ impl Topology {
     /// the config names endpoints itself), then its host's own `set` overrides.
     pub fn process_overrides(&self, config: &Config, run: &str, spec: &ProcessSpec) -> Vec<String> {
         let z = &config.transport.zenoh;
+        let scheme = z.security.scheme();
         let mut sets = Vec::new();
         if config.transport.backend == Backend::Zenoh && z.listen.is_empty() && z.connect.is_empty() {
             let list = |e: &str| format!("[\"{e}\"]");
@@ -272,19 +296,19 @@ impl Topology {
                 (_, ProcessRole::Distiller) => {}
                 (Some(r), ProcessRole::Router) => {
                     sets.push("transport.zenoh.mode=\"router\"".to_string());
-                    sets.push(format!("transport.zenoh.listen={}", list(&format!("tcp/{}:{}", self.address(&r.host), r.port))));
+                    sets.push(format!("transport.zenoh.listen={}", list(&format!("{scheme}/{}:{}", self.address(&r.host), r.port))));
                 }
                 (Some(r), _) => {
                     let address = if r.external { r.host.clone() } else { self.address(&r.host) };
                     sets.push("transport.zenoh.mode=\"client\"".to_string());
-                    sets.push(format!("transport.zenoh.connect={}", list(&format!("tcp/{address}:{}", r.port))));
+                    sets.push(format!("transport.zenoh.connect={}", list(&format!("{scheme}/{address}:{}", r.port))));
                 }
                 (None, ProcessRole::Router) => {}
                 (None, role) => {
                     let teachers = self.teachers();
                     let i = teachers.iter().position(|t| *t == spec.teacher()).unwrap_or(0);
                     let learner_host = self.processes.iter().find(|g| g.role == ProcessRole::Learner && g.teacher() == spec.teacher()).map_or("localhost", |g| g.host.as_str());
-                    let endpoint = format!("tcp/{}:{}", self.address(learner_host), zenoh_port(config, run, i));
+                    let endpoint = format!("{scheme}/{}:{}", self.address(learner_host), zenoh_port(config, run, i));
                     let key = if role == ProcessRole::Learner { "listen" } else { "connect" };
                     sets.push(format!("transport.zenoh.{key}={}", list(&endpoint)));
                 }

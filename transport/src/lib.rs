@@ -7,7 +7,9 @@
 //!   it stamps on what it sends.
 //! - [`block`]: the `#[repr(C)]` experience block actors fill in place.
 //! - [`ipc`]: iceoryx2 publish-subscribe in shared memory (one host, zero-copy experience).
-//! - [`zenoh_net`]: zenoh pub/sub over TCP (any host).
+//! - [`zenoh_net`]: zenoh pub/sub over TCP or TLS (any host).
+//! - [`security`]: zenoh TLS, user/password authentication and the run's access rules.
+//! - [`credentials`]: a test CA, certificates and passwords for local use.
 //! - [`error`]: what can go wrong, by name.
 //!
 //! Every role loop here is synchronous and CPU-bound (env steps, TD3 updates), so the
@@ -16,9 +18,11 @@
 //! bridged to; zenoh runs its own runtime threads behind its synchronous `Wait` API.
 
 pub mod block;
+pub mod credentials;
 pub mod error;
 pub mod identity;
 pub mod ipc;
+pub mod security;
 pub mod zenoh_net;
 
 use std::collections::BTreeSet;

@@ -20,7 +20,7 @@ use std::collections::BTreeSet;
 
 use geonav_common::config::{Backend, TransportConfig};
 use geonav_common::wire::codec::{self, Expectation, RejectCounters};
-use geonav_common::wire::keys::Channel;
+use geonav_common::wire::keys::{Channel, KeySpace};
 use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;
@@ -30,6 +30,7 @@ use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
 use crate::block::{check_dims, ExperienceBlock};
+use crate::security::{secure, user_of, SessionOwner, ROUTER_USER};
 use crate::{accept, ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError};
 
 /// A zenoh session and this process's liveliness token.
@@ -48,8 +49,8 @@ fn json_list(items: &[String]) -> String {
     format!("[{}]", quoted.join(","))
 }
 
-/// The zenoh configuration of one process.
-pub fn zenoh_config(cfg: &TransportConfig) -> Result<zenoh::Config, TransportError> {
+/// The zenoh configuration of one process (`owner`: who it is, for its security settings).
+pub fn zenoh_config(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<zenoh::Config, TransportError> {
     let z = &cfg.zenoh;
     let mut c = zenoh::Config::default();
     let mut set = |key: &str, value: String| c.insert_json5(key, &value).map_err(|e| TransportError::setup(format!("zenoh config {key} = {value}"), e));
@@ -62,12 +63,16 @@ pub fn zenoh_config(cfg: &TransportConfig) -> Result<zenoh::Config, TransportErr
     // restart within a second (zenoh's default starts at 1 s and backs off to 4 s).
     set("connect/retry", "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}".into())?;
     set("transport/link/rx/max_message_size", z.max_message_bytes.to_string())?;
+    secure(&mut c, &z.security, owner)?;
     Ok(c)
 }
 
 impl ZenohTransport {
     pub fn open(cfg: &TransportConfig, identity: Identity) -> Result<Self, TransportError> {
-        let config = zenoh_config(cfg)?;
+        let teacher = identity.sender.region.clone();
+        let user = user_of(identity.sender.role, &teacher);
+        let owner = SessionOwner { user: &user, run: identity.keys.run(), guards: std::slice::from_ref(&teacher), listens: !cfg.zenoh.listen.is_empty() };
+        let config = zenoh_config(cfg, &owner)?;
         let session = zenoh::open(config).wait().map_err(|e| TransportError::setup("zenoh session", e))?;
         let alive = identity.key(Channel::Alive, &identity.sender.region.clone())?.to_string();
         let token = session.liveliness().declare_token(alive.clone()).wait().map_err(|e| TransportError::setup(format!("zenoh liveliness token {alive}"), e))?;
@@ -120,7 +125,7 @@ impl Transport for ZenohTransport {
         let region = expect.region.clone().ok_or_else(|| TransportError::Name("an experience subscriber needs a region".into()))?;
         let key = self.identity.meeting_point(Channel::Exp, &region)?;
         let subscriber = self.raw_subscriber(key.clone())?;
-        Ok(Box::new(ZenohExperienceSubscriber { key, subscriber, expect, rejects: RejectCounters::default() }))
+        Ok(Box::new(ZenohExperienceSubscriber { key, keys: self.identity.keys.clone(), subscriber, expect, rejects: RejectCounters::default() }))
     }
 
     fn publisher(&self, channel: Channel, region: &str) -> Result<Box<dyn MessagePublisher>, TransportError> {
@@ -133,7 +138,7 @@ impl Transport for ZenohTransport {
         let region = expect.region.clone().ok_or_else(|| TransportError::Name("a subscriber needs a region".into()))?;
         let key = self.identity.meeting_point(channel, &region)?;
         let subscriber = self.raw_subscriber(key.clone())?;
-        Ok(Box::new(ZenohMessageSubscriber { key, channel, subscriber, expect, rejects: RejectCounters::default() }))
+        Ok(Box::new(ZenohMessageSubscriber { key, keys: self.identity.keys.clone(), channel, subscriber, expect, rejects: RejectCounters::default() }))
     }
 
     fn alive(&mut self, region: &str) -> Result<BTreeSet<String>, TransportError> {
@@ -220,6 +225,7 @@ impl ExperiencePublisher for ZenohExperiencePublisher {
 
 struct ZenohExperienceSubscriber {
     key: String,
+    keys: KeySpace,
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
     expect: Expectation,
     rejects: RejectCounters,
@@ -232,7 +238,8 @@ impl ExperienceSubscriber for ZenohExperienceSubscriber {
             let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
                 break;
             };
-            if let Some(Message { header, body: Body::Experience(batch) }) = accept(&sample.payload().to_bytes(), Channel::Exp, &self.expect, &mut self.rejects) {
+            let accepted = accept(&sample.payload().to_bytes(), Channel::Exp, &self.expect, &mut self.rejects).filter(|m| owns_key(&self.keys, &sample, m, &mut self.rejects));
+            if let Some(Message { header, body: Body::Experience(batch) }) = accepted {
                 f(&header, &batch.view());
                 n += 1;
             }
@@ -264,6 +271,7 @@ impl MessagePublisher for ZenohMessagePublisher {
 
 struct ZenohMessageSubscriber {
     key: String,
+    keys: KeySpace,
     channel: Channel,
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
     expect: Expectation,
@@ -277,7 +285,7 @@ impl MessageSubscriber for ZenohMessageSubscriber {
             let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
                 break;
             };
-            if let Some(m) = accept(&sample.payload().to_bytes(), self.channel, &self.expect, &mut self.rejects) {
+            if let Some(m) = accept(&sample.payload().to_bytes(), self.channel, &self.expect, &mut self.rejects).filter(|m| owns_key(&self.keys, &sample, m, &mut self.rejects)) {
                 f(m);
                 n += 1;
             }
@@ -290,14 +298,30 @@ impl MessageSubscriber for ZenohMessageSubscriber {
     }
 }
 
+/// Whether `message` arrived on its sender's own key (`exp/A/3` for actor A.3): a process
+/// that may publish on some keys of its region cannot pass its messages off as another's.
+/// Anything else is counted as `forged_sender` and dropped.
+fn owns_key(keys: &KeySpace, sample: &Sample, message: &Message, rejects: &mut RejectCounters) -> bool {
+    let s = &message.header.sender;
+    let key = sample.key_expr().as_str();
+    let owned = keys.parse(key).is_some_and(|k| k.region == s.region && k.id == KeySpace::peer_id(s.role, s.index));
+    if !owned {
+        rejects.record(&codec::Reject::ForgedSender { sender: format!("{:?} {}.{}", s.role, s.region, s.index), key: key.to_string() });
+    }
+    owned
+}
+
 /// Runs a zenoh router (`transport.zenoh.mode = "router"` and its `listen` endpoints, with the
 /// same security settings as every other process) until `stop` is set: the embedded router of
 /// a topology's `[router]`, which every learner and actor dials as a client.
-pub fn serve_router(cfg: &TransportConfig, stop: &std::sync::atomic::AtomicBool) -> Result<(), TransportError> {
+/// It guards the keys of `teachers` of `run` when access control is on.
+pub fn serve_router(cfg: &TransportConfig, run: &str, teachers: &[String], stop: &std::sync::atomic::AtomicBool) -> Result<(), TransportError> {
     if cfg.zenoh.mode != "router" || cfg.zenoh.listen.is_empty() {
         return Err(TransportError::Name(format!("a router needs transport.zenoh.mode = \"router\" and listen endpoints (got mode {:?}, listen {:?})", cfg.zenoh.mode, cfg.zenoh.listen)));
     }
-    let session = zenoh::open(zenoh_config(cfg)?).wait().map_err(|e| TransportError::setup("zenoh router", e))?;
+    KeySpace::new(run).map_err(|e| TransportError::Name(e.to_string()))?;
+    let owner = SessionOwner { user: ROUTER_USER, run, guards: teachers, listens: true };
+    let session = zenoh::open(zenoh_config(cfg, &owner)?).wait().map_err(|e| TransportError::setup("zenoh router", e))?;
     tracing::info!(listen = ?cfg.zenoh.listen, zid = %session.zid(), "router up");
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         std::thread::sleep(std::time::Duration::from_millis(100));

@@ -118,7 +118,8 @@ fn hostile_puts_over_zenoh_are_counted_and_dropped() {
 
     let mut peer = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
     peer.zenoh.connect = vec![endpoint];
-    let session = zenoh::open(geonav_transport::zenoh_net::zenoh_config(&peer).unwrap()).wait().unwrap();
+    let owner = geonav_transport::security::SessionOwner { user: "actor-A", run: &run, guards: &[], listens: false };
+    let session = zenoh::open(geonav_transport::zenoh_net::zenoh_config(&peer, &owner).unwrap()).wait().unwrap();
     std::thread::sleep(Duration::from_millis(500));
     for p in hostile_payloads(&run) {
         session.put(format!("geonav/{run}/stats/A/0"), p).congestion_control(zenoh::qos::CongestionControl::Block).wait().unwrap();

@@ -16,7 +16,7 @@ pub mod distill;
 pub mod system;
 pub use baselines::BaselinesConfig;
 pub use distill::DistillConfig;
-pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig};
+pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohSecurity};
 
 /// Errors from reading or checking a configuration.
 #[derive(Debug, thiserror::Error)]

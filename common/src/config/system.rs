@@ -141,6 +141,54 @@ pub struct ZenohConfig {
     pub base_port: u16,
     /// Largest message zenoh accepts, bytes (its default is 1 GiB).
     pub max_message_bytes: usize,
+    pub security: ZenohSecurity,
+}
+
+/// `[transport.zenoh.security]`: TLS (optionally mutual), user/password authentication and
+/// access control. Each process is a zenoh user named after its role and teacher
+/// (`learner-A`, `actor-A`, `router`): that name is its certificate's common name, its line in
+/// `users_file`, and the subject of the access rules (docs/security.md).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ZenohSecurity {
+    /// Every link is TLS (`tls/` endpoints), its server certificate checked against `root_ca`
+    /// and the address dialled.
+    pub tls: bool,
+    /// Listeners also require a client certificate signed by `root_ca` (mutual TLS); its
+    /// common name identifies the dialler to the access rules.
+    pub mtls: bool,
+    /// The CA certificate (PEM) that signed every process's certificate.
+    pub root_ca: String,
+    /// A directory with `<user>.crt` and `<user>.key` (PEM) for the users of this host's
+    /// processes.
+    pub certificates: String,
+    /// `user:password` lines (empty: no authentication). A process sends its own user's line;
+    /// a listening process accepts every user in the file.
+    pub users_file: String,
+    /// Listening processes (peer-mode learners, the router) enforce the run's access rules:
+    /// an actor of a teacher may publish only that teacher's experience, statistics and joins,
+    /// and only its learner may publish weights and credits. Everything else is denied.
+    pub access_control: bool,
+}
+
+impl ZenohSecurity {
+    /// The endpoint scheme of this run's links: `tls` or `tcp`.
+    pub fn scheme(&self) -> &'static str {
+        if self.tls { "tls" } else { "tcp" }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        if self.tls && (self.root_ca.is_empty() || self.certificates.is_empty()) {
+            return Err("transport.zenoh.security.tls needs root_ca and certificates (make a test set with `geonav credentials`)".into());
+        }
+        if self.mtls && !self.tls {
+            return Err("transport.zenoh.security.mtls needs tls = true".into());
+        }
+        if self.access_control && self.users_file.is_empty() && !self.mtls {
+            return Err("transport.zenoh.security.access_control needs users_file or mtls: the rules name processes by their user or certificate".into());
+        }
+        Ok(())
+    }
 }
 
 impl Default for ZenohConfig {
@@ -152,6 +200,7 @@ impl Default for ZenohConfig {
             multicast_scouting: false,
             base_port: 0,
             max_message_bytes: 32 << 20,
+            security: ZenohSecurity::default(),
         }
     }
 }
@@ -202,9 +251,11 @@ impl TransportConfig {
         if !["peer", "client", "router"].contains(&z.mode.as_str()) {
             return Err(format!("transport.zenoh.mode must be peer, client or router, got {:?}", z.mode));
         }
+        z.security.validate()?;
+        let scheme = z.security.scheme();
         for e in z.listen.iter().chain(&z.connect) {
-            if !e.contains('/') {
-                return Err(format!("transport.zenoh endpoint {e:?} must look like tcp/HOST:PORT"));
+            if !e.starts_with(&format!("{scheme}/")) {
+                return Err(format!("transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {})", z.security.tls));
             }
         }
         if z.max_message_bytes < (1 << 20) {

@@ -37,6 +37,11 @@ impl PolicyShape {
     pub fn mlp(&self) -> MlpShape {
         MlpShape { k: 1, input: self.obs_dim, hidden: self.hidden, output: self.act_dim }
     }
+
+    /// How many parameters the network has (the length of its flat weights).
+    pub fn param_count(&self) -> usize {
+        self.mlp().param_shapes().iter().map(|s| s.iter().product::<usize>()).sum()
+    }
 }
 
 /// The policy network on Candle.

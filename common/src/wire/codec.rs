@@ -49,6 +49,8 @@ pub enum Reject {
     NonFinite(&'static str),
     #[error("a {0} message on a channel that does not carry them")]
     UnexpectedKind(&'static str),
+    #[error("a message from {sender} on key {key}, which is not that sender's")]
+    ForgedSender { sender: String, key: String },
 }
 
 impl Reject {
@@ -65,6 +67,7 @@ impl Reject {
             Reject::BadShape(_) => "bad_shape",
             Reject::NonFinite(_) => "non_finite",
             Reject::UnexpectedKind(_) => "unexpected_kind",
+            Reject::ForgedSender { .. } => "forged_sender",
         }
     }
 }
@@ -116,7 +119,7 @@ pub fn validate(msg: &Message, expect: &Expectation) -> Result<(), Reject> {
             if p.shape != expect.policy {
                 return Err(Reject::BadShape(format!("policy shape {:?}, expected {:?}", p.shape, expect.policy)));
             }
-            let want: usize = p.shape.mlp().param_shapes().iter().map(|s| s.iter().product::<usize>()).sum();
+            let want = p.shape.param_count();
             if p.params.len() != want {
                 return Err(Reject::BadShape(format!("{} policy parameters, expected {want}", p.params.len())));
             }
