@@ -14,6 +14,8 @@ use std::time::Duration;
 use anyhow::Context;
 use geonav_common::Config;
 use geonav_common::config::Backend;
+use geonav_common::wire::message::Role;
+use geonav_transport::security::{user_of, ROUTER_USER};
 use geonav_learner::distributed::LearnerSummary;
 use geonav_learner::status::LearnerStatus;
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
@@ -108,6 +110,7 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         "this topology names hosts ({}): start it with `geonav up --topology FILE --host NAME` on each host",
         topology.host_names()
     );
+    check_credentials(&config, &topology, "localhost")?;
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let run_dir = run_dir.canonicalize()?;
     let config_path = run_dir.join("config.toml");
@@ -267,6 +270,27 @@ fn supervisor_for(config: &Config, run_dir: &Path) -> anyhow::Result<Supervisor>
     let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts, healthy_after: Duration::from_millis(sys.healthy_after_ms) };
     let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
     Supervisor::new(exe, run_dir.join("logs"), envs, backoff)
+}
+
+/// Before anything starts: every zenoh process of `host` finds its certificate, key and
+/// password (with the host's own `set` overrides applied), or the run stops with the missing
+/// file named.
+pub fn check_credentials(config: &Config, topology: &Topology, host: &str) -> anyhow::Result<()> {
+    if config.transport.backend != Backend::Zenoh {
+        return Ok(());
+    }
+    let sets = topology.hosts.get(host).map(|h| h.set.clone()).unwrap_or_default();
+    let here = Config::load_layered(Some(("the run's config", &config.to_toml())), None, &sets)?;
+    for spec in topology.processes_of(host) {
+        let user = match spec.role {
+            ProcessRole::Learner => user_of(Role::Learner, &spec.teacher()),
+            ProcessRole::Actor => user_of(Role::Actor, &spec.teacher()),
+            ProcessRole::Router => ROUTER_USER.to_string(),
+            ProcessRole::Distiller => continue,
+        };
+        geonav_transport::security::check_credentials(&here.transport.zenoh.security, &user).with_context(|| format!("{} on host {host}", spec.name()))?;
+    }
+    Ok(())
 }
 
 /// The path of this executable, resolved once per process: children (and restarts) run the

@@ -414,4 +414,19 @@ mod tests {
         let err = typo.validate(&c).unwrap_err().to_string();
         assert!(err.contains("\"b\"") && err.contains("not in [hosts]"), "{err}");
     }
+
+    #[test]
+    fn a_security_table_reaches_every_process_with_tls_endpoints_and_absolute_paths() {
+        let mut t: Topology = toml::from_str(include_str!("../topologies/three-hosts.toml")).unwrap();
+        t.security = Some(ZenohSecurity { tls: true, mtls: true, root_ca: "secrets/ca.crt".into(), certificates: "/etc/geonav".into(), users_file: "secrets/users.txt".into(), access_control: true });
+        let mut c = Config::default();
+        c.transport.zenoh.base_port = 7450;
+        t.settle(&mut c).unwrap();
+        let s = &c.transport.zenoh.security;
+        let here = std::env::current_dir().unwrap();
+        assert_eq!((s.root_ca.clone(), s.certificates.as_str()), (here.join("secrets/ca.crt").display().to_string(), "/etc/geonav"));
+        assert_eq!(t.security.as_ref(), Some(s));
+        let actor = t.processes_of("rollout-1").into_iter().find(|p| p.region == "B").unwrap();
+        assert_eq!(t.process_overrides(&c, "r", &actor), ["--set", "transport.zenoh.connect=[\"tls/10.0.0.1:7451\"]"]);
+    }
 }

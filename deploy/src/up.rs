@@ -39,6 +39,7 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
         return Ok(());
     }
 
+    crate::run::check_credentials(&config, &topology, &args.host)?;
     let run_dir = args.results.join(&name);
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let run_dir = run_dir.canonicalize()?;

@@ -92,4 +92,51 @@ fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run", "--set", "transport.backend=\"ipc\""]), "zenoh");
     assert_clean_error(&geonav(&["chaos", "--run", "/nonexistent-run"]), "/nonexistent-run");
     assert_clean_error(&geonav(&["chaos", "--run", dir.path().to_str().unwrap()]), "processes.json");
+    // Security: a typo in [security], mtls without tls, TLS with plain TCP endpoints, and a
+    // missing certificate (named before any process starts).
+    let secured = |security: &str| format!("transport = \"zenoh\"\n[hosts.a]\naddress = \"127.0.0.1\"\n[security]\n{security}\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n");
+    std::fs::write(&topo, secured("tsl = true")).unwrap();
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "tsl");
+    std::fs::write(&topo, secured("mtls = true")).unwrap();
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "mtls needs tls");
+    std::fs::write(&topo, secured("access_control = true")).unwrap();
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "access_control needs users_file or mtls");
+    assert_clean_error(
+        &geonav(&["eval", "--policy", "oracle", "--suite", "A", "--set", "transport.zenoh.security.tls=true", "--set", "transport.zenoh.security.root_ca=\"ca.crt\"", "--set", "transport.zenoh.security.certificates=\"c\"", "--set", "transport.zenoh.connect=[\"tcp/10.0.0.1:7447\"]"]),
+        "must look like tls/HOST:PORT",
+    );
+    let certs = dir.path().join("empty-certs");
+    std::fs::create_dir_all(&certs).unwrap();
+    std::fs::write(certs.join("ca.crt"), "-----BEGIN CERTIFICATE-----\nMIIB\n-----END CERTIFICATE-----\n").unwrap();
+    std::fs::write(&topo, secured(&format!("tls = true\nroot_ca = {:?}\ncertificates = {:?}", certs.join("ca.crt").display().to_string(), certs.display().to_string()))).unwrap();
+    let results = dir.path().join("results");
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--preset", "smoke", "--results", results.to_str().unwrap(), "--json"]), "learner-A.crt does not exist");
+    assert!(!results.exists(), "a run directory was written before the credentials were checked");
+    std::fs::write(certs.join("ca.crt"), "not a certificate").unwrap();
+    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--preset", "smoke", "--results", results.to_str().unwrap(), "--json"]), "is not a PEM file");
+}
+
+#[test]
+fn credentials_make_a_private_test_set_for_every_user_of_a_topology() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let examples = concat!(env!("CARGO_MANIFEST_DIR"), "/topologies/three-hosts-router.toml");
+    let out = geonav(&["credentials", "--topology", examples, "--out", dir.path().to_str().unwrap(), "--address", "trainer.example"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(printed.starts_with("[transport.zenoh.security]") && printed.contains("access_control = true"), "{printed}");
+    let users = std::fs::read_to_string(dir.path().join("users.txt")).unwrap();
+    let names: Vec<&str> = users.lines().map(|l| l.split(':').next().unwrap()).collect();
+    assert_eq!(names, ["router", "learner-A", "actor-A", "learner-B", "actor-B", "learner-C", "actor-C", "learner-D", "actor-D"]);
+    for name in names.iter().map(|n| format!("{n}.key")).chain(["ca.key".into(), "users.txt".into()]) {
+        let mode = std::fs::metadata(dir.path().join(&name)).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600, "{name} has mode {mode:o}");
+    }
+    // Every password differs.
+    let mut passwords: Vec<&str> = users.lines().map(|l| l.split(':').nth(1).unwrap()).collect();
+    passwords.sort();
+    passwords.dedup();
+    assert_eq!(passwords.len(), 9);
+    assert!(std::fs::read_to_string(dir.path().join("router.crt")).unwrap().starts_with("-----BEGIN CERTIFICATE-----"));
+    assert_clean_error(&geonav(&["credentials", "--topology", "/nonexistent-topology.toml", "--out", dir.path().to_str().unwrap()]), "/nonexistent-topology.toml");
 }

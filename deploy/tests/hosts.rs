@@ -18,9 +18,10 @@ use common::{json, last_json_line, try_json, wait_for};
 
 
 /// A topology: learner A on h1, one actor of A on each of h2 and h3; `sets` are per-host
-/// config overrides.
-fn topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)]) -> PathBuf {
+/// config overrides, `extra` more tables (a `[router]`).
+fn topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)], extra: &str) -> PathBuf {
     let mut text = String::from("transport = \"zenoh\"\n");
+    text += extra;
     for h in &lab.hosts {
         text += &format!("[hosts.{}]\naddress = \"{}\"\n", h.name, h.address);
         if let Some((_, set)) = sets.iter().find(|(n, _)| *n == h.name) {
@@ -83,11 +84,14 @@ fn finish(mut child: Child, host: &str) -> Value {
 
 /// Runs the three hosts (with per-host config overrides made by `sets`); `faults` gets the learner host's run directory and the lab once
 /// training is under way, injects its faults and returns how many.
-fn three_host_run(total: u64, sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, Vec<String>)>, faults: impl FnOnce(&Lab, &Path) -> u32) {
+fn three_host_run(total: u64, setup: Setup, sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, Vec<String>)>, faults: impl FnOnce(&Lab, &Path) -> u32) {
     let mut lab = Lab::new(&["h1", "h2", "h3"]).expect("test hosts need root and iproute2");
     let dir = tempfile::tempdir().unwrap();
     let sets = sets(&mut lab);
-    let topo = topology(&lab, dir.path(), &sets);
+    let topo = match setup {
+        Setup::Peers => topology(&lab, dir.path(), &sets, ""),
+        Setup::SecuredRouter => secured_router_topology(&lab, dir.path(), &sets),
+    };
     let children: Vec<(Child, &str)> = ["h1", "h2", "h3"].into_iter().map(|h| (up(&lab, dir.path(), &topo, h, total), h)).collect();
     let run_dir = dir.path().join("h1/three-hosts");
     wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) >= 1000);
@@ -125,6 +129,33 @@ fn three_host_run(total: u64, sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, 
     );
 }
 
+/// How the hosts meet.
+enum Setup {
+    /// Peer mode: the actors dial the learner.
+    Peers,
+    /// Everyone dials the router embedded on h1, over TLS with client certificates and
+    /// passwords, and the router enforces the run's access rules; the credentials are made by
+    /// `geonav credentials --topology` and named in the topology's `[security]`.
+    SecuredRouter,
+}
+
+fn secured_router_topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)]) -> PathBuf {
+    let path = topology(lab, dir, sets, "[router]\nhost = \"h1\"\nport = 7446\n");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_geonav"))
+        .args(["credentials", "--preset", "smoke", "--set", "system.regions=[\"A\"]", "--topology", path.to_str().unwrap(), "--out"])
+        .arg(dir.join("credentials"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "geonav credentials: {}", String::from_utf8_lossy(&out.stderr));
+    let security = String::from_utf8(out.stdout).unwrap().replace("[transport.zenoh.security]", "[security]");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    // Top-level tables go before the [[process]] array.
+    let at = text.find("[[process]]").unwrap();
+    text.insert_str(at, &security);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 fn actors_alive(run_dir: &Path) -> u64 {
     geonav_learner_status(run_dir).map_or(0, |s| s["actors_alive"].as_u64().unwrap_or(0))
 }
@@ -156,13 +187,19 @@ fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
 
 #[test]
 fn three_hosts_train_and_survive_partitions_of_5_15_and_60_s() {
-    three_host_run(20_000, |_| Vec::new(), |lab, run_dir| partitions(lab, run_dir, &[5, 15, 60]));
+    three_host_run(20_000, Setup::Peers, |_| Vec::new(), |lab, run_dir| partitions(lab, run_dir, &[5, 15, 60]));
+}
+
+#[test]
+fn three_hosts_train_through_a_secured_router() {
+    three_host_run(4000, Setup::SecuredRouter, |_| Vec::new(), |_, _| 0);
 }
 
 #[test]
 fn three_hosts_train_over_a_lossy_and_a_slow_link() {
     three_host_run(
         6000,
+        Setup::Peers,
         |lab| {
             // h3 reaches the learner through a relay that adds 50 ms each way.
             let learner = format!("{}:7500", lab.host("h1").address).parse().unwrap();

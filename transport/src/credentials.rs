@@ -50,13 +50,13 @@ impl CredentialSet {
 }
 
 fn tls_error(what: &str, e: rcgen::Error) -> TransportError {
-    TransportError::Name(format!("making the test credentials: {what}: {e}"))
+    TransportError::Credentials(format!("making the test credentials: {what}: {e}"))
 }
 
 /// Writes `contents` to `path`, readable by its owner only when `private`.
 fn write(path: &Path, contents: &str, private: bool) -> Result<(), TransportError> {
     let mode = if private { 0o600 } else { 0o644 };
-    let io = |e: std::io::Error| TransportError::Name(format!("writing {}: {e}", path.display()));
+    let io = |e: std::io::Error| TransportError::Credentials(format!("writing {}: {e}", path.display()));
     let mut f = std::fs::OpenOptions::new().write(true).create(true).truncate(true).mode(mode).open(path).map_err(io)?;
     f.write_all(contents.as_bytes()).map_err(io)?;
     f.sync_all().map_err(io)
@@ -66,11 +66,11 @@ fn write(path: &Path, contents: &str, private: bool) -> Result<(), TransportErro
 /// and `127.0.0.1`), and a password file, in `dir` (created if missing; existing files of the
 /// same names are replaced).
 pub fn make_test_credentials(dir: &Path, users: &[String], addresses: &[String]) -> Result<CredentialSet, TransportError> {
-    std::fs::create_dir_all(dir).map_err(|e| TransportError::Name(format!("creating {}: {e}", dir.display())))?;
-    let dir = dir.canonicalize().map_err(|e| TransportError::Name(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| TransportError::Credentials(format!("creating {}: {e}", dir.display())))?;
+    let dir = dir.canonicalize().map_err(|e| TransportError::Credentials(format!("{}: {e}", dir.display())))?;
     for u in users {
         if u.is_empty() || !u.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
-            return Err(TransportError::Name(format!("user {u:?} must be ASCII letters, digits, '-' or '_'")));
+            return Err(TransportError::Credentials(format!("user {u:?} must be ASCII letters, digits, '-' or '_'")));
         }
     }
 

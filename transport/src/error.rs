@@ -5,6 +5,9 @@
 pub enum TransportError {
     #[error("invalid name: {0}")]
     Name(String),
+    /// A missing or unusable certificate, key or password file.
+    #[error("{0}")]
+    Credentials(String),
     #[error("cannot set up {what}: {message}")]
     Setup { what: String, message: String },
     #[error("sending on {key}: {message}")]

@@ -56,8 +56,25 @@ pub struct SessionOwner<'a> {
     pub listens: bool,
 }
 
+/// Checks that the files `user` needs exist (its certificate and key, the CA, its line in the
+/// users file): the error names the key and the file. `geonav up` checks every process of its
+/// host before it starts any.
+pub fn check_credentials(security: &ZenohSecurity, user: &str) -> Result<(), TransportError> {
+    if security.tls {
+        pem("root_ca", Path::new(&security.root_ca), "CERTIFICATE-----")?;
+        let dir = Path::new(&security.certificates);
+        pem("certificates", &dir.join(format!("{user}.crt")), "CERTIFICATE-----")?;
+        pem("certificates", &dir.join(format!("{user}.key")), "PRIVATE KEY-----")?;
+    }
+    if !security.users_file.is_empty() {
+        password_of(Path::new(&existing("users_file", Path::new(&security.users_file))?), user)?;
+    }
+    Ok(())
+}
+
 /// Adds the TLS, authentication and access-control settings of `security` to `config`.
 pub fn secure(config: &mut zenoh::Config, security: &ZenohSecurity, owner: &SessionOwner<'_>) -> Result<(), TransportError> {
+    check_credentials(security, owner.user)?;
     let mut set = |key: &str, value: Value| {
         let text = value.to_string();
         config.insert_json5(key, &text).map_err(|e| TransportError::setup(format!("zenoh config {key}"), e))
@@ -91,7 +108,7 @@ pub fn secure(config: &mut zenoh::Config, security: &ZenohSecurity, owner: &Sess
 /// `path` as a string, or an error naming the key and the missing file.
 fn existing(key: &str, path: &Path) -> Result<String, TransportError> {
     if !path.is_file() {
-        return Err(TransportError::Name(format!(
+        return Err(TransportError::Credentials(format!(
             "transport.zenoh.security.{key}: {} does not exist or is not a file (`geonav credentials` makes a test set)",
             path.display()
         )));
@@ -99,26 +116,37 @@ fn existing(key: &str, path: &Path) -> Result<String, TransportError> {
     Ok(path.display().to_string())
 }
 
+/// `path`, which must hold a PEM block whose label ends in `label`.
+fn pem(key: &str, path: &Path, label: &str) -> Result<String, TransportError> {
+    let p = existing(key, path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| TransportError::Credentials(format!("transport.zenoh.security.{key}: {}: {e}", path.display())))?;
+    let ok = text.lines().any(|l| l.starts_with("-----BEGIN ") && l.ends_with(label));
+    if !ok {
+        return Err(TransportError::Credentials(format!("transport.zenoh.security.{key}: {} is not a PEM file with a -----BEGIN ...{label} block", path.display())));
+    }
+    Ok(p)
+}
+
 /// The password of `user` in a `user:password` file.
 pub fn password_of(file: &Path, user: &str) -> Result<String, TransportError> {
-    let text = std::fs::read_to_string(file).map_err(|e| TransportError::Name(format!("transport.zenoh.security.users_file {}: {e}", file.display())))?;
+    let text = std::fs::read_to_string(file).map_err(|e| TransportError::Credentials(format!("transport.zenoh.security.users_file {}: {e}", file.display())))?;
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() {
             continue;
         }
         let Some((u, p)) = line.split_once(':') else {
-            return Err(TransportError::Name(format!("transport.zenoh.security.users_file {} line {}: expected user:password", file.display(), n + 1)));
+            return Err(TransportError::Credentials(format!("transport.zenoh.security.users_file {} line {}: expected user:password", file.display(), n + 1)));
         };
         if u.trim() == user {
             let p = p.trim();
             if p.is_empty() {
-                return Err(TransportError::Name(format!("transport.zenoh.security.users_file {} line {}: empty password for {user}", file.display(), n + 1)));
+                return Err(TransportError::Credentials(format!("transport.zenoh.security.users_file {} line {}: empty password for {user}", file.display(), n + 1)));
             }
             return Ok(p.to_string());
         }
     }
-    Err(TransportError::Name(format!("transport.zenoh.security.users_file {} has no line for user {user:?}", file.display())))
+    Err(TransportError::Credentials(format!("transport.zenoh.security.users_file {} has no line for user {user:?}", file.display())))
 }
 
 /// Every zenoh message kind an access rule can name.
