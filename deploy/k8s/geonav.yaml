@@ -1,8 +1,11 @@
 # geonav on Kubernetes: one trainer pod (the four learners, then the distiller and the
 # report, on one volume), and per region a StatefulSet of actor pods, each pod one host of the
 # topology (`geonav up --host <pod name>`). zenoh in peer mode: the learners listen on
-# trainer:7450-7453 and only the actors dial. Config and topology as a ConfigMap,
-# certificates as a Secret (made by `kubectl create secret`, see docs/deploy.md).
+# trainer:7450-7453 and only the actors dial, over mutual TLS with passwords, and the learners
+# enforce the run's access rules (docs/security.md). Config and topology as a ConfigMap;
+# certificates and passwords as one Secret per StatefulSet, so an actor pod holds only its own
+# region's actor credentials (made by `geonav credentials` and `kubectl create secret`, see
+# docs/deploy.md).
 # Checked against the Kubernetes schemas by the tests (kubernetes-validate); not tested on a
 # real cluster.
 apiVersion: v1
@@ -23,6 +26,13 @@ data:
   topology.toml: |
     transport = "zenoh"
     distiller = "trainer"
+    [security]
+    tls = true
+    mtls = true
+    root_ca = "/etc/geonav/tls/ca.crt"
+    certificates = "/etc/geonav/tls"
+    users_file = "/etc/geonav/tls/users.txt"
+    access_control = true
     [hosts.trainer]
     address = "trainer.geonav.svc.cluster.local"
     [hosts.actors-a-0]
@@ -90,16 +100,6 @@ data:
     region = "D"
     host = "actors-d-1"
 ---
-# TLS material for zenoh (docs/deploy.md): replace with
-#   kubectl -n geonav create secret generic geonav-tls --from-file=ca.pem --from-file=cert.pem --from-file=key.pem
-apiVersion: v1
-kind: Secret
-metadata:
-  name: geonav-tls
-  namespace: geonav
-type: Opaque
-data: {}
----
 apiVersion: v1
 kind: Service
 metadata:
@@ -134,6 +134,7 @@ spec:
         app.kubernetes.io/name: geonav
         geonav/host: trainer
     spec:
+      securityContext: {fsGroup: 10001}
       terminationGracePeriodSeconds: 40
       containers:
         - name: geonav
@@ -166,7 +167,7 @@ spec:
         - name: config
           configMap: {name: geonav-config}
         - name: tls
-          secret: {secretName: geonav-tls, optional: true}
+          secret: {secretName: geonav-tls-trainer, defaultMode: 0440}
         - name: shm
           emptyDir: {medium: Memory}
   volumeClaimTemplates:
@@ -210,6 +211,7 @@ spec:
         app.kubernetes.io/name: geonav
         geonav/region: "a"
     spec:
+      securityContext: {fsGroup: 10001}
       terminationGracePeriodSeconds: 30
       containers:
         - name: geonav
@@ -238,7 +240,7 @@ spec:
         - name: config
           configMap: {name: geonav-config}
         - name: tls
-          secret: {secretName: geonav-tls, optional: true}
+          secret: {secretName: geonav-tls-actors-a, defaultMode: 0440}
         - name: shm
           emptyDir: {medium: Memory}
         - name: results
@@ -276,6 +278,7 @@ spec:
         app.kubernetes.io/name: geonav
         geonav/region: "b"
     spec:
+      securityContext: {fsGroup: 10001}
       terminationGracePeriodSeconds: 30
       containers:
         - name: geonav
@@ -304,7 +307,7 @@ spec:
         - name: config
           configMap: {name: geonav-config}
         - name: tls
-          secret: {secretName: geonav-tls, optional: true}
+          secret: {secretName: geonav-tls-actors-b, defaultMode: 0440}
         - name: shm
           emptyDir: {medium: Memory}
         - name: results
@@ -342,6 +345,7 @@ spec:
         app.kubernetes.io/name: geonav
         geonav/region: "c"
     spec:
+      securityContext: {fsGroup: 10001}
       terminationGracePeriodSeconds: 30
       containers:
         - name: geonav
@@ -370,7 +374,7 @@ spec:
         - name: config
           configMap: {name: geonav-config}
         - name: tls
-          secret: {secretName: geonav-tls, optional: true}
+          secret: {secretName: geonav-tls-actors-c, defaultMode: 0440}
         - name: shm
           emptyDir: {medium: Memory}
         - name: results
@@ -408,6 +412,7 @@ spec:
         app.kubernetes.io/name: geonav
         geonav/region: "d"
     spec:
+      securityContext: {fsGroup: 10001}
       terminationGracePeriodSeconds: 30
       containers:
         - name: geonav
@@ -436,7 +441,7 @@ spec:
         - name: config
           configMap: {name: geonav-config}
         - name: tls
-          secret: {secretName: geonav-tls, optional: true}
+          secret: {secretName: geonav-tls-actors-d, defaultMode: 0440}
         - name: shm
           emptyDir: {medium: Memory}
         - name: results
