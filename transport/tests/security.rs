@@ -336,14 +336,22 @@ fn iceoryx2_resources_are_private_to_the_user_running_the_run() {
 fn no_build_of_the_workspace_enables_iceoryx2_dev_permissions() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("../Cargo.toml");
-    let out = std::process::Command::new(cargo).args(["metadata", "--format-version", "1", "--offline", "--manifest-path"]).arg(&manifest).output().unwrap();
+    // This host's platform only: a build downloads no other platform's crates, and the check
+    // runs offline.
+    let rustc = std::process::Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into())).arg("-vV").output().unwrap();
+    let host = String::from_utf8_lossy(&rustc.stdout).lines().find_map(|l| l.strip_prefix("host: ").map(str::to_string)).expect("rustc -vV names the host");
+    let out = std::process::Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--offline", "--filter-platform", &host, "--manifest-path"])
+        .arg(&manifest)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "cargo metadata: {}", String::from_utf8_lossy(&out.stderr));
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // The feature exists (so this check is not vacuous) ...
     let offering: Vec<&str> = meta["packages"].as_array().unwrap().iter().filter(|p| p["features"].get("dev_permissions").is_some()).map(|p| p["name"].as_str().unwrap()).collect();
     assert!(offering.iter().any(|n| n.starts_with("iceoryx2")), "no iceoryx2 crate offers dev_permissions any more: {offering:?}");
     // ... and the resolved graph (every target of every member, dev-dependencies included, so
-    // also the release build) never turns it on.
+    // also the release build, on this platform) never turns it on.
     let enabled: Vec<&str> = meta["resolve"]["nodes"]
         .as_array()
         .unwrap()
