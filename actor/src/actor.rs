@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::task::derive_seed;
-use geonav_common::wire::codec::Expectation;
+use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, Role, NO_POLICY};
 use geonav_common::{Config, World};
@@ -211,7 +211,7 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
             credits.record_sent(n);
             block_version = NO_POLICY;
         }
-        if last_stats.elapsed() >= stats_every {
+        if last_stats.elapsed() >= stats_every || pending_stats.len() >= MAX_EPISODES_PER_REPORT {
             flush_stats(&mut *stats_pub, &mut pending_stats, &mut last_stats)?;
         }
     }

@@ -18,6 +18,8 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::Pendulum { steps, seed, out, json } => bench_pendulum(steps, seed, out, json),
         BenchCommand::Transport { backend, batches, batch, json } => crate::bench_transport::run(&backend, batches, batch, json),
         BenchCommand::TransportPeer { backend, run, batches, endpoint } => crate::bench_transport::peer(&backend, &run, batches, endpoint),
+        BenchCommand::Hostile { seconds, json } => crate::bench_hostile::run(seconds, json),
+        BenchCommand::HostilePeer { run, endpoint, seconds } => crate::bench_hostile::peer(&run, &endpoint, seconds),
         BenchCommand::System { actors, updates, steps, backend, json } => crate::bench_system::run(global, actors, updates, steps, &backend, json),
     }
 }

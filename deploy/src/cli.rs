@@ -426,6 +426,27 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Resident memory of a learner's zenoh subscribers under a flood of hostile traffic
+    /// (garbage of every size, lying messages), draining and not draining in turn, against
+    /// the bound of its queues (keys rss_peak_mb, queue_bound_mb).
+    Hostile {
+        /// How long to flood.
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The flooding side of `bench hostile` (started by it).
+    #[command(hide = true)]
+    HostilePeer {
+        #[arg(long)]
+        run: String,
+        #[arg(long)]
+        endpoint: String,
+        #[arg(long)]
+        seconds: f64,
+    },
     /// The receiving side of `bench transport` (started by it).
     #[command(hide = true)]
     TransportPeer {

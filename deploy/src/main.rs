@@ -2,6 +2,7 @@
 //! libraries. Every error ends in one line on stderr and a non-zero exit, never a panic.
 
 mod bench;
+mod bench_hostile;
 mod bench_system;
 mod bench_transport;
 mod chaos;

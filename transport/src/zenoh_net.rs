@@ -15,11 +15,15 @@
 //! - Liveliness: every process declares a token on its `alive` key; [`ZenohTransport::alive`]
 //!   follows the tokens of a region through a liveliness subscriber with history.
 //! - Messages are bincode 2 with a size limit (the codec), checked on arrival.
+//! - Memory is bounded under any traffic: zenoh drops, on arrival, messages larger than
+//!   their channel's limit ([`size_limit`]: a full experience block, 4096 episodes, a control
+//!   message; weights up to `max_message_bytes`), and every subscriber queues a bounded
+//!   number of them ([`fifo_len`]). `geonav bench hostile` measures it.
 
 use std::collections::BTreeSet;
 
 use geonav_common::config::{Backend, TransportConfig};
-use geonav_common::wire::codec::{self, Expectation, RejectCounters};
+use geonav_common::wire::codec::{self, Expectation, RejectCounters, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::{Channel, KeySpace};
 use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
 use zenoh::handlers::FifoChannelHandler;
@@ -37,7 +41,8 @@ use crate::{accept, ExperiencePublisher, ExperienceSubscriber, Identity, Message
 pub struct ZenohTransport {
     session: Session,
     identity: Identity,
-    fifo: usize,
+    /// `transport.buffer`: subscriber queue lengths are derived from it ([`fifo_len`]).
+    buffer: usize,
     _token: LivelinessToken,
     /// Liveliness subscribers by region, with the ids they have seen declared.
     watchers: Vec<(String, Subscriber<FifoChannelHandler<Sample>>, BTreeSet<String>)>,
@@ -63,8 +68,49 @@ pub fn zenoh_config(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<z
     // restart within a second (zenoh's default starts at 1 s and backs off to 4 s).
     set("connect/retry", "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}".into())?;
     set("transport/link/rx/max_message_size", z.max_message_bytes.to_string())?;
+    set("low_pass_filter", low_pass_filter(owner.run).to_string())?;
     secure(&mut c, &z.security, owner)?;
     Ok(c)
+}
+
+/// The largest message a channel carries, bytes. Larger ones are dropped by zenoh on arrival
+/// (they cannot be valid: an actor sends at most one full block per message, and at most
+/// [`MAX_EPISODES_PER_REPORT`] episodes per report). Weights are bounded by
+/// `transport.zenoh.max_message_bytes` alone.
+pub fn size_limit(channel: Channel) -> Option<usize> {
+    match channel {
+        // A full block at the largest dimensions, plus the header and bincode's lengths.
+        Channel::Exp => Some(std::mem::size_of::<ExperienceBlock>() + 4096),
+        // An episode is at most 10 bytes encoded (f32, varint u32, bool).
+        Channel::Stats => Some(MAX_EPISODES_PER_REPORT * 10 + 4096),
+        Channel::Ctl => Some(4096),
+        Channel::Policy | Channel::Teacher | Channel::Alive => None,
+    }
+}
+
+/// How many messages a subscriber of `channel` queues before zenoh waits: experience,
+/// statistics and control `buffer` x 64 (one buffer per possible sender); weights, which
+/// supersede each other and are large, 4.
+pub fn fifo_len(channel: Channel, buffer: usize) -> usize {
+    match channel {
+        Channel::Policy | Channel::Teacher => 4,
+        _ => buffer * 64,
+    }
+}
+
+/// zenoh's `low_pass_filter` for the size limits of `run`'s channels, on arrival.
+fn low_pass_filter(run: &str) -> serde_json::Value {
+    let rules: Vec<serde_json::Value> = geonav_common::wire::keys::CHANNELS
+        .iter()
+        .filter_map(|&c| size_limit(c).map(|limit| (c, limit)))
+        .map(|(c, limit)| {
+            serde_json::json!({
+                "id": format!("{}-size", c.as_str()), "flows": ["ingress"], "messages": ["put"],
+                "key_exprs": [format!("geonav/{run}/{}/**", c.as_str())], "size_limit": limit
+            })
+        })
+        .collect();
+    serde_json::Value::Array(rules)
 }
 
 impl ZenohTransport {
@@ -76,7 +122,7 @@ impl ZenohTransport {
         let session = zenoh::open(config).wait().map_err(|e| TransportError::setup("zenoh session", e))?;
         let alive = identity.key(Channel::Alive, &identity.sender.region.clone())?.to_string();
         let token = session.liveliness().declare_token(alive.clone()).wait().map_err(|e| TransportError::setup(format!("zenoh liveliness token {alive}"), e))?;
-        Ok(Self { session, identity, fifo: cfg.buffer * 64, _token: token, watchers: Vec::new() })
+        Ok(Self { session, identity, buffer: cfg.buffer, _token: token, watchers: Vec::new() })
     }
 
     /// Experience and episode statistics wait for a full link (`Block`: nothing dropped);
@@ -94,10 +140,10 @@ impl ZenohTransport {
             .map_err(|e| TransportError::setup(format!("zenoh publisher {key}"), e))
     }
 
-    fn raw_subscriber(&self, key: String) -> Result<Subscriber<FifoChannelHandler<Sample>>, TransportError> {
+    fn raw_subscriber(&self, key: String, channel: Channel) -> Result<Subscriber<FifoChannelHandler<Sample>>, TransportError> {
         self.session
             .declare_subscriber(key.clone())
-            .with(zenoh::handlers::FifoChannel::new(self.fifo))
+            .with(zenoh::handlers::FifoChannel::new(fifo_len(channel, self.buffer)))
             .wait()
             .map_err(|e| TransportError::setup(format!("zenoh subscriber {key}"), e))
     }
@@ -124,7 +170,7 @@ impl Transport for ZenohTransport {
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
         let region = expect.region.clone().ok_or_else(|| TransportError::Name("an experience subscriber needs a region".into()))?;
         let key = self.identity.meeting_point(Channel::Exp, &region)?;
-        let subscriber = self.raw_subscriber(key.clone())?;
+        let subscriber = self.raw_subscriber(key.clone(), Channel::Exp)?;
         Ok(Box::new(ZenohExperienceSubscriber { key, keys: self.identity.keys.clone(), subscriber, expect, rejects: RejectCounters::default() }))
     }
 
@@ -137,7 +183,7 @@ impl Transport for ZenohTransport {
     fn subscriber(&self, channel: Channel, expect: Expectation) -> Result<Box<dyn MessageSubscriber>, TransportError> {
         let region = expect.region.clone().ok_or_else(|| TransportError::Name("a subscriber needs a region".into()))?;
         let key = self.identity.meeting_point(channel, &region)?;
-        let subscriber = self.raw_subscriber(key.clone())?;
+        let subscriber = self.raw_subscriber(key.clone(), channel)?;
         Ok(Box::new(ZenohMessageSubscriber { key, keys: self.identity.keys.clone(), channel, subscriber, expect, rejects: RejectCounters::default() }))
     }
 
@@ -295,6 +341,24 @@ impl MessageSubscriber for ZenohMessageSubscriber {
 
     fn rejects(&self) -> &RejectCounters {
         &self.rejects
+    }
+}
+
+/// A bare zenoh session that puts arbitrary bytes on arbitrary keys, without waiting for
+/// anyone (`Drop`): hostile traffic for `geonav bench hostile`.
+pub struct RawPutter {
+    session: Session,
+}
+
+impl RawPutter {
+    pub fn open(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<Self, TransportError> {
+        let session = zenoh::open(zenoh_config(cfg, owner)?).wait().map_err(|e| TransportError::setup("zenoh session", e))?;
+        Ok(Self { session })
+    }
+
+    /// Whether zenoh took the put (it may still drop it on a full link).
+    pub fn put(&self, key: &str, bytes: Vec<u8>) -> bool {
+        self.session.put(key, bytes).congestion_control(CongestionControl::Drop).wait().is_ok()
     }
 }
 

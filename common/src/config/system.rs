@@ -199,7 +199,7 @@ impl Default for ZenohConfig {
             connect: Vec::new(),
             multicast_scouting: false,
             base_port: 0,
-            max_message_bytes: 32 << 20,
+            max_message_bytes: 8 << 20,
             security: ZenohSecurity::default(),
         }
     }

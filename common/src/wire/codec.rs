@@ -15,6 +15,8 @@ use crate::nn::policy::PolicyShape;
 pub const MAX_MESSAGE_BYTES: usize = 16 << 20;
 /// The most transitions in one batch.
 pub const MAX_BATCH: usize = 65_536;
+/// The most episodes in one statistics report (an actor with more sends several).
+pub const MAX_EPISODES_PER_REPORT: usize = 4096;
 /// The longest region name.
 pub const MAX_REGION_LEN: usize = 64;
 
@@ -131,7 +133,7 @@ pub fn validate(msg: &Message, expect: &Expectation) -> Result<(), Reject> {
             if h.sender.role != Role::Actor {
                 return Err(Reject::WrongRole(h.sender.role));
             }
-            if s.episodes.len() > MAX_BATCH {
+            if s.episodes.len() > MAX_EPISODES_PER_REPORT {
                 return Err(Reject::BadShape(format!("{} episodes in one report", s.episodes.len())));
             }
             if s.episodes.iter().any(|e| !e.episodic_return.is_finite()) {
