@@ -4,19 +4,24 @@
 //! learner that validates every batch, copies it into a replay buffer and measures
 //! throughput (first to last batch) and one-way latency (send stamp to receipt,
 //! CLOCK_MONOTONIC, same host): under full load, and at rest (another `PACED` batches, one
-//! every 200 µs, as an actor sends them in training).
+//! every 200 µs, as an actor sends them in training). `--secured` runs zenoh with everything
+//! of `[transport.zenoh.security]` on (TLS, mutual TLS, passwords, the access rules enforced by
+//! the receiving learner), with a test CA made for the run.
 
 use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use geonav_common::config::{Backend, TransportConfig};
+use geonav_common::config::{Backend, TransportConfig, ZenohSecurity};
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{monotonic_ns, run_id, Body, Control, Role, NO_POLICY};
 use geonav_learner::replay::ReplayBuffer;
+use geonav_transport::credentials::make_test_credentials;
+use geonav_transport::security::users_of_run;
 use geonav_transport::{connect, Identity};
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +35,9 @@ const PACED: u64 = 2_000;
 #[derive(Debug, Serialize, Deserialize)]
 pub struct TransportBench {
     pub backend: Backend,
+    /// zenoh with TLS, mutual TLS, passwords and access rules.
+    #[serde(default)]
+    pub secured: bool,
     pub batches: u64,
     pub batch: u64,
     pub transitions_per_s: f64,
@@ -49,10 +57,20 @@ fn expectation(run: &str) -> Expectation {
     Expectation { run_id: run_id(run), region: Some(REGION.into()), obs_dim: OBS_DIM, act_dim: ACT_DIM, policy: PolicyShape { obs_dim: OBS_DIM, act_dim: ACT_DIM, hidden: [1, 1] } }
 }
 
-fn transport_config(backend: Backend, listen: Option<String>, connect_to: Option<String>) -> TransportConfig {
+fn transport_config(backend: Backend, listen: Option<String>, connect_to: Option<String>, credentials: Option<&Path>) -> TransportConfig {
     let mut t = TransportConfig { backend, ..TransportConfig::default() };
     t.zenoh.listen = listen.into_iter().collect();
     t.zenoh.connect = connect_to.into_iter().collect();
+    if let Some(dir) = credentials {
+        t.zenoh.security = ZenohSecurity {
+            tls: true,
+            mtls: true,
+            root_ca: dir.join("ca.crt").display().to_string(),
+            certificates: dir.display().to_string(),
+            users_file: dir.join("users.txt").display().to_string(),
+            access_control: true,
+        };
+    }
     t
 }
 
@@ -60,22 +78,31 @@ fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
-pub fn run(backend: &str, batches: u64, batch: u32, json: bool) -> anyhow::Result<()> {
+pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -> anyhow::Result<()> {
     let backend: Backend = backend.parse().map_err(anyhow::Error::msg)?;
     anyhow::ensure!((1..=256).contains(&batch), "--batch must be 1..=256, got {batch}");
     anyhow::ensure!(batches >= 1, "--batches must be positive");
+    anyhow::ensure!(!secured || backend == Backend::Zenoh, "--secured is zenoh's security; use it with --backend zenoh");
     let run = format!("bench-transport-{}", std::process::id());
-    let endpoint = (backend == Backend::Zenoh).then(|| free_port().map(|p| format!("tcp/127.0.0.1:{p}"))).transpose()?;
+    let credentials = secured.then(tempfile::tempdir).transpose()?;
+    if let Some(dir) = &credentials {
+        make_test_credentials(dir.path(), &users_of_run(&[REGION.to_string()]), &[])?;
+    }
+    let scheme = if secured { "tls" } else { "tcp" };
+    let endpoint = (backend == Backend::Zenoh).then(|| free_port().map(|p| format!("{scheme}/127.0.0.1:{p}"))).transpose()?;
     let mut cmd = Command::new(crate::run::this_executable()?);
     cmd.args(["bench", "transport-peer", "--backend", if backend == Backend::Ipc { "ipc" } else { "zenoh" }, "--run", &run, "--batches", &batches.to_string()]);
     if let Some(e) = &endpoint {
         cmd.args(["--endpoint", e]);
     }
+    if let Some(dir) = &credentials {
+        cmd.arg("--credentials").arg(dir.path());
+    }
     let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::inherit()).spawn().context("starting the receiving peer")?;
 
     let identity = Identity::new(&run, Role::Actor, REGION, 0)?;
     let incarnation = identity.incarnation;
-    let t = connect(&transport_config(backend, None, endpoint.clone()), identity)?;
+    let t = connect(&transport_config(backend, None, endpoint.clone(), credentials.as_ref().map(|d| d.path())), identity)?;
     let mut exp = t.experience_publisher(OBS_DIM, ACT_DIM)?;
     let mut ctl_pub = t.publisher(Channel::Ctl, REGION)?;
     let mut ctl_sub = t.subscriber(Channel::Ctl, expectation(&run))?;
@@ -121,8 +148,9 @@ pub fn run(backend: &str, batches: u64, batch: u32, json: bool) -> anyhow::Resul
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!(
-            "transport {:?}: {:.2} M transitions/s ({:.0} batches/s of {}, {:.0} MB/s); latency at rest p50 {:.1} us, p99 {:.1} us; under full load p50 {:.1} us, p99 {:.1} us; {} gaps, {} rejected",
+            "transport {:?}{}: {:.2} M transitions/s ({:.0} batches/s of {}, {:.0} MB/s); latency at rest p50 {:.1} us, p99 {:.1} us; under full load p50 {:.1} us, p99 {:.1} us; {} gaps, {} rejected",
             r.backend,
+            if r.secured { " (TLS, mutual TLS, passwords, access rules)" } else { "" },
             r.transitions_per_s / 1e6,
             r.batches_per_s,
             r.batch,
@@ -138,10 +166,10 @@ pub fn run(backend: &str, batches: u64, batch: u32, json: bool) -> anyhow::Resul
     Ok(())
 }
 
-pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>) -> anyhow::Result<()> {
+pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>, credentials: Option<PathBuf>) -> anyhow::Result<()> {
     let backend: Backend = backend.parse().map_err(anyhow::Error::msg)?;
     let identity = Identity::new(run, Role::Learner, REGION, 0)?;
-    let t = connect(&transport_config(backend, endpoint, None), identity)?;
+    let t = connect(&transport_config(backend, endpoint, None, credentials.as_deref()), identity)?;
     let mut exp = t.experience_subscriber(expectation(run))?;
     let mut ctl_sub = t.subscriber(Channel::Ctl, expectation(run))?;
     let mut ctl_pub = t.publisher(Channel::Ctl, REGION)?;
@@ -195,6 +223,7 @@ pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>) ->
     let bytes = std::mem::size_of::<geonav_transport::ExperienceBlock>() as f64;
     let r = TransportBench {
         backend,
+        secured: credentials.is_some(),
         batches: received,
         batch: transitions / received.max(1),
         transitions_per_s: transitions as f64 / secs,

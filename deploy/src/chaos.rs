@@ -48,6 +48,33 @@ impl std::fmt::Display for Account {
     }
 }
 
+/// One kind of fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fault {
+    KillActor,
+    KillLearner,
+    PauseLearner,
+}
+
+impl Fault {
+    /// Half the faults kill an actor, a quarter kill a learner, a quarter pause one.
+    fn draw(rng: &mut rand_pcg::Pcg64Mcg) -> Self {
+        let roll: f64 = rng.random();
+        if roll < 0.5 {
+            Fault::KillActor
+        } else if roll < 0.75 {
+            Fault::KillLearner
+        } else {
+            Fault::PauseLearner
+        }
+    }
+
+    /// The prefix of the process names it picks from.
+    fn target(self) -> &'static str {
+        if self == Fault::KillActor { "actor-" } else { "learner-" }
+    }
+}
+
 fn processes(run_dir: &Path) -> BTreeMap<String, u32> {
     std::fs::read(run_dir.join("processes.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
 }
@@ -67,6 +94,7 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
     let run_dir = args.run.canonicalize().with_context(|| format!("--run {}", args.run.display()))?;
     anyhow::ensure!(run_dir.join("processes.json").exists(), "{}: no processes.json (is `geonav run` or `geonav up` running there?)", run_dir.display());
     anyhow::ensure!(args.minutes > 0.0 && args.minutes.is_finite(), "--minutes must be positive, got {}", args.minutes);
+    anyhow::ensure!(args.every_s > 0.0 && args.every_s.is_finite(), "--every-s must be positive, got {}", args.every_s);
     let run = run_dir.file_name().and_then(|n| n.to_str()).context("the run directory has no name")?.to_string();
     let stop = stop_flag()?;
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(args.seed);
@@ -82,20 +110,19 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
             let names: Vec<&String> = procs.keys().filter(|n| n.starts_with(prefix)).collect();
             (!names.is_empty()).then(|| names[rng.random_range(0..names.len())].clone())
         };
-        let roll: f64 = rng.random();
-        let (kind, prefix) = if roll < 0.5 { ("kill", "actor-") } else if roll < 0.75 { ("kill", "learner-") } else { ("pause", "learner-") };
-        let Some(name) = pick(prefix, &mut rng) else { continue };
+        let fault = Fault::draw(&mut rng);
+        let Some(name) = pick(fault.target(), &mut rng) else { continue };
         let pid = procs[&name];
         if !belongs_to(pid, &run) {
             std::thread::sleep(Duration::from_millis(100));
             continue;
         }
-        if kind == "kill" {
+        if fault != Fault::PauseLearner {
             if !send(pid, libc::SIGKILL) {
                 continue;
             }
             tracing::info!(process = %name, pid, "kill -9");
-            if prefix == "actor-" { account.actor_kills += 1 } else { account.learner_kills += 1 }
+            if fault == Fault::KillActor { account.actor_kills += 1 } else { account.learner_kills += 1 }
             let t = Instant::now();
             loop {
                 let now = processes(&run_dir);

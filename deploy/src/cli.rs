@@ -422,6 +422,9 @@ pub enum BenchCommand {
         /// Transitions per batch (at most 256).
         #[arg(long, default_value_t = 256)]
         batch: u32,
+        /// zenoh with TLS, mutual TLS, passwords and access rules (a test CA made for the run).
+        #[arg(long)]
+        secured: bool,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -458,6 +461,8 @@ pub enum BenchCommand {
         batches: u64,
         #[arg(long)]
         endpoint: Option<String>,
+        #[arg(long)]
+        credentials: Option<PathBuf>,
     },
     /// Env steps per second of the whole actor-learner loop (one region, real processes), with
     /// updates on and with updates off (keys env_steps_per_s, updates_per_s).

@@ -92,6 +92,11 @@ fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run", "--set", "transport.backend=\"ipc\""]), "zenoh");
     assert_clean_error(&geonav(&["chaos", "--run", "/nonexistent-run"]), "/nonexistent-run");
     assert_clean_error(&geonav(&["chaos", "--run", dir.path().to_str().unwrap()]), "processes.json");
+    std::fs::write(dir.path().join("processes.json"), "{}").unwrap();
+    assert_clean_error(&geonav(&["chaos", "--run", dir.path().to_str().unwrap(), "--every-s=-1"]), "--every-s");
+    std::fs::remove_file(dir.path().join("processes.json")).unwrap();
+    assert_clean_error(&geonav(&["bench", "transport", "--backend", "ipc", "--secured"]), "--secured");
+    assert_clean_error(&geonav(&["bench", "hostile", "--seconds", "0"]), "--seconds");
     // Security: a typo in [security], mtls without tls, TLS with plain TCP endpoints, and a
     // missing certificate (named before any process starts).
     let secured = |security: &str| format!("transport = \"zenoh\"\n[hosts.a]\naddress = \"127.0.0.1\"\n[security]\n{security}\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n");

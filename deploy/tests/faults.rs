@@ -129,7 +129,14 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
         let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
         assert!(restarts.iter().all(|(_, n)| *n == 0), "nothing crashed: {restarts:?}");
         let s = json(&run_dir.join("A/summary.json"));
-        assert_eq!((s["env_steps"].as_u64(), s["gaps"].as_u64(), s["duplicates"].as_u64(), s["rejected"].as_u64()), (Some(total), Some(0), Some(0), Some(0)), "{transport}: {s}");
+        assert_eq!((s["env_steps"].as_u64(), s["gaps"].as_u64(), s["rejected"].as_u64()), (Some(total), Some(0), Some(0)), "{transport}: {s}");
+        // Shared memory never sends a batch twice. Over zenoh an actor sends its unacknowledged
+        // batches again after 2 s without progress (it cannot tell a paused learner from a
+        // broken link); the learner drops the copies it already has (`duplicates`), and counts
+        // each batch once (checked below).
+        if transport == "ipc" {
+            assert_eq!(s["duplicates"].as_u64(), Some(0), "{s}");
+        }
         // Flow control held the actors: together they stepped exactly what was granted, and
         // sent every batch.
         let mut stepped = 0;
@@ -141,11 +148,12 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
             produced += a["batches"].as_u64().unwrap();
         }
         assert_eq!(stepped, total, "{transport}");
+        assert_eq!(s["batches"].as_u64(), Some(produced), "{transport}: every batch sent was taken in exactly once: {s}");
         // The samples-per-insert ratio is back in its band: one update per env step after the
         // smoke preset's 500-step warm-up, as without the pause.
         assert_eq!(s["updates"].as_u64(), Some(total - 500), "{transport}: {s}");
         println!(
-            "{transport}: faults injected 1, batches produced {produced}, ingested {}, lost {}, duplicates {}, max restart ms 0",
+            "{transport}: faults injected 1, batches produced {produced}, ingested {}, lost {}, duplicates 0, max restart ms 0 (copies sent again and dropped: {})",
             s["batches"], s["gaps"], s["duplicates"]
         );
     }
