@@ -392,3 +392,34 @@ pub fn serve_router(cfg: &TransportConfig, run: &str, teachers: &[String], stop:
     }
     session.close().wait().map_err(|e| TransportError::setup("closing the zenoh router", e))
 }
+
+#[cfg(test)]
+mod tests {
+    use geonav_common::observation::MAX_OBS_DIM;
+    use geonav_common::wire::message::{Control, EpisodeStat, EpisodeStats, Header, Role, Sender, MAGIC, WIRE_VERSION};
+
+    use super::*;
+    use crate::block::{BLOCK_CAPACITY, MAX_ACT_DIM};
+
+    /// The largest header: every number at its widest varint.
+    fn header() -> Header {
+        Header { magic: MAGIC, version: WIRE_VERSION, run_id: u64::MAX, sender: Sender { role: Role::Actor, region: "R".repeat(64), index: u32::MAX }, incarnation: u64::MAX, seq: u64::MAX, policy_version: u64::MAX, sent_ns: u64::MAX }
+    }
+
+    fn encoded(body: Body) -> usize {
+        codec::encode(&Message { header: header(), body }).unwrap().len()
+    }
+
+    #[test]
+    fn the_largest_valid_message_of_every_channel_passes_its_size_limit() {
+        let (n, o, a) = (BLOCK_CAPACITY, MAX_OBS_DIM, MAX_ACT_DIM);
+        let batch = ExperienceBatch { obs_dim: o as u16, act_dim: a as u16, obs: vec![1.0; n * o], actions: vec![1.0; n * a], rewards: vec![1.0; n], next_obs: vec![1.0; n * o], terminated: vec![1; n] };
+        let exp = encoded(Body::Experience(batch));
+        let stats = encoded(Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: f32::MAX, length: u32::MAX, success: true }; MAX_EPISODES_PER_REPORT] }));
+        let ctl = encoded(Body::Control(Control::Credits { actor: u32::MAX, incarnation: u64::MAX, granted: u64::MAX, random_until: u64::MAX, acked: u64::MAX }));
+        for (channel, size) in [(Channel::Exp, exp), (Channel::Stats, stats), (Channel::Ctl, ctl)] {
+            let limit = size_limit(channel).unwrap();
+            assert!(size <= limit, "{channel:?}: a valid message of {size} bytes exceeds the {limit}-byte limit");
+        }
+    }
+}
