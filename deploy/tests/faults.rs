@@ -159,6 +159,43 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
     }
 }
 
+#[test]
+fn a_stopped_actor_never_stalls_its_learner() {
+    let _serial = serial();
+    for transport in ["ipc", "zenoh"] {
+        let dir = tempfile::tempdir().unwrap();
+        let total = 8000;
+        let child = spawn_run(dir.path(), "stop-actor", transport, total, &[]);
+        let run_dir = dir.path().join("stop-actor");
+        wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 1000);
+        let actor = pid_of(&run_dir, "actor-A-1").unwrap();
+        signal(actor, libc::SIGSTOP);
+        let at_stop = env_steps(&run_dir);
+        // The other actor carries on alone. The learner keeps sending weights and credits to a
+        // process that reads nothing: if a send waited for the stopped actor's full queue (up
+        // to `send_timeout_ms` each time), the budget would take many minutes.
+        let done = |d: &Path| try_json(&d.join("A/status.json")).is_some_and(|s| s["done"] == true);
+        wait_for(Duration::from_secs(180), &format!("the learner spending its budget ({transport}) with actor 1 stopped"), || done(&run_dir));
+        signal(actor, libc::SIGCONT);
+        let out = ok(child.wait_with_output().unwrap());
+        let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
+        assert!(restarts.iter().all(|(_, n)| *n == 0), "nothing crashed: {restarts:?}");
+        let s = json(&run_dir.join("A/summary.json"));
+        assert_eq!((s["finished"].as_bool(), s["gaps"].as_u64(), s["rejected"].as_u64()), (Some(true), Some(0), Some(0)), "{transport}: {s}");
+        let a0 = last_json_line(&run_dir.join("logs/actor-A-0.log"));
+        println!(
+            "{transport}: faults injected 1, batches produced {}, ingested {}, lost {}, duplicates 0, max restart ms 0 (env steps {at_stop} when actor 1 was stopped, {} at the end; the learner's send failures {})",
+            s["batches"].as_u64().unwrap() + s["gaps"].as_u64().unwrap(),
+            s["batches"],
+            s["gaps"],
+            s["env_steps"],
+            s["send_failures"]
+        );
+        assert!(a0["env_steps"].as_u64().unwrap() > at_stop / 2, "actor 0 did the work: {a0}");
+    }
+}
+
 /// The smoke preset as a config file (the tests run in `deploy/`).
 fn smoke_config() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")

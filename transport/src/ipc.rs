@@ -5,9 +5,13 @@
 //!   in place. No serialisation, no copy.
 //! - Everything else (weights, statistics, control): a `[u8]` slice service per channel and
 //!   region carrying the bincode encoding, with slices that grow by powers of two.
-//! - Nothing is dropped silently: safe overflow is off, so a full subscriber buffer makes the
-//!   sender retry; the retry has a deadline (`transport.send_timeout_ms`) after which the send
-//!   fails with an error the caller counts, so a killed receiver never hangs its senders.
+//! - Experience and statistics are never dropped silently: safe overflow is off, so a full
+//!   subscriber buffer makes the sender retry; the retry has a deadline
+//!   (`transport.send_timeout_ms`) after which the send fails with an error the caller
+//!   counts, so a killed receiver never hangs its senders.
+//! - Weights and control (credits, stop, joins) supersede or repeat each other: their services
+//!   overwrite a full subscriber's oldest message (safe overflow), so a stopped or slow actor
+//!   never holds up its learner; a subscriber keeps the newest two weights.
 //! - Liveliness: every process is a node named by its `alive` key; [`IpcTransport::alive`]
 //!   lists the nodes of a region, and removes the stale resources of dead ones.
 
@@ -30,6 +34,8 @@ use crate::{accept, ExperiencePublisher, ExperienceSubscriber, Identity, Message
 pub const MAX_PUBLISHERS: usize = 72;
 /// Subscribers one service admits.
 pub const MAX_SUBSCRIBERS: usize = 72;
+/// Weights a subscriber keeps: the newest two (older ones are overwritten).
+const WEIGHTS_BUFFER: usize = 2;
 /// First slice length of a message publisher, bytes (grows by powers of two).
 const INITIAL_SLICE: usize = 4096;
 
@@ -86,11 +92,26 @@ impl IpcTransport {
         Ok((name, service))
     }
 
+    /// Experience and statistics are lossless: a full subscriber holds its senders back (flow
+    /// control). Weights, credits, stops and joins supersede or repeat each other, so their
+    /// services overwrite a subscriber's oldest message instead (safe overflow), and a
+    /// stopped or slow receiver never holds up a learner; weights keep only the newest
+    /// [`WEIGHTS_BUFFER`].
     fn message_service(&self, channel: Channel, region: &str) -> Result<(String, PortFactory<[u8]>), TransportError> {
         let name = self.identity.meeting_point(channel, region)?;
         let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<[u8]>();
-        let service = self.lossless(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+        let builder = match channel {
+            Channel::Exp | Channel::Stats | Channel::Alive => self.lossless(builder),
+            Channel::Ctl => self.lossless(builder).enable_safe_overflow(true),
+            Channel::Policy | Channel::Teacher => self.lossless(builder).enable_safe_overflow(true).subscriber_max_buffer_size(WEIGHTS_BUFFER),
+        };
+        let service = builder.open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
         Ok((name, service))
+    }
+
+    /// A subscriber's queue length on `channel`.
+    fn buffer_of(&self, channel: Channel) -> usize {
+        if matches!(channel, Channel::Policy | Channel::Teacher) { WEIGHTS_BUFFER } else { self.buffer }
     }
 }
 
@@ -147,7 +168,7 @@ impl Transport for IpcTransport {
         let (name, service) = self.message_service(channel, &region)?;
         let subscriber = service
             .subscriber_builder()
-            .buffer_size(self.buffer)
+            .buffer_size(self.buffer_of(channel))
             .create()
             .map_err(|e| TransportError::setup(format!("iceoryx2 subscriber on {name}"), format!("{e:?}")))?;
         Ok(Box::new(IpcMessageSubscriber { name, channel, subscriber, expect, rejects: RejectCounters::default() }))
