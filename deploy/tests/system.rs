@@ -10,7 +10,7 @@ use std::time::Duration;
 use serde_json::Value;
 
 mod common;
-use common::{geonav, json, last_json_line, ok, wait_for};
+use common::{geonav, json, last_json_line, ok, try_json, wait_for};
 
 /// The summary line an actor printed last into its log.
 fn actor_summary(run_dir: &Path, region: &str, index: u32) -> Value {
@@ -118,6 +118,7 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     let steps_at_kill = env_steps(&run_dir, "A");
     // SAFETY: kill(2) on the learner's pid, which the supervisor has not reaped (it is running).
     assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
+    let restart_ms = restart_time(&run_dir, "learner-A", pid);
     let out = ok(child.wait_with_output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["ending"], "Finished", "{summary}");
@@ -142,6 +143,19 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
         let a = actor_summary(&run_dir, "A", i);
         assert_eq!(a["stopped_by_learner"], true, "actor {i} was stopped by the new learner: {a}");
     }
+    let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
+    println!(
+        "{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restart_ms} (as the restarted learner counts them; killed at >= {steps_at_kill} env steps, resumed from the checkpoint at {resumed}; copies dropped {})",
+        ingested + lost,
+        s["duplicates"]
+    );
+}
+
+/// Milliseconds from a kill of `process` (pid `old`) until the supervisor has started it again.
+fn restart_time(run_dir: &Path, process: &str, old: u64) -> u128 {
+    let t = std::time::Instant::now();
+    wait_for(Duration::from_secs(30), &format!("{process} restarted"), || try_json(&run_dir.join("processes.json")).and_then(|p| p[process].as_u64()).is_some_and(|p| p != old));
+    t.elapsed().as_millis()
 }
 
 #[test]
@@ -164,6 +178,7 @@ fn killed_actor_is_replaced(transport: &str) {
     let pid = json(&run_dir.join("processes.json"))["actor-A-1"].as_u64().unwrap();
     // SAFETY: kill(2) on a running child of the supervisor.
     assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
+    let restart_ms = restart_time(&run_dir, "actor-A-1", pid);
     let out = ok(child.wait_with_output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
@@ -172,6 +187,8 @@ fn killed_actor_is_replaced(transport: &str) {
     assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64(), s["duplicates"].as_u64()), (Some(true), Some(12000), Some(0)), "{s}");
     let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
     assert!(log.contains("a new incarnation of actor 1"), "the learner took the restarted actor as a new incarnation:\n{log}");
+    let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
+    println!("{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restart_ms} (copies dropped {})", ingested + lost, s["duplicates"]);
 }
 
 #[test]
