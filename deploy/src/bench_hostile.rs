@@ -22,6 +22,8 @@ use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{run_id, Body, EpisodeStat, EpisodeStats, Header, Message, Role, Sender, MAGIC, WIRE_VERSION};
 use geonav_transport::security::SessionOwner;
 use geonav_transport::zenoh_net::{fifo_len, size_limit, RawPutter};
+
+use crate::bench_transport::free_port;
 use geonav_transport::{connect, Identity};
 use rand::{Rng, RngExt, SeedableRng};
 use serde::Serialize;
@@ -53,10 +55,6 @@ fn expectation(run: &str) -> Expectation {
 fn rss_mb() -> f64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     status.lines().find_map(|l| l.strip_prefix("VmRSS:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok()).map_or(0.0, |kb| kb / 1024.0)
-}
-
-fn free_port() -> anyhow::Result<u16> {
-    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
 pub fn run(seconds: f64, json: bool) -> anyhow::Result<()> {

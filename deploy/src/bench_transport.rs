@@ -14,13 +14,13 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use geonav_common::config::{Backend, TransportConfig, ZenohSecurity};
+use geonav_common::config::{Backend, TransportConfig};
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{monotonic_ns, run_id, Body, Control, Role, NO_POLICY};
 use geonav_learner::replay::ReplayBuffer;
-use geonav_transport::credentials::make_test_credentials;
+use geonav_transport::credentials::{make_test_credentials, security_for};
 use geonav_transport::security::users_of_run;
 use geonav_transport::{connect, Identity};
 use serde::{Deserialize, Serialize};
@@ -62,19 +62,13 @@ fn transport_config(backend: Backend, listen: Option<String>, connect_to: Option
     t.zenoh.listen = listen.into_iter().collect();
     t.zenoh.connect = connect_to.into_iter().collect();
     if let Some(dir) = credentials {
-        t.zenoh.security = ZenohSecurity {
-            tls: true,
-            mtls: true,
-            root_ca: dir.join("ca.crt").display().to_string(),
-            certificates: dir.display().to_string(),
-            users_file: dir.join("users.txt").display().to_string(),
-            access_control: true,
-        };
+        t.zenoh.security = security_for(dir);
     }
     t
 }
 
-fn free_port() -> anyhow::Result<u16> {
+/// A TCP port on 127.0.0.1 that was free a moment ago.
+pub fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 

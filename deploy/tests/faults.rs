@@ -9,12 +9,12 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Output, Stdio};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use rand::{RngExt, SeedableRng};
 
 mod common;
-use common::{geonav, json, last_json_line, ok, try_json, wait_for};
+use common::{geonav, json, last_json_line, ok, pid_of, restart_ms, try_json, wait_for};
 use serde_json::Value;
 
 /// One test at a time: they count the machine's iceoryx2 resources and share its two cores.
@@ -31,10 +31,6 @@ fn signal(pid: u64, sig: libc::c_int) {
 
 fn env_steps(run_dir: &Path) -> u64 {
     try_json(&run_dir.join("A/status.json")).and_then(|v| v["env_steps"].as_u64()).unwrap_or(0)
-}
-
-fn pid_of(run_dir: &Path, process: &str) -> Option<u64> {
-    try_json(&run_dir.join("processes.json")).and_then(|v| v[process].as_u64())
 }
 
 /// iceoryx2's shared-memory files and its node and service entries on this machine.
@@ -63,6 +59,15 @@ fn spawn_run(results: &Path, name: &str, transport: &str, total: u64, extra: &[&
         .unwrap()
 }
 
+/// Starts a run (as [`spawn_run`]) and waits until its learner has passed `steps` env steps;
+/// returns the run's supervisor and its directory.
+fn start_training(results: &Path, name: &str, transport: &str, total: u64, extra: &[&str], steps: u64) -> (Child, PathBuf) {
+    let child = spawn_run(results, name, transport, total, extra);
+    let run_dir = results.join(name);
+    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > steps);
+    (child, run_dir)
+}
+
 #[test]
 fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice() {
     let _serial = serial();
@@ -70,20 +75,16 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
     let dir = tempfile::tempdir().unwrap();
     // Long enough that the last incarnation trains for a while before the budget is spent.
     let total = 100_000;
-    let child = spawn_run(dir.path(), "kill-actor", "ipc", total, &[]);
-    let run_dir = dir.path().join("kill-actor");
-    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 2000);
-    let mut restart_ms = Vec::new();
+    let (child, run_dir) = start_training(dir.path(), "kill-actor", "ipc", total, &[], 2000);
+    let mut restart_times = Vec::new();
     let kills = 5;
     for _ in 0..kills {
         let old = pid_of(&run_dir, "actor-A-1").unwrap();
         signal(old, libc::SIGKILL);
-        let t = Instant::now();
-        wait_for(Duration::from_secs(30), "the supervisor to restart the actor", || pid_of(&run_dir, "actor-A-1").is_some_and(|p| p != old));
-        restart_ms.push(t.elapsed().as_millis() as u64);
+        restart_times.push(restart_ms(&run_dir, "actor-A-1", old));
         // Let it join (the learner takes it as a new incarnation) and work before the next
         // kill, and stay past healthy_after_ms.
-        let joined = restart_ms.len();
+        let joined = restart_times.len();
         wait_for(Duration::from_secs(60), "the restarted actor to join", || {
             std::fs::read_to_string(run_dir.join("logs/learner-A.log")).is_ok_and(|l| l.matches("a new incarnation of actor 1").count() >= joined)
         });
@@ -107,7 +108,7 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
         "faults injected {kills}, batches produced {}, ingested {ingested}, lost {lost}, duplicates {}, max restart ms {}",
         ingested + lost,
         s["duplicates"],
-        restart_ms.iter().max().unwrap()
+        restart_times.iter().max().unwrap()
     );
 }
 
@@ -117,9 +118,7 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
     for transport in ["ipc", "zenoh"] {
         let dir = tempfile::tempdir().unwrap();
         let total = 8000;
-        let child = spawn_run(dir.path(), "pause", transport, total, &[]);
-        let run_dir = dir.path().join("pause");
-        wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 2000);
+        let (child, run_dir) = start_training(dir.path(), "pause", transport, total, &[], 2000);
         let learner = pid_of(&run_dir, "learner-A").unwrap();
         signal(learner, libc::SIGSTOP);
         std::thread::sleep(Duration::from_secs(30));
@@ -165,9 +164,7 @@ fn a_stopped_actor_never_stalls_its_learner() {
     for transport in ["ipc", "zenoh"] {
         let dir = tempfile::tempdir().unwrap();
         let total = 8000;
-        let child = spawn_run(dir.path(), "stop-actor", transport, total, &[]);
-        let run_dir = dir.path().join("stop-actor");
-        wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 1000);
+        let (child, run_dir) = start_training(dir.path(), "stop-actor", transport, total, &[], 1000);
         let actor = pid_of(&run_dir, "actor-A-1").unwrap();
         signal(actor, libc::SIGSTOP);
         let at_stop = env_steps(&run_dir);
@@ -325,9 +322,7 @@ fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counte
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let total = 40_000;
-    let child = spawn_run(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"]);
-    let run_dir = dir.path().join("chaos");
-    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) > 2000);
+    let (child, run_dir) = start_training(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
     let out = ok(geonav().args(["chaos", "--run", run_dir.to_str().unwrap(), "--minutes", "0.5", "--seed", "3", "--every-s", "2", "--json"]).output().unwrap());
     let account: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
     assert!(account["faults_injected"].as_u64().unwrap() >= 3, "{account}");

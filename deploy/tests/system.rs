@@ -10,7 +10,7 @@ use std::time::Duration;
 use serde_json::Value;
 
 mod common;
-use common::{geonav, json, last_json_line, ok, try_json, wait_for};
+use common::{geonav, json, last_json_line, ok, pid_of, restart_ms, wait_for};
 
 /// The summary line an actor printed last into its log.
 fn actor_summary(run_dir: &Path, region: &str, index: u32) -> Value {
@@ -114,11 +114,11 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     let child = spawn_run(results, "restart", transport, &extra);
     let run_dir: PathBuf = dir.path().join("restart");
     wait_for(Duration::from_secs(120), "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
-    let pid = json(&run_dir.join("processes.json"))["learner-A"].as_u64().unwrap();
+    let pid = pid_of(&run_dir, "learner-A").unwrap();
     let steps_at_kill = env_steps(&run_dir, "A");
     // SAFETY: kill(2) on the learner's pid, which the supervisor has not reaped (it is running).
     assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
-    let restart_ms = restart_time(&run_dir, "learner-A", pid);
+    let restarted_ms = restart_ms(&run_dir, "learner-A", pid);
     let out = ok(child.wait_with_output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["ending"], "Finished", "{summary}");
@@ -145,17 +145,10 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     }
     let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
     println!(
-        "{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restart_ms} (as the restarted learner counts them; killed at >= {steps_at_kill} env steps, resumed from the checkpoint at {resumed}; copies dropped {})",
+        "{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restarted_ms} (as the restarted learner counts them; killed at >= {steps_at_kill} env steps, resumed from the checkpoint at {resumed}; copies dropped {})",
         ingested + lost,
         s["duplicates"]
     );
-}
-
-/// Milliseconds from a kill of `process` (pid `old`) until the supervisor has started it again.
-fn restart_time(run_dir: &Path, process: &str, old: u64) -> u128 {
-    let t = std::time::Instant::now();
-    wait_for(Duration::from_secs(30), &format!("{process} restarted"), || try_json(&run_dir.join("processes.json")).and_then(|p| p[process].as_u64()).is_some_and(|p| p != old));
-    t.elapsed().as_millis()
 }
 
 #[test]
@@ -175,10 +168,10 @@ fn killed_actor_is_replaced(transport: &str) {
     let child = spawn_run(results, "actor-kill", transport, &extra);
     let run_dir = dir.path().join("actor-kill");
     wait_for(Duration::from_secs(120), "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
-    let pid = json(&run_dir.join("processes.json"))["actor-A-1"].as_u64().unwrap();
+    let pid = pid_of(&run_dir, "actor-A-1").unwrap();
     // SAFETY: kill(2) on a running child of the supervisor.
     assert_eq!(unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) }, 0);
-    let restart_ms = restart_time(&run_dir, "actor-A-1", pid);
+    let restarted_ms = restart_ms(&run_dir, "actor-A-1", pid);
     let out = ok(child.wait_with_output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
@@ -188,7 +181,7 @@ fn killed_actor_is_replaced(transport: &str) {
     let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
     assert!(log.contains("a new incarnation of actor 1"), "the learner took the restarted actor as a new incarnation:\n{log}");
     let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
-    println!("{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restart_ms} (copies dropped {})", ingested + lost, s["duplicates"]);
+    println!("{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restarted_ms} (copies dropped {})", ingested + lost, s["duplicates"]);
 }
 
 #[test]

@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 use rand::RngExt;
 use rcgen::{BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair, KeyUsagePurpose};
 
+use geonav_common::config::ZenohSecurity;
+
 use crate::TransportError;
 
 /// What [`make_test_credentials`] wrote.
@@ -25,27 +27,37 @@ pub struct CredentialSet {
     pub users: Vec<String>,
 }
 
+/// The CA certificate's file name in a set.
+const ROOT_CA_FILE: &str = "ca.crt";
+/// The password file's name in a set.
+const USERS_FILE: &str = "users.txt";
+
+/// Everything of `[transport.zenoh.security]` on, with the test set in `dir` (its layout:
+/// `ca.crt`, `<user>.crt`/`.key`, `users.txt`).
+pub fn security_for(dir: &Path) -> ZenohSecurity {
+    ZenohSecurity {
+        tls: true,
+        mtls: true,
+        root_ca: dir.join(ROOT_CA_FILE).display().to_string(),
+        certificates: dir.display().to_string(),
+        users_file: dir.join(USERS_FILE).display().to_string(),
+        access_control: true,
+    }
+}
+
 impl CredentialSet {
-    /// The `[transport.zenoh.security]` table that uses this set (everything on).
-    pub fn security_toml(&self) -> String {
-        format!(
-            "[transport.zenoh.security]\ntls = true\nmtls = true\nroot_ca = {:?}\ncertificates = {:?}\nusers_file = {:?}\naccess_control = true\n",
-            self.root_ca.display().to_string(),
-            self.dir.display().to_string(),
-            self.users_file.display().to_string()
-        )
+    /// The security settings that use this set (everything on).
+    pub fn security(&self) -> ZenohSecurity {
+        security_for(&self.dir)
     }
 
-    /// The same settings as `--set` arguments.
-    pub fn security_overrides(&self) -> Vec<String> {
-        vec![
-            "transport.zenoh.security.tls=true".into(),
-            "transport.zenoh.security.mtls=true".into(),
-            format!("transport.zenoh.security.root_ca={:?}", self.root_ca.display().to_string()),
-            format!("transport.zenoh.security.certificates={:?}", self.dir.display().to_string()),
-            format!("transport.zenoh.security.users_file={:?}", self.users_file.display().to_string()),
-            "transport.zenoh.security.access_control=true".into(),
-        ]
+    /// The same as a `[transport.zenoh.security]` table.
+    pub fn security_toml(&self) -> String {
+        let s = self.security();
+        format!(
+            "[transport.zenoh.security]\ntls = {}\nmtls = {}\nroot_ca = {:?}\ncertificates = {:?}\nusers_file = {:?}\naccess_control = {}\n",
+            s.tls, s.mtls, s.root_ca, s.certificates, s.users_file, s.access_control
+        )
     }
 }
 
@@ -80,7 +92,7 @@ pub fn make_test_credentials(dir: &Path, users: &[String], addresses: &[String])
     ca.distinguished_name.push(DnType::CommonName, "geonav test CA");
     ca.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign, KeyUsagePurpose::DigitalSignature];
     let ca_cert = ca.self_signed(&ca_key).map_err(|e| tls_error("CA certificate", e))?;
-    let root_ca = dir.join("ca.crt");
+    let root_ca = dir.join(ROOT_CA_FILE);
     write(&root_ca, &ca_cert.pem(), false)?;
     write(&dir.join("ca.key"), &ca_key.serialize_pem(), true)?;
     let issuer = Issuer::new(ca, &ca_key);
@@ -105,7 +117,7 @@ pub fn make_test_credentials(dir: &Path, users: &[String], addresses: &[String])
         let password: String = (0..32).map(|_| char::from(b"0123456789abcdef"[rng.random_range(0..16)])).collect();
         passwords.push_str(&format!("{user}:{password}\n"));
     }
-    let users_file = dir.join("users.txt");
+    let users_file = dir.join(USERS_FILE);
     write(&users_file, &passwords, true)?;
     Ok(CredentialSet { dir, root_ca, users_file, users: users.to_vec() })
 }

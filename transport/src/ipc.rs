@@ -74,8 +74,9 @@ impl IpcTransport {
         Ok(Self { node, identity, buffer: cfg.buffer, send_timeout: Duration::from_millis(cfg.send_timeout_ms) })
     }
 
-    /// The service settings every geonav service shares, whatever its payload.
-    fn lossless<P: std::fmt::Debug + iceoryx2::prelude::IceoryxSend + ?Sized>(&self, b: PubSubBuilder<P>) -> PubSubBuilder<P> {
+    /// The service settings every geonav service shares, whatever its payload: lossless
+    /// (no safe overflow) unless [`IpcTransport::message_service`] says otherwise.
+    fn shared_settings<P: std::fmt::Debug + iceoryx2::prelude::IceoryxSend + ?Sized>(&self, b: PubSubBuilder<P>) -> PubSubBuilder<P> {
         b.enable_safe_overflow(false)
             .history_size(0)
             .subscriber_max_buffer_size(self.buffer)
@@ -88,7 +89,7 @@ impl IpcTransport {
     fn experience_service(&self, region: &str) -> Result<(String, PortFactory<ExperienceBlock>), TransportError> {
         let name = self.identity.meeting_point(Channel::Exp, region)?;
         let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<ExperienceBlock>();
-        let service = self.lossless(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+        let service = self.shared_settings(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
         Ok((name, service))
     }
 
@@ -100,11 +101,8 @@ impl IpcTransport {
     fn message_service(&self, channel: Channel, region: &str) -> Result<(String, PortFactory<[u8]>), TransportError> {
         let name = self.identity.meeting_point(channel, region)?;
         let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<[u8]>();
-        let builder = match channel {
-            Channel::Exp | Channel::Stats | Channel::Alive => self.lossless(builder),
-            Channel::Ctl => self.lossless(builder).enable_safe_overflow(true),
-            Channel::Policy | Channel::Teacher => self.lossless(builder).enable_safe_overflow(true).subscriber_max_buffer_size(WEIGHTS_BUFFER),
-        };
+        let overwrites = matches!(channel, Channel::Ctl | Channel::Policy | Channel::Teacher);
+        let builder = self.shared_settings(builder).enable_safe_overflow(overwrites).subscriber_max_buffer_size(self.buffer_of(channel));
         let service = builder.open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
         Ok((name, service))
     }

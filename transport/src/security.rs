@@ -56,34 +56,51 @@ pub struct SessionOwner<'a> {
     pub listens: bool,
 }
 
-/// Checks that the files `user` needs exist (its certificate and key, the CA, its line in the
-/// users file): the error names the key and the file. `geonav up` checks every process of its
-/// host before it starts any.
-pub fn check_credentials(security: &ZenohSecurity, user: &str) -> Result<(), TransportError> {
-    if security.tls {
-        pem("root_ca", Path::new(&security.root_ca), "CERTIFICATE-----")?;
+/// What one user's zenoh session needs, checked: its TLS files and its login.
+struct UserCredentials {
+    /// The CA, the user's certificate and its key (with `tls`).
+    tls: Option<[String; 3]>,
+    /// The users file and this user's password in it (with a `users_file`).
+    login: Option<(String, String)>,
+}
+
+/// Finds and checks the files `user` needs (the CA, its certificate and key as PEM, its line
+/// in the users file); the error names the key and the file.
+fn credentials_of(security: &ZenohSecurity, user: &str) -> Result<UserCredentials, TransportError> {
+    let tls = if security.tls {
         let dir = Path::new(&security.certificates);
-        pem("certificates", &dir.join(format!("{user}.crt")), "CERTIFICATE-----")?;
-        pem("certificates", &dir.join(format!("{user}.key")), "PRIVATE KEY-----")?;
-    }
-    if !security.users_file.is_empty() {
-        password_of(Path::new(&existing("users_file", Path::new(&security.users_file))?), user)?;
-    }
-    Ok(())
+        Some([
+            pem("root_ca", Path::new(&security.root_ca), "CERTIFICATE-----")?,
+            pem("certificates", &dir.join(format!("{user}.crt")), "CERTIFICATE-----")?,
+            pem("certificates", &dir.join(format!("{user}.key")), "PRIVATE KEY-----")?,
+        ])
+    } else {
+        None
+    };
+    let login = if security.users_file.is_empty() {
+        None
+    } else {
+        let file = existing("users_file", Path::new(&security.users_file))?;
+        let password = password_of(Path::new(&file), user)?;
+        Some((file, password))
+    };
+    Ok(UserCredentials { tls, login })
+}
+
+/// Checks that the files `user` needs exist and hold what they should. `geonav up` checks
+/// every process of its host before it starts any.
+pub fn check_credentials(security: &ZenohSecurity, user: &str) -> Result<(), TransportError> {
+    credentials_of(security, user).map(|_| ())
 }
 
 /// Adds the TLS, authentication and access-control settings of `security` to `config`.
 pub fn secure(config: &mut zenoh::Config, security: &ZenohSecurity, owner: &SessionOwner<'_>) -> Result<(), TransportError> {
-    check_credentials(security, owner.user)?;
+    let credentials = credentials_of(security, owner.user)?;
     let mut set = |key: &str, value: Value| {
         let text = value.to_string();
         config.insert_json5(key, &text).map_err(|e| TransportError::setup(format!("zenoh config {key}"), e))
     };
-    if security.tls {
-        let root_ca = existing("root_ca", Path::new(&security.root_ca))?;
-        let dir = Path::new(&security.certificates);
-        let cert = existing("certificates", &dir.join(format!("{}.crt", owner.user)))?;
-        let key = existing("certificates", &dir.join(format!("{}.key", owner.user)))?;
+    if let Some([root_ca, cert, key]) = credentials.tls {
         set("transport/link/tls/root_ca_certificate", json!(root_ca))?;
         set("transport/link/tls/listen_certificate", json!(cert))?;
         set("transport/link/tls/listen_private_key", json!(key))?;
@@ -92,9 +109,7 @@ pub fn secure(config: &mut zenoh::Config, security: &ZenohSecurity, owner: &Sess
         set("transport/link/tls/enable_mtls", json!(security.mtls))?;
         set("transport/link/tls/verify_name_on_connect", json!(true))?;
     }
-    if !security.users_file.is_empty() {
-        let file = existing("users_file", Path::new(&security.users_file))?;
-        let password = password_of(Path::new(&file), owner.user)?;
+    if let Some((file, password)) = credentials.login {
         set("transport/auth/usrpwd/user", json!(owner.user))?;
         set("transport/auth/usrpwd/password", json!(password))?;
         set("transport/auth/usrpwd/dictionary_file", json!(file))?;
@@ -209,7 +224,8 @@ mod tests {
 
     #[test]
     fn a_users_file_is_read_by_user_with_named_errors() {
-        let dir = tempfile_dir();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let f = dir.join("users.txt");
         std::fs::write(&f, "router:abc\nactor-A: s3cret \nbroken\n").unwrap();
         assert_eq!(password_of(&f, "actor-A").unwrap(), "s3cret");
@@ -220,12 +236,5 @@ mod tests {
         assert!(err.contains("no line for user \"learner-A\""), "{err}");
         let err = password_of(&dir.join("missing"), "x").unwrap_err().to_string();
         assert!(err.contains("missing"), "{err}");
-        std::fs::remove_dir_all(dir).unwrap();
-    }
-
-    fn tempfile_dir() -> std::path::PathBuf {
-        let d = std::env::temp_dir().join(format!("geonav-security-{}-{}", std::process::id(), rand::random::<u32>()));
-        std::fs::create_dir_all(&d).unwrap();
-        d
     }
 }

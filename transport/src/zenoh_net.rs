@@ -284,8 +284,7 @@ impl ExperienceSubscriber for ZenohExperienceSubscriber {
             let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
                 break;
             };
-            let accepted = accept(&sample.payload().to_bytes(), Channel::Exp, &self.expect, &mut self.rejects).filter(|m| owns_key(&self.keys, &sample, m, &mut self.rejects));
-            if let Some(Message { header, body: Body::Experience(batch) }) = accepted {
+            if let Some(Message { header, body: Body::Experience(batch) }) = accept_sample(&sample, Channel::Exp, &self.keys, &self.expect, &mut self.rejects) {
                 f(&header, &batch.view());
                 n += 1;
             }
@@ -331,7 +330,7 @@ impl MessageSubscriber for ZenohMessageSubscriber {
             let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
                 break;
             };
-            if let Some(m) = accept(&sample.payload().to_bytes(), self.channel, &self.expect, &mut self.rejects).filter(|m| owns_key(&self.keys, &sample, m, &mut self.rejects)) {
+            if let Some(m) = accept_sample(&sample, self.channel, &self.keys, &self.expect, &mut self.rejects) {
                 f(m);
                 n += 1;
             }
@@ -360,6 +359,12 @@ impl RawPutter {
     pub fn put(&self, key: &str, bytes: Vec<u8>) -> bool {
         self.session.put(key, bytes).congestion_control(CongestionControl::Drop).wait().is_ok()
     }
+}
+
+/// The shared receive path ([`accept`]) of a zenoh sample, which must also have arrived on
+/// its sender's own key.
+fn accept_sample(sample: &Sample, channel: Channel, keys: &KeySpace, expect: &Expectation, rejects: &mut RejectCounters) -> Option<Message> {
+    accept(&sample.payload().to_bytes(), channel, expect, rejects).filter(|m| owns_key(keys, sample, m, rejects))
 }
 
 /// Whether `message` arrived on its sender's own key (`exp/A/3` for actor A.3): a process

@@ -35,17 +35,6 @@ fn credentials(dir: &Path) -> CredentialSet {
     make_test_credentials(dir, &users_of_run(&["A".into(), "B".into()]), &[]).unwrap()
 }
 
-fn secured(set: &CredentialSet) -> ZenohSecurity {
-    ZenohSecurity {
-        tls: true,
-        mtls: true,
-        root_ca: set.root_ca.display().to_string(),
-        certificates: set.dir.display().to_string(),
-        users_file: set.users_file.display().to_string(),
-        access_control: true,
-    }
-}
-
 fn zenoh_cfg(security: &ZenohSecurity, mode: &str, listen: &[String], connect: &[String]) -> TransportConfig {
     let mut cfg = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
     cfg.zenoh.mode = mode.into();
@@ -117,7 +106,7 @@ fn a_peer_without_credentials_gets_no_session() {
     let run = format!("sec-auth-{}", std::process::id());
     let port = free_port();
     let endpoint = format!("tls/127.0.0.1:{port}");
-    let learner_cfg = zenoh_cfg(&secured(&set), "peer", std::slice::from_ref(&endpoint), &[]);
+    let learner_cfg = zenoh_cfg(&set.security(), "peer", std::slice::from_ref(&endpoint), &[]);
     let _learner = connect(&learner_cfg, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
 
     let q = |p: &Path| format!("{:?}", p.display().to_string());
@@ -157,6 +146,12 @@ struct Observers {
     learner_a: Box<dyn Transport>,
     learner_b: Box<dyn Transport>,
     actor_a: Box<dyn Transport>,
+}
+
+/// A bare session with actor-A's certificate and password, as any actor of A holds them.
+fn intruder(cfg: &TransportConfig, run: &str) -> zenoh::Session {
+    let owner = SessionOwner { user: "actor-A", run, guards: &[], listens: false };
+    zenoh::open(zenoh_config(cfg, &owner).unwrap()).wait().unwrap()
 }
 
 fn forgeries_are_refused(run: &str, obs: Observers, intruder: &zenoh::Session) {
@@ -234,7 +229,7 @@ fn forgeries_are_refused(run: &str, obs: Observers, intruder: &zenoh::Session) {
 fn a_credentialed_actor_cannot_publish_into_another_region_through_the_router() {
     let dir = tempfile::tempdir().unwrap();
     let set = credentials(dir.path());
-    let security = secured(&set);
+    let security = set.security();
     let run = format!("sec-router-{}", std::process::id());
     let endpoint = format!("tls/127.0.0.1:{}", free_port());
     let stop = Arc::new(AtomicBool::new(false));
@@ -253,9 +248,7 @@ fn a_credentialed_actor_cannot_publish_into_another_region_through_the_router() 
         }
     };
     let obs = Observers { learner_a: open(Role::Learner, "A", 0), learner_b: open(Role::Learner, "B", 0), actor_a: open(Role::Actor, "A", 1) };
-    // The intruder holds actor-A's certificate and password, as any actor of A does.
-    let owner = SessionOwner { user: "actor-A", run: &run, guards: &[], listens: false };
-    let intruder = zenoh::open(zenoh_config(&client, &owner).unwrap()).wait().unwrap();
+    let intruder = intruder(&client, &run);
     forgeries_are_refused(&run, obs, &intruder);
     stop.store(true, Ordering::Relaxed);
     router.join().unwrap().unwrap();
@@ -265,7 +258,7 @@ fn a_credentialed_actor_cannot_publish_into_another_region_through_the_router() 
 fn a_credentialed_actor_dialling_another_regions_learner_is_denied_everything() {
     let dir = tempfile::tempdir().unwrap();
     let set = credentials(dir.path());
-    let security = secured(&set);
+    let security = set.security();
     let run = format!("sec-peer-{}", std::process::id());
     let (ea, eb) = (format!("tls/127.0.0.1:{}", free_port()), format!("tls/127.0.0.1:{}", free_port()));
     let learner_a = connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&ea), &[]), Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
@@ -273,9 +266,7 @@ fn a_credentialed_actor_dialling_another_regions_learner_is_denied_everything() 
     let actor_a = connect(&zenoh_cfg(&security, "peer", &[], std::slice::from_ref(&ea)), Identity::new(&run, Role::Actor, "A", 1).unwrap()).unwrap();
     // An actor of A that dials both learners: B's learner authenticates it, and its rules give
     // actor-A nothing.
-    let peer = zenoh_cfg(&security, "peer", &[], &[ea.clone(), eb.clone()]);
-    let owner = SessionOwner { user: "actor-A", run: &run, guards: &[], listens: false };
-    let intruder = zenoh::open(zenoh_config(&peer, &owner).unwrap()).wait().unwrap();
+    let intruder = intruder(&zenoh_cfg(&security, "peer", &[], &[ea.clone(), eb.clone()]), &run);
     forgeries_are_refused(&run, Observers { learner_a, learner_b, actor_a }, &intruder);
 }
 

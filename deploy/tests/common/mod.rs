@@ -45,3 +45,16 @@ pub fn wait_for(limit: Duration, what: &str, mut f: impl FnMut() -> bool) {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+/// The pid the supervisor recorded for `process` in `processes.json`, if any.
+pub fn pid_of(run_dir: &Path, process: &str) -> Option<u64> {
+    try_json(&run_dir.join("processes.json")).and_then(|v| v[process].as_u64())
+}
+
+/// Milliseconds from now (just after a kill of `process`, pid `old`) until the supervisor has
+/// started it again (a new pid in `processes.json`); fails after 30 s.
+pub fn restart_ms(run_dir: &Path, process: &str, old: u64) -> u64 {
+    let t = Instant::now();
+    wait_for(Duration::from_secs(30), &format!("the supervisor to restart {process}"), || pid_of(run_dir, process).is_some_and(|p| p != old));
+    t.elapsed().as_millis() as u64
+}
