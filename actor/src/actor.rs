@@ -8,11 +8,11 @@ use geonav_common::nn::policy::PolicyShape;
 use geonav_common::task::derive_seed;
 use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
-use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, Role, NO_POLICY};
+use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
 use geonav_common::{Config, World};
 use geonav_learner::td3::gaussian;
 use geonav_learner::train_env::{NavTrainEnv, TrainEnv};
-use geonav_transport::{connect, Identity, Transport};
+use geonav_transport::{Identity, Transport, connect};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -71,7 +71,9 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
     let sys = &config.system;
     let world = World::new(config.clone())?;
-    let region_index = sys.regions.iter().position(|r| *r == opts.region).with_context(|| format!("region {:?} is not in system.regions", opts.region))? as u64;
+    let region_index =
+        sys.regions.iter().position(|r| *r == opts.region).with_context(|| format!("region {:?} is not in system.regions", opts.region))?
+            as u64;
     let reward_index = opts.reward.map_or(0, |m| 1 + m as u64);
     let actor_seed = derive_seed(config.train.seed, 10_000 + region_index * 1_000 + reward_index * 100 + opts.index as u64);
     let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
@@ -115,7 +117,9 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     while !stop.load(Ordering::Relaxed) && !summary.stopped_by_learner {
         // Control: grants addressed to this incarnation, and stop.
         ctl_sub.drain(usize::MAX, &mut |m| match m.body {
-            Body::Control(Control::Credits { actor, incarnation: inc, granted, random_until, acked }) if actor == opts.index && inc == incarnation => {
+            Body::Control(Control::Credits { actor, incarnation: inc, granted, random_until, acked })
+                if actor == opts.index && inc == incarnation =>
+            {
                 if credits.learner().is_some_and(|l| l != m.header.incarnation) {
                     exp.forget_unacknowledged();
                 }
@@ -222,7 +226,11 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     Ok(summary)
 }
 
-fn flush_stats(stats: &mut dyn geonav_transport::MessagePublisher, pending: &mut Vec<EpisodeStat>, last: &mut Instant) -> anyhow::Result<()> {
+fn flush_stats(
+    stats: &mut dyn geonav_transport::MessagePublisher,
+    pending: &mut Vec<EpisodeStat>,
+    last: &mut Instant,
+) -> anyhow::Result<()> {
     if !pending.is_empty() {
         let episodes = std::mem::take(pending);
         if let Err(e) = stats.send(Body::Stats(EpisodeStats { episodes }), NO_POLICY) {

@@ -12,4 +12,4 @@ pub mod actor;
 pub mod credits;
 pub mod newest_policy;
 
-pub use actor::{run_actor, ActorOptions, ActorSummary};
+pub use actor::{ActorOptions, ActorSummary, run_actor};

@@ -10,7 +10,7 @@ use geonav_common::task::derive_seed;
 
 use crate::afsa::AfsaParams;
 use crate::heading_problem::HeadingProblem;
-use crate::method::{search, Method};
+use crate::method::{Method, search};
 
 /// A method with its settings.
 #[derive(Clone, Debug)]
@@ -29,7 +29,8 @@ impl BionicPolicy {
     fn step_seed(&self, env: &NavEnv) -> u64 {
         let s = env.state();
         let t = &s.task;
-        let task = [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(self.cfg.seed, |h, v| derive_seed(h, v.to_bits()));
+        let task =
+            [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(self.cfg.seed, |h, v| derive_seed(h, v.to_bits()));
         derive_seed(task, s.steps as u64 * 4 + self.method as u64)
     }
 }
@@ -42,7 +43,13 @@ impl Policy for BionicPolicy {
     fn act(&mut self, _obs: &Observation, env: &NavEnv) -> [f32; 2] {
         let c = &self.cfg;
         let problem = HeadingProblem::new(env, c.step_km, c.evaluations_per_step);
-        let afsa = AfsaParams { fish: c.population, visual: c.afsa_visual, step: c.afsa_step, crowding: c.afsa_crowding, try_number: c.afsa_try_number };
+        let afsa = AfsaParams {
+            fish: c.population,
+            visual: c.afsa_visual,
+            step: c.afsa_step,
+            crowding: c.afsa_crowding,
+            try_number: c.afsa_try_number,
+        };
         let x = search(self.method, &problem, c.population, afsa, self.step_seed(env));
         self.last_evaluations = problem.evaluations();
         env.action_for(x * env.spec().max_yaw, c.step_km)

@@ -6,6 +6,7 @@
 use std::sync::Arc;
 
 use geonav_baselines::{BionicPolicy, Method};
+use geonav_common::Config;
 use geonav_common::env::{EnvSpec, NavEnv};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::field::ModelKind;
@@ -14,12 +15,17 @@ use geonav_common::metrics::SuiteSummary;
 use geonav_common::policy::Policy;
 use geonav_common::region::{Area, Bounds};
 use geonav_common::task::TaskSampler;
-use geonav_common::Config;
 
 fn linear_spec() -> (Config, Arc<EnvSpec>) {
     let config = Config::default();
     let bounds = Bounds { lon: [100.0, 110.0], lat: [-30.0, -20.0] };
-    let spec = GridSpec { model: ModelKind::Igrf14, date: geonav_common::field::parse_date("2025-01-01").unwrap(), altitude_km: 0.0, bounds, cell_deg: 0.02 };
+    let spec = GridSpec {
+        model: ModelKind::Igrf14,
+        date: geonav_common::field::parse_date("2025-01-01").unwrap(),
+        altitude_km: 0.0,
+        bounds,
+        cell_deg: 0.02,
+    };
     let (nx, ny) = (spec.nx(), spec.ny());
     let mut cells = Vec::with_capacity(nx * ny);
     for iy in 0..ny {
@@ -31,7 +37,13 @@ fn linear_spec() -> (Config, Arc<EnvSpec>) {
     }
     let grid = Grid::from_cells(spec, cells).unwrap().shared();
     let inner = Bounds { lon: [102.0, 108.0], lat: [-28.0, -22.0] };
-    let sampler = TaskSampler { area: Area::Inside(inner), min_km: 30.0, max_km: 50.0, min_gap_ratio: config.task.min_gap_ratio, earth_radius_km: config.motion.earth_radius_km };
+    let sampler = TaskSampler {
+        area: Area::Inside(inner),
+        min_km: 30.0,
+        max_km: 50.0,
+        min_gap_ratio: config.task.min_gap_ratio,
+        earth_radius_km: config.motion.earth_radius_km,
+    };
     (config.clone(), Arc::new(EnvSpec::new(&config, "linear", grid, bounds, sampler)))
 }
 

@@ -14,13 +14,13 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use crate::config::{Config, RewardConfig, RewardMode};
-use crate::geo::{wrap_angle, Fix, LonLat};
+use crate::geo::{Fix, LonLat, wrap_angle};
 use crate::grid::{CellIndex, Grid};
 use crate::objective::Objective;
 use crate::observation::{Observation, ObservationEncoder};
 use crate::region::Bounds;
-use crate::reward::{reward, Transition};
-use crate::task::{derive_seed, Task, TaskError, TaskSampler};
+use crate::reward::{Transition, reward};
+use crate::task::{Task, TaskError, TaskSampler, derive_seed};
 
 /// Everything about an env that does not change between episodes; shared by `Arc`.
 #[derive(Clone)]
@@ -194,8 +194,7 @@ impl NavEnv {
         let values = grid.cell(cell).params();
         let target = grid.cell(grid.locate_clamped(task.goal)).params();
         // Sampled tasks always have non-zero gaps; a hand-made task without one gets unit gaps.
-        let objective = Objective::new(values, target)
-            .unwrap_or(Objective { target, inv_gap: [1.0; 3] });
+        let objective = Objective::new(values, target).unwrap_or(Objective { target, inv_gap: [1.0; 3] });
         let (fix, goal) = (Fix::new(task.start), Fix::new(task.goal));
         let (distance_km, bearing_to_goal) = fix.range_and_heading(&goal, spec.earth_radius_km);
         let lambda_prime = match spec.reward.mode {
@@ -259,7 +258,13 @@ impl NavEnv {
         let spec = &*self.spec;
         let s = self.state;
         if s.outcome != Outcome::Running {
-            return Step { obs: self.observe(), reward: 0.0, terminated: s.outcome != Outcome::TimeLimit, truncated: s.outcome == Outcome::TimeLimit, info: self.info(s.heading, 0.0, s.bearing_to_goal, None) };
+            return Step {
+                obs: self.observe(),
+                reward: 0.0,
+                terminated: s.outcome != Outcome::TimeLimit,
+                truncated: s.outcome == Outcome::TimeLimit,
+                info: self.info(s.heading, 0.0, s.bearing_to_goal, None),
+            };
         }
         let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
         let heading = wrap_angle(s.heading + a[0] * spec.max_yaw);

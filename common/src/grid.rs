@@ -14,7 +14,7 @@ use memmap2::Mmap;
 use rayon::prelude::*;
 
 use crate::field::{FieldModel, ModelKind};
-use crate::geo::{LonLat, EARTH_RADIUS_KM};
+use crate::geo::{EARTH_RADIUS_KM, LonLat};
 use crate::region::Bounds;
 
 /// The values stored per cell, in the units the env works in.

@@ -161,7 +161,7 @@ fn encode_header(spec: &GridSpec, crc: u32) -> [u8; HEADER_LEN] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::field::{parse_date, ModelKind};
+    use crate::field::{ModelKind, parse_date};
     use crate::region::Bounds;
 
     fn setup() -> (FieldModel, GridSpec) {

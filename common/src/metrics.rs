@@ -232,7 +232,17 @@ mod tests {
     use crate::geo::LonLat;
 
     fn info(heading: f64, bearing: f64, step_km: f64, distance_km: f64, outcome: Outcome, steps: u32) -> StepInfo {
-        StepInfo { position: LonLat::default(), heading, step_km, bearing_to_goal: bearing, distance_km, objective: 0.0, lambda_prime: None, steps, outcome }
+        StepInfo {
+            position: LonLat::default(),
+            heading,
+            step_km,
+            bearing_to_goal: bearing,
+            distance_km,
+            objective: 0.0,
+            lambda_prime: None,
+            steps,
+            outcome,
+        }
     }
 
     #[test]
@@ -257,7 +267,11 @@ mod tests {
         assert!((m.spl - 0.5).abs() < 1e-12);
         assert!((m.heading_mae_deg - 45.0).abs() < 1e-9);
         assert!((m.heading_rmse_deg - (8100.0f64 / 2.0).sqrt()).abs() < 1e-9);
-        let failed = { let mut r = EpisodeRecorder::new(30.0); r.record(&info(0.0, 0.0, 5.0, 25.0, Outcome::TimeLimit, 1), 0.0); r.finish() };
+        let failed = {
+            let mut r = EpisodeRecorder::new(30.0);
+            r.record(&info(0.0, 0.0, 5.0, 25.0, Outcome::TimeLimit, 1), 0.0);
+            r.finish()
+        };
         assert_eq!(failed.spl, 0.0);
         let s = SuiteSummary::new("A", "test", &[m, failed]);
         assert_eq!((s.sr_permille, s.spl_permille), (500.0, 250.0));

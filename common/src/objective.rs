@@ -74,11 +74,7 @@ impl Objective {
         }
         let det = a00 * a11 - a01 * a01;
         let trace = a00 + a11;
-        let (dx, dy) = if det > 1e-9 * trace * trace {
-            ((a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det)
-        } else {
-            (b0, b1)
-        };
+        let (dx, dy) = if det > 1e-9 * trace * trace { ((a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det) } else { (b0, b1) };
         (dx != 0.0 || dy != 0.0).then(|| dy.atan2(dx)).filter(|h| h.is_finite())
     }
 }

@@ -27,10 +27,7 @@ impl Bounds {
 
     /// Whether `inner` lies entirely inside this rectangle.
     pub fn encloses(&self, inner: &Bounds) -> bool {
-        inner.lon[0] >= self.lon[0]
-            && inner.lon[1] <= self.lon[1]
-            && inner.lat[0] >= self.lat[0]
-            && inner.lat[1] <= self.lat[1]
+        inner.lon[0] >= self.lon[0] && inner.lon[1] <= self.lon[1] && inner.lat[0] >= self.lat[0] && inner.lat[1] <= self.lat[1]
     }
 
     /// Checks that the rectangle is well formed; `what` names it in the error.
@@ -40,10 +37,7 @@ impl Bounds {
             return Err(format!("{what}: bounds must be finite numbers"));
         }
         if self.lon[0] >= self.lon[1] || self.lat[0] >= self.lat[1] {
-            return Err(format!(
-                "{what}: bounds must be [low, high] with low < high, got lon {:?} lat {:?}",
-                self.lon, self.lat
-            ));
+            return Err(format!("{what}: bounds must be [low, high] with low < high, got lon {:?} lat {:?}", self.lon, self.lat));
         }
         if self.lat[0] < -89.0 || self.lat[1] > 89.0 {
             return Err(format!("{what}: latitudes must lie within -89..89, got {:?}", self.lat));

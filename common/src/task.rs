@@ -12,7 +12,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::geo::{destination, distance_km, LonLat};
+use crate::geo::{LonLat, destination, distance_km};
 use crate::grid::Grid;
 use crate::objective::Objective;
 use crate::region::Area;

@@ -77,9 +77,7 @@ impl World {
             return Ok((m.bounds, Area::Inside(*b)));
         }
         match suite {
-            "unknown" | "long" => {
-                Ok((m.bounds, Area::MapExcept { map: m.bounds, excluded: m.regions.values().copied().collect() }))
-            }
+            "unknown" | "long" => Ok((m.bounds, Area::MapExcept { map: m.bounds, excluded: m.regions.values().copied().collect() })),
             "atlantic" => Ok((m.atlantic, Area::Inside(m.atlantic))),
             _ => Err(WorldError::UnknownSuite { name: suite.to_string(), known: self.suite_names().join(", ") }),
         }
@@ -91,13 +89,8 @@ impl World {
         let (grid, _) = self.grid(map)?;
         let t = &self.config.task;
         let (min_km, max_km) = if suite == "long" { (t.long_min_km, t.long_max_km) } else { (t.min_km, t.max_km) };
-        let sampler = TaskSampler {
-            area,
-            min_km,
-            max_km,
-            min_gap_ratio: t.min_gap_ratio,
-            earth_radius_km: self.config.motion.earth_radius_km,
-        };
+        let sampler =
+            TaskSampler { area, min_km, max_km, min_gap_ratio: t.min_gap_ratio, earth_radius_km: self.config.motion.earth_radius_km };
         Ok(Arc::new(EnvSpec::new(&self.config, suite, grid, map, sampler)))
     }
 

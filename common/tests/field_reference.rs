@@ -3,7 +3,7 @@
 //! the map, at its corners, in the Atlantic study region, around the globe, at other dates
 //! (2020-2029) and altitudes (1-100 km). Tolerances from the issue: 10 nT and 0.05 degrees.
 
-use geonav_common::field::{parse_date, FieldModel, ModelKind};
+use geonav_common::field::{FieldModel, ModelKind, parse_date};
 
 #[test]
 fn igrf14_matches_the_committed_reference_vectors() {
@@ -16,7 +16,9 @@ fn igrf14_matches_the_committed_reference_vectors() {
         let (lon, lat, alt) = (num(0), num(1), num(2));
         let model = FieldModel::new(ModelKind::Igrf14, parse_date(f[3]).unwrap(), alt).unwrap();
         let v = model.at(lon, lat).unwrap();
-        for (name, got, want) in [("X", v.x_nt, num(4)), ("Y", v.y_nt, num(5)), ("Z", v.z_nt, num(6)), ("H", v.h_nt, num(7)), ("F", v.f_nt, num(8))] {
+        for (name, got, want) in
+            [("X", v.x_nt, num(4)), ("Y", v.y_nt, num(5)), ("Z", v.z_nt, num(6)), ("H", v.h_nt, num(7)), ("F", v.f_nt, num(8))]
+        {
             let err = (got - want).abs();
             worst_nt = worst_nt.max(err);
             assert!(err <= 10.0, "{name} at {line}: got {got:.2}, reference {want:.2}");

@@ -16,11 +16,17 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::Env { steps, suite, no_build, json } => bench_env(global, steps, &suite, no_build, json),
         BenchCommand::Td3 { threads, updates, json } => bench_td3(global, threads, updates, json),
         BenchCommand::Pendulum { steps, seed, out, json } => bench_pendulum(steps, seed, out, json),
-        BenchCommand::Transport { backend, batches, batch, secured, json } => crate::bench_transport::run(&backend, batches, batch, secured, json),
-        BenchCommand::TransportPeer { backend, run, batches, endpoint, credentials } => crate::bench_transport::peer(&backend, &run, batches, endpoint, credentials),
+        BenchCommand::Transport { backend, batches, batch, secured, json } => {
+            crate::bench_transport::run(&backend, batches, batch, secured, json)
+        }
+        BenchCommand::TransportPeer { backend, run, batches, endpoint, credentials } => {
+            crate::bench_transport::peer(&backend, &run, batches, endpoint, credentials)
+        }
         BenchCommand::Hostile { seconds, json } => crate::bench_hostile::run(seconds, json),
         BenchCommand::HostilePeer { run, endpoint, seconds } => crate::bench_hostile::peer(&run, &endpoint, seconds),
-        BenchCommand::System { actors, updates, steps, backend, json } => crate::bench_system::run(global, actors, updates, steps, &backend, json),
+        BenchCommand::System { actors, updates, steps, backend, json } => {
+            crate::bench_system::run(global, actors, updates, steps, &backend, json)
+        }
     }
 }
 
@@ -32,7 +38,10 @@ fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, json: bool) -> a
         println!("{}", serde_json::to_string(&r)?);
     } else {
         let p = &r.profile;
-        println!("td3: {:.1} updates/s on {} thread(s), {:.3} GFLOP/update, {:.1} GFLOP/s", r.updates_per_s, r.threads, r.gflop_per_update, r.gflop_per_s);
+        println!(
+            "td3: {:.1} updates/s on {} thread(s), {:.3} GFLOP/update, {:.1} GFLOP/s",
+            r.updates_per_s, r.threads, r.gflop_per_update, r.gflop_per_s
+        );
         println!(
             "  time: target {:.0}%, critic fwd+bwd {:.0}%, critic adam {:.0}%, actor fwd+bwd {:.0}%, actor adam {:.0}%, polyak {:.0}%, rest (sampling, batches) {:.0}%",
             100.0 * p.target_s,
@@ -41,7 +50,14 @@ fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, json: bool) -> a
             100.0 * p.actor_forward_backward_s,
             100.0 * p.actor_adam_s,
             100.0 * p.polyak_s,
-            100.0 * (1.0 - p.target_s - p.critic_forward_backward_s - p.critic_adam_s - p.actor_forward_backward_s - p.actor_adam_s - p.polyak_s)
+            100.0
+                * (1.0
+                    - p.target_s
+                    - p.critic_forward_backward_s
+                    - p.critic_adam_s
+                    - p.actor_forward_backward_s
+                    - p.actor_adam_s
+                    - p.polyak_s)
         );
     }
     Ok(())
@@ -59,7 +75,13 @@ fn bench_pendulum(steps: u64, seed: u64, out: Option<std::path::PathBuf>, json: 
     if json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
-        println!("pendulum: mean_return {:.1} over 10 episodes after {} steps ({:.0} s); returns {:?}", r.mean_return, r.steps, r.train_s, r.eval_returns.iter().map(|x| x.round()).collect::<Vec<_>>());
+        println!(
+            "pendulum: mean_return {:.1} over 10 episodes after {} steps ({:.0} s); returns {:?}",
+            r.mean_return,
+            r.steps,
+            r.train_s,
+            r.eval_returns.iter().map(|x| x.round()).collect::<Vec<_>>()
+        );
     }
     Ok(())
 }
@@ -120,7 +142,10 @@ fn bench_env(global: &GlobalArgs, steps: u64, suite: &str, no_build: bool, json:
     if json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
-        println!("env: {:.0} steps/s on one thread ({:.1} ns/step, {} steps, {} episodes, suite {})", r.env_steps_per_s, r.ns_per_step, steps, episodes, suite);
+        println!(
+            "env: {:.0} steps/s on one thread ({:.1} ns/step, {} steps, {} episodes, suite {})",
+            r.env_steps_per_s, r.ns_per_step, steps, episodes, suite
+        );
         println!("grid: {} cells, {:.1} MiB, cache load {:.3} s", r.grid_cells, r.grid_bytes as f64 / 1048576.0, r.grid_load_s);
         if let Some(b) = grid_build_s {
             println!("grid: fresh build {b:.2} s on {} threads", r.grid_build_threads);

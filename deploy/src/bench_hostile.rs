@@ -17,14 +17,14 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use geonav_common::config::{Backend, TransportConfig};
 use geonav_common::nn::policy::PolicyShape;
-use geonav_common::wire::codec::{encode, Expectation, RejectCounters};
+use geonav_common::wire::codec::{Expectation, RejectCounters, encode};
 use geonav_common::wire::keys::Channel;
-use geonav_common::wire::message::{run_id, Body, EpisodeStat, EpisodeStats, Header, Message, Role, Sender, MAGIC, WIRE_VERSION};
+use geonav_common::wire::message::{Body, EpisodeStat, EpisodeStats, Header, MAGIC, Message, Role, Sender, WIRE_VERSION, run_id};
 use geonav_transport::security::SessionOwner;
-use geonav_transport::zenoh_net::{fifo_len, size_limit, RawPutter};
+use geonav_transport::zenoh_net::{RawPutter, fifo_len, size_limit};
 
 use crate::bench_transport::free_port;
-use geonav_transport::{connect, Identity};
+use geonav_transport::{Identity, connect};
 use rand::{Rng, RngExt, SeedableRng};
 use serde::Serialize;
 
@@ -48,13 +48,23 @@ struct HostileBench {
 }
 
 fn expectation(run: &str) -> Expectation {
-    Expectation { run_id: run_id(run), region: Some(REGION.into()), obs_dim: 9, act_dim: 2, policy: PolicyShape { obs_dim: 9, act_dim: 2, hidden: [400, 300] } }
+    Expectation {
+        run_id: run_id(run),
+        region: Some(REGION.into()),
+        obs_dim: 9,
+        act_dim: 2,
+        policy: PolicyShape { obs_dim: 9, act_dim: 2, hidden: [400, 300] },
+    }
 }
 
 /// Resident memory of this process, MB (`VmRSS`).
 fn rss_mb() -> f64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status.lines().find_map(|l| l.strip_prefix("VmRSS:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok()).map_or(0.0, |kb| kb / 1024.0)
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(0.0, |kb| kb / 1024.0)
 }
 
 pub fn run(seconds: f64, json: bool) -> anyhow::Result<()> {
@@ -65,8 +75,10 @@ pub fn run(seconds: f64, json: bool) -> anyhow::Result<()> {
     cfg.zenoh.listen = vec![endpoint.clone()];
     let t = connect(&cfg, Identity::new(&run, Role::Learner, REGION, 0)?)?;
     let mut exp = t.experience_subscriber(expectation(&run))?;
-    let mut subs: Vec<Box<dyn geonav_transport::MessageSubscriber>> =
-        [Channel::Stats, Channel::Ctl, Channel::Policy].into_iter().map(|c| t.subscriber(c, expectation(&run))).collect::<Result<_, _>>()?;
+    let mut subs: Vec<Box<dyn geonav_transport::MessageSubscriber>> = [Channel::Stats, Channel::Ctl, Channel::Policy]
+        .into_iter()
+        .map(|c| t.subscriber(c, expectation(&run)))
+        .collect::<Result<_, _>>()?;
     let queue_bound: usize = [Channel::Exp, Channel::Stats, Channel::Ctl, Channel::Policy]
         .into_iter()
         .map(|c| fifo_len(c, cfg.buffer) * size_limit(c).unwrap_or(cfg.zenoh.max_message_bytes))
@@ -131,12 +143,22 @@ pub fn run(seconds: f64, json: bool) -> anyhow::Result<()> {
 }
 
 fn header(run: &str, version: u16, role: Role) -> Header {
-    Header { magic: MAGIC, version, run_id: run_id(run), sender: Sender { role, region: REGION.into(), index: 0 }, incarnation: 1, seq: 0, policy_version: 0, sent_ns: 0 }
+    Header {
+        magic: MAGIC,
+        version,
+        run_id: run_id(run),
+        sender: Sender { role, region: REGION.into(), index: 0 },
+        incarnation: 1,
+        seq: 0,
+        policy_version: 0,
+        sent_ns: 0,
+    }
 }
 
 fn good_stats(run: &str, episodes: usize) -> Vec<u8> {
     let e = EpisodeStat { episodic_return: 1.0, length: 3, success: true };
-    encode(&Message { header: header(run, WIRE_VERSION, Role::Actor), body: Body::Stats(EpisodeStats { episodes: vec![e; episodes] }) }).expect("encodes")
+    encode(&Message { header: header(run, WIRE_VERSION, Role::Actor), body: Body::Stats(EpisodeStats { episodes: vec![e; episodes] }) })
+        .expect("encodes")
 }
 
 /// The flooder: puts hostile payloads on every channel of region A until `seconds` have
@@ -156,8 +178,10 @@ pub fn peer(run: &str, endpoint: &str, seconds: f64) -> anyhow::Result<()> {
     nan[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     let lies: Vec<Vec<u8>> = vec![
         huge_len,
-        encode(&Message { header: header(run, WIRE_VERSION + 1, Role::Actor), body: Body::Stats(EpisodeStats { episodes: vec![] }) }).expect("encodes"),
-        encode(&Message { header: header("another-run", WIRE_VERSION, Role::Actor), body: Body::Stats(EpisodeStats { episodes: vec![] }) }).expect("encodes"),
+        encode(&Message { header: header(run, WIRE_VERSION + 1, Role::Actor), body: Body::Stats(EpisodeStats { episodes: vec![] }) })
+            .expect("encodes"),
+        encode(&Message { header: header("another-run", WIRE_VERSION, Role::Actor), body: Body::Stats(EpisodeStats { episodes: vec![] }) })
+            .expect("encodes"),
         nan,
         good_stats(run, geonav_common::wire::codec::MAX_EPISODES_PER_REPORT + 1),
     ];

@@ -67,7 +67,10 @@ pub fn run(global: &GlobalArgs, actors: u32, updates: u64, steps: u64, backend: 
     } else {
         let (a, b) = (&r.with_updates, &r.without_updates);
         println!("system ({backend}, 1 learner, {actors} actor(s)):");
-        println!("  updates on:  {:.1} env steps/s after the warm-up, {:.1} updates/s, mean policy lag {:.1} updates", a.env_steps_per_s, a.updates_per_s, a.mean_policy_lag);
+        println!(
+            "  updates on:  {:.1} env steps/s after the warm-up, {:.1} updates/s, mean policy lag {:.1} updates",
+            a.env_steps_per_s, a.updates_per_s, a.mean_policy_lag
+        );
         println!("  updates off: {:.0} env steps/s", b.env_steps_per_s);
     }
     Ok(())

@@ -18,11 +18,11 @@ use geonav_common::config::{Backend, TransportConfig};
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
-use geonav_common::wire::message::{monotonic_ns, run_id, Body, Control, Role, NO_POLICY};
+use geonav_common::wire::message::{Body, Control, NO_POLICY, Role, monotonic_ns, run_id};
 use geonav_learner::replay::ReplayBuffer;
 use geonav_transport::credentials::{make_test_credentials, security_for};
 use geonav_transport::security::users_of_run;
-use geonav_transport::{connect, Identity};
+use geonav_transport::{Identity, connect};
 use serde::{Deserialize, Serialize};
 
 const OBS_DIM: usize = 9;
@@ -54,7 +54,13 @@ pub struct TransportBench {
 }
 
 fn expectation(run: &str) -> Expectation {
-    Expectation { run_id: run_id(run), region: Some(REGION.into()), obs_dim: OBS_DIM, act_dim: ACT_DIM, policy: PolicyShape { obs_dim: OBS_DIM, act_dim: ACT_DIM, hidden: [1, 1] } }
+    Expectation {
+        run_id: run_id(run),
+        region: Some(REGION.into()),
+        obs_dim: OBS_DIM,
+        act_dim: ACT_DIM,
+        policy: PolicyShape { obs_dim: OBS_DIM, act_dim: ACT_DIM, hidden: [1, 1] },
+    }
 }
 
 fn transport_config(backend: Backend, listen: Option<String>, connect_to: Option<String>, credentials: Option<&Path>) -> TransportConfig {
@@ -85,7 +91,16 @@ pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -
     let scheme = if secured { "tls" } else { "tcp" };
     let endpoint = (backend == Backend::Zenoh).then(|| free_port().map(|p| format!("{scheme}/127.0.0.1:{p}"))).transpose()?;
     let mut cmd = Command::new(crate::run::this_executable()?);
-    cmd.args(["bench", "transport-peer", "--backend", if backend == Backend::Ipc { "ipc" } else { "zenoh" }, "--run", &run, "--batches", &batches.to_string()]);
+    cmd.args([
+        "bench",
+        "transport-peer",
+        "--backend",
+        if backend == Backend::Ipc { "ipc" } else { "zenoh" },
+        "--run",
+        &run,
+        "--batches",
+        &batches.to_string(),
+    ]);
     if let Some(e) = &endpoint {
         cmd.args(["--endpoint", e]);
     }
@@ -183,7 +198,10 @@ pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>, cr
             }
         })?;
         for (actor, incarnation) in joins {
-            ctl_pub.send(Body::Control(Control::Credits { actor, incarnation, granted: u64::MAX / 2, random_until: 0, acked: 0 }), NO_POLICY)?;
+            ctl_pub.send(
+                Body::Control(Control::Credits { actor, incarnation, granted: u64::MAX / 2, random_until: 0, acked: 0 }),
+                NO_POLICY,
+            )?;
         }
         let n = exp.drain(usize::MAX, &mut |h, v| {
             let latency = monotonic_ns().saturating_sub(h.sent_ns);

@@ -43,7 +43,12 @@ impl std::fmt::Display for Account {
         write!(
             f,
             "faults injected {}, batches produced {}, ingested {}, lost {}, duplicates {}, max restart ms {}",
-            self.faults_injected, self.batches_produced, self.batches_ingested, self.batches_lost, self.duplicates_dropped, self.max_restart_ms
+            self.faults_injected,
+            self.batches_produced,
+            self.batches_ingested,
+            self.batches_lost,
+            self.duplicates_dropped,
+            self.max_restart_ms
         )
     }
 }
@@ -92,7 +97,11 @@ fn send(pid: u32, signal: libc::c_int) -> bool {
 
 pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
     let run_dir = args.run.canonicalize().with_context(|| format!("--run {}", args.run.display()))?;
-    anyhow::ensure!(run_dir.join("processes.json").exists(), "{}: no processes.json (is `geonav run` or `geonav up` running there?)", run_dir.display());
+    anyhow::ensure!(
+        run_dir.join("processes.json").exists(),
+        "{}: no processes.json (is `geonav run` or `geonav up` running there?)",
+        run_dir.display()
+    );
     anyhow::ensure!(args.minutes > 0.0 && args.minutes.is_finite(), "--minutes must be positive, got {}", args.minutes);
     anyhow::ensure!(args.every_s > 0.0 && args.every_s.is_finite(), "--every-s must be positive, got {}", args.every_s);
     let run = run_dir.file_name().and_then(|n| n.to_str()).context("the run directory has no name")?.to_string();
@@ -122,7 +131,11 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
                 continue;
             }
             tracing::info!(process = %name, pid, "kill -9");
-            if fault == Fault::KillActor { account.actor_kills += 1 } else { account.learner_kills += 1 }
+            if fault == Fault::KillActor {
+                account.actor_kills += 1
+            } else {
+                account.learner_kills += 1
+            }
             let t = Instant::now();
             loop {
                 let now = processes(&run_dir);

@@ -28,7 +28,11 @@ pub fn run(global: &GlobalArgs, args: CredentialsArgs) -> anyhow::Result<()> {
     }
     addresses.extend(args.address.iter().cloned());
     let set = make_test_credentials(&args.out, &users_of_run(&topology.teachers()), &addresses)?;
-    eprintln!("wrote a test CA and credentials for {} users to {} (keys and users.txt are 0600); for local use only", set.users.len(), set.dir.display());
+    eprintln!(
+        "wrote a test CA and credentials for {} users to {} (keys and users.txt are 0600); for local use only",
+        set.users.len(),
+        set.dir.display()
+    );
     print!("{}", set.security_toml());
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! with the run's own config unless `--config` says otherwise.
 
 use geonav_common::Config;
-use geonav_distiller::{distill, DistillOptions};
+use geonav_distiller::{DistillOptions, distill};
 
 use crate::cli::{DistillArgs, GlobalArgs};
 use crate::signals::stop_flag;
@@ -20,7 +20,14 @@ pub fn run(global: &GlobalArgs, args: DistillArgs) -> anyhow::Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&s)?);
     } else {
-        println!("distilled {} teachers in {} rounds ({:.0} s); best round {}: mean validation SR {:.0} per mille", regions.len(), s.rounds, s.wall_s, s.best_round, s.best_validation_sr);
+        println!(
+            "distilled {} teachers in {} rounds ({:.0} s); best round {}: mean validation SR {:.0} per mille",
+            regions.len(),
+            s.rounds,
+            s.wall_s,
+            s.best_round,
+            s.best_validation_sr
+        );
         for v in &s.validation {
             println!("  region {}: SR {:.0}, SPL {:.0} per mille", v.region, v.sr_permille, v.spl_permille);
         }

@@ -1,11 +1,11 @@
 //! `geonav eval`: a policy on a seeded suite, with the same JSON keys for every policy.
 
 use anyhow::bail;
+use geonav_baselines::{BionicPolicy, Method};
+use geonav_common::config::BaselinesConfig;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::NetworkPolicy;
-use geonav_baselines::{BionicPolicy, Method};
-use geonav_common::config::BaselinesConfig;
 use geonav_common::policy::{Oracle, Policy};
 use geonav_learner::checkpoint::load_policy;
 use std::path::Path;
@@ -71,7 +71,11 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     }
     let (net, file) = load_policy(path)?;
     if net.shape.obs_dim != obs_dim {
-        bail!("checkpoint {} observes {} values, the configured observation has {obs_dim} (check observation.mode)", file.display(), net.shape.obs_dim);
+        bail!(
+            "checkpoint {} observes {} values, the configured observation has {obs_dim} (check observation.mode)",
+            file.display(),
+            net.shape.obs_dim
+        );
     }
     Ok(NamedPolicy::Network(NetworkPolicy { name: name.to_string(), snapshot: net.snapshot()? }))
 }
@@ -81,7 +85,12 @@ pub fn print_table(s: &SuiteSummary) {
     println!("policy {} on suite {} ({} tasks)", s.policy, s.suite, s.tasks);
     println!("  SR  {:>7.1} per mille   SPL {:>7.1} per mille", s.sr_permille, s.spl_permille);
     println!("  {:<18} {:>9} {:>9} {:>9} {:>9}", "metric", "mean", "q1", "median", "q3");
-    for (name, x) in [("heading MAE (deg)", &d.heading_mae_deg), ("heading RMSE (deg)", &d.heading_rmse_deg), ("TNT (steps)", &d.tnt_steps), ("NE (km)", &d.ne_km)] {
+    for (name, x) in [
+        ("heading MAE (deg)", &d.heading_mae_deg),
+        ("heading RMSE (deg)", &d.heading_rmse_deg),
+        ("TNT (steps)", &d.tnt_steps),
+        ("NE (km)", &d.ne_km),
+    ] {
         println!("  {:<18} {:>9.3} {:>9.3} {:>9.3} {:>9.3}", name, x.mean, x.q1, x.median, x.q3);
     }
     println!("  outcomes: {} success, {} out of map, {} time limit", s.outcomes.success, s.outcomes.out_of_map, s.outcomes.time_limit);

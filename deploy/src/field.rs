@@ -1,8 +1,8 @@
 //! `geonav field` and `geonav field map`.
 
-use anyhow::{bail, Context};
-use geonav_common::field::{parse_date, FieldModel};
-use geonav_report::field_map::{draw_field_map, LabelledRegion};
+use anyhow::{Context, bail};
+use geonav_common::field::{FieldModel, parse_date};
+use geonav_report::field_map::{LabelledRegion, draw_field_map};
 
 use crate::cli::{FieldArgs, FieldCommand, GlobalArgs};
 

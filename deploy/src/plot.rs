@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 
 use crate::cli::{PlotArgs, PlotCommand};
 

@@ -16,13 +16,13 @@ use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::{Config, NavEnv, World};
 use geonav_report::box_plots::draw_box_plots;
-use geonav_report::curves::{draw_reward_curve_panels, read_episodes_csv, Curve};
-use geonav_report::field_map::{draw_field_map, LabelledRegion};
-use geonav_report::trajectories::{draw_trajectories, TaskPaths};
+use geonav_report::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
+use geonav_report::field_map::{LabelledRegion, draw_field_map};
+use geonav_report::trajectories::{TaskPaths, draw_trajectories};
 use serde::Serialize;
 
 use crate::cli::{GlobalArgs, ReportArgs};
-use crate::eval::{policy_by_name, NamedPolicy};
+use crate::eval::{NamedPolicy, policy_by_name};
 
 /// One row of a table: a method's SR and SPL per suite.
 #[derive(Clone, Debug, Serialize)]
@@ -141,7 +141,13 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let labelled: Vec<LabelledRegion> = c.map.regions.iter().map(|(name, b)| LabelledRegion { name, bounds: *b }).collect();
     let (grid, _) = world.grid(c.map.bounds)?;
     let f = fig_dir.join("fig3_2_field_map.png");
-    draw_field_map(&f, &grid, c.map.bounds, &labelled, &format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date))?;
+    draw_field_map(
+        &f,
+        &grid,
+        c.map.bounds,
+        &labelled,
+        &format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date),
+    )?;
     figures.push(f);
     // Fig. 5.1: a panel per region with its teachers (every reward mode the run trained).
     let dirs = teacher_dirs(run_dir, config);
@@ -151,7 +157,9 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
             let curves = dirs
                 .iter()
                 .filter(|(label, _)| label.ends_with(&format!(" {r}")))
-                .filter_map(|(label, dir)| read_episodes_csv(&dir.join("episodes.csv")).ok().map(|points| Curve { label: label.clone(), points }))
+                .filter_map(|(label, dir)| {
+                    read_episodes_csv(&dir.join("episodes.csv")).ok().map(|points| Curve { label: label.clone(), points })
+                })
                 .filter(|c| !c.points.is_empty())
                 .collect();
             (format!("Region {r}"), curves)
@@ -164,7 +172,11 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         figures.push(f);
     }
     let f = fig_dir.join("fig5_2_box_plots.png");
-    draw_box_plots(&f, &unknown.iter().filter(|(l, _)| l != "Oracle").cloned().collect::<Vec<_>>(), &format!("Fig. 5.2: the unknown region, {} tasks per method", rc.tasks))?;
+    draw_box_plots(
+        &f,
+        &unknown.iter().filter(|(l, _)| l != "Oracle").cloned().collect::<Vec<_>>(),
+        &format!("Fig. 5.2: the unknown region, {} tasks per method", rc.tasks),
+    )?;
     figures.push(f);
     if rc.trajectories > 0 {
         let spec = world.env_spec("unknown")?;
@@ -185,7 +197,8 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     }
 
     let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
-    let r = ReportResults { run, tasks_per_suite: rc.tasks, suite_seed: rc.seed, table_3_1, table_3_2, long_distance, evaluations, figures };
+    let r =
+        ReportResults { run, tasks_per_suite: rc.tasks, suite_seed: rc.seed, table_3_1, table_3_2, long_distance, evaluations, figures };
     std::fs::write(run_dir.join("results.json"), serde_json::to_string_pretty(&r)?)?;
     std::fs::write(run_dir.join("report.md"), markdown(&r, config, run_dir))?;
     Ok(r)
@@ -212,7 +225,10 @@ fn table(out: &mut String, rows: &[Row]) {
 fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# geonav report: run `{}`\n", r.run);
-    let wall = std::fs::read(run_dir.join("run_summary.json")).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok()).and_then(|v| v["wall_s"].as_f64());
+    let wall = std::fs::read(run_dir.join("run_summary.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        .and_then(|v| v["wall_s"].as_f64());
     let _ = writeln!(
         s,
         "Teachers: {} env steps each (seed {}, reward `{:?}`, observation `{:?}`); {} tasks per suite (suite seed {}), the same tasks for every method.{}\n",

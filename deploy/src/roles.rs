@@ -6,7 +6,8 @@ use geonav_common::config::RewardMode;
 use crate::cli::{ActorArgs, GlobalArgs, LearnerArgs, RouterArgs};
 
 fn reward(name: Option<&str>) -> anyhow::Result<Option<RewardMode>> {
-    name.map(|n| RewardMode::from_name(n).ok_or_else(|| anyhow::anyhow!("--reward {n:?}: expected sparse, extrinsic or shaped"))).transpose()
+    name.map(|n| RewardMode::from_name(n).ok_or_else(|| anyhow::anyhow!("--reward {n:?}: expected sparse, extrinsic or shaped")))
+        .transpose()
 }
 use crate::signals::stop_flag;
 
@@ -19,7 +20,8 @@ pub fn actor(global: &GlobalArgs, args: ActorArgs) -> anyhow::Result<()> {
     let config = global.config()?;
     configure_runtime(config.train.threads);
     let stop = stop_flag()?;
-    let opts = geonav_actor::ActorOptions { run: args.run, region: args.region, index: args.index, reward: reward(args.reward.as_deref())? };
+    let opts =
+        geonav_actor::ActorOptions { run: args.run, region: args.region, index: args.index, reward: reward(args.reward.as_deref())? };
     let summary = geonav_actor::run_actor(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())
@@ -29,7 +31,14 @@ pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
     let config = global.config()?;
     configure_runtime(config.train.threads);
     let stop = stop_flag()?;
-    let opts = geonav_learner::distributed::LearnerOptions { run: args.run, region: args.region, out_dir: args.out, resume: args.resume, expected_actors: args.expect_actors, reward: reward(args.reward.as_deref())? };
+    let opts = geonav_learner::distributed::LearnerOptions {
+        run: args.run,
+        region: args.region,
+        out_dir: args.out,
+        resume: args.resume,
+        expected_actors: args.expect_actors,
+        reward: reward(args.reward.as_deref())?,
+    };
     let summary = geonav_learner::distributed::run_learner(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())

@@ -15,10 +15,10 @@ use anyhow::Context;
 use geonav_common::Config;
 use geonav_common::config::Backend;
 use geonav_common::wire::message::Role;
-use geonav_transport::security::{user_of, ROUTER_USER};
 use geonav_learner::distributed::LearnerSummary;
 use geonav_learner::status::LearnerStatus;
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
+use geonav_transport::security::{ROUTER_USER, user_of};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
@@ -66,15 +66,44 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
             .collect(),
             vec!["--resume".into()],
         ),
-        ProcessRole::Actor => {
-            (vec!["actor".into(), "--run".into(), run.into(), "--region".into(), spec.region.clone(), "--index".into(), spec.index.to_string()].into_iter().chain(reward).collect(), vec![])
-        }
+        ProcessRole::Actor => (
+            vec![
+                "actor".into(),
+                "--run".into(),
+                run.into(),
+                "--region".into(),
+                spec.region.clone(),
+                "--index".into(),
+                spec.index.to_string(),
+            ]
+            .into_iter()
+            .chain(reward)
+            .collect(),
+            vec![],
+        ),
         // The student learns from the teachers of reward.mode: one per region.
         ProcessRole::Distiller => {
-            let regions: Vec<String> = topology.processes.iter().filter(|g| g.role == ProcessRole::Learner && g.reward.is_none()).map(|g| g.region.clone()).collect();
-            (vec!["distill".into(), "--teachers".into(), run_dir.display().to_string(), "--regions".into(), regions.join(","), "--json".into()], vec!["--resume".into()])
+            let regions: Vec<String> = topology
+                .processes
+                .iter()
+                .filter(|g| g.role == ProcessRole::Learner && g.reward.is_none())
+                .map(|g| g.region.clone())
+                .collect();
+            (
+                vec![
+                    "distill".into(),
+                    "--teachers".into(),
+                    run_dir.display().to_string(),
+                    "--regions".into(),
+                    regions.join(","),
+                    "--json".into(),
+                ],
+                vec!["--resume".into()],
+            )
         }
-        ProcessRole::Router => (vec!["router".into(), "--run".into(), run.into(), "--teachers".into(), topology.teachers().join(",")], vec![]),
+        ProcessRole::Router => {
+            (vec!["router".into(), "--run".into(), run.into(), "--teachers".into(), topology.teachers().join(",")], vec![])
+        }
     };
     args.extend(role_args);
     Launch { spec: spec.clone(), args, restart_args }
@@ -88,12 +117,19 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         let backend: Backend = t.parse().map_err(anyhow::Error::msg)?;
         overrides.push(format!("transport.backend=\"{}\"", if backend == Backend::Ipc { "ipc" } else { "zenoh" }));
     }
-    let name = args.name.clone().unwrap_or_else(|| format!("{preset_name}-{}", chrono::DateTime::<chrono::Utc>::from(std::time::SystemTime::now()).format("%Y%m%d-%H%M%S")));
+    let name = args.name.clone().unwrap_or_else(|| {
+        format!("{preset_name}-{}", chrono::DateTime::<chrono::Utc>::from(std::time::SystemTime::now()).format("%Y%m%d-%H%M%S"))
+    });
     geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("--name: {e}"))?;
     let run_dir = args.results.join(&name);
     let config_path = run_dir.join("config.toml");
     let config = if args.resume {
-        anyhow::ensure!(config_path.exists(), "--resume: {} does not exist (no run named {name:?} in {})", config_path.display(), args.results.display());
+        anyhow::ensure!(
+            config_path.exists(),
+            "--resume: {} does not exist (no run named {name:?} in {})",
+            config_path.display(),
+            args.results.display()
+        );
         Config::load(Some(&config_path), &overrides)?
     } else {
         anyhow::ensure!(!run_dir.exists(), "{} exists already: pass --resume to continue that run, or another --name", run_dir.display());
@@ -116,7 +152,17 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
     let config_path = run_dir.join("config.toml");
     std::fs::write(&config_path, config.to_toml())?;
     std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
-    let host = HostRun { config: &config, name: &name, preset: preset_name, run_dir: &run_dir, topology: &topology, host: "localhost", resume: args.resume, json: args.json, distil: true };
+    let host = HostRun {
+        config: &config,
+        name: &name,
+        preset: preset_name,
+        run_dir: &run_dir,
+        topology: &topology,
+        host: "localhost",
+        resume: args.resume,
+        json: args.json,
+        distil: true,
+    };
     host.run()
 }
 
@@ -142,7 +188,8 @@ impl HostRun<'_> {
         let Self { config, name, preset: preset_name, run_dir, topology, host, resume, json, distil } = *self;
         let config = config.clone();
         let name = name.to_string();
-        let regions: Vec<String> = topology.processes_of(host).iter().filter(|s| s.role == ProcessRole::Learner).map(ProcessSpec::teacher).collect();
+        let regions: Vec<String> =
+            topology.processes_of(host).iter().filter(|s| s.role == ProcessRole::Learner).map(ProcessSpec::teacher).collect();
         let start = std::time::Instant::now();
         let (mut ending, mut restarts) = supervise_run(&config, &name, run_dir, topology, host, resume, !json)?;
         let mut stages_s = vec![("teachers".to_string(), start.elapsed().as_secs_f64())];
@@ -168,10 +215,15 @@ impl HostRun<'_> {
             report = Some(run_dir.join("report.md"));
             stages_s.push(("report".into(), t.elapsed().as_secs_f64()));
         }
-        let learners: Vec<LearnerSummary> = regions.iter().filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok())).collect();
+        let learners: Vec<LearnerSummary> = regions
+            .iter()
+            .filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()))
+            .collect();
         let curves: Vec<Curve> = regions
             .iter()
-            .filter_map(|r| read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points }))
+            .filter_map(|r| {
+                read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points })
+            })
             .filter(|c| !c.points.is_empty())
             .collect();
         if !curves.is_empty() {
@@ -195,9 +247,21 @@ impl HostRun<'_> {
             println!("{}", serde_json::to_string(&summary)?);
         } else {
             println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
-            println!("{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}", "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag");
+            println!(
+                "{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}",
+                "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag"
+            );
             for l in &summary.learners {
-                println!("{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}", l.region, l.env_steps, l.updates, l.episodes, 1000.0 * l.recent_success_rate, l.env_steps_per_s, l.mean_policy_lag);
+                println!(
+                    "{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}",
+                    l.region,
+                    l.env_steps,
+                    l.updates,
+                    l.episodes,
+                    1000.0 * l.recent_success_rate,
+                    l.env_steps_per_s,
+                    l.mean_policy_lag
+                );
             }
             let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
             if !crashed.is_empty() {
@@ -213,15 +277,25 @@ impl HostRun<'_> {
         }
         match ending {
             Ending::Finished | Ending::WallBudget => Ok(()),
-            Ending::Interrupted => anyhow::bail!("interrupted; checkpoints are in {}: continue with `geonav run --name {name} --resume` (or `geonav up` again)", run_dir.display()),
+            Ending::Interrupted => anyhow::bail!(
+                "interrupted; checkpoints are in {}: continue with `geonav run --name {name} --resume` (or `geonav up` again)",
+                run_dir.display()
+            ),
         }
     }
 }
 
-
 /// Starts the processes of this host for run `name` (config already written to
 /// `run_dir/config.toml`) and supervises them to the end.
-pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Topology, host: &str, resume: bool, show: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+pub fn supervise_run(
+    config: &Config,
+    name: &str,
+    run_dir: &Path,
+    topology: &Topology,
+    host: &str,
+    resume: bool,
+    show: bool,
+) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
     // Build (or load) the grid cache once, before every process wants it.
     geonav_common::World::new(config.clone()).context("preparing the grid")?;
     let config_path = run_dir.join("config.toml");
@@ -267,8 +341,14 @@ pub fn supervise_run(config: &Config, name: &str, run_dir: &Path, topology: &Top
 fn supervisor_for(config: &Config, run_dir: &Path) -> anyhow::Result<Supervisor> {
     let exe = this_executable()?;
     let sys = &config.system;
-    let backoff = Backoff { first: Duration::from_millis(sys.restart_backoff_ms), max: Duration::from_millis(sys.restart_backoff_max_ms), max_restarts: sys.max_restarts, healthy_after: Duration::from_millis(sys.healthy_after_ms) };
-    let envs = if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
+    let backoff = Backoff {
+        first: Duration::from_millis(sys.restart_backoff_ms),
+        max: Duration::from_millis(sys.restart_backoff_max_ms),
+        max_restarts: sys.max_restarts,
+        healthy_after: Duration::from_millis(sys.healthy_after_ms),
+    };
+    let envs =
+        if std::env::var_os("RAYON_NUM_THREADS").is_none() { vec![("RAYON_NUM_THREADS".to_string(), "1".to_string())] } else { vec![] };
     Supervisor::new(exe, run_dir.join("logs"), envs, backoff)
 }
 
@@ -288,7 +368,8 @@ pub fn check_credentials(config: &Config, topology: &Topology, host: &str) -> an
             ProcessRole::Router => ROUTER_USER.to_string(),
             ProcessRole::Distiller => continue,
         };
-        geonav_transport::security::check_credentials(&here.transport.zenoh.security, &user).with_context(|| format!("{} on host {host}", spec.name()))?;
+        geonav_transport::security::check_credentials(&here.transport.zenoh.security, &user)
+            .with_context(|| format!("{} on host {host}", spec.name()))?;
     }
     Ok(())
 }
@@ -310,7 +391,13 @@ pub fn this_executable() -> anyhow::Result<PathBuf> {
 }
 
 /// Runs the distiller as a supervised process (restarted with `--resume` if it crashes).
-fn supervise_distiller(config: &Config, name: &str, run_dir: &Path, topology: &Topology, resume: bool) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
+fn supervise_distiller(
+    config: &Config,
+    name: &str,
+    run_dir: &Path,
+    topology: &Topology,
+    resume: bool,
+) -> anyhow::Result<(Ending, Vec<(String, u32)>)> {
     let mut sup = supervisor_for(config, run_dir)?;
     let spec = ProcessSpec { role: ProcessRole::Distiller, region: "all".into(), reward: None, index: 0, host: "localhost".into() };
     let mut l = launch(&run_dir.join("config.toml"), name, run_dir, config, topology, &spec);
@@ -334,7 +421,8 @@ struct Display {
 impl Display {
     fn new(regions: &[String], run_dir: &Path, total: u64, enabled: bool) -> Self {
         let multi = MultiProgress::with_draw_target(if enabled { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
-        let style = ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos:>7}/{len:7} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar());
+        let style =
+            ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos:>7}/{len:7} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar());
         let bars = regions
             .iter()
             .map(|r| {

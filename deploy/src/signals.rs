@@ -1,8 +1,8 @@
 //! SIGTERM and SIGINT become a flag the role loops poll: they stop cleanly (a learner writes
 //! its checkpoint) instead of dying mid-write.
 
-use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// A flag raised by SIGTERM or SIGINT.
 pub fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {

@@ -93,7 +93,15 @@ impl Supervisor {
     /// Starts a process.
     pub fn start(&mut self, launch: Launch) -> anyhow::Result<()> {
         let child = self.spawn(&launch, false)?;
-        self.procs.push(Managed { launch, child: Some(child), state: State::Running, restarts: 0, streak: 0, delay: self.backoff.first, started: Instant::now() });
+        self.procs.push(Managed {
+            launch,
+            child: Some(child),
+            state: State::Running,
+            restarts: 0,
+            streak: 0,
+            delay: self.backoff.first,
+            started: Instant::now(),
+        });
         Ok(())
     }
 
@@ -104,7 +112,12 @@ impl Supervisor {
 
     /// Reaps, restarts, and ends the run when every learner is done, on a signal or when the
     /// budget runs out. `tick` runs every poll (the progress display).
-    pub fn supervise(&mut self, stop: &AtomicBool, wall_budget: Option<Duration>, mut tick: impl FnMut(&Self)) -> anyhow::Result<(Ending, Restarts)> {
+    pub fn supervise(
+        &mut self,
+        stop: &AtomicBool,
+        wall_budget: Option<Duration>,
+        mut tick: impl FnMut(&Self),
+    ) -> anyhow::Result<(Ending, Restarts)> {
         let start = Instant::now();
         let ending = loop {
             if stop.load(Ordering::Relaxed) {
@@ -115,7 +128,12 @@ impl Supervisor {
             }
             self.poll()?;
             // A teacher whose learner finished needs its actors no more.
-            let done: Vec<String> = self.procs.iter().filter(|m| m.launch.spec.role == ProcessRole::Learner && m.state == State::Done).map(|m| m.launch.spec.teacher()).collect();
+            let done: Vec<String> = self
+                .procs
+                .iter()
+                .filter(|m| m.launch.spec.role == ProcessRole::Learner && m.state == State::Done)
+                .map(|m| m.launch.spec.teacher())
+                .collect();
             for m in self.procs.iter_mut() {
                 if m.launch.spec.role == ProcessRole::Actor && done.contains(&m.launch.spec.teacher()) && m.state != State::Done {
                     terminate(m);
@@ -156,7 +174,11 @@ impl Supervisor {
                             }
                             m.streak += 1;
                             if m.streak > backoff.max_restarts {
-                                anyhow::bail!("{name} crashed {} times in a row ({status}); giving up (see {}/{name}.log)", m.streak, log_dir.display());
+                                anyhow::bail!(
+                                    "{name} crashed {} times in a row ({status}); giving up (see {}/{name}.log)",
+                                    m.streak,
+                                    log_dir.display()
+                                );
                             }
                             tracing::warn!(process = %name, %status, restart_in_ms = m.delay.as_millis() as u64, restarts = m.restarts, "crashed; restarting");
                             m.state = State::Waiting(now + m.delay);
@@ -206,7 +228,13 @@ impl Supervisor {
 }
 
 /// Starts `launch` with its output appended to `<log_dir>/<name>.log`.
-fn spawn(exe: &std::path::Path, log_dir: &std::path::Path, envs: &[(String, String)], launch: &Launch, restart: bool) -> anyhow::Result<Child> {
+fn spawn(
+    exe: &std::path::Path,
+    log_dir: &std::path::Path,
+    envs: &[(String, String)],
+    launch: &Launch,
+    restart: bool,
+) -> anyhow::Result<Child> {
     let name = launch.spec.name();
     let log_path = log_dir.join(format!("{name}.log"));
     let log = OpenOptions::new().create(true).append(true).open(&log_path).with_context(|| format!("opening {}", log_path.display()))?;

@@ -168,7 +168,13 @@ impl Topology {
         for r in &config.system.regions {
             for reward in std::iter::once(None).chain(config.system.ablations.iter().copied().map(Some)) {
                 processes.push(ProcessGroup { role: ProcessRole::Learner, region: r.clone(), reward, count: 1, host: localhost() });
-                processes.push(ProcessGroup { role: ProcessRole::Actor, region: r.clone(), reward, count: config.system.actors_per_region, host: localhost() });
+                processes.push(ProcessGroup {
+                    role: ProcessRole::Actor,
+                    region: r.clone(),
+                    reward,
+                    count: config.system.actors_per_region,
+                    host: localhost(),
+                });
             }
         }
         Self { transport: None, hosts: BTreeMap::new(), router: None, distiller: None, security: None, processes }
@@ -194,7 +200,14 @@ impl Topology {
                 "topology: role {:?} is not a [[process]] (the distiller runs after the teachers; a router is [router])",
                 g.role
             );
-            anyhow::ensure!(known_host(&g.host), "topology: {:?} {} names host {:?}, which is not in [hosts] ({})", g.role, g.region, g.host, self.host_names());
+            anyhow::ensure!(
+                known_host(&g.host),
+                "topology: {:?} {} names host {:?}, which is not in [hosts] ({})",
+                g.role,
+                g.region,
+                g.host,
+                self.host_names()
+            );
             anyhow::ensure!(g.count >= 1 && g.count <= 64, "topology: {:?} {} count must be 1..=64, got {}", g.role, g.region, g.count);
             let m = if g.role == ProcessRole::Learner { &mut learners } else { &mut actors };
             *m.entry(g.teacher()).or_default() += g.count;
@@ -207,10 +220,19 @@ impl Topology {
         }
         anyhow::ensure!(!learners.is_empty(), "topology: no learner");
         for (name, h) in &self.hosts {
-            anyhow::ensure!(!h.address.is_empty() && !h.address.contains(['/', ' ', '"']), "topology: host {name}: address {:?} is not a host name or IP address", h.address);
+            anyhow::ensure!(
+                !h.address.is_empty() && !h.address.contains(['/', ' ', '"']),
+                "topology: host {name}: address {:?} is not a host name or IP address",
+                h.address
+            );
         }
         if let Some(r) = &self.router {
-            anyhow::ensure!(r.external || known_host(&r.host), "topology: [router] host {:?} is not in [hosts] ({}); set external = true for a zenohd at that address", r.host, self.host_names());
+            anyhow::ensure!(
+                r.external || known_host(&r.host),
+                "topology: [router] host {:?} is not in [hosts] ({}); set external = true for a zenohd at that address",
+                r.host,
+                self.host_names()
+            );
             anyhow::ensure!(r.port != 0, "topology: [router] port must be set");
         }
         if let Some(d) = &self.distiller {
@@ -252,7 +274,11 @@ impl Topology {
 
     /// The host names, for messages.
     pub fn host_names(&self) -> String {
-        if self.hosts.is_empty() { "only localhost without a [hosts] table".into() } else { self.hosts.keys().cloned().collect::<Vec<_>>().join(", ") }
+        if self.hosts.is_empty() {
+            "only localhost without a [hosts] table".into()
+        } else {
+            self.hosts.keys().cloned().collect::<Vec<_>>().join(", ")
+        }
     }
 
     /// Whether `host` is a host of this topology.
@@ -271,7 +297,8 @@ impl Topology {
         if let Some(d) = &self.distiller {
             return Some(d.clone());
         }
-        let hosts: std::collections::BTreeSet<&str> = self.processes.iter().filter(|g| g.role == ProcessRole::Learner).map(|g| g.host.as_str()).collect();
+        let hosts: std::collections::BTreeSet<&str> =
+            self.processes.iter().filter(|g| g.role == ProcessRole::Learner).map(|g| g.host.as_str()).collect();
         (hosts.len() == 1).then(|| hosts.into_iter().next().unwrap_or_default().to_string())
     }
 
@@ -307,7 +334,11 @@ impl Topology {
                 (None, role) => {
                     let teachers = self.teachers();
                     let i = teachers.iter().position(|t| *t == spec.teacher()).unwrap_or(0);
-                    let learner_host = self.processes.iter().find(|g| g.role == ProcessRole::Learner && g.teacher() == spec.teacher()).map_or("localhost", |g| g.host.as_str());
+                    let learner_host = self
+                        .processes
+                        .iter()
+                        .find(|g| g.role == ProcessRole::Learner && g.teacher() == spec.teacher())
+                        .map_or("localhost", |g| g.host.as_str());
                     let endpoint = format!("{scheme}/{}:{}", self.address(learner_host), zenoh_port(config, run, i));
                     let key = if role == ProcessRole::Learner { "listen" } else { "connect" };
                     sets.push(format!("transport.zenoh.{key}={}", list(&endpoint)));
@@ -351,7 +382,8 @@ impl Topology {
 
 /// The port learner `i` (in topology order) listens on in peer mode.
 pub fn zenoh_port(config: &Config, run: &str, i: usize) -> u16 {
-    let base = if config.transport.zenoh.base_port != 0 { config.transport.zenoh.base_port } else { 20_000 + (run_id(run) % 20_000) as u16 };
+    let base =
+        if config.transport.zenoh.base_port != 0 { config.transport.zenoh.base_port } else { 20_000 + (run_id(run) % 20_000) as u16 };
     base + i as u16
 }
 
@@ -369,7 +401,8 @@ mod tests {
         assert_eq!(t.expand()[3].host, "b");
         assert_eq!(t.transport, Some(Backend::Zenoh));
 
-        let orphan: Topology = toml::from_str("[[process]]\nrole = \"learner\"\nregion = \"A\"\n[[process]]\nrole = \"actor\"\nregion = \"B\"\n").unwrap();
+        let orphan: Topology =
+            toml::from_str("[[process]]\nrole = \"learner\"\nregion = \"A\"\n[[process]]\nrole = \"actor\"\nregion = \"B\"\n").unwrap();
         assert!(orphan.validate(&c).unwrap_err().to_string().contains("no learner"));
         let err = toml::from_str::<Topology>("[[process]]\nrole = \"learner\"\nregion = \"A\"\ncuont = 2\n").unwrap_err().to_string();
         assert!(err.contains("cuont"), "{err}");
@@ -406,11 +439,18 @@ mod tests {
         routed.validate(&c).unwrap();
         let trainer = routed.processes_of("trainer");
         assert_eq!(trainer[0].role, ProcessRole::Router);
-        assert_eq!(routed.process_overrides(&c, "r", &trainer[0]), ["--set", "transport.zenoh.mode=\"router\"", "--set", "transport.zenoh.listen=[\"tcp/10.0.0.1:7446\"]"]);
-        assert_eq!(routed.process_overrides(&c, "r", &trainer[1]), ["--set", "transport.zenoh.mode=\"client\"", "--set", "transport.zenoh.connect=[\"tcp/10.0.0.1:7446\"]"]);
+        assert_eq!(
+            routed.process_overrides(&c, "r", &trainer[0]),
+            ["--set", "transport.zenoh.mode=\"router\"", "--set", "transport.zenoh.listen=[\"tcp/10.0.0.1:7446\"]"]
+        );
+        assert_eq!(
+            routed.process_overrides(&c, "r", &trainer[1]),
+            ["--set", "transport.zenoh.mode=\"client\"", "--set", "transport.zenoh.connect=[\"tcp/10.0.0.1:7446\"]"]
+        );
         assert!(routed.processes_of("rollout-1").iter().all(|s| s.role == ProcessRole::Actor));
 
-        let typo: Topology = toml::from_str("[hosts.a]\naddress = \"10.0.0.1\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
+        let typo: Topology =
+            toml::from_str("[hosts.a]\naddress = \"10.0.0.1\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
         let err = typo.validate(&c).unwrap_err().to_string();
         assert!(err.contains("\"b\"") && err.contains("not in [hosts]"), "{err}");
     }
@@ -418,7 +458,14 @@ mod tests {
     #[test]
     fn a_security_table_reaches_every_process_with_tls_endpoints_and_absolute_paths() {
         let mut t: Topology = toml::from_str(include_str!("../topologies/three-hosts.toml")).unwrap();
-        t.security = Some(ZenohSecurity { tls: true, mtls: true, root_ca: "secrets/ca.crt".into(), certificates: "/etc/geonav".into(), users_file: "secrets/users.txt".into(), access_control: true });
+        t.security = Some(ZenohSecurity {
+            tls: true,
+            mtls: true,
+            root_ca: "secrets/ca.crt".into(),
+            certificates: "/etc/geonav".into(),
+            users_file: "secrets/users.txt".into(),
+            access_control: true,
+        });
         let mut c = Config::default();
         c.transport.zenoh.base_port = 7450;
         t.settle(&mut c).unwrap();

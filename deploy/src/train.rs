@@ -7,9 +7,9 @@ use anyhow::Context;
 use geonav_common::config::RewardMode;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
-use geonav_learner::train::{train, TrainOptions};
+use geonav_learner::train::{TrainOptions, train};
 use geonav_learner::train_env::NavTrainEnv;
-use geonav_report::curves::{draw_reward_curves, read_episodes_csv, Curve};
+use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 use serde::Serialize;
 
 use crate::cli::{GlobalArgs, TrainArgs};
@@ -40,7 +40,8 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let world = geonav_common::World::new(config.clone())?;
     let mode = config.reward.mode;
     let mode_name = serde_json::to_value(mode)?.as_str().unwrap_or("reward").to_string();
-    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
+    let out_dir =
+        args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
     let mut env = NavTrainEnv::new(world.env(&args.region, config.train.seed)?, &config);
     let summary = train(&mut env, &config, &TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json })?;
 

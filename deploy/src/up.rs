@@ -9,7 +9,7 @@ use geonav_common::Config;
 
 use crate::cli::{GlobalArgs, UpArgs};
 use crate::presets::preset;
-use crate::run::{this_executable, HostRun};
+use crate::run::{HostRun, this_executable};
 use crate::topology::Topology;
 
 pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
@@ -55,5 +55,16 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
     std::fs::write(&config_path, text)?;
     std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
     let distil = topology.distiller_host().as_deref() == Some(args.host.as_str());
-    HostRun { config: &config, name: &name, preset: preset_name, run_dir: &run_dir, topology: &topology, host: &args.host, resume: true, json: args.json, distil }.run()
+    HostRun {
+        config: &config,
+        name: &name,
+        preset: preset_name,
+        run_dir: &run_dir,
+        topology: &topology,
+        host: &args.host,
+        resume: true,
+        json: args.json,
+        distil,
+    }
+    .run()
 }

@@ -30,7 +30,9 @@ fn the_systemd_units_verify() {
 }
 
 fn kubernetes_validate() -> PathBuf {
-    let home = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(std::env::var_os("HOME").expect("HOME")).join(".cache"));
+    let home = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(std::env::var_os("HOME").expect("HOME")).join(".cache"));
     let cached = home.join("geonav/tools/bin/kubernetes-validate");
     if cached.exists() { cached } else { PathBuf::from("kubernetes-validate") }
 }
@@ -50,7 +52,12 @@ fn the_kubernetes_manifests_validate_against_the_api_schemas() {
 /// The text of a `key: |` block of the ConfigMap (indented by four spaces).
 fn configmap_file(manifest: &str, key: &str) -> String {
     let start = manifest.find(&format!("  {key}: |\n")).unwrap_or_else(|| panic!("no {key} in the ConfigMap")) + key.len() + 6;
-    manifest[start..].lines().take_while(|l| l.starts_with("    ") || l.is_empty()).map(|l| l.get(4..).unwrap_or("")).collect::<Vec<_>>().join("\n")
+    manifest[start..]
+        .lines()
+        .take_while(|l| l.starts_with("    ") || l.is_empty())
+        .map(|l| l.get(4..).unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 fn dry_run(config: Option<&Path>, topology: &Path, host: &str) -> String {

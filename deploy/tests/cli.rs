@@ -26,7 +26,15 @@ fn assert_clean_error(out: &Output, needle: &str) {
 fn field_json_has_the_documented_keys_and_reference_values() {
     // Reference (ppigrf 2.1.0, IGRF-14, geodetic): the first row of the committed vectors.
     let v = stdout_json(&geonav(&["field", "--lon", "116.831795", "--lat", "-19.990760", "--json"]));
-    let want = [("x_nt", 32202.9686), ("y_nt", 507.6787), ("z_nt", -40316.3798), ("h_nt", 32206.9701), ("f_nt", 51601.3508), ("d_deg", 0.903191), ("i_deg", -51.380192)];
+    let want = [
+        ("x_nt", 32202.9686),
+        ("y_nt", 507.6787),
+        ("z_nt", -40316.3798),
+        ("h_nt", 32206.9701),
+        ("f_nt", 51601.3508),
+        ("d_deg", 0.903191),
+        ("i_deg", -51.380192),
+    ];
     for (key, value) in want {
         let got = v[key].as_f64().unwrap_or_else(|| panic!("key {key} missing in {v}"));
         let tol = if key.ends_with("deg") { 0.05 } else { 10.0 };
@@ -86,10 +94,14 @@ fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["up", "--topology", examples, "--host", "rollout-9", "--dry-run"]), "rollout-9");
     assert_clean_error(&geonav(&["up", "--topology", "/nonexistent-topology.toml", "--host", "a"]), "/nonexistent-topology.toml");
     let topo = dir.path().join("t.toml");
-    std::fs::write(&topo, "[hosts.a]\naddress = \"10.0.0.1\"\nadress = 1\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n").unwrap();
+    std::fs::write(&topo, "[hosts.a]\naddress = \"10.0.0.1\"\nadress = 1\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n")
+        .unwrap();
     assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "adress");
     std::fs::write(&topo, "[hosts.a]\naddress = \"10.0.0.1\"\n[hosts.b]\naddress = \"10.0.0.2\"\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n[[process]]\nrole = \"actor\"\nregion = \"A\"\nhost = \"b\"\n").unwrap();
-    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run", "--set", "transport.backend=\"ipc\""]), "zenoh");
+    assert_clean_error(
+        &geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run", "--set", "transport.backend=\"ipc\""]),
+        "zenoh",
+    );
     assert_clean_error(&geonav(&["chaos", "--run", "/nonexistent-run"]), "/nonexistent-run");
     assert_clean_error(&geonav(&["chaos", "--run", dir.path().to_str().unwrap()]), "processes.json");
     std::fs::write(dir.path().join("processes.json"), "{}").unwrap();
@@ -99,26 +111,83 @@ fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["bench", "hostile", "--seconds", "0"]), "--seconds");
     // Security: a typo in [security], mtls without tls, TLS with plain TCP endpoints, and a
     // missing certificate (named before any process starts).
-    let secured = |security: &str| format!("transport = \"zenoh\"\n[hosts.a]\naddress = \"127.0.0.1\"\n[security]\n{security}\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n");
+    let secured = |security: &str| {
+        format!(
+            "transport = \"zenoh\"\n[hosts.a]\naddress = \"127.0.0.1\"\n[security]\n{security}\n[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"a\"\n"
+        )
+    };
     std::fs::write(&topo, secured("tsl = true")).unwrap();
     assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "tsl");
     std::fs::write(&topo, secured("mtls = true")).unwrap();
     assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "mtls needs tls");
     std::fs::write(&topo, secured("access_control = true")).unwrap();
-    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]), "access_control needs users_file or mtls");
     assert_clean_error(
-        &geonav(&["eval", "--policy", "oracle", "--suite", "A", "--set", "transport.zenoh.security.tls=true", "--set", "transport.zenoh.security.root_ca=\"ca.crt\"", "--set", "transport.zenoh.security.certificates=\"c\"", "--set", "transport.zenoh.connect=[\"tcp/10.0.0.1:7447\"]"]),
+        &geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--dry-run"]),
+        "access_control needs users_file or mtls",
+    );
+    assert_clean_error(
+        &geonav(&[
+            "eval",
+            "--policy",
+            "oracle",
+            "--suite",
+            "A",
+            "--set",
+            "transport.zenoh.security.tls=true",
+            "--set",
+            "transport.zenoh.security.root_ca=\"ca.crt\"",
+            "--set",
+            "transport.zenoh.security.certificates=\"c\"",
+            "--set",
+            "transport.zenoh.connect=[\"tcp/10.0.0.1:7447\"]",
+        ]),
         "must look like tls/HOST:PORT",
     );
     let certs = dir.path().join("empty-certs");
     std::fs::create_dir_all(&certs).unwrap();
     std::fs::write(certs.join("ca.crt"), "-----BEGIN CERTIFICATE-----\nMIIB\n-----END CERTIFICATE-----\n").unwrap();
-    std::fs::write(&topo, secured(&format!("tls = true\nroot_ca = {:?}\ncertificates = {:?}", certs.join("ca.crt").display().to_string(), certs.display().to_string()))).unwrap();
+    std::fs::write(
+        &topo,
+        secured(&format!(
+            "tls = true\nroot_ca = {:?}\ncertificates = {:?}",
+            certs.join("ca.crt").display().to_string(),
+            certs.display().to_string()
+        )),
+    )
+    .unwrap();
     let results = dir.path().join("results");
-    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--preset", "smoke", "--results", results.to_str().unwrap(), "--json"]), "learner-A.crt does not exist");
+    assert_clean_error(
+        &geonav(&[
+            "up",
+            "--topology",
+            topo.to_str().unwrap(),
+            "--host",
+            "a",
+            "--preset",
+            "smoke",
+            "--results",
+            results.to_str().unwrap(),
+            "--json",
+        ]),
+        "learner-A.crt does not exist",
+    );
     assert!(!results.exists(), "a run directory was written before the credentials were checked");
     std::fs::write(certs.join("ca.crt"), "not a certificate").unwrap();
-    assert_clean_error(&geonav(&["up", "--topology", topo.to_str().unwrap(), "--host", "a", "--preset", "smoke", "--results", results.to_str().unwrap(), "--json"]), "is not a PEM file");
+    assert_clean_error(
+        &geonav(&[
+            "up",
+            "--topology",
+            topo.to_str().unwrap(),
+            "--host",
+            "a",
+            "--preset",
+            "smoke",
+            "--results",
+            results.to_str().unwrap(),
+            "--json",
+        ]),
+        "is not a PEM file",
+    );
 }
 
 #[test]
@@ -143,5 +212,8 @@ fn credentials_make_a_private_test_set_for_every_user_of_a_topology() {
     passwords.dedup();
     assert_eq!(passwords.len(), 9);
     assert!(std::fs::read_to_string(dir.path().join("router.crt")).unwrap().starts_with("-----BEGIN CERTIFICATE-----"));
-    assert_clean_error(&geonav(&["credentials", "--topology", "/nonexistent-topology.toml", "--out", dir.path().to_str().unwrap()]), "/nonexistent-topology.toml");
+    assert_clean_error(
+        &geonav(&["credentials", "--topology", "/nonexistent-topology.toml", "--out", dir.path().to_str().unwrap()]),
+        "/nonexistent-topology.toml",
+    );
 }

@@ -51,7 +51,14 @@ fn iceoryx_resources() -> BTreeSet<String> {
 fn spawn_run(results: &Path, name: &str, transport: &str, total: u64, extra: &[&str]) -> Child {
     geonav()
         .args(["run", "--preset", "smoke", "--results", results.to_str().unwrap(), "--name", name, "--transport", transport, "--json"])
-        .args(["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", &format!("train.total_timesteps={total}")])
+        .args([
+            "--set",
+            "system.regions=[\"A\"]",
+            "--set",
+            "system.actors_per_region=2",
+            "--set",
+            &format!("train.total_timesteps={total}"),
+        ])
         .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -86,7 +93,8 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
         // kill, and stay past healthy_after_ms.
         let joined = restart_times.len();
         wait_for(Duration::from_secs(60), "the restarted actor to join", || {
-            std::fs::read_to_string(run_dir.join("logs/learner-A.log")).is_ok_and(|l| l.matches("a new incarnation of actor 1").count() >= joined)
+            std::fs::read_to_string(run_dir.join("logs/learner-A.log"))
+                .is_ok_and(|l| l.matches("a new incarnation of actor 1").count() >= joined)
         });
         std::thread::sleep(Duration::from_millis(2500));
     }
@@ -128,7 +136,11 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
         let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
         assert!(restarts.iter().all(|(_, n)| *n == 0), "nothing crashed: {restarts:?}");
         let s = json(&run_dir.join("A/summary.json"));
-        assert_eq!((s["env_steps"].as_u64(), s["gaps"].as_u64(), s["rejected"].as_u64()), (Some(total), Some(0), Some(0)), "{transport}: {s}");
+        assert_eq!(
+            (s["env_steps"].as_u64(), s["gaps"].as_u64(), s["rejected"].as_u64()),
+            (Some(total), Some(0), Some(0)),
+            "{transport}: {s}"
+        );
         // Shared memory never sends a batch twice. Over zenoh an actor sends its unacknowledged
         // batches again after 2 s without progress (it cannot tell a paused learner from a
         // broken link); the learner drops the copies it already has (`duplicates`), and counts
@@ -172,14 +184,20 @@ fn a_stopped_actor_never_stalls_its_learner() {
         // process that reads nothing: if a send waited for the stopped actor's full queue (up
         // to `send_timeout_ms` each time), the budget would take many minutes.
         let done = |d: &Path| try_json(&d.join("A/status.json")).is_some_and(|s| s["done"] == true);
-        wait_for(Duration::from_secs(180), &format!("the learner spending its budget ({transport}) with actor 1 stopped"), || done(&run_dir));
+        wait_for(Duration::from_secs(180), &format!("the learner spending its budget ({transport}) with actor 1 stopped"), || {
+            done(&run_dir)
+        });
         signal(actor, libc::SIGCONT);
         let out = ok(child.wait_with_output().unwrap());
         let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
         let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
         assert!(restarts.iter().all(|(_, n)| *n == 0), "nothing crashed: {restarts:?}");
         let s = json(&run_dir.join("A/summary.json"));
-        assert_eq!((s["finished"].as_bool(), s["gaps"].as_u64(), s["rejected"].as_u64()), (Some(true), Some(0), Some(0)), "{transport}: {s}");
+        assert_eq!(
+            (s["finished"].as_bool(), s["gaps"].as_u64(), s["rejected"].as_u64()),
+            (Some(true), Some(0), Some(0)),
+            "{transport}: {s}"
+        );
         let a0 = last_json_line(&run_dir.join("logs/actor-A-0.log"));
         println!(
             "{transport}: faults injected 1, batches produced {}, ingested {}, lost {}, duplicates 0, max restart ms 0 (env steps {at_stop} when actor 1 was stopped, {} at the end; the learner's send failures {})",
@@ -200,7 +218,18 @@ fn smoke_config() -> PathBuf {
 
 fn eval_newest(out: &Path) -> Output {
     geonav()
-        .args(["--config", smoke_config().to_str().unwrap(), "eval", "--policy", out.to_str().unwrap(), "--suite", "A", "--tasks", "5", "--json"])
+        .args([
+            "--config",
+            smoke_config().to_str().unwrap(),
+            "eval",
+            "--policy",
+            out.to_str().unwrap(),
+            "--suite",
+            "A",
+            "--tasks",
+            "5",
+            "--json",
+        ])
         .output()
         .unwrap()
 }
@@ -235,7 +264,12 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     // A corrupt newest checkpoint and a hostile one (a header length of 2^64-1) are refused by
     // name, and the previous one is used.
     let ckpts = out.join("checkpoints");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&ckpts).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "safetensors")).collect();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&ckpts)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "safetensors"))
+        .collect();
     files.sort();
     let newest = files.last().unwrap().clone();
     let bytes = std::fs::read(&newest).unwrap();
@@ -246,12 +280,19 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     let e = eval_newest(&out);
     let stderr = String::from_utf8_lossy(&e.stderr);
     assert!(e.status.success(), "the previous checkpoint is used: {stderr}");
-    assert!(stderr.contains("step-999999999999") && stderr.contains(newest.file_name().unwrap().to_str().unwrap()), "both refusals are named: {stderr}");
+    assert!(
+        stderr.contains("step-999999999999") && stderr.contains(newest.file_name().unwrap().to_str().unwrap()),
+        "both refusals are named: {stderr}"
+    );
     // Training resumes from it, too.
     let mut child = train(true);
     let hostile_name = std::ffi::OsString::from("step-999999999999.safetensors");
     wait_for(Duration::from_secs(60), "training to resume and write newer checkpoints", || {
-        std::fs::read_dir(&ckpts).unwrap().flatten().any(|e| e.file_name() > newest.file_name().unwrap().to_owned() && e.file_name() != hostile_name && !e.file_name().to_string_lossy().contains(".replay."))
+        std::fs::read_dir(&ckpts).unwrap().flatten().any(|e| {
+            e.file_name() > newest.file_name().unwrap().to_owned()
+                && e.file_name() != hostile_name
+                && !e.file_name().to_string_lossy().contains(".replay.")
+        })
     });
     signal(child.id() as u64, libc::SIGKILL);
     let mut err = String::new();
@@ -259,7 +300,10 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     child.wait().unwrap();
     child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     assert!(err.contains("resum"), "{err}");
-    println!("faults injected {}, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (unloadable checkpoints: 0)", kills + 2);
+    println!(
+        "faults injected {}, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (unloadable checkpoints: 0)",
+        kills + 2
+    );
 }
 
 #[test]
@@ -269,7 +313,19 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
     let config = smoke_config();
     for region in ["A", "B"] {
         ok(geonav()
-            .args(["--config", config.to_str().unwrap(), "train", "--region", region, "--steps", "1500", "--eval-tasks", "0", "--json", "--out"])
+            .args([
+                "--config",
+                config.to_str().unwrap(),
+                "train",
+                "--region",
+                region,
+                "--steps",
+                "1500",
+                "--eval-tasks",
+                "0",
+                "--json",
+                "--out",
+            ])
             .arg(dir.path().join(region))
             .output()
             .unwrap());
@@ -278,7 +334,10 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
     let sets = ["--set", "distill.max_rounds=12", "--set", "distill.patience=12", "--set", "distill.updates_per_round=400"];
     let distill = |resume: bool| {
         let mut c = geonav();
-        c.args(["--config", config.to_str().unwrap()]).args(sets).args(["distill", "--regions", "A,B", "--json", "--teachers"]).arg(dir.path());
+        c.args(["--config", config.to_str().unwrap()])
+            .args(sets)
+            .args(["distill", "--regions", "A,B", "--json", "--teachers"])
+            .arg(dir.path());
         if resume {
             c.arg("--resume");
         }
@@ -287,7 +346,9 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
     };
     let student = dir.path().join("student");
     let mut child = distill(false).spawn().unwrap();
-    wait_for(Duration::from_secs(120), "two distillation checkpoints", || std::fs::read_dir(student.join("checkpoints")).is_ok_and(|d| d.count() >= 2));
+    wait_for(Duration::from_secs(120), "two distillation checkpoints", || {
+        std::fs::read_dir(student.join("checkpoints")).is_ok_and(|d| d.count() >= 2)
+    });
     signal(child.id() as u64, libc::SIGKILL);
     child.wait().unwrap();
     let out = ok(distill(true).output().unwrap());
@@ -323,7 +384,10 @@ fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counte
     let dir = tempfile::tempdir().unwrap();
     let total = 40_000;
     let (child, run_dir) = start_training(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
-    let out = ok(geonav().args(["chaos", "--run", run_dir.to_str().unwrap(), "--minutes", "0.5", "--seed", "3", "--every-s", "2", "--json"]).output().unwrap());
+    let out = ok(geonav()
+        .args(["chaos", "--run", run_dir.to_str().unwrap(), "--minutes", "0.5", "--seed", "3", "--every-s", "2", "--json"])
+        .output()
+        .unwrap());
     let account: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
     assert!(account["faults_injected"].as_u64().unwrap() >= 3, "{account}");
     assert_eq!(account["restarts_missing"], 0, "{account}");
@@ -334,7 +398,14 @@ fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counte
     assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64(), s["gaps"].as_u64()), (Some(true), Some(total), Some(0)), "{s}");
     println!(
         "faults injected {}, batches produced {}, ingested {}, lost {}, duplicates 0, max restart ms {} ({} actor kills, {} learner kills, {} learner pauses; copies dropped {})",
-        account["faults_injected"], account["batches_produced"], account["batches_ingested"], account["batches_lost"], account["max_restart_ms"],
-        account["actor_kills"], account["learner_kills"], account["learner_pauses"], account["duplicates_dropped"]
+        account["faults_injected"],
+        account["batches_produced"],
+        account["batches_ingested"],
+        account["batches_lost"],
+        account["max_restart_ms"],
+        account["actor_kills"],
+        account["learner_kills"],
+        account["learner_pauses"],
+        account["duplicates_dropped"]
     );
 }

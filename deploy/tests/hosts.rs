@@ -16,7 +16,6 @@ use serde_json::Value;
 mod common;
 use common::{json, last_json_line, try_json, wait_for};
 
-
 /// A topology: learner A on h1, one actor of A on each of h2 and h3; `sets` are per-host
 /// config overrides, `extra` more tables (a `[router]`).
 fn topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)], extra: &str) -> PathBuf {
@@ -44,7 +43,14 @@ fn up(lab: &Lab, dir: &Path, topology: &Path, host: &str, total: u64) -> Child {
     c.env_remove("RUST_LOG");
     c.args(["up", "--topology", topology.to_str().unwrap(), "--host", host, "--preset", "smoke", "--json"]);
     c.args(["--results", dir.join(host).to_str().unwrap()]);
-    c.args(["--set", &format!("train.total_timesteps={total}"), "--set", "system.regions=[\"A\"]", "--set", "transport.zenoh.base_port=7500"]);
+    c.args([
+        "--set",
+        &format!("train.total_timesteps={total}"),
+        "--set",
+        "system.regions=[\"A\"]",
+        "--set",
+        "transport.zenoh.base_port=7500",
+    ]);
     c.stdout(Stdio::piped()).stderr(Stdio::piped());
     c.spawn().unwrap()
 }
@@ -84,7 +90,12 @@ fn finish(mut child: Child, host: &str) -> Value {
 
 /// Runs the three hosts (with per-host config overrides made by `sets`); `faults` gets the learner host's run directory and the lab once
 /// training is under way, injects its faults and returns how many.
-fn three_host_run(total: u64, setup: Setup, sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, Vec<String>)>, faults: impl FnOnce(&Lab, &Path) -> u32) {
+fn three_host_run(
+    total: u64,
+    setup: Setup,
+    sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, Vec<String>)>,
+    faults: impl FnOnce(&Lab, &Path) -> u32,
+) {
     let mut lab = Lab::new(&["h1", "h2", "h3"]).expect("test hosts need root and iproute2");
     let dir = tempfile::tempdir().unwrap();
     let sets = sets(&mut lab);
@@ -177,7 +188,12 @@ fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
         // actor to return).
         let done = |d: &Path| geonav_learner_status(d).is_some_and(|s| s["done"] == true);
         while !((actors_alive(run_dir) == 2 && env_steps(run_dir) > before + 64) || done(run_dir)) {
-            assert!(t.elapsed() < Duration::from_secs(120), "both actors not back {s} s after a partition; status {:?}\n{}", geonav_learner_status(run_dir), logs(run_dir.parent().unwrap().parent().unwrap()));
+            assert!(
+                t.elapsed() < Duration::from_secs(120),
+                "both actors not back {s} s after a partition; status {:?}\n{}",
+                geonav_learner_status(run_dir),
+                logs(run_dir.parent().unwrap().parent().unwrap())
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
         println!("partition of {s} s: training again {} ms after healing", healed.elapsed().as_millis());

@@ -9,8 +9,8 @@ use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::NetworkPolicy;
 use geonav_common::{Config, World};
-use geonav_learner::checkpoint::load_policy;
 use geonav_learner::Td3;
+use geonav_learner::checkpoint::load_policy;
 
 #[test]
 fn a_distributed_run_learns_to_navigate_like_the_serial_loop() {
@@ -27,12 +27,17 @@ fn a_distributed_run_learns_to_navigate_like_the_serial_loop() {
     let world = World::new(config.clone()).unwrap();
     let spec = world.env_spec("A").unwrap();
     let tasks = world.tasks(&spec, 5, 300).unwrap();
-    let score = |snapshot| SuiteSummary::new("A", "td3", &evaluate(&spec, &tasks, || NetworkPolicy { name: "td3".into(), snapshot: Clone::clone(&snapshot) }));
+    let score = |snapshot| {
+        SuiteSummary::new("A", "td3", &evaluate(&spec, &tasks, || NetworkPolicy { name: "td3".into(), snapshot: Clone::clone(&snapshot) }))
+    };
     let untrained = Td3::new(&config.td3, spec.obs_dim(), 2, 99).unwrap().actor.snapshot().unwrap();
     let (net, _) = load_policy(&run_dir.join("A")).unwrap();
     let (before, after) = (score(untrained), score(net.snapshot().unwrap()));
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(run_dir.join("A/summary.json")).unwrap()).unwrap();
-    eprintln!("distributed navigation after {} steps: SR {} -> {} per mille, SPL {:.0}; mean policy lag {}", summary["env_steps"], before.sr_permille, after.sr_permille, after.spl_permille, summary["mean_policy_lag"]);
+    eprintln!(
+        "distributed navigation after {} steps: SR {} -> {} per mille, SPL {:.0}; mean policy lag {}",
+        summary["env_steps"], before.sr_permille, after.sr_permille, after.spl_permille, summary["mean_policy_lag"]
+    );
     assert_eq!(summary["env_steps"], 20000);
     assert!(after.sr_permille >= before.sr_permille + 150.0, "SR {} after training vs {} before", after.sr_permille, before.sr_permille);
 }

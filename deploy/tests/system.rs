@@ -83,7 +83,12 @@ fn smoke(transport: &str) {
     let stages: Vec<(String, f64)> = serde_json::from_value(summary["stages_s"].clone()).unwrap();
     assert_eq!(stages.iter().map(|(s, _)| s.as_str()).collect::<Vec<_>>(), ["teachers", "distillation", "report"]);
     let header = std::fs::read_to_string(run_dir.join("A/progress.csv")).unwrap().lines().next().unwrap().to_string();
-    assert!(header.starts_with("global_step,updates,episodes,charts/episodic_return") && header.contains("charts/policy_lag") && header.contains("transport/gaps"), "{header}");
+    assert!(
+        header.starts_with("global_step,updates,episodes,charts/episodic_return")
+            && header.contains("charts/policy_lag")
+            && header.contains("transport/gaps"),
+        "{header}"
+    );
     // Updates start after the 500-step warm-up: one per env step after it.
     assert_eq!(json(&run_dir.join("A/summary.json"))["updates"], 1500);
 }
@@ -99,7 +104,11 @@ fn the_smoke_preset_runs_over_zenoh_with_complete_experience_and_weights_everywh
 }
 
 fn env_steps(run_dir: &Path, region: &str) -> u64 {
-    std::fs::read(run_dir.join(region).join("status.json")).ok().and_then(|b| serde_json::from_slice::<Value>(&b).ok()).and_then(|v| v["env_steps"].as_u64()).unwrap_or(0)
+    std::fs::read(run_dir.join(region).join("status.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<Value>(&b).ok())
+        .and_then(|v| v["env_steps"].as_u64())
+        .unwrap_or(0)
 }
 
 fn spawn_run(results: &str, name: &str, transport: &str, extra: &[&str]) -> Child {
@@ -110,7 +119,18 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     let dir = tempfile::tempdir().unwrap();
     let results = dir.path().to_str().unwrap();
     // One region, 2 actors, a budget long enough to kill the learner in the middle.
-    let extra = ["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", "train.total_timesteps=12000", "--set", "train.checkpoint_every=2000", "--set", "system.restart_backoff_ms=200"];
+    let extra = [
+        "--set",
+        "system.regions=[\"A\"]",
+        "--set",
+        "system.actors_per_region=2",
+        "--set",
+        "train.total_timesteps=12000",
+        "--set",
+        "train.checkpoint_every=2000",
+        "--set",
+        "system.restart_backoff_ms=200",
+    ];
     let child = spawn_run(results, "restart", transport, &extra);
     let run_dir: PathBuf = dir.path().join("restart");
     wait_for(Duration::from_secs(120), "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
@@ -124,7 +144,10 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
     assert_eq!(summary["ending"], "Finished", "{summary}");
     let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
     assert!(restarts.contains(&("learner-A".into(), 1)), "{restarts:?}");
-    assert!(restarts.iter().filter(|(n, _)| n.starts_with("actor")).all(|(_, r)| *r == 0), "actors must rejoin by themselves: {restarts:?}");
+    assert!(
+        restarts.iter().filter(|(n, _)| n.starts_with("actor")).all(|(_, r)| *r == 0),
+        "actors must rejoin by themselves: {restarts:?}"
+    );
     let s = json(&run_dir.join("A/summary.json"));
     assert_eq!(s["finished"], true, "{s}");
     assert_eq!(s["env_steps"], 12000, "{s}");
@@ -138,7 +161,10 @@ fn learner_restarted_mid_run_is_rejoined(transport: &str) {
         .and_then(|v| v.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no env_steps in the resume line:\n{log}"));
-    assert!(steps_at_kill <= resumed + 2000 && resumed <= steps_at_kill + 2000, "killed at >= {steps_at_kill} env steps, resumed from {resumed}");
+    assert!(
+        steps_at_kill <= resumed + 2000 && resumed <= steps_at_kill + 2000,
+        "killed at >= {steps_at_kill} env steps, resumed from {resumed}"
+    );
     for i in 0..2 {
         let a = actor_summary(&run_dir, "A", i);
         assert_eq!(a["stopped_by_learner"], true, "actor {i} was stopped by the new learner: {a}");
@@ -164,7 +190,16 @@ fn a_learner_killed_mid_run_is_restarted_and_rejoined_by_its_actors_over_zenoh()
 fn killed_actor_is_replaced(transport: &str) {
     let dir = tempfile::tempdir().unwrap();
     let results = dir.path().to_str().unwrap();
-    let extra = ["--set", "system.regions=[\"A\"]", "--set", "system.actors_per_region=2", "--set", "train.total_timesteps=12000", "--set", "system.restart_backoff_ms=200"];
+    let extra = [
+        "--set",
+        "system.regions=[\"A\"]",
+        "--set",
+        "system.actors_per_region=2",
+        "--set",
+        "train.total_timesteps=12000",
+        "--set",
+        "system.restart_backoff_ms=200",
+    ];
     let child = spawn_run(results, "actor-kill", transport, &extra);
     let run_dir = dir.path().join("actor-kill");
     wait_for(Duration::from_secs(120), "the learner to pass 4000 env steps", || env_steps(&run_dir, "A") > 4000);
@@ -181,7 +216,11 @@ fn killed_actor_is_replaced(transport: &str) {
     let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
     assert!(log.contains("a new incarnation of actor 1"), "the learner took the restarted actor as a new incarnation:\n{log}");
     let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());
-    println!("{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restarted_ms} (copies dropped {})", ingested + lost, s["duplicates"]);
+    println!(
+        "{transport}: faults injected 1, batches produced {}, ingested {ingested}, lost {lost}, duplicates 0, max restart ms {restarted_ms} (copies dropped {})",
+        ingested + lost,
+        s["duplicates"]
+    );
 }
 
 #[test]
@@ -206,7 +245,9 @@ fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
     let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=12000"];
     let child = spawn_run(results, "interrupted", "ipc", &extra);
     let run_dir = dir.path().join("interrupted");
-    wait_for(Duration::from_secs(120), "both learners to pass 3000 env steps", || env_steps(&run_dir, "A") > 3000 && env_steps(&run_dir, "B") > 3000);
+    wait_for(Duration::from_secs(120), "both learners to pass 3000 env steps", || {
+        env_steps(&run_dir, "A") > 3000 && env_steps(&run_dir, "B") > 3000
+    });
     let pids: Vec<u64> = json(&run_dir.join("processes.json")).as_object().unwrap().values().map(|v| v.as_u64().unwrap()).collect();
     assert_eq!(pids.len(), 4);
     // SAFETY: SIGINT to the supervisor we spawned, as Ctrl-C would.
@@ -261,7 +302,10 @@ fn ablation_teachers_are_trained_reported_and_left_out_of_the_student() {
     let rows: Vec<String> = results["table_3_1"].as_array().unwrap().iter().map(|r| r["method"].as_str().unwrap().to_string()).collect();
     assert_eq!(rows, ["TD3-ST A", "TD3-SR A", "TD3-ER A", "TD3-ST B", "TD3-SR B", "TD3-ER B", "TD3-STEPD"]);
     let distill_log = std::fs::read_to_string(run_dir.join("student/distill.csv")).unwrap();
-    assert!(distill_log.lines().skip(1).all(|l| l.split(',').nth(1).is_some_and(|r| r == "A" || r == "B")), "the student learns from the shaped teachers only:\n{distill_log}");
+    assert!(
+        distill_log.lines().skip(1).all(|l| l.split(',').nth(1).is_some_and(|r| r == "A" || r == "B")),
+        "the student learns from the shaped teachers only:\n{distill_log}"
+    );
 }
 
 #[test]

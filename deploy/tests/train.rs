@@ -13,7 +13,16 @@ fn ok(out: Output) -> Output {
     out
 }
 
-const TINY: [&str; 8] = ["--set", "td3.hidden=[32,32]", "--set", "td3.learning_starts=300", "--set", "train.log_every=100", "--set", "train.checkpoint_every=300"];
+const TINY: [&str; 8] = [
+    "--set",
+    "td3.hidden=[32,32]",
+    "--set",
+    "td3.learning_starts=300",
+    "--set",
+    "train.log_every=100",
+    "--set",
+    "train.checkpoint_every=300",
+];
 
 fn last_row(csv: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(csv).unwrap();
@@ -25,7 +34,22 @@ fn train_writes_its_outputs_resumes_and_its_checkpoint_evaluates() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let out_s = out.to_str().unwrap();
-    let mut args = vec!["train", "--region", "B", "--reward", "extrinsic", "--steps", "600", "--seed", "4", "--out", out_s, "--eval-tasks", "20", "--json"];
+    let mut args = vec![
+        "train",
+        "--region",
+        "B",
+        "--reward",
+        "extrinsic",
+        "--steps",
+        "600",
+        "--seed",
+        "4",
+        "--out",
+        out_s,
+        "--eval-tasks",
+        "20",
+        "--json",
+    ];
     args.extend(TINY);
     let o = ok(geonav(&args));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -35,15 +59,42 @@ fn train_writes_its_outputs_resumes_and_its_checkpoint_evaluates() {
     assert_eq!(report["eval"]["tasks"], 20);
 
     let header = std::fs::read_to_string(out.join("progress.csv")).unwrap().lines().next().unwrap().to_string();
-    assert_eq!(header, "global_step,updates,episodes,charts/episodic_return,charts/success_rate,losses/qf1_loss,losses/qf2_loss,losses/actor_loss,charts/SPS");
-    for f in ["config.toml", "episodes.csv", "summary.json", "train_report.json", "reward_curve.png", "checkpoints/step-000000000600.safetensors", "checkpoints/step-000000000300.safetensors"] {
+    assert_eq!(
+        header,
+        "global_step,updates,episodes,charts/episodic_return,charts/success_rate,losses/qf1_loss,losses/qf2_loss,losses/actor_loss,charts/SPS"
+    );
+    for f in [
+        "config.toml",
+        "episodes.csv",
+        "summary.json",
+        "train_report.json",
+        "reward_curve.png",
+        "checkpoints/step-000000000600.safetensors",
+        "checkpoints/step-000000000300.safetensors",
+    ] {
         assert!(out.join(f).exists(), "missing {f}");
     }
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     assert!(config.contains("mode = \"extrinsic\""), "{config}");
 
     // Resume to 1200 steps: counters continue from the checkpoint.
-    let mut args = vec!["train", "--region", "B", "--reward", "extrinsic", "--steps", "1200", "--seed", "4", "--out", out_s, "--resume", "--eval-tasks", "0", "--json"];
+    let mut args = vec![
+        "train",
+        "--region",
+        "B",
+        "--reward",
+        "extrinsic",
+        "--steps",
+        "1200",
+        "--seed",
+        "4",
+        "--out",
+        out_s,
+        "--resume",
+        "--eval-tasks",
+        "0",
+        "--json",
+    ];
     args.extend(TINY);
     let o = ok(geonav(&args));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

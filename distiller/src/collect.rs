@@ -24,7 +24,15 @@ impl RegionEnv {
 
 /// Visits `states` states of `region` and appends them, labelled, to `dataset`; returns the
 /// episodes finished.
-pub fn collect<R: rand::Rng>(region: &mut RegionEnv, student: &mut PolicySnapshot, teacher: &mut PolicySnapshot, states: usize, beta: f64, rng: &mut R, dataset: &mut Dataset) -> anyhow::Result<u64> {
+pub fn collect<R: rand::Rng>(
+    region: &mut RegionEnv,
+    student: &mut PolicySnapshot,
+    teacher: &mut PolicySnapshot,
+    states: usize,
+    beta: f64,
+    rng: &mut R,
+    dataset: &mut Dataset,
+) -> anyhow::Result<u64> {
     let mut episodes = 0;
     for _ in 0..states {
         let obs = region.obs.as_slice().to_vec();

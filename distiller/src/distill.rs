@@ -22,12 +22,15 @@ use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
 use geonav_common::task::derive_seed;
 use geonav_common::{Config, World};
-use geonav_learner::checkpoint::{self, invalid, load_policy, named_adam, named_mlp, read, read_adam, read_mlp, save_policy_file, write_atomic, CheckpointError, POLICY_FILE};
+use geonav_learner::checkpoint::{
+    self, CheckpointError, POLICY_FILE, invalid, load_policy, named_adam, named_mlp, read, read_adam, read_mlp, save_policy_file,
+    write_atomic,
+};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::collect::{collect, RegionEnv};
+use crate::collect::{RegionEnv, collect};
 use crate::dataset::Dataset;
 use crate::interleave::dataset_of;
 use crate::student::Student;
@@ -95,8 +98,19 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     for (region, path) in &opts.teachers {
         let (net, file) = load_policy(path).with_context(|| format!("teacher of region {region}"))?;
         let obs_dim = world.env_spec(region)?.obs_dim();
-        anyhow::ensure!(net.shape.obs_dim == obs_dim, "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)", file.display(), net.shape.obs_dim);
-        anyhow::ensure!(shape.is_none_or(|s| s == net.shape), "teacher {} has shape {:?}, the others {:?}: a student needs one architecture", file.display(), net.shape, shape);
+        anyhow::ensure!(
+            net.shape.obs_dim == obs_dim,
+            "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)",
+            file.display(),
+            net.shape.obs_dim
+        );
+        anyhow::ensure!(
+            shape.is_none_or(|s| s == net.shape),
+            "teacher {} has shape {:?}, the others {:?}: a student needs one architecture",
+            file.display(),
+            net.shape,
+            shape
+        );
         shape = Some(net.shape);
         teachers.push(net.snapshot()?);
     }
@@ -113,7 +127,19 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
             let mut rng = Pcg64Mcg::seed_from_u64(c.seed);
             let student = Student::new(shape, c.learning_rate, &mut rng)?;
             let datasets = regions.iter().map(|_| Dataset::new(shape.obs_dim, shape.act_dim, c.dataset_capacity)).collect();
-            let state = DistillState { format_version: FORMAT_VERSION, round: 0, best_score: -1.0, best_round: 0, since_best: 0, rng, adam_t: 0, shape, regions: regions.clone(), next: vec![0; regions.len()], best_validation: Vec::new() };
+            let state = DistillState {
+                format_version: FORMAT_VERSION,
+                round: 0,
+                best_score: -1.0,
+                best_round: 0,
+                since_best: 0,
+                rng,
+                adam_t: 0,
+                shape,
+                regions: regions.clone(),
+                next: vec![0; regions.len()],
+                best_validation: Vec::new(),
+            };
             (student, datasets, state)
         }
     };
@@ -157,7 +183,11 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
             .iter()
             .zip(&validation)
             .map(|(region, (spec, tasks))| {
-                let s = SuiteSummary::new(region, "student", &evaluate(spec, tasks, || NetworkPolicy { name: "student".into(), snapshot: snapshot.clone() }));
+                let s = SuiteSummary::new(
+                    region,
+                    "student",
+                    &evaluate(spec, tasks, || NetworkPolicy { name: "student".into(), snapshot: snapshot.clone() }),
+                );
                 RegionScore { region: region.clone(), sr_permille: s.sr_permille, spl_permille: s.spl_permille }
             })
             .collect();
@@ -210,7 +240,10 @@ fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillStat
     for (i, d) in datasets.iter().enumerate() {
         let n = d.len();
         tensors.push((format!("dataset.{i}.obs"), Tensor::from_slice(&d.obs, (n, d.obs_dim), &Device::Cpu).map_err(tensor_err(&path))?));
-        tensors.push((format!("dataset.{i}.actions"), Tensor::from_slice(&d.actions, (n, d.act_dim), &Device::Cpu).map_err(tensor_err(&path))?));
+        tensors.push((
+            format!("dataset.{i}.actions"),
+            Tensor::from_slice(&d.actions, (n, d.act_dim), &Device::Cpu).map_err(tensor_err(&path))?,
+        ));
     }
     let meta = HashMap::from([("geonav".to_string(), serde_json::to_string(state)?)]);
     let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
@@ -242,7 +275,10 @@ fn load(path: &Path, config: &Config, shape: PolicyShape, regions: &[String]) ->
         return Err(invalid(path, format!("format version {}, this build reads {FORMAT_VERSION}", state.format_version)));
     }
     if state.shape != shape || state.regions != regions {
-        return Err(invalid(path, format!("distils {:?} with shape {:?}; asked for {regions:?} with {shape:?}", state.regions, state.shape)));
+        return Err(invalid(
+            path,
+            format!("distils {:?} with shape {:?}; asked for {regions:?} with {shape:?}", state.regions, state.shape),
+        ));
     }
     let mlp = read_mlp(&tensors, path, "actor.", geonav_common::nn::mlp::Head::Tanh, shape.mlp())?;
     let opt = read_adam(&tensors, path, "adam.", &mlp, config.distill.learning_rate, state.adam_t)?;

@@ -17,4 +17,4 @@ pub mod distill;
 pub mod interleave;
 pub mod student;
 
-pub use distill::{distill, DistillOptions, DistillSummary};
+pub use distill::{DistillOptions, DistillSummary, distill};

@@ -2,9 +2,9 @@
 //! teachers', through the shared MLP's backward pass, with Adam (no weight decay).
 
 use candle_core::{Device, Tensor};
+use geonav_common::nn::NnError;
 use geonav_common::nn::adam::Adam;
 use geonav_common::nn::policy::{PolicyNet, PolicyShape};
-use geonav_common::nn::NnError;
 
 /// The student network and its optimiser.
 pub struct Student {

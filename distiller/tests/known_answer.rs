@@ -8,7 +8,7 @@ use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape};
 use geonav_common::{Config, World};
-use geonav_distiller::{distill, DistillOptions};
+use geonav_distiller::{DistillOptions, distill};
 use geonav_learner::checkpoint::{load_policy, save_policy_file};
 use rand::SeedableRng;
 
@@ -39,7 +39,11 @@ fn a_student_of_identical_teachers_becomes_the_teacher_and_resumes_cleanly() {
     let teacher_file = dir.path().join("teacher/policy.safetensors");
     save_policy_file(&teacher_file, &teacher).unwrap();
     let out = dir.path().join("student");
-    let opts = |resume| DistillOptions { teachers: vec![("A".into(), teacher_file.clone()), ("B".into(), teacher_file.clone())], out_dir: out.clone(), resume };
+    let opts = |resume| DistillOptions {
+        teachers: vec![("A".into(), teacher_file.clone()), ("B".into(), teacher_file.clone())],
+        out_dir: out.clone(),
+        resume,
+    };
     let stop = AtomicBool::new(false);
 
     let first = distill(&small(1), &opts(false), &stop).unwrap();
@@ -49,7 +53,10 @@ fn a_student_of_identical_teachers_becomes_the_teacher_and_resumes_cleanly() {
     let log = std::fs::read_to_string(out.join("distill.csv")).unwrap();
     let rows: Vec<&str> = log.lines().skip(1).collect();
     assert_eq!(rows.len(), 4, "one row per round and region, none repeated:\n{log}");
-    assert!(rows[0].starts_with("0,A,") && rows[1].starts_with("0,B,") && rows[2].starts_with("1,A,") && rows[3].starts_with("1,B,"), "{log}");
+    assert!(
+        rows[0].starts_with("0,A,") && rows[1].starts_with("0,B,") && rows[2].starts_with("1,A,") && rows[3].starts_with("1,B,"),
+        "{log}"
+    );
 
     // The student reproduces the teacher on tasks of region A it never collected.
     let (student, _) = load_policy(&out).unwrap();
@@ -64,7 +71,9 @@ fn a_student_of_identical_teachers_becomes_the_teacher_and_resumes_cleanly() {
         se += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)) as f64 / 2.0;
     }
     let mse = se / tasks.len() as f64;
-    let score = |snapshot: geonav_common::nn::policy::PolicySnapshot| SuiteSummary::new("A", "p", &evaluate(&spec, &tasks, || NetworkPolicy { name: "p".into(), snapshot: snapshot.clone() }));
+    let score = |snapshot: geonav_common::nn::policy::PolicySnapshot| {
+        SuiteSummary::new("A", "p", &evaluate(&spec, &tasks, || NetworkPolicy { name: "p".into(), snapshot: snapshot.clone() }))
+    };
     let (sr_t, sr_s) = (score(teacher.snapshot().unwrap()).sr_permille, score(student.snapshot().unwrap()).sr_permille);
     eprintln!("student vs teacher: action MSE {mse:.2e}, SR {sr_s} vs {sr_t} per mille");
     assert!(mse < 5e-3, "action MSE {mse}");
@@ -84,7 +93,11 @@ fn teachers_of_different_shapes_are_refused_by_name() {
         save_policy_file(&p, &net).unwrap();
         paths.push(p);
     }
-    let opts = DistillOptions { teachers: vec![("A".into(), paths[0].clone()), ("B".into(), paths[1].clone())], out_dir: dir.path().join("s"), resume: false };
+    let opts = DistillOptions {
+        teachers: vec![("A".into(), paths[0].clone()), ("B".into(), paths[1].clone())],
+        out_dir: dir.path().join("s"),
+        resume: false,
+    };
     let err = distill(&config, &opts, &AtomicBool::new(false)).unwrap_err().to_string();
     assert!(err.contains("t1") && err.contains("shape"), "{err}");
     let missing = DistillOptions { teachers: vec![("A".into(), dir.path().join("nope"))], out_dir: dir.path().join("s2"), resume: false };

@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::pendulum::Pendulum;
 use crate::replay::ReplayBuffer;
 use crate::td3::{Profile, Td3};
-use crate::train::{train, TrainOptions};
+use crate::train::{TrainOptions, train};
 use crate::train_env::TrainEnv;
 
 /// `geonav bench td3`'s result.
@@ -81,7 +81,13 @@ pub struct PendulumBench {
 /// 10,000 random steps, N(0, 0.1) exploration, 400-300), scaled to `steps`.
 pub fn pendulum_config(steps: u64, seed: u64) -> Config {
     let mut c = Config::default();
-    c.td3 = Td3Config { learning_rate: 1e-3, gamma: 0.98, buffer_size: 200_000, learning_starts: (steps / 2).min(10_000), ..Td3Config::default() };
+    c.td3 = Td3Config {
+        learning_rate: 1e-3,
+        gamma: 0.98,
+        buffer_size: 200_000,
+        learning_starts: (steps / 2).min(10_000),
+        ..Td3Config::default()
+    };
     c.train.total_timesteps = steps;
     c.train.seed = seed;
     c.train.log_every = 1_000;

@@ -13,12 +13,12 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use candle_core::{Device, Tensor};
-use geonav_common::nn::adam::Adam;
-use geonav_common::nn::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
-use geonav_common::nn::policy::{check_tensor, PolicyNet, PolicyShape};
+use geonav_common::Config;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::NnError;
-use geonav_common::Config;
+use geonav_common::nn::adam::Adam;
+use geonav_common::nn::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
+use geonav_common::nn::policy::{PolicyNet, PolicyShape, check_tensor};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
@@ -65,7 +65,14 @@ pub struct TrainState {
 
 impl TrainState {
     /// The state of a run at `env_steps`.
-    pub fn capture(td3: &Td3, env_steps: u64, tracker: &SuccessTracker, first_policy_success_episode: Option<u64>, explore_rng: &Pcg64Mcg, config: &Config) -> Self {
+    pub fn capture(
+        td3: &Td3,
+        env_steps: u64,
+        tracker: &SuccessTracker,
+        first_policy_success_episode: Option<u64>,
+        explore_rng: &Pcg64Mcg,
+        config: &Config,
+    ) -> Self {
         Self {
             format_version: FORMAT_VERSION,
             env_steps,
@@ -174,16 +181,14 @@ fn save_replay(path: &Path, rb: &ReplayBuffer) -> Result<(), CheckpointError> {
     ];
     let meta = ReplayMeta { capacity: c, obs_dim: o, act_dim: a, len: rb.len, pos: rb.pos, rng: rb.rng.clone() };
     let meta = serde_json::to_string(&meta).map_err(|e| invalid(path, e.to_string()))?;
-    let bytes = safetensors::serialize(tensors, Some(HashMap::from([(META_KEY.to_string(), meta)])))
-        .map_err(|e| invalid(path, e.to_string()))?;
+    let bytes =
+        safetensors::serialize(tensors, Some(HashMap::from([(META_KEY.to_string(), meta)]))).map_err(|e| invalid(path, e.to_string()))?;
     write_atomic(path, &bytes)
 }
 
 /// Checkpoint files in `dir`, newest first.
 pub fn list(dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = fs::read_dir(dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
+    let mut files: Vec<PathBuf> = fs::read_dir(dir).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
     files.retain(|p| {
         let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
         name.starts_with("step-") && name.ends_with(".safetensors") && !name.ends_with(".replay.safetensors")
@@ -207,14 +212,16 @@ pub fn prune(dir: &Path, keep: usize, newest: &Path) {
 /// Reads a file's tensors and `geonav` metadata, refusing anything malformed.
 pub fn read(path: &Path) -> Result<(HashMap<String, Tensor>, String), CheckpointError> {
     let bytes = fs::read(path).map_err(io(path))?;
-    let (_, metadata) = safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| invalid(path, format!("not a safetensors file: {e}")))?;
+    let (_, metadata) =
+        safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| invalid(path, format!("not a safetensors file: {e}")))?;
     let meta = metadata
         .metadata()
         .as_ref()
         .and_then(|m| m.get(META_KEY))
         .cloned()
         .ok_or_else(|| invalid(path, "no geonav metadata (not a geonav checkpoint)"))?;
-    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| invalid(path, format!("bad tensor data: {e}")))?;
+    let tensors =
+        candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| invalid(path, format!("bad tensor data: {e}")))?;
     Ok((tensors, meta))
 }
 
@@ -225,7 +232,8 @@ pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
     if state.format_version != FORMAT_VERSION {
         return Err(invalid(path, format!("format version {}, this build reads {FORMAT_VERSION}", state.format_version)));
     }
-    let config: geonav_common::Config = toml::from_str(&state.config_toml).map_err(|e| invalid(path, format!("bad config in metadata: {e}")))?;
+    let config: geonav_common::Config =
+        toml::from_str(&state.config_toml).map_err(|e| invalid(path, format!("bad config in metadata: {e}")))?;
     let shape = state.shape;
     if shape.hidden != config.td3.hidden {
         return Err(invalid(path, format!("hidden sizes {:?} do not match the config's {:?}", shape.hidden, config.td3.hidden)));
@@ -257,7 +265,14 @@ pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
 
 /// Adam's moments for `net` stored under `prefix` (`<prefix>m.<name>`, `<prefix>v.<name>`),
 /// every tensor checked.
-pub fn read_adam(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, net: &Mlp, lr: f64, t: u64) -> Result<Adam, CheckpointError> {
+pub fn read_adam(
+    tensors: &HashMap<String, Tensor>,
+    path: &Path,
+    prefix: &str,
+    net: &Mlp,
+    lr: f64,
+    t: u64,
+) -> Result<Adam, CheckpointError> {
     let mut opt = Adam::new(lr, &net.param_sizes());
     opt.t = t;
     for (i, (n, p)) in PARAM_NAMES.iter().zip(&net.params).enumerate() {
@@ -287,7 +302,8 @@ fn load_replay(path: &Path, shape: PolicyShape) -> Result<ReplayBuffer, Checkpoi
     let (tensors, meta) = read(path)?;
     let meta: ReplayMeta = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
     let ReplayMeta { capacity, len, pos, rng, .. } = meta;
-    if meta.obs_dim != shape.obs_dim || meta.act_dim != shape.act_dim || len > capacity || capacity > 100_000_000 || pos >= capacity.max(1) {
+    if meta.obs_dim != shape.obs_dim || meta.act_dim != shape.act_dim || len > capacity || capacity > 100_000_000 || pos >= capacity.max(1)
+    {
         return Err(invalid(path, "replay dimensions do not match the checkpoint"));
     }
     let mut rb = ReplayBuffer::new(shape.obs_dim, shape.act_dim, capacity, 0);
@@ -342,7 +358,8 @@ struct PolicyMeta {
 /// report read for a distilled student.
 pub fn save_policy_file(path: &Path, net: &PolicyNet) -> Result<(), CheckpointError> {
     let meta = serde_json::to_string(&PolicyMeta { shape: net.shape }).map_err(|e| invalid(path, e.to_string()))?;
-    let bytes = safetensors::serialize(named_mlp("actor.", &net.mlp), Some(HashMap::from([(META_KEY.to_string(), meta)]))).map_err(|e| invalid(path, e.to_string()))?;
+    let bytes = safetensors::serialize(named_mlp("actor.", &net.mlp), Some(HashMap::from([(META_KEY.to_string(), meta)])))
+        .map_err(|e| invalid(path, e.to_string()))?;
     if let Some(dir) = path.parent() {
         fs::create_dir_all(dir).map_err(io(dir))?;
     }
@@ -456,11 +473,20 @@ mod tests {
         // A NaN in a weight: named.
         let mut t = td3.actor.mlp.params[2].flatten_all().unwrap().to_vec1::<f32>().unwrap();
         t[3] = f32::NAN;
-        let bad = Td3 { actor: PolicyNet { shape: td3.shape, mlp: Mlp { params: {
-            let mut p = td3.actor.mlp.params.clone();
-            p[2] = Tensor::from_vec(t, td3.actor.mlp.params[2].dims(), &Device::Cpu).unwrap();
-            p
-        }, ..td3.actor.mlp.clone() } }, ..small() };
+        let bad = Td3 {
+            actor: PolicyNet {
+                shape: td3.shape,
+                mlp: Mlp {
+                    params: {
+                        let mut p = td3.actor.mlp.params.clone();
+                        p[2] = Tensor::from_vec(t, td3.actor.mlp.params[2].dims(), &Device::Cpu).unwrap();
+                        p
+                    },
+                    ..td3.actor.mlp.clone()
+                },
+            },
+            ..small()
+        };
         let nan = save(dir.path(), &bad, &state(&bad, 300), None, 5).unwrap();
         let err = load(&nan).err().unwrap().to_string();
         assert!(err.contains("actor.fc2.weight") && err.contains("non-finite"), "{err}");

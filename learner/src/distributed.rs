@@ -19,20 +19,20 @@ use geonav_common::metrics::SuccessTracker;
 use geonav_common::task::derive_seed;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
-use geonav_common::wire::message::{Body, Control, PolicyWeights, Role, NO_POLICY};
+use geonav_common::wire::message::{Body, Control, NO_POLICY, PolicyWeights, Role};
 use geonav_common::{Config, World};
-use geonav_transport::{connect, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport};
+use geonav_transport::{ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{self, checkpoint_dir, TrainState};
+use crate::Td3;
+use crate::checkpoint::{self, TrainState, checkpoint_dir};
 use crate::ledger::{Arrival, Ledgers};
 use crate::rate_limiter::RateLimiter;
 use crate::replay::ReplayBuffer;
 use crate::status::LearnerStatus;
-use crate::train_log::{open_csv, Window, EPISODE_COLUMNS, PROGRESS_COLUMNS, SYSTEM_COLUMNS};
-use crate::Td3;
+use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, SYSTEM_COLUMNS, Window, open_csv};
 
 /// Which learner this process is.
 #[derive(Clone, Debug)]
@@ -109,7 +109,13 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     let resume = opts.resume && !checkpoint::list(&ckpt_dir).is_empty();
     let (mut td3, mut replay, mut limiter) = if resume {
         let loaded = checkpoint::load_latest(&ckpt_dir).context("resuming")?;
-        anyhow::ensure!(loaded.state.shape.obs_dim == obs_dim, "checkpoint {} has obs_dim {}, region {} has {obs_dim}", loaded.path.display(), loaded.state.shape.obs_dim, opts.region);
+        anyhow::ensure!(
+            loaded.state.shape.obs_dim == obs_dim,
+            "checkpoint {} has obs_dim {}, region {} has {obs_dim}",
+            loaded.path.display(),
+            loaded.state.shape.obs_dim,
+            opts.region
+        );
         tracing::info!(path = %loaded.path.display(), env_steps = loaded.state.env_steps, "resuming");
         let mut td3 = loaded.td3;
         td3.cfg = c.clone();
@@ -209,7 +215,11 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
                         first_policy_success = Some(tracker.episodes);
                     }
                     window.record_return(e.episodic_return as f64);
-                    let _ = writeln!(episodes_csv, "{},{},{},{},{}", tracker.episodes, limiter.inserted, e.episodic_return, e.length, e.success as u8);
+                    let _ = writeln!(
+                        episodes_csv,
+                        "{},{},{},{},{}",
+                        tracker.episodes, limiter.inserted, e.episodic_return, e.length, e.success as u8
+                    );
                 }
             }
         })?;
@@ -305,7 +315,8 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
             (status_t, status_steps, status_updates) = (Instant::now(), limiter.inserted, limiter.updates);
         }
         if crossed(t.checkpoint_every, last_checkpoint_steps(&last_checkpoint, start_steps), limiter.inserted) && !now_done {
-            last_checkpoint = Some((limiter.inserted, save(&td3, &replay, &limiter, &tracker, first_policy_success, &explore_rng, config, &ckpt_dir)?));
+            last_checkpoint =
+                Some((limiter.inserted, save(&td3, &replay, &limiter, &tracker, first_policy_success, &explore_rng, config, &ckpt_dir)?));
         }
         if now_done {
             tracing::info!(env_steps = limiter.inserted, updates = limiter.updates, "budget spent: stopping the actors");
@@ -381,7 +392,16 @@ fn last_checkpoint_steps(last: &Option<(u64, PathBuf)>, start: u64) -> u64 {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn save(td3: &Td3, replay: &ReplayBuffer, limiter: &RateLimiter, tracker: &SuccessTracker, first_policy_success: Option<u64>, explore_rng: &Pcg64Mcg, config: &Config, dir: &std::path::Path) -> anyhow::Result<PathBuf> {
+fn save(
+    td3: &Td3,
+    replay: &ReplayBuffer,
+    limiter: &RateLimiter,
+    tracker: &SuccessTracker,
+    first_policy_success: Option<u64>,
+    explore_rng: &Pcg64Mcg,
+    config: &Config,
+    dir: &std::path::Path,
+) -> anyhow::Result<PathBuf> {
     let state = TrainState::capture(td3, limiter.inserted, tracker, first_policy_success, explore_rng, config);
     Ok(checkpoint::save(dir, td3, &state, config.train.save_replay.then_some(replay), config.train.keep_checkpoints)?)
 }
@@ -414,7 +434,13 @@ fn grant_credits(ledgers: &mut Ledgers, limiter: &RateLimiter, cap: u64, chunk: 
         }
         let due = l.granted != l.announced || l.announced_acked != l.acked() || l.announced_at.is_none_or(|t| t.elapsed() >= REGRANT_EVERY);
         if due && l.granted > 0 {
-            let msg = Body::Control(Control::Credits { actor: l.index, incarnation: l.incarnation, granted: l.granted, random_until: l.random_until, acked: l.acked() });
+            let msg = Body::Control(Control::Credits {
+                actor: l.index,
+                incarnation: l.incarnation,
+                granted: l.granted,
+                random_until: l.random_until,
+                acked: l.acked(),
+            });
             count_failure(ctl.send(msg, NO_POLICY), failures, "credits");
             l.announced = l.granted;
             l.announced_acked = l.acked();

@@ -33,4 +33,4 @@ pub mod train_env;
 pub mod train_log;
 
 pub use td3::Td3;
-pub use train::{train, TrainOptions, TrainSummary};
+pub use train::{TrainOptions, TrainSummary, train};

@@ -63,7 +63,17 @@ mod tests {
     use super::*;
 
     fn limiter() -> RateLimiter {
-        RateLimiter { inserted: 0, updates: 0, warmup_until: 100, random_until: 100, updates_at_warmup: 0, updates_per_step: 1, band: 16, total: 1000, train: true }
+        RateLimiter {
+            inserted: 0,
+            updates: 0,
+            warmup_until: 100,
+            random_until: 100,
+            updates_at_warmup: 0,
+            updates_per_step: 1,
+            band: 16,
+            total: 1000,
+            train: true,
+        }
     }
 
     #[test]
@@ -85,7 +95,8 @@ mod tests {
 
     #[test]
     fn more_updates_per_step_and_a_resumed_count() {
-        let mut r = RateLimiter { updates_per_step: 2, updates_at_warmup: 500, updates: 500, inserted: 300, warmup_until: 300, ..limiter() };
+        let mut r =
+            RateLimiter { updates_per_step: 2, updates_at_warmup: 500, updates: 500, inserted: 300, warmup_until: 300, ..limiter() };
         r.inserted = 310;
         assert_eq!(r.updates_ready(), 20);
         r.updates = 520;

@@ -163,9 +163,18 @@ mod tests {
         single.push(&[9.0, 9.0], &[0.0], 0.0, &[9.0, 9.0], false);
         bulk.push_batch(&batch.view());
         for i in 0..5 {
-            single.push(&batch.obs[2 * i..2 * i + 2], &batch.actions[i..i + 1], batch.rewards[i], &batch.next_obs[2 * i..2 * i + 2], batch.terminated[i] == 1);
+            single.push(
+                &batch.obs[2 * i..2 * i + 2],
+                &batch.actions[i..i + 1],
+                batch.rewards[i],
+                &batch.next_obs[2 * i..2 * i + 2],
+                batch.terminated[i] == 1,
+            );
         }
-        assert_eq!((bulk.obs, bulk.next_obs, bulk.actions, bulk.rewards, bulk.terminated, bulk.pos, bulk.len), (single.obs, single.next_obs, single.actions, single.rewards, single.terminated, single.pos, single.len));
+        assert_eq!(
+            (bulk.obs, bulk.next_obs, bulk.actions, bulk.rewards, bulk.terminated, bulk.pos, bulk.len),
+            (single.obs, single.next_obs, single.actions, single.rewards, single.terminated, single.pos, single.len)
+        );
     }
 
     #[test]

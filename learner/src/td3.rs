@@ -5,11 +5,11 @@ use std::time::Instant;
 
 use candle_core::{Device, Tensor};
 use geonav_common::config::Td3Config;
+use geonav_common::nn::NnError;
 use geonav_common::nn::adam::Adam;
 use geonav_common::nn::kernels::Polyak;
 use geonav_common::nn::mlp::{Head, Mlp, MlpShape};
 use geonav_common::nn::policy::{PolicyNet, PolicyShape};
-use geonav_common::nn::NnError;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -212,7 +212,15 @@ mod tests {
     /// the target biases move halfway: 1.0 -> 0.745, 3.0 -> 2.495.
     #[test]
     fn target_losses_and_first_step_match_hand_computation() {
-        let cfg = Td3Config { hidden: [4, 3], gamma: 0.9, learning_rate: 0.01, tau: 0.5, policy_frequency: 1, batch_size: 2, ..Td3Config::default() };
+        let cfg = Td3Config {
+            hidden: [4, 3],
+            gamma: 0.9,
+            learning_rate: 0.01,
+            tau: 0.5,
+            policy_frequency: 1,
+            batch_size: 2,
+            ..Td3Config::default()
+        };
         let mut td3 = Td3::new(&cfg, 2, 1, 0).unwrap();
         for net in [&td3.critic, &td3.critic_target] {
             for p in &net.params {

@@ -15,19 +15,19 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use geonav_common::Config;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::task::derive_seed;
-use geonav_common::Config;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
-use crate::checkpoint::{self, checkpoint_dir, TrainState};
+use crate::checkpoint::{self, TrainState, checkpoint_dir};
 use crate::replay::ReplayBuffer;
-use crate::td3::{gaussian, Td3};
+use crate::td3::{Td3, gaussian};
 use crate::train_env::TrainEnv;
-use crate::train_log::{open_csv, Window, EPISODE_COLUMNS, PROGRESS_COLUMNS};
+use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, Window, open_csv};
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -177,7 +177,12 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
             window = Window::default();
             (last_log_t, last_log_step) = (Instant::now(), env_steps);
             bar.set_position(env_steps);
-            bar.set_message(format!("SR(last {}) {:.0} per mille, {} episodes", t.success_window, 1000.0 * tracker.recent_rate(), tracker.episodes));
+            bar.set_message(format!(
+                "SR(last {}) {:.0} per mille, {} episodes",
+                t.success_window,
+                1000.0 * tracker.recent_rate(),
+                tracker.episodes
+            ));
         }
         if env_steps % t.checkpoint_every == 0 || env_steps == t.total_timesteps {
             let state = TrainState::capture(&td3, env_steps, &tracker, first_policy_success, &explore_rng, config);

@@ -83,7 +83,13 @@ impl Window {
 /// Opens a CSV log, writing `header` unless appending to an existing file.
 pub fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<File> {
     let exists = append && path.exists();
-    let mut f = OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(path).with_context(|| format!("opening {}", path.display()))?;
+    let mut f = OpenOptions::new()
+        .create(true)
+        .append(append)
+        .write(true)
+        .truncate(!append)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))?;
     if !exists {
         writeln!(f, "{}", header.join(","))?;
     }

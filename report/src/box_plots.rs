@@ -7,8 +7,8 @@ use std::path::Path;
 use geonav_common::metrics::{Distribution, SuiteSummary};
 use plotters::prelude::*;
 
-use crate::font::{ensure_font, FAMILY};
-use crate::{draw_err, FigureError};
+use crate::font::{FAMILY, ensure_font};
+use crate::{FigureError, draw_err};
 
 /// Draws the four panels for `methods` (label, summary) to a PNG.
 pub fn draw_box_plots(out: &Path, methods: &[(String, SuiteSummary)], title: &str) -> Result<(), FigureError> {
@@ -54,7 +54,9 @@ pub fn draw_box_plots(out: &Path, methods: &[(String, SuiteSummary)], title: &st
             chart.draw_series(std::iter::once(PathElement::new(vec![(x, d.q3), (x, d.max)], BLACK.stroke_width(1)))).map_err(&err)?;
             chart.draw_series(std::iter::once(Rectangle::new([(x - 0.3, d.q1), (x + 0.3, d.q3)], c.mix(0.6).filled()))).map_err(&err)?;
             chart.draw_series(std::iter::once(Rectangle::new([(x - 0.3, d.q1), (x + 0.3, d.q3)], BLACK.stroke_width(1)))).map_err(&err)?;
-            chart.draw_series(std::iter::once(PathElement::new(vec![(x - 0.3, d.median), (x + 0.3, d.median)], BLACK.stroke_width(3)))).map_err(&err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(vec![(x - 0.3, d.median), (x + 0.3, d.median)], BLACK.stroke_width(3))))
+                .map_err(&err)?;
             chart.draw_series(std::iter::once(Circle::new((x, d.mean), 4, BLACK.filled()))).map_err(&err)?;
         }
     }

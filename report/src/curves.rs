@@ -5,8 +5,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::font::{ensure_font, FAMILY};
-use crate::{draw_err, FigureError};
+use crate::font::{FAMILY, ensure_font};
+use crate::{FigureError, draw_err};
 
 /// One run's curve: a label and `(episode, return)` points.
 pub struct Curve {
@@ -71,7 +71,14 @@ pub fn draw_reward_curve_panels(out: &Path, panels: &[(String, Vec<Curve>)], tit
     Ok(())
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, out: &Path, curves: &[Curve], title: &str, window: usize, caption: u32) -> Result<(), FigureError> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    out: &Path,
+    curves: &[Curve],
+    title: &str,
+    window: usize,
+    caption: u32,
+) -> Result<(), FigureError> {
     let err = draw_err(out);
     let all = || curves.iter().flat_map(|c| c.points.iter());
     let x_max = all().map(|p| p.0).fold(1.0, f64::max);

@@ -8,8 +8,8 @@ use geonav_common::grid::Grid;
 use geonav_common::region::Bounds;
 use plotters::prelude::*;
 
-use crate::font::{ensure_font, FAMILY};
-use crate::{draw_err, FigureError};
+use crate::font::{FAMILY, ensure_font};
+use crate::{FigureError, draw_err};
 
 /// A labelled rectangle to draw on the map.
 pub struct LabelledRegion<'a> {

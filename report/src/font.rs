@@ -35,16 +35,12 @@ fn register() -> Result<String, String> {
                 // plotters keeps the font for the life of the process.
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 for style in [FontStyle::Normal, FontStyle::Bold] {
-                    plotters::style::register_font(FAMILY, style, bytes)
-                        .map_err(|_| format!("{path} is not a TrueType font"))?;
+                    plotters::style::register_font(FAMILY, style, bytes).map_err(|_| format!("{path} is not a TrueType font"))?;
                 }
                 return Ok(path.to_string());
             }
             Err(e) => tried.push(format!("{path}: {e}")),
         }
     }
-    Err(format!(
-        "set GEONAV_FONT to a .ttf file or install fonts-dejavu-core (tried {})",
-        tried.join("; ")
-    ))
+    Err(format!("set GEONAV_FONT to a .ttf file or install fonts-dejavu-core (tried {})", tried.join("; ")))
 }

@@ -7,8 +7,8 @@ use geonav_common::geo::LonLat;
 use geonav_common::grid::Grid;
 use plotters::prelude::*;
 
-use crate::font::{ensure_font, FAMILY};
-use crate::{draw_err, FigureError};
+use crate::font::{FAMILY, ensure_font};
+use crate::{FigureError, draw_err};
 
 /// One task's panel: its start, goal and each method's path.
 pub struct TaskPaths {
@@ -49,11 +49,23 @@ pub fn draw_trajectories(out: &Path, grid: &Grid, tasks: &[TaskPaths], title: &s
             .y_label_area_size(50)
             .build_cartesian_2d(lon0..lon1, lat0..lat1)
             .map_err(&err)?;
-        chart.configure_mesh().disable_mesh().x_labels(4).y_labels(4).label_style((FAMILY, 12)).x_desc("lon (°E)").y_desc("lat (°N)").axis_desc_style((FAMILY, 13)).draw().map_err(&err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(4)
+            .y_labels(4)
+            .label_style((FAMILY, 12))
+            .x_desc("lon (°E)")
+            .y_desc("lat (°N)")
+            .axis_desc_style((FAMILY, 13))
+            .draw()
+            .map_err(&err)?;
         // F around the task as a grey background.
         let n = 60;
         let (dx, dy) = ((lon1 - lon0) / n as f64, (lat1 - lat0) / n as f64);
-        let values: Vec<f64> = (0..n * n).map(|k| grid.cell(grid.locate_clamped(LonLat::new(lon0 + (k % n) as f64 * dx, lat0 + (k / n) as f64 * dy))).f_nt as f64).collect();
+        let values: Vec<f64> = (0..n * n)
+            .map(|k| grid.cell(grid.locate_clamped(LonLat::new(lon0 + (k % n) as f64 * dx, lat0 + (k / n) as f64 * dy))).f_nt as f64)
+            .collect();
         let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
         chart
             .draw_series(values.iter().enumerate().map(|(k, v)| {
@@ -64,7 +76,9 @@ pub fn draw_trajectories(out: &Path, grid: &Grid, tasks: &[TaskPaths], title: &s
             .map_err(&err)?;
         for (i, (_, path)) in task.paths.iter().enumerate() {
             let c = Palette99::pick(i).to_rgba();
-            chart.draw_series(std::iter::once(PathElement::new(path.iter().map(|p| (p.lon, p.lat)).collect::<Vec<_>>(), c.stroke_width(2)))).map_err(&err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(path.iter().map(|p| (p.lon, p.lat)).collect::<Vec<_>>(), c.stroke_width(2))))
+                .map_err(&err)?;
         }
         chart.draw_series(std::iter::once(Circle::new((task.start.lon, task.start.lat), 6, BLACK.filled()))).map_err(&err)?;
         chart.draw_series(std::iter::once(TriangleMarker::new((task.goal.lon, task.goal.lat), 9, RED.filled()))).map_err(&err)?;

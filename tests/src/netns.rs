@@ -9,8 +9,8 @@
 use std::io::{Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::process::{Command, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::time::Duration;
 
 /// Every name this module gives starts with this (namespaces `gnlab-<pid>-<k>-<host>`).
@@ -37,7 +37,11 @@ pub struct Lab {
 }
 
 fn ip(args: &[&str]) -> Result<(), String> {
-    let out = Command::new("ip").args(args).stdin(Stdio::null()).output().map_err(|e| format!("ip {}: {e} (is iproute2 installed?)", args.join(" ")))?;
+    let out = Command::new("ip")
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("ip {}: {e} (is iproute2 installed?)", args.join(" ")))?;
     if out.status.success() { Ok(()) } else { Err(format!("ip {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr).trim())) }
 }
 
@@ -144,7 +148,9 @@ impl Lab {
         if percent == 0 {
             return Ok(());
         }
-        nft(&format!("table inet geonavlab {{\n chain input {{\n  type filter hook input priority 0; policy accept;\n  iifname \"eth0\" numgen random mod 100 < {percent} drop\n }}\n}}\n"))
+        nft(&format!(
+            "table inet geonavlab {{\n chain input {{\n  type filter hook input priority 0; policy accept;\n  iifname \"eth0\" numgen random mod 100 < {percent} drop\n }}\n}}\n"
+        ))
     }
 
     /// A TCP relay in the root namespace, on the bridge: connections to the returned address

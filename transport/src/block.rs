@@ -42,7 +42,9 @@ pub struct ExperienceBlock {
 /// Refuses dimensions a block cannot hold.
 pub fn check_dims(obs_dim: usize, act_dim: usize) -> Result<(), crate::TransportError> {
     if obs_dim == 0 || obs_dim > MAX_OBS_DIM || act_dim == 0 || act_dim > MAX_ACT_DIM {
-        return Err(crate::TransportError::Name(format!("experience of obs_dim {obs_dim} / act_dim {act_dim}: blocks hold 1..={MAX_OBS_DIM} and 1..={MAX_ACT_DIM}")));
+        return Err(crate::TransportError::Name(format!(
+            "experience of obs_dim {obs_dim} / act_dim {act_dim}: blocks hold 1..={MAX_OBS_DIM} and 1..={MAX_ACT_DIM}"
+        )));
     }
     Ok(())
 }
@@ -174,7 +176,7 @@ impl ExperienceBlock {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use geonav_common::wire::message::{run_id, MAGIC, WIRE_VERSION};
+    use geonav_common::wire::message::{MAGIC, WIRE_VERSION, run_id};
 
     #[test]
     fn a_block_round_trips_its_header_and_rows() {
@@ -195,7 +197,10 @@ mod tests {
         b.stamp(&h);
         assert_eq!(b.header().unwrap(), h);
         let v = b.view().unwrap();
-        assert_eq!((v.len(), v.obs, v.actions, v.rewards, v.terminated), (2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0][..], &[0.5, -0.5, 0.1, 0.2][..], &[7.0, -1.0][..], &[1u8, 0][..]));
+        assert_eq!(
+            (v.len(), v.obs, v.actions, v.rewards, v.terminated),
+            (2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0][..], &[0.5, -0.5, 0.1, 0.2][..], &[7.0, -1.0][..], &[1u8, 0][..])
+        );
         let mut c: Box<ExperienceBlock> = bytemuck::zeroed_box();
         c.reset(3, 2);
         assert_eq!(c.extend_from(&v), 2);

@@ -107,7 +107,8 @@ pub fn make_test_credentials(dir: &Path, users: &[String], addresses: &[String])
     let mut rng = rand::rng();
     for user in users {
         let key = KeyPair::generate().map_err(|e| tls_error("key", e))?;
-        let mut params = CertificateParams::new(names.clone()).map_err(|e| tls_error(&format!("parameters of {user} (addresses {names:?})"), e))?;
+        let mut params =
+            CertificateParams::new(names.clone()).map_err(|e| tls_error(&format!("parameters of {user} (addresses {names:?})"), e))?;
         params.distinguished_name.push(DnType::CommonName, user.as_str());
         params.key_usages = vec![KeyUsagePurpose::DigitalSignature];
         params.extended_key_usages = vec![ExtendedKeyUsagePurpose::ServerAuth, ExtendedKeyUsagePurpose::ClientAuth];

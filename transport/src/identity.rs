@@ -1,7 +1,7 @@
 //! Who a process is, and the header it stamps on everything it sends.
 
 use geonav_common::wire::keys::{Channel, Key, KeySpace};
-use geonav_common::wire::message::{monotonic_ns, run_id, Header, Role, Sender, MAGIC, WIRE_VERSION};
+use geonav_common::wire::message::{Header, MAGIC, Role, Sender, WIRE_VERSION, monotonic_ns, run_id};
 use rand::RngExt;
 
 use crate::TransportError;

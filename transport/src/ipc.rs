@@ -28,7 +28,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample_mut::SampleMut;
 
 use crate::block::{BlockDefect, ExperienceBlock};
-use crate::{accept, ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError};
+use crate::{ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError, accept};
 
 /// Publishers one service admits (actors of a region, plus learner, supervisor, distiller).
 pub const MAX_PUBLISHERS: usize = 72;
@@ -56,7 +56,9 @@ fn service_name(name: &str) -> Result<ServiceName, TransportError> {
 }
 
 fn retry_until(deadline: Duration) -> impl Fn(&BackpressureInfo) -> BackpressureAction + Send + 'static {
-    move |info: &BackpressureInfo| if info.elapsed_time < deadline { BackpressureAction::Retry } else { BackpressureAction::DiscardDataAndFail }
+    move |info: &BackpressureInfo| {
+        if info.elapsed_time < deadline { BackpressureAction::Retry } else { BackpressureAction::DiscardDataAndFail }
+    }
 }
 
 impl IpcTransport {
@@ -89,7 +91,10 @@ impl IpcTransport {
     fn experience_service(&self, region: &str) -> Result<(String, PortFactory<ExperienceBlock>), TransportError> {
         let name = self.identity.meeting_point(Channel::Exp, region)?;
         let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<ExperienceBlock>();
-        let service = self.shared_settings(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+        let service = self
+            .shared_settings(builder)
+            .open_or_create()
+            .map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
         Ok((name, service))
     }
 
@@ -133,7 +138,14 @@ impl Transport for IpcTransport {
             .set_backpressure_handler(retry_until(self.send_timeout))
             .create()
             .map_err(|e| TransportError::setup(format!("iceoryx2 publisher on {name}"), format!("{e:?}")))?;
-        Ok(Box::new(IpcExperiencePublisher { name, publisher, loaned: None, identity: self.identity.clone(), seq: 0, dims: (obs_dim, act_dim) }))
+        Ok(Box::new(IpcExperiencePublisher {
+            name,
+            publisher,
+            loaned: None,
+            identity: self.identity.clone(),
+            seq: 0,
+            dims: (obs_dim, act_dim),
+        }))
     }
 
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
@@ -234,7 +246,9 @@ impl ExperiencePublisher for IpcExperiencePublisher {
         let block = sample.payload_mut();
         block.stamp(&self.identity.header(self.seq, policy_version));
         self.seq += 1;
-        sample.send().map_err(|e| TransportError::send(&self.name, format!("{e:?} (receiver full for longer than the send timeout, or gone)")))
+        sample
+            .send()
+            .map_err(|e| TransportError::send(&self.name, format!("{e:?} (receiver full for longer than the send timeout, or gone)")))
     }
 }
 
@@ -295,9 +309,14 @@ impl MessagePublisher for IpcMessagePublisher {
         let msg = Message { header: self.identity.header(self.seq, policy_version), body };
         let bytes = codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?;
         self.seq += 1;
-        let sample = self.publisher.loan_slice_uninit(bytes.len()).map_err(|e| TransportError::send(&self.name, format!("loan of {} bytes: {e:?}", bytes.len())))?;
+        let sample = self
+            .publisher
+            .loan_slice_uninit(bytes.len())
+            .map_err(|e| TransportError::send(&self.name, format!("loan of {} bytes: {e:?}", bytes.len())))?;
         let sample = sample.write_from_slice(&bytes);
-        sample.send().map_err(|e| TransportError::send(&self.name, format!("{e:?} (receiver full for longer than the send timeout, or gone)")))
+        sample
+            .send()
+            .map_err(|e| TransportError::send(&self.name, format!("{e:?} (receiver full for longer than the send timeout, or gone)")))
     }
 }
 

@@ -32,7 +32,7 @@ use geonav_common::wire::codec::{Expectation, RejectCounters};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, ExperienceView, Header, Message};
 
-pub use block::{ExperienceBlock, BLOCK_CAPACITY};
+pub use block::{BLOCK_CAPACITY, ExperienceBlock};
 pub use error::TransportError;
 pub use identity::Identity;
 

@@ -20,7 +20,7 @@ use std::path::Path;
 
 use geonav_common::config::ZenohSecurity;
 use geonav_common::wire::message::Role;
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 
 use crate::TransportError;
 
@@ -134,29 +134,42 @@ fn existing(key: &str, path: &Path) -> Result<String, TransportError> {
 /// `path`, which must hold a PEM block whose label ends in `label`.
 fn pem(key: &str, path: &Path, label: &str) -> Result<String, TransportError> {
     let p = existing(key, path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| TransportError::Credentials(format!("transport.zenoh.security.{key}: {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| TransportError::Credentials(format!("transport.zenoh.security.{key}: {}: {e}", path.display())))?;
     let ok = text.lines().any(|l| l.starts_with("-----BEGIN ") && l.ends_with(label));
     if !ok {
-        return Err(TransportError::Credentials(format!("transport.zenoh.security.{key}: {} is not a PEM file with a -----BEGIN ...{label} block", path.display())));
+        return Err(TransportError::Credentials(format!(
+            "transport.zenoh.security.{key}: {} is not a PEM file with a -----BEGIN ...{label} block",
+            path.display()
+        )));
     }
     Ok(p)
 }
 
 /// The password of `user` in a `user:password` file.
 pub fn password_of(file: &Path, user: &str) -> Result<String, TransportError> {
-    let text = std::fs::read_to_string(file).map_err(|e| TransportError::Credentials(format!("transport.zenoh.security.users_file {}: {e}", file.display())))?;
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| TransportError::Credentials(format!("transport.zenoh.security.users_file {}: {e}", file.display())))?;
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() {
             continue;
         }
         let Some((u, p)) = line.split_once(':') else {
-            return Err(TransportError::Credentials(format!("transport.zenoh.security.users_file {} line {}: expected user:password", file.display(), n + 1)));
+            return Err(TransportError::Credentials(format!(
+                "transport.zenoh.security.users_file {} line {}: expected user:password",
+                file.display(),
+                n + 1
+            )));
         };
         if u.trim() == user {
             let p = p.trim();
             if p.is_empty() {
-                return Err(TransportError::Credentials(format!("transport.zenoh.security.users_file {} line {}: empty password for {user}", file.display(), n + 1)));
+                return Err(TransportError::Credentials(format!(
+                    "transport.zenoh.security.users_file {} line {}: empty password for {user}",
+                    file.display(),
+                    n + 1
+                )));
             }
             return Ok(p.to_string());
         }
@@ -165,7 +178,17 @@ pub fn password_of(file: &Path, user: &str) -> Result<String, TransportError> {
 }
 
 /// Every zenoh message kind an access rule can name.
-const ALL_MESSAGES: [&str; 9] = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply", "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"];
+const ALL_MESSAGES: [&str; 9] = [
+    "put",
+    "delete",
+    "declare_subscriber",
+    "query",
+    "declare_queryable",
+    "reply",
+    "liveliness_token",
+    "declare_liveliness_subscriber",
+    "liveliness_query",
+];
 
 /// zenoh's `access_control` for a listener guarding `teachers` of `run`: subjects named by
 /// user (`by_user`) and/or certificate common name (`by_cert`), default deny.

@@ -23,7 +23,7 @@
 use std::collections::BTreeSet;
 
 use geonav_common::config::{Backend, TransportConfig};
-use geonav_common::wire::codec::{self, Expectation, RejectCounters, MAX_EPISODES_PER_REPORT};
+use geonav_common::wire::codec::{self, Expectation, MAX_EPISODES_PER_REPORT, RejectCounters};
 use geonav_common::wire::keys::{Channel, KeySpace};
 use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
 use zenoh::handlers::FifoChannelHandler;
@@ -33,9 +33,9 @@ use zenoh::qos::CongestionControl;
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
-use crate::block::{check_dims, ExperienceBlock};
-use crate::security::{secure, user_of, SessionOwner, ROUTER_USER};
-use crate::{accept, ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError};
+use crate::block::{ExperienceBlock, check_dims};
+use crate::security::{ROUTER_USER, SessionOwner, secure, user_of};
+use crate::{ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError, accept};
 
 /// A zenoh session and this process's liveliness token.
 pub struct ZenohTransport {
@@ -58,7 +58,9 @@ fn json_list(items: &[String]) -> String {
 pub fn zenoh_config(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<zenoh::Config, TransportError> {
     let z = &cfg.zenoh;
     let mut c = zenoh::Config::default();
-    let mut set = |key: &str, value: String| c.insert_json5(key, &value).map_err(|e| TransportError::setup(format!("zenoh config {key} = {value}"), e));
+    let mut set = |key: &str, value: String| {
+        c.insert_json5(key, &value).map_err(|e| TransportError::setup(format!("zenoh config {key} = {value}"), e))
+    };
     set("mode", format!("\"{}\"", z.mode))?;
     set("listen/endpoints", json_list(&z.listen))?;
     set("connect/endpoints", json_list(&z.connect))?;
@@ -117,11 +119,20 @@ impl ZenohTransport {
     pub fn open(cfg: &TransportConfig, identity: Identity) -> Result<Self, TransportError> {
         let teacher = identity.sender.region.clone();
         let user = user_of(identity.sender.role, &teacher);
-        let owner = SessionOwner { user: &user, run: identity.keys.run(), guards: std::slice::from_ref(&teacher), listens: !cfg.zenoh.listen.is_empty() };
+        let owner = SessionOwner {
+            user: &user,
+            run: identity.keys.run(),
+            guards: std::slice::from_ref(&teacher),
+            listens: !cfg.zenoh.listen.is_empty(),
+        };
         let config = zenoh_config(cfg, &owner)?;
         let session = zenoh::open(config).wait().map_err(|e| TransportError::setup("zenoh session", e))?;
         let alive = identity.key(Channel::Alive, &identity.sender.region.clone())?.to_string();
-        let token = session.liveliness().declare_token(alive.clone()).wait().map_err(|e| TransportError::setup(format!("zenoh liveliness token {alive}"), e))?;
+        let token = session
+            .liveliness()
+            .declare_token(alive.clone())
+            .wait()
+            .map_err(|e| TransportError::setup(format!("zenoh liveliness token {alive}"), e))?;
         Ok(Self { session, identity, buffer: cfg.buffer, _token: token, watchers: Vec::new() })
     }
 
@@ -164,14 +175,27 @@ impl Transport for ZenohTransport {
         let publisher = self.raw_publisher(key.clone(), Channel::Exp)?;
         let mut block: Box<ExperienceBlock> = bytemuck::zeroed_box();
         block.reset(obs_dim, act_dim);
-        Ok(Box::new(ZenohExperiencePublisher { key, publisher, block, identity: self.identity.clone(), seq: 0, unacked: std::collections::VecDeque::new() }))
+        Ok(Box::new(ZenohExperiencePublisher {
+            key,
+            publisher,
+            block,
+            identity: self.identity.clone(),
+            seq: 0,
+            unacked: std::collections::VecDeque::new(),
+        }))
     }
 
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
         let region = expect.region.clone().ok_or_else(|| TransportError::Name("an experience subscriber needs a region".into()))?;
         let key = self.identity.meeting_point(Channel::Exp, &region)?;
         let subscriber = self.raw_subscriber(key.clone(), Channel::Exp)?;
-        Ok(Box::new(ZenohExperienceSubscriber { key, keys: self.identity.keys.clone(), subscriber, expect, rejects: RejectCounters::default() }))
+        Ok(Box::new(ZenohExperienceSubscriber {
+            key,
+            keys: self.identity.keys.clone(),
+            subscriber,
+            expect,
+            rejects: RejectCounters::default(),
+        }))
     }
 
     fn publisher(&self, channel: Channel, region: &str) -> Result<Box<dyn MessagePublisher>, TransportError> {
@@ -184,7 +208,14 @@ impl Transport for ZenohTransport {
         let region = expect.region.clone().ok_or_else(|| TransportError::Name("a subscriber needs a region".into()))?;
         let key = self.identity.meeting_point(channel, &region)?;
         let subscriber = self.raw_subscriber(key.clone(), channel)?;
-        Ok(Box::new(ZenohMessageSubscriber { key, keys: self.identity.keys.clone(), channel, subscriber, expect, rejects: RejectCounters::default() }))
+        Ok(Box::new(ZenohMessageSubscriber {
+            key,
+            keys: self.identity.keys.clone(),
+            channel,
+            subscriber,
+            expect,
+            rejects: RejectCounters::default(),
+        }))
     }
 
     fn alive(&mut self, region: &str) -> Result<BTreeSet<String>, TransportError> {
@@ -284,7 +315,9 @@ impl ExperienceSubscriber for ZenohExperienceSubscriber {
             let Some(sample) = self.subscriber.try_recv().map_err(|e| TransportError::receive(&self.key, e))? else {
                 break;
             };
-            if let Some(Message { header, body: Body::Experience(batch) }) = accept_sample(&sample, Channel::Exp, &self.keys, &self.expect, &mut self.rejects) {
+            if let Some(Message { header, body: Body::Experience(batch) }) =
+                accept_sample(&sample, Channel::Exp, &self.keys, &self.expect, &mut self.rejects)
+            {
                 f(&header, &batch.view());
                 n += 1;
             }
@@ -363,7 +396,13 @@ impl RawPutter {
 
 /// The shared receive path ([`accept`]) of a zenoh sample, which must also have arrived on
 /// its sender's own key.
-fn accept_sample(sample: &Sample, channel: Channel, keys: &KeySpace, expect: &Expectation, rejects: &mut RejectCounters) -> Option<Message> {
+fn accept_sample(
+    sample: &Sample,
+    channel: Channel,
+    keys: &KeySpace,
+    expect: &Expectation,
+    rejects: &mut RejectCounters,
+) -> Option<Message> {
     accept(&sample.payload().to_bytes(), channel, expect, rejects).filter(|m| owns_key(keys, sample, m, rejects))
 }
 
@@ -384,9 +423,17 @@ fn owns_key(keys: &KeySpace, sample: &Sample, message: &Message, rejects: &mut R
 /// same security settings as every other process) until `stop` is set: the embedded router of
 /// a topology's `[router]`, which every learner and actor dials as a client.
 /// It guards the keys of `teachers` of `run` when access control is on.
-pub fn serve_router(cfg: &TransportConfig, run: &str, teachers: &[String], stop: &std::sync::atomic::AtomicBool) -> Result<(), TransportError> {
+pub fn serve_router(
+    cfg: &TransportConfig,
+    run: &str,
+    teachers: &[String],
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<(), TransportError> {
     if cfg.zenoh.mode != "router" || cfg.zenoh.listen.is_empty() {
-        return Err(TransportError::Name(format!("a router needs transport.zenoh.mode = \"router\" and listen endpoints (got mode {:?}, listen {:?})", cfg.zenoh.mode, cfg.zenoh.listen)));
+        return Err(TransportError::Name(format!(
+            "a router needs transport.zenoh.mode = \"router\" and listen endpoints (got mode {:?}, listen {:?})",
+            cfg.zenoh.mode, cfg.zenoh.listen
+        )));
     }
     KeySpace::new(run).map_err(|e| TransportError::Name(e.to_string()))?;
     let owner = SessionOwner { user: ROUTER_USER, run, guards: teachers, listens: true };
@@ -401,14 +448,23 @@ pub fn serve_router(cfg: &TransportConfig, run: &str, teachers: &[String], stop:
 #[cfg(test)]
 mod tests {
     use geonav_common::observation::MAX_OBS_DIM;
-    use geonav_common::wire::message::{Control, EpisodeStat, EpisodeStats, Header, Role, Sender, MAGIC, WIRE_VERSION};
+    use geonav_common::wire::message::{Control, EpisodeStat, EpisodeStats, Header, MAGIC, Role, Sender, WIRE_VERSION};
 
     use super::*;
     use crate::block::{BLOCK_CAPACITY, MAX_ACT_DIM};
 
     /// The largest header: every number at its widest varint.
     fn header() -> Header {
-        Header { magic: MAGIC, version: WIRE_VERSION, run_id: u64::MAX, sender: Sender { role: Role::Actor, region: "R".repeat(64), index: u32::MAX }, incarnation: u64::MAX, seq: u64::MAX, policy_version: u64::MAX, sent_ns: u64::MAX }
+        Header {
+            magic: MAGIC,
+            version: WIRE_VERSION,
+            run_id: u64::MAX,
+            sender: Sender { role: Role::Actor, region: "R".repeat(64), index: u32::MAX },
+            incarnation: u64::MAX,
+            seq: u64::MAX,
+            policy_version: u64::MAX,
+            sent_ns: u64::MAX,
+        }
     }
 
     fn encoded(body: Body) -> usize {
@@ -418,10 +474,26 @@ mod tests {
     #[test]
     fn the_largest_valid_message_of_every_channel_passes_its_size_limit() {
         let (n, o, a) = (BLOCK_CAPACITY, MAX_OBS_DIM, MAX_ACT_DIM);
-        let batch = ExperienceBatch { obs_dim: o as u16, act_dim: a as u16, obs: vec![1.0; n * o], actions: vec![1.0; n * a], rewards: vec![1.0; n], next_obs: vec![1.0; n * o], terminated: vec![1; n] };
+        let batch = ExperienceBatch {
+            obs_dim: o as u16,
+            act_dim: a as u16,
+            obs: vec![1.0; n * o],
+            actions: vec![1.0; n * a],
+            rewards: vec![1.0; n],
+            next_obs: vec![1.0; n * o],
+            terminated: vec![1; n],
+        };
         let exp = encoded(Body::Experience(batch));
-        let stats = encoded(Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: f32::MAX, length: u32::MAX, success: true }; MAX_EPISODES_PER_REPORT] }));
-        let ctl = encoded(Body::Control(Control::Credits { actor: u32::MAX, incarnation: u64::MAX, granted: u64::MAX, random_until: u64::MAX, acked: u64::MAX }));
+        let stats = encoded(Body::Stats(EpisodeStats {
+            episodes: vec![EpisodeStat { episodic_return: f32::MAX, length: u32::MAX, success: true }; MAX_EPISODES_PER_REPORT],
+        }));
+        let ctl = encoded(Body::Control(Control::Credits {
+            actor: u32::MAX,
+            incarnation: u64::MAX,
+            granted: u64::MAX,
+            random_until: u64::MAX,
+            acked: u64::MAX,
+        }));
         for (channel, size) in [(Channel::Exp, exp), (Channel::Stats, stats), (Channel::Ctl, ctl)] {
             let limit = size_limit(channel).unwrap();
             assert!(size <= limit, "{channel:?}: a valid message of {size} bytes exceeds the {limit}-byte limit");

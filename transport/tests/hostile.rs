@@ -6,20 +6,39 @@ use std::time::{Duration, Instant};
 
 use geonav_common::config::{Backend, TransportConfig};
 use geonav_common::nn::policy::PolicyShape;
-use geonav_common::wire::codec::{encode, Expectation};
+use geonav_common::wire::codec::{Expectation, encode};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::*;
-use geonav_transport::{connect, ExperienceBlock, Identity};
+use geonav_transport::{ExperienceBlock, Identity, connect};
 use iceoryx2::prelude::*;
 use zenoh::Wait;
 
 fn expect(run: &str) -> Expectation {
-    Expectation { run_id: run_id(run), region: Some("A".into()), obs_dim: 3, act_dim: 2, policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] } }
+    Expectation {
+        run_id: run_id(run),
+        region: Some("A".into()),
+        obs_dim: 3,
+        act_dim: 2,
+        policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] },
+    }
 }
 
 fn stats_message(run: &str, region: &str, version: u16, ret: f32) -> Vec<u8> {
-    let header = Header { magic: MAGIC, version, run_id: run_id(run), sender: Sender { role: Role::Actor, region: region.into(), index: 0 }, incarnation: 1, seq: 0, policy_version: 0, sent_ns: 0 };
-    encode(&Message { header, body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: ret, length: 3, success: true }] }) }).unwrap()
+    let header = Header {
+        magic: MAGIC,
+        version,
+        run_id: run_id(run),
+        sender: Sender { role: Role::Actor, region: region.into(), index: 0 },
+        incarnation: 1,
+        seq: 0,
+        policy_version: 0,
+        sent_ns: 0,
+    };
+    encode(&Message {
+        header,
+        body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: ret, length: 3, success: true }] }),
+    })
+    .unwrap()
 }
 
 /// Bad byte strings (and one good one last) for the stats channel of run `run`.
@@ -28,13 +47,13 @@ fn hostile_payloads(run: &str) -> Vec<Vec<u8>> {
     let mut huge_len = good[..good.len() - 12].to_vec();
     huge_len.extend_from_slice(&[255; 12]);
     vec![
-        good[..good.len() / 2].to_vec(),                    // truncated
-        huge_len,                                           // a length prefix of 2^64
-        stats_message(run, "A", WIRE_VERSION + 1, 1.0),     // wrong version
-        stats_message("other", "A", WIRE_VERSION, 1.0),     // another run
-        stats_message(run, "B", WIRE_VERSION, 1.0),         // another region
-        stats_message(run, "A", WIRE_VERSION, f32::NAN),    // NaN
-        b"GNAV but not really".to_vec(),                    // garbage
+        good[..good.len() / 2].to_vec(),                 // truncated
+        huge_len,                                        // a length prefix of 2^64
+        stats_message(run, "A", WIRE_VERSION + 1, 1.0),  // wrong version
+        stats_message("other", "A", WIRE_VERSION, 1.0),  // another run
+        stats_message(run, "B", WIRE_VERSION, 1.0),      // another region
+        stats_message(run, "A", WIRE_VERSION, f32::NAN), // NaN
+        b"GNAV but not really".to_vec(),                 // garbage
         good,
     ]
 }
@@ -58,7 +77,12 @@ fn hostile_samples_over_iceoryx2_are_counted_and_dropped() {
     let mut exp = learner.experience_subscriber(expect(&run)).unwrap();
 
     let node = NodeBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled).create::<ipc::Service>().unwrap();
-    let slices = node.service_builder(&ServiceName::new(&format!("geonav/{run}/stats/A/*")).unwrap()).publish_subscribe::<[u8]>().enable_safe_overflow(false).open().unwrap();
+    let slices = node
+        .service_builder(&ServiceName::new(&format!("geonav/{run}/stats/A/*")).unwrap())
+        .publish_subscribe::<[u8]>()
+        .enable_safe_overflow(false)
+        .open()
+        .unwrap();
     let raw = slices.publisher_builder().initial_max_slice_len(64).allocation_strategy(AllocationStrategy::PowerOfTwo).create().unwrap();
     for p in hostile_payloads(&run) {
         raw.loan_slice_uninit(p.len()).unwrap().write_from_slice(&p).send().unwrap();
@@ -71,9 +95,23 @@ fn hostile_samples_over_iceoryx2_are_counted_and_dropped() {
     }
 
     // Experience blocks written by hand, lying about their shape or carrying NaN.
-    let blocks = node.service_builder(&ServiceName::new(&format!("geonav/{run}/exp/A/*")).unwrap()).publish_subscribe::<ExperienceBlock>().enable_safe_overflow(false).open().unwrap();
+    let blocks = node
+        .service_builder(&ServiceName::new(&format!("geonav/{run}/exp/A/*")).unwrap())
+        .publish_subscribe::<ExperienceBlock>()
+        .enable_safe_overflow(false)
+        .open()
+        .unwrap();
     let raw = blocks.publisher_builder().create().unwrap();
-    let header = Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id(&run), sender: Sender { role: Role::Actor, region: "A".into(), index: 0 }, incarnation: 1, seq: 0, policy_version: 0, sent_ns: 0 };
+    let header = Header {
+        magic: MAGIC,
+        version: WIRE_VERSION,
+        run_id: run_id(&run),
+        sender: Sender { role: Role::Actor, region: "A".into(), index: 0 },
+        incarnation: 1,
+        seq: 0,
+        policy_version: 0,
+        sent_ns: 0,
+    };
     let send = |f: &dyn Fn(&mut ExperienceBlock)| {
         let s = raw.loan_uninit().unwrap();
         // SAFETY: plain-old-data block in zero-initialised shared memory (see the ipc backend).
@@ -127,7 +165,16 @@ fn hostile_puts_over_zenoh_are_counted_and_dropped() {
     // A stats message on the control channel, and credits forged by an actor.
     session.put(format!("geonav/{run}/ctl/A/0"), stats_message(&run, "A", WIRE_VERSION, 1.0)).wait().unwrap();
     let forged = Message {
-        header: Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id(&run), sender: Sender { role: Role::Actor, region: "A".into(), index: 0 }, incarnation: 1, seq: 0, policy_version: 0, sent_ns: 0 },
+        header: Header {
+            magic: MAGIC,
+            version: WIRE_VERSION,
+            run_id: run_id(&run),
+            sender: Sender { role: Role::Actor, region: "A".into(), index: 0 },
+            incarnation: 1,
+            seq: 0,
+            policy_version: 0,
+            sent_ns: 0,
+        },
         body: Body::Control(Control::Credits { actor: 0, incarnation: 1, granted: u64::MAX, random_until: 0, acked: 0 }),
     };
     session.put(format!("geonav/{run}/ctl/A/0"), encode(&forged).unwrap()).wait().unwrap();

@@ -12,19 +12,19 @@
 
 use std::os::unix::fs::MetadataExt;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use geonav_common::config::{Backend, TransportConfig, ZenohSecurity};
 use geonav_common::nn::policy::PolicyShape;
-use geonav_common::wire::codec::{encode, Expectation};
+use geonav_common::wire::codec::{Expectation, encode};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::*;
-use geonav_transport::credentials::{make_test_credentials, CredentialSet};
-use geonav_transport::security::{users_of_run, SessionOwner};
+use geonav_transport::credentials::{CredentialSet, make_test_credentials};
+use geonav_transport::security::{SessionOwner, users_of_run};
 use geonav_transport::zenoh_net::{serve_router, zenoh_config};
-use geonav_transport::{connect, Identity, Transport};
+use geonav_transport::{Identity, Transport, connect};
 use zenoh::Wait;
 
 fn free_port() -> u16 {
@@ -45,19 +45,46 @@ fn zenoh_cfg(security: &ZenohSecurity, mode: &str, listen: &[String], connect: &
 }
 
 fn expect(run: &str, region: &str) -> Expectation {
-    Expectation { run_id: run_id(run), region: Some(region.into()), obs_dim: 3, act_dim: 2, policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] } }
+    Expectation {
+        run_id: run_id(run),
+        region: Some(region.into()),
+        obs_dim: 3,
+        act_dim: 2,
+        policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] },
+    }
 }
 
 fn header(run: &str, role: Role, region: &str, index: u32, seq: u64) -> Header {
-    Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id(run), sender: Sender { role, region: region.into(), index }, incarnation: 7, seq, policy_version: 0, sent_ns: 0 }
+    Header {
+        magic: MAGIC,
+        version: WIRE_VERSION,
+        run_id: run_id(run),
+        sender: Sender { role, region: region.into(), index },
+        incarnation: 7,
+        seq,
+        policy_version: 0,
+        sent_ns: 0,
+    }
 }
 
 fn stats(run: &str, region: &str, seq: u64) -> Vec<u8> {
-    encode(&Message { header: header(run, Role::Actor, region, 0, seq), body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: 1.0, length: 3, success: true }] }) }).unwrap()
+    encode(&Message {
+        header: header(run, Role::Actor, region, 0, seq),
+        body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: 1.0, length: 3, success: true }] }),
+    })
+    .unwrap()
 }
 
 fn experience(run: &str, region: &str) -> Vec<u8> {
-    let batch = ExperienceBatch { obs_dim: 3, act_dim: 2, obs: vec![0.1; 3], actions: vec![0.2; 2], rewards: vec![1.0], next_obs: vec![0.3; 3], terminated: vec![0] };
+    let batch = ExperienceBatch {
+        obs_dim: 3,
+        act_dim: 2,
+        obs: vec![0.1; 3],
+        actions: vec![0.2; 2],
+        rewards: vec![1.0],
+        next_obs: vec![0.3; 3],
+        terminated: vec![0],
+    };
     encode(&Message { header: header(run, Role::Actor, region, 0, 0), body: Body::Experience(batch) }).unwrap()
 }
 
@@ -66,8 +93,14 @@ fn forged_learner_messages(run: &str) -> [(String, Vec<u8>); 2] {
     let shape = PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] };
     let policy = Body::Policy(PolicyWeights { version: 999, shape, params: vec![0.0; shape.param_count()] });
     [
-        (format!("geonav/{run}/policy/A/learner"), encode(&Message { header: header(run, Role::Learner, "A", 0, 0), body: policy }).unwrap()),
-        (format!("geonav/{run}/ctl/A/learner"), encode(&Message { header: header(run, Role::Learner, "A", 0, 1), body: Body::Control(Control::Stop) }).unwrap()),
+        (
+            format!("geonav/{run}/policy/A/learner"),
+            encode(&Message { header: header(run, Role::Learner, "A", 0, 0), body: policy }).unwrap(),
+        ),
+        (
+            format!("geonav/{run}/ctl/A/learner"),
+            encode(&Message { header: header(run, Role::Learner, "A", 0, 1), body: Body::Control(Control::Stop) }).unwrap(),
+        ),
     ]
 }
 
@@ -129,7 +162,11 @@ fn a_peer_without_credentials_gets_no_session() {
         ("TLS without a client certificate", endpoint.clone(), vec![ca.clone(), user[0].clone(), user[1].clone()]),
         ("a client certificate of another CA", endpoint.clone(), vec![ca.clone(), o0, o1, o2, user[0].clone(), user[1].clone()]),
         ("a valid certificate without a password", endpoint.clone(), vec![ca.clone(), c0.clone(), c1.clone(), c2.clone()]),
-        ("a valid certificate and a wrong password", endpoint.clone(), vec![ca.clone(), c0.clone(), c1.clone(), c2.clone(), wrong[0].clone(), wrong[1].clone()]),
+        (
+            "a valid certificate and a wrong password",
+            endpoint.clone(),
+            vec![ca.clone(), c0.clone(), c1.clone(), c2.clone(), wrong[0].clone(), wrong[1].clone()],
+        ),
     ];
     for (what, e, settings) in &attempts {
         assert!(dial(e, settings).is_none(), "{what}: got a session");
@@ -162,7 +199,8 @@ fn forgeries_are_refused(run: &str, obs: Observers, intruder: &zenoh::Session) {
     let mut honest_ctl = obs.actor_a.subscriber(Channel::Ctl, expect(run, "A")).unwrap();
     let mut real_policy = obs.learner_a.publisher(Channel::Policy, "A").unwrap();
     let shape = PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] };
-    let put = |key: String, bytes: Vec<u8>| intruder.put(key, bytes).congestion_control(zenoh::qos::CongestionControl::Block).wait().is_ok();
+    let put =
+        |key: String, bytes: Vec<u8>| intruder.put(key, bytes).congestion_control(zenoh::qos::CongestionControl::Block).wait().is_ok();
 
     // Let the subscriptions propagate: the intruder's own-region stats reach learner A.
     let mut a_got = 0;
@@ -216,7 +254,13 @@ fn forgeries_are_refused(run: &str, obs: Observers, intruder: &zenoh::Session) {
 
     assert!(unauthorised > 0, "the intruder could not even send");
     assert_eq!(b_accepted, 0, "region B accepted samples of an actor of A");
-    assert_eq!((b_stats.rejects().total(), b_exp.rejects().total()), (0, 0), "they reached region B's learner at all: {:?} {:?}", b_stats.rejects().counts, b_exp.rejects().counts);
+    assert_eq!(
+        (b_stats.rejects().total(), b_exp.rejects().total()),
+        (0, 0),
+        "they reached region B's learner at all: {:?} {:?}",
+        b_stats.rejects().counts,
+        b_exp.rejects().counts
+    );
     assert_eq!(forged_weights, 0, "an actor's weights were taken for the learner's");
     assert_eq!(stops, 0, "an actor's stop was taken for the learner's");
     println!(
@@ -247,7 +291,8 @@ fn a_credentialed_actor_cannot_publish_into_another_region_through_the_router() 
             std::thread::sleep(Duration::from_millis(100));
         }
     };
-    let obs = Observers { learner_a: open(Role::Learner, "A", 0), learner_b: open(Role::Learner, "B", 0), actor_a: open(Role::Actor, "A", 1) };
+    let obs =
+        Observers { learner_a: open(Role::Learner, "A", 0), learner_b: open(Role::Learner, "B", 0), actor_a: open(Role::Actor, "A", 1) };
     let intruder = intruder(&client, &run);
     forgeries_are_refused(&run, obs, &intruder);
     stop.store(true, Ordering::Relaxed);
@@ -261,9 +306,14 @@ fn a_credentialed_actor_dialling_another_regions_learner_is_denied_everything() 
     let security = set.security();
     let run = format!("sec-peer-{}", std::process::id());
     let (ea, eb) = (format!("tls/127.0.0.1:{}", free_port()), format!("tls/127.0.0.1:{}", free_port()));
-    let learner_a = connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&ea), &[]), Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
-    let learner_b = connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&eb), &[]), Identity::new(&run, Role::Learner, "B", 0).unwrap()).unwrap();
-    let actor_a = connect(&zenoh_cfg(&security, "peer", &[], std::slice::from_ref(&ea)), Identity::new(&run, Role::Actor, "A", 1).unwrap()).unwrap();
+    let learner_a =
+        connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&ea), &[]), Identity::new(&run, Role::Learner, "A", 0).unwrap())
+            .unwrap();
+    let learner_b =
+        connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&eb), &[]), Identity::new(&run, Role::Learner, "B", 0).unwrap())
+            .unwrap();
+    let actor_a =
+        connect(&zenoh_cfg(&security, "peer", &[], std::slice::from_ref(&ea)), Identity::new(&run, Role::Actor, "A", 1).unwrap()).unwrap();
     // An actor of A that dials both learners: B's learner authenticates it, and its rules give
     // actor-A nothing.
     let intruder = intruder(&zenoh_cfg(&security, "peer", &[], &[ea.clone(), eb.clone()]), &run);
@@ -275,7 +325,8 @@ fn iceoryx2_files() -> Vec<(String, u32, u32, u64)> {
     let mut out = Vec::new();
     let mut visit = vec![std::path::PathBuf::from("/tmp/iceoryx2")];
     if let Ok(entries) = std::fs::read_dir("/dev/shm") {
-        visit.extend(entries.flatten().map(|e| e.path()).filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("iox2"))));
+        visit
+            .extend(entries.flatten().map(|e| e.path()).filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("iox2"))));
     }
     while let Some(p) = visit.pop() {
         let Ok(meta) = std::fs::symlink_metadata(&p) else { continue };
@@ -320,7 +371,11 @@ fn iceoryx2_resources_are_private_to_the_user_running_the_run() {
         assert_eq!(*owner, uid, "{path} belongs to uid {owner}, not the running user {uid}");
         assert_eq!(mode & 0o077, 0, "{path} has mode {mode:o}: readable or writable by other users");
     }
-    println!("iceoryx2 files checked {}, private {} (besides the 16-byte global management word)", files.len(), files.iter().filter(|(_, m, ..)| m & 0o077 == 0).count());
+    println!(
+        "iceoryx2 files checked {}, private {} (besides the 16-byte global management word)",
+        files.len(),
+        files.iter().filter(|(_, m, ..)| m & 0o077 == 0).count()
+    );
 }
 
 #[test]
@@ -330,7 +385,10 @@ fn no_build_of_the_workspace_enables_iceoryx2_dev_permissions() {
     // This host's platform only: a build downloads no other platform's crates, and the check
     // runs offline.
     let rustc = std::process::Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into())).arg("-vV").output().unwrap();
-    let host = String::from_utf8_lossy(&rustc.stdout).lines().find_map(|l| l.strip_prefix("host: ").map(str::to_string)).expect("rustc -vV names the host");
+    let host = String::from_utf8_lossy(&rustc.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+        .expect("rustc -vV names the host");
     let out = std::process::Command::new(cargo)
         .args(["metadata", "--format-version", "1", "--offline", "--filter-platform", &host, "--manifest-path"])
         .arg(&manifest)
@@ -339,7 +397,13 @@ fn no_build_of_the_workspace_enables_iceoryx2_dev_permissions() {
     assert!(out.status.success(), "cargo metadata: {}", String::from_utf8_lossy(&out.stderr));
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // The feature exists (so this check is not vacuous) ...
-    let offering: Vec<&str> = meta["packages"].as_array().unwrap().iter().filter(|p| p["features"].get("dev_permissions").is_some()).map(|p| p["name"].as_str().unwrap()).collect();
+    let offering: Vec<&str> = meta["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["features"].get("dev_permissions").is_some())
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
     assert!(offering.iter().any(|n| n.starts_with("iceoryx2")), "no iceoryx2 crate offers dev_permissions any more: {offering:?}");
     // ... and the resolved graph (every target of every member, dev-dependencies included, so
     // also the release build, on this platform) never turns it on.

@@ -26,7 +26,16 @@ pub struct BaselinesConfig {
 
 impl Default for BaselinesConfig {
     fn default() -> Self {
-        Self { step_km: 5.0, evaluations_per_step: 200, population: 20, seed: 0, afsa_visual: 0.3, afsa_step: 0.1, afsa_crowding: 0.618, afsa_try_number: 5 }
+        Self {
+            step_km: 5.0,
+            evaluations_per_step: 200,
+            population: 20,
+            seed: 0,
+            afsa_visual: 0.3,
+            afsa_step: 0.1,
+            afsa_crowding: 0.618,
+            afsa_try_number: 5,
+        }
     }
 }
 
@@ -39,11 +48,16 @@ impl BaselinesConfig {
             return Err(format!("baselines.population must be 2..=1000, got {}", self.population));
         }
         if self.evaluations_per_step < self.population as u64 || self.evaluations_per_step > 1_000_000 {
-            return Err(format!("baselines.evaluations_per_step must be at least baselines.population ({}) and at most 10^6, got {}", self.population, self.evaluations_per_step));
+            return Err(format!(
+                "baselines.evaluations_per_step must be at least baselines.population ({}) and at most 10^6, got {}",
+                self.population, self.evaluations_per_step
+            ));
         }
         let positive = [self.afsa_visual, self.afsa_step].iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 2.0);
         if !positive || !(self.afsa_crowding > 0.0 && self.afsa_crowding <= 1.0) || self.afsa_try_number == 0 {
-            return Err("baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into());
+            return Err(
+                "baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into()
+            );
         }
         Ok(())
     }

@@ -50,11 +50,23 @@ impl Default for DistillConfig {
 
 impl DistillConfig {
     pub fn validate(&self) -> Result<(), String> {
-        if self.max_rounds == 0 || self.patience == 0 || self.states_per_round == 0 || self.batch_size == 0 || self.updates_per_round == 0 || self.validation_tasks == 0 {
-            return Err("distill.max_rounds, patience, states_per_round, batch_size, updates_per_round and validation_tasks must be positive".into());
+        if self.max_rounds == 0
+            || self.patience == 0
+            || self.states_per_round == 0
+            || self.batch_size == 0
+            || self.updates_per_round == 0
+            || self.validation_tasks == 0
+        {
+            return Err(
+                "distill.max_rounds, patience, states_per_round, batch_size, updates_per_round and validation_tasks must be positive"
+                    .into(),
+            );
         }
         if self.dataset_capacity < self.states_per_round {
-            return Err(format!("distill.dataset_capacity ({}) must hold at least one round's states ({})", self.dataset_capacity, self.states_per_round));
+            return Err(format!(
+                "distill.dataset_capacity ({}) must hold at least one round's states ({})",
+                self.dataset_capacity, self.states_per_round
+            ));
         }
         if !(self.learning_rate > 0.0 && self.learning_rate < 1.0) {
             return Err(format!("distill.learning_rate must be within 0..1, got {}", self.learning_rate));

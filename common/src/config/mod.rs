@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::field::{parse_date, FieldModel, ModelKind};
+use crate::field::{FieldModel, ModelKind, parse_date};
 use crate::region::Bounds;
 
 pub mod baselines;
@@ -442,12 +442,7 @@ pub struct ObservationConfig {
 
 impl Default for ObservationConfig {
     fn default() -> Self {
-        Self {
-            mode: ObservationMode::Heading,
-            center: [0.0, -50.0, 32_000.0],
-            scale: [5.0, 10.0, 5_000.0],
-            gap_scale: [0.21, 0.48, 232.0],
-        }
+        Self { mode: ObservationMode::Heading, center: [0.0, -50.0, 32_000.0], scale: [5.0, 10.0, 5_000.0], gap_scale: [0.21, 0.48, 232.0] }
     }
 }
 
@@ -467,10 +462,9 @@ impl Config {
         };
         let (file_table, origin) = match path {
             Some(p) => {
-                let text =
-                    std::fs::read_to_string(p).map_err(|source| ConfigError::Read { path: p.to_path_buf(), source })?;
-                let table: toml::Table = toml::from_str(&text)
-                    .map_err(|e| ConfigError::Parse { path: p.display().to_string(), message: e.to_string() })?;
+                let text = std::fs::read_to_string(p).map_err(|source| ConfigError::Read { path: p.to_path_buf(), source })?;
+                let table: toml::Table =
+                    toml::from_str(&text).map_err(|e| ConfigError::Parse { path: p.display().to_string(), message: e.to_string() })?;
                 (table, p.display().to_string())
             }
             None => (toml::Table::new(), base.map_or("(defaults)".to_string(), |(n, _)| format!("preset {n}"))),
@@ -536,7 +530,13 @@ impl Config {
             return bad(format!("motion.earth_radius_km looks wrong: {}", mo.earth_radius_km));
         }
         let r = &self.reward;
-        for (name, v) in [("r_goal", r.r_goal), ("alpha", r.alpha), ("beta", r.beta), ("out_of_map_reward", r.out_of_map_reward), ("step_reward", r.step_reward)] {
+        for (name, v) in [
+            ("r_goal", r.r_goal),
+            ("alpha", r.alpha),
+            ("beta", r.beta),
+            ("out_of_map_reward", r.out_of_map_reward),
+            ("step_reward", r.step_reward),
+        ] {
             if !v.is_finite() {
                 return bad(format!("reward.{name} must be a finite number, got {v}"));
             }
@@ -550,7 +550,12 @@ impl Config {
                 return bad(format!("td3.{name} must be within (0, 1], got {v}"));
             }
         }
-        for (name, v) in [("policy_noise", t.policy_noise), ("noise_clip", t.noise_clip), ("exploration_noise", t.exploration_noise), ("preactivation_l2", t.preactivation_l2)] {
+        for (name, v) in [
+            ("policy_noise", t.policy_noise),
+            ("noise_clip", t.noise_clip),
+            ("exploration_noise", t.exploration_noise),
+            ("preactivation_l2", t.preactivation_l2),
+        ] {
             if !(0.0..=10.0).contains(&v) {
                 return bad(format!("td3.{name} must be within [0, 10], got {v}"));
             }
@@ -641,10 +646,9 @@ fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError
     let mut node = table;
     for part in &parts[..parts.len() - 1] {
         let entry = node.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        node = entry.as_table_mut().ok_or_else(|| ConfigError::OverridePath {
-            key: key.to_string(),
-            message: format!("{part} is not a table"),
-        })?;
+        node = entry
+            .as_table_mut()
+            .ok_or_else(|| ConfigError::OverridePath { key: key.to_string(), message: format!("{part} is not a table") })?;
     }
     node.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())

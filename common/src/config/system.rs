@@ -185,7 +185,10 @@ impl ZenohSecurity {
             return Err("transport.zenoh.security.mtls needs tls = true".into());
         }
         if self.access_control && self.users_file.is_empty() && !self.mtls {
-            return Err("transport.zenoh.security.access_control needs users_file or mtls: the rules name processes by their user or certificate".into());
+            return Err(
+                "transport.zenoh.security.access_control needs users_file or mtls: the rules name processes by their user or certificate"
+                    .into(),
+            );
         }
         Ok(())
     }
@@ -255,7 +258,10 @@ impl TransportConfig {
         let scheme = z.security.scheme();
         for e in z.listen.iter().chain(&z.connect) {
             if !e.starts_with(&format!("{scheme}/")) {
-                return Err(format!("transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {})", z.security.tls));
+                return Err(format!(
+                    "transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {})",
+                    z.security.tls
+                ));
             }
         }
         if z.max_message_bytes < (1 << 20) {
@@ -286,7 +292,10 @@ impl Default for ReportConfig {
 impl ReportConfig {
     pub fn validate(&self) -> Result<(), String> {
         if self.tasks == 0 || self.trajectories > 9 {
-            return Err(format!("report.tasks must be positive and report.trajectories at most 9, got {} and {}", self.tasks, self.trajectories));
+            return Err(format!(
+                "report.tasks must be positive and report.trajectories at most 9, got {} and {}",
+                self.tasks, self.trajectories
+            ));
         }
         Ok(())
     }

@@ -105,10 +105,9 @@ impl FieldModel {
     /// The dates a model covers.
     pub fn span(kind: ModelKind) -> (NaiveDate, NaiveDate) {
         match kind {
-            ModelKind::Igrf14 => (
-                NaiveDate::from_ymd_opt(1900, 1, 1).expect("valid date"),
-                NaiveDate::from_ymd_opt(2030, 1, 1).expect("valid date"),
-            ),
+            ModelKind::Igrf14 => {
+                (NaiveDate::from_ymd_opt(1900, 1, 1).expect("valid date"), NaiveDate::from_ymd_opt(2030, 1, 1).expect("valid date"))
+            }
         }
     }
 
@@ -164,15 +163,7 @@ impl FieldVector {
     pub fn from_components(x_nt: f64, y_nt: f64, z_nt: f64) -> Self {
         let h_nt = x_nt.hypot(y_nt);
         let f_nt = h_nt.hypot(z_nt);
-        Self {
-            x_nt,
-            y_nt,
-            z_nt,
-            h_nt,
-            f_nt,
-            d_deg: y_nt.atan2(x_nt).to_degrees(),
-            i_deg: z_nt.atan2(h_nt).to_degrees(),
-        }
+        Self { x_nt, y_nt, z_nt, h_nt, f_nt, d_deg: y_nt.atan2(x_nt).to_degrees(), i_deg: z_nt.atan2(h_nt).to_degrees() }
     }
 }
 
@@ -182,9 +173,7 @@ mod tests {
 
     #[test]
     fn dates_outside_the_model_span_are_refused_by_name() {
-        let err = FieldModel::new(ModelKind::Igrf14, parse_date("2031-05-01").unwrap(), 0.0)
-            .err()
-            .expect("2031 is outside IGRF-14");
+        let err = FieldModel::new(ModelKind::Igrf14, parse_date("2031-05-01").unwrap(), 0.0).err().expect("2031 is outside IGRF-14");
         assert!(err.to_string().contains("2031-05-01"), "{err}");
         assert!(matches!(parse_date("2025-13-01"), Err(FieldError::BadDate(_))));
     }

@@ -4,8 +4,8 @@
 
 use candle_core::Tensor;
 
-use super::kernels::AdamStep;
 use super::NnError;
+use super::kernels::AdamStep;
 
 /// Adam's state for a list of parameters.
 #[derive(Clone, Debug)]

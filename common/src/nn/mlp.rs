@@ -10,8 +10,8 @@
 use candle_core::{DType, Device, Tensor};
 use rand::RngExt;
 
-use super::kernels::{RELU_BACKWARD, TANH_BACKWARD};
 use super::NnError;
+use super::kernels::{RELU_BACKWARD, TANH_BACKWARD};
 
 /// The output non-linearity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,13 +131,26 @@ impl Mlp {
 
     /// Backward pass from `dy = dL/dy`. Returns the parameter gradients (in `params` order) when
     /// `param_grads`, and `dL/dx` when `input_grad`.
-    pub fn backward(&self, a: &Activations, dy: &Tensor, param_grads: bool, input_grad: bool) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
+    pub fn backward(
+        &self,
+        a: &Activations,
+        dy: &Tensor,
+        param_grads: bool,
+        input_grad: bool,
+    ) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
         self.backward_with(a, dy, None, param_grads, input_grad)
     }
 
     /// As [`Mlp::backward`], plus `dz_extra = dL/dz` of a loss term on the pre-head output
     /// (e.g. a penalty that keeps a tanh head out of saturation).
-    pub fn backward_with(&self, a: &Activations, dy: &Tensor, dz_extra: Option<&Tensor>, param_grads: bool, input_grad: bool) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
+    pub fn backward_with(
+        &self,
+        a: &Activations,
+        dy: &Tensor,
+        dz_extra: Option<&Tensor>,
+        param_grads: bool,
+        input_grad: bool,
+    ) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
         let p = &self.params;
         let (k, batch) = (a.x.dim(0)?, a.x.dim(1)?);
         let ones = Tensor::ones((k, 1, batch), DType::F32, a.x.device())?;
@@ -218,7 +231,9 @@ mod tests {
             // With a penalty 0.3 * sum(z^2) on the pre-head output: dL/dz gains 0.6 z.
             let z = h2.matmul(&vars[4]).unwrap().broadcast_add(&vars[5]).unwrap();
             let yz = if head == Head::Tanh { z.tanh().unwrap() } else { z.clone() };
-            let loss = (((yz - &target).unwrap().sqr().unwrap().sum_all().unwrap() * 0.5).unwrap() + (z.sqr().unwrap().sum_all().unwrap() * 0.3).unwrap()).unwrap();
+            let loss = (((yz - &target).unwrap().sqr().unwrap().sum_all().unwrap() * 0.5).unwrap()
+                + (z.sqr().unwrap().sum_all().unwrap() * 0.3).unwrap())
+            .unwrap();
             let store = loss.backward().unwrap();
             let extra = (&acts.z * 0.6).unwrap();
             let (grads, _) = mlp.backward_with(&acts, &dy, Some(&extra), true, false).unwrap();

@@ -19,8 +19,8 @@ use std::collections::HashMap;
 
 use candle_core::{DType, Tensor};
 
-use super::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
 use super::NnError;
+use super::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
 use crate::env::NavEnv;
 use crate::observation::Observation;
 use crate::policy::Policy;

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use bincode::config::{self, Configuration, Limit, LittleEndian, Varint};
 
-use super::message::{Body, Control, ExperienceView, Header, Message, Role, MAGIC, WIRE_VERSION};
+use super::message::{Body, Control, ExperienceView, Header, MAGIC, Message, Role, WIRE_VERSION};
 use crate::nn::policy::PolicyShape;
 
 /// The largest message accepted, bytes (a 400-300 policy is about 0.5 MB; a batch of 4096
@@ -247,7 +247,16 @@ mod tests {
     }
 
     fn header(role: Role, region: &str) -> Header {
-        Header { magic: MAGIC, version: WIRE_VERSION, run_id: run_id("run-1"), sender: Sender { role, region: region.into(), index: 0 }, incarnation: 7, seq: 3, policy_version: 2, sent_ns: 0 }
+        Header {
+            magic: MAGIC,
+            version: WIRE_VERSION,
+            run_id: run_id("run-1"),
+            sender: Sender { role, region: region.into(), index: 0 },
+            incarnation: 7,
+            seq: 3,
+            policy_version: 2,
+            sent_ns: 0,
+        }
     }
 
     fn experience() -> Message {
@@ -279,8 +288,14 @@ mod tests {
             header: header(Role::Learner, "A"),
             body: Body::Policy(PolicyWeights { version: 4, shape: shape(), params: vec![0.5; 2 * 3 + 3 + 3 * 2 + 2 + 2 + 1] }),
         };
-        let stats = Message { header: header(Role::Actor, "A"), body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: 3.5, length: 7, success: true }] }) };
-        let ctl = Message { header: header(Role::Learner, "A"), body: Body::Control(Control::Credits { actor: 0, incarnation: 7, granted: 512, random_until: 0, acked: 0 }) };
+        let stats = Message {
+            header: header(Role::Actor, "A"),
+            body: Body::Stats(EpisodeStats { episodes: vec![EpisodeStat { episodic_return: 3.5, length: 7, success: true }] }),
+        };
+        let ctl = Message {
+            header: header(Role::Learner, "A"),
+            body: Body::Control(Control::Credits { actor: 0, incarnation: 7, granted: 512, random_until: 0, acked: 0 }),
+        };
         for m in [experience(), policy, stats, ctl] {
             assert_eq!(decode(&encode(&m).unwrap(), &expect()).unwrap(), m);
         }
@@ -317,7 +332,10 @@ mod tests {
         m.header.sender.role = Role::Learner;
         assert_eq!(decode(&encode(&m).unwrap(), &e).unwrap_err().kind(), "wrong_role");
         // Weights from an actor are refused: only learners and the distiller publish them.
-        let forged = Message { header: header(Role::Actor, "A"), body: Body::Policy(PolicyWeights { version: 9, shape: shape(), params: vec![0.0; 20] }) };
+        let forged = Message {
+            header: header(Role::Actor, "A"),
+            body: Body::Policy(PolicyWeights { version: 9, shape: shape(), params: vec![0.0; 20] }),
+        };
         assert_eq!(decode(&encode(&forged).unwrap(), &e).unwrap_err().kind(), "wrong_role");
         // An actor cannot grant itself credits, and only actors join.
         let credits = Control::Credits { actor: 0, incarnation: 7, granted: u64::MAX, random_until: 0, acked: 0 };

@@ -55,6 +55,8 @@ pub fn pid_of(run_dir: &Path, process: &str) -> Option<u64> {
 /// started it again (a new pid in `processes.json`); fails after 30 s.
 pub fn restart_ms(run_dir: &Path, process: &str, old: u64) -> u64 {
     let t = Instant::now();
-    wait_for(Duration::from_secs(30), &format!("the supervisor to restart {process}"), || pid_of(run_dir, process).is_some_and(|p| p != old));
+    wait_for(Duration::from_secs(30), &format!("the supervisor to restart {process}"), || {
+        pid_of(run_dir, process).is_some_and(|p| p != old)
+    });
     t.elapsed().as_millis() as u64
 }

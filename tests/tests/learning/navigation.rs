@@ -5,10 +5,10 @@ use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::NetworkPolicy;
 use geonav_common::{Config, World};
-use geonav_learner::checkpoint::load_policy;
-use geonav_learner::train::{train, TrainOptions};
-use geonav_learner::train_env::NavTrainEnv;
 use geonav_learner::Td3;
+use geonav_learner::checkpoint::load_policy;
+use geonav_learner::train::{TrainOptions, train};
+use geonav_learner::train_env::NavTrainEnv;
 
 /// The shipped tuned setting (`configs/tuned.toml`, docs/learning.md) with a shorter budget.
 fn config(steps: u64) -> Config {
@@ -26,7 +26,9 @@ fn td3_learns_to_navigate_in_region_a() {
 
     let spec = world.env_spec("A").unwrap();
     let tasks = world.tasks(&spec, 5, 300).unwrap();
-    let score = |snapshot| SuiteSummary::new("A", "td3", &evaluate(&spec, &tasks, || NetworkPolicy { name: "td3".into(), snapshot: Clone::clone(&snapshot) }));
+    let score = |snapshot| {
+        SuiteSummary::new("A", "td3", &evaluate(&spec, &tasks, || NetworkPolicy { name: "td3".into(), snapshot: Clone::clone(&snapshot) }))
+    };
     let untrained = Td3::new(&config.td3, spec.obs_dim(), 2, 99).unwrap().actor.snapshot().unwrap();
     let (net, _) = load_policy(dir.path()).unwrap();
     let (before, after) = (score(untrained), score(net.snapshot().unwrap()));

@@ -3,11 +3,11 @@
 
 use std::f64::consts::PI;
 
+use geonav_common::World;
 use geonav_common::config::{Config, RewardMode};
 use geonav_common::env::Outcome;
 use geonav_common::geo::wrap_angle;
 use geonav_common::task::Task;
-use geonav_common::World;
 use geonav_tests::world::default_world;
 
 fn world_with(mode: RewardMode) -> World {

@@ -1,7 +1,7 @@
 //! The cached grid against direct model evaluation, and its gradients against finite
 //! differences of the model.
 
-use geonav_common::geo::{LonLat, EARTH_RADIUS_KM};
+use geonav_common::geo::{EARTH_RADIUS_KM, LonLat};
 use geonav_tests::world::default_world;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;

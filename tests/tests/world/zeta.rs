@@ -49,7 +49,10 @@ fn arrival_radius_by_zeta() {
     for zeta in [0.001, 0.003, 0.005, 0.01, 0.02, 0.05] {
         for suite in ["A", "unknown"] {
             let d = Distribution::of(&arrival_radii(suite, zeta));
-            eprintln!("zeta {zeta}: suite {suite}: arrival radius q1 {:.2} median {:.2} q3 {:.2} max {:.2} km", d.q1, d.median, d.q3, d.max);
+            eprintln!(
+                "zeta {zeta}: suite {suite}: arrival radius q1 {:.2} median {:.2} q3 {:.2} max {:.2} km",
+                d.q1, d.median, d.q3, d.max
+            );
         }
     }
 }
