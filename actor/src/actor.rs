@@ -62,8 +62,12 @@ const JOIN_EVERY: Duration = Duration::from_millis(250);
 /// A starving actor that has heard no grant for this long sends its unacknowledged batches
 /// again.
 const RESEND_AFTER: Duration = Duration::from_secs(2);
-/// How long a starving actor sleeps between polls.
-const IDLE: Duration = Duration::from_micros(500);
+/// How long a starving actor sleeps between polls: from the first up to the longest, doubling
+/// while it starves. A learner paced by its updates (tens of ms a step) keeps its actor
+/// starving most of the time, and a fixed 0.5 ms poll spent about 2% of a core per actor on
+/// wake-ups; the rate limiter's error band (tens of steps) hides a few ms of grant latency.
+const IDLE_FIRST: Duration = Duration::from_micros(250);
+const IDLE_LONGEST: Duration = Duration::from_millis(4);
 
 /// Runs actor `opts` until the learner says stop or `stop` is raised.
 pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> anyhow::Result<ActorSummary> {
@@ -113,6 +117,7 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     let mut action = vec![0.0f32; act_dim];
     let mut block_version = NO_POLICY;
     let mut turn = 0usize;
+    let mut idle = IDLE_FIRST;
 
     while !stop.load(Ordering::Relaxed) && !summary.stopped_by_learner {
         // Control: grants addressed to this incarnation, and stop.
@@ -162,9 +167,11 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
                 starving_since = Some(Instant::now());
             }
             flush_stats(&mut *stats_pub, &mut pending_stats, &mut last_stats)?;
-            std::thread::sleep(IDLE);
+            std::thread::sleep(idle);
+            idle = (idle * 2).min(IDLE_LONGEST);
             continue;
         }
+        idle = IDLE_FIRST;
         last_join = None;
         starving_since = None;
 

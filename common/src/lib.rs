@@ -18,6 +18,7 @@
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
 //! - [`wire`]: the messages between processes and their checked codec.
+//! - [`runtime`]: process start-up: compute threads, allocator, denormal flushing.
 //! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
 //!   with its backward pass, Adam, and fused kernels (Candle, CPU).
 
@@ -36,6 +37,7 @@ pub mod observation;
 pub mod policy;
 pub mod region;
 pub mod reward;
+pub mod runtime;
 pub mod task;
 pub mod wire;
 pub mod world;

@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use geonav_common::field::FieldModel;
 use geonav_common::grid::{Grid, GridSpec};
+use geonav_learner::bench::{BenchState, Td3Bench};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -14,7 +15,7 @@ use crate::cli::{BenchArgs, BenchCommand, GlobalArgs};
 pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
         BenchCommand::Env { steps, suite, no_build, json } => bench_env(global, steps, &suite, no_build, json),
-        BenchCommand::Td3 { threads, updates, json } => bench_td3(global, threads, updates, json),
+        BenchCommand::Td3 { threads, updates, from, json } => bench_td3(global, threads, updates, from.as_deref(), json),
         BenchCommand::Pendulum { steps, seed, out, json } => bench_pendulum(steps, seed, out, json),
         BenchCommand::Transport { backend, batches, batch, secured, json } => {
             crate::bench_transport::run(&backend, batches, batch, secured, json)
@@ -24,23 +25,34 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         }
         BenchCommand::Hostile { seconds, json } => crate::bench_hostile::run(seconds, json),
         BenchCommand::HostilePeer { run, endpoint, seconds } => crate::bench_hostile::peer(&run, &endpoint, seconds),
-        BenchCommand::System { actors, updates, steps, backend, json } => {
-            crate::bench_system::run(global, actors, updates, steps, &backend, json)
+        BenchCommand::System { actors, teachers, updates, steps, backend, json } => {
+            crate::bench_system::run(global, actors, teachers, updates, steps, &backend, json)
         }
     }
 }
 
-fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, json: bool) -> anyhow::Result<()> {
-    geonav_learner::runtime::configure(threads.max(1));
+#[derive(Serialize)]
+struct Td3BenchReport {
+    #[serde(flatten)]
+    fresh: Td3Bench,
+    /// The same from `--from`'s checkpoint.
+    trained: Option<Td3Bench>,
+}
+
+fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, from: Option<&std::path::Path>, json: bool) -> anyhow::Result<()> {
     let config = global.config()?;
-    let r = geonav_learner::bench::bench_td3(&config.td3, updates.max(1))?;
+    geonav_common::runtime::configure(threads.max(1), config.train.flush_denormals);
+    let fresh = geonav_learner::bench::bench_td3(BenchState::Fresh(&config.td3), updates.max(1))?;
+    let trained = from.map(|path| geonav_learner::bench::bench_td3(BenchState::Checkpoint(path), updates.max(1))).transpose()?;
     if json {
-        println!("{}", serde_json::to_string(&r)?);
-    } else {
+        println!("{}", serde_json::to_string(&Td3BenchReport { fresh, trained })?);
+        return Ok(());
+    }
+    for r in std::iter::once(&fresh).chain(&trained) {
         let p = &r.profile;
         println!(
-            "td3: {:.1} updates/s on {} thread(s), {:.3} GFLOP/update, {:.1} GFLOP/s",
-            r.updates_per_s, r.threads, r.gflop_per_update, r.gflop_per_s
+            "td3 ({}, {} updates in): {:.1} updates/s on {} thread(s), {:.3} GFLOP/update, {:.1} GFLOP/s",
+            r.state, r.start_updates, r.updates_per_s, r.threads, r.gflop_per_update, r.gflop_per_s
         );
         println!(
             "  time: target {:.0}%, critic fwd+bwd {:.0}%, critic adam {:.0}%, actor fwd+bwd {:.0}%, actor adam {:.0}%, polyak {:.0}%, rest (sampling, batches) {:.0}%",
@@ -59,12 +71,21 @@ fn bench_td3(global: &GlobalArgs, threads: usize, updates: u64, json: bool) -> a
                     - p.actor_adam_s
                     - p.polyak_s)
         );
+        let (b, a) = (&r.denormals_before, &r.denormals_after);
+        println!(
+            "  denormals in Adam's moments (flush {}): critic {:.1}% -> {:.1}%, actor {:.1}% -> {:.1}%",
+            if r.flush_denormals { "on" } else { "off" },
+            100.0 * b.critic_adam,
+            100.0 * a.critic_adam,
+            100.0 * b.actor_adam,
+            100.0 * a.actor_adam
+        );
     }
     Ok(())
 }
 
 fn bench_pendulum(steps: u64, seed: u64, out: Option<std::path::PathBuf>, json: bool) -> anyhow::Result<()> {
-    geonav_learner::runtime::configure(1);
+    geonav_common::runtime::configure(1, geonav_common::config::TrainConfig::default().flush_denormals);
     let temporary = out.is_none();
     let dir = out.unwrap_or_else(|| std::env::temp_dir().join(format!("geonav-pendulum-{}", std::process::id())));
     let result = geonav_learner::bench::bench_pendulum(steps, seed, &dir, !json);

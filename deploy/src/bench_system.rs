@@ -1,14 +1,20 @@
-//! `geonav bench system`: the whole actor-learner loop of one region (region A), as real
-//! processes under the supervisor, twice: with updates on (the rate-limited TD3 run; compare
-//! its updates per second with `geonav bench td3`) and with updates off (the learner only
-//! ingests; env steps per second then show how the actors scale).
+//! `geonav bench system`: the actor-learner loop as real processes under the supervisor.
+//!
+//! - One teacher (the default, region A): twice, with updates on (the rate-limited TD3 run;
+//!   compare its updates per second with `geonav bench td3`) and with updates off (the learner
+//!   only ingests; env steps per second then show how the actors scale).
+//! - `--teachers N` (2-4): N teachers of the `quick` preset at once, as `geonav run` trains
+//!   them, then N concurrent `geonav bench td3` processes on the same machine: the sum of the
+//!   learners' updates per second over the sum of the benches' is the system's efficiency at
+//!   full load.
 
 use geonav_common::Config;
 use geonav_learner::distributed::LearnerSummary;
 use serde::Serialize;
 
-use crate::cli::GlobalArgs;
+use crate::cli::{GlobalArgs, Preset};
 use crate::run::supervise_run;
+use crate::supervisor::Ending;
 use crate::topology::Topology;
 
 #[derive(Serialize)]
@@ -28,37 +34,128 @@ struct SystemBench {
     without_updates: Phase,
 }
 
-fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: u64) -> anyhow::Result<Phase> {
+#[derive(Serialize)]
+struct TeachersBench {
+    backend: String,
+    teachers: usize,
+    /// Each learner's updates per second (after its warm-up), in region order.
+    learner_updates_per_s: Vec<f64>,
+    learners_total_updates_per_s: f64,
+    /// Each concurrent `bench td3` process's updates per second.
+    bench_updates_per_s: Vec<f64>,
+    benches_total_updates_per_s: f64,
+    /// learners_total / benches_total.
+    efficiency: f64,
+}
+
+/// The regions of a `--teachers N` run.
+const REGIONS: [&str; 4] = ["A", "B", "C", "D"];
+
+/// Runs the teachers of `regions` under the supervisor in a temporary run and returns their
+/// learners' summaries.
+fn supervised(config: &Config, label: &str, regions: &[&str]) -> anyhow::Result<Vec<LearnerSummary>> {
+    let dir = tempfile::tempdir()?;
+    let name = format!("bench-system-{}-{label}", std::process::id());
+    let run_dir = dir.path().join(&name);
+    std::fs::create_dir_all(&run_dir)?;
+    std::fs::write(run_dir.join("config.toml"), config.to_toml())?;
+    let topology = Topology::from_config(config);
+    let (ending, _) = supervise_run(config, &name, &run_dir, &topology, "localhost", false, false)?;
+    anyhow::ensure!(ending == Ending::Finished, "the benchmark run did not finish ({ending:?})");
+    regions.iter().map(|r| Ok(serde_json::from_slice(&std::fs::read(run_dir.join(r).join("summary.json"))?)?)).collect()
+}
+
+/// Overrides that make a run of `total` env steps with a 1,000-step warm-up and no checkpoint.
+fn budget_overrides(global: &GlobalArgs, backend: &str, total: u64) -> Vec<String> {
     let mut overrides = global.overrides.clone();
     overrides.extend([
-        "system.regions=[\"A\"]".to_string(),
-        format!("system.actors_per_region={actors}"),
-        format!("system.updates={updates}"),
         format!("transport.backend=\"{backend}\""),
         "td3.learning_starts=1000".into(),
         format!("train.total_timesteps={total}"),
         "train.log_every=1000".into(),
         format!("train.checkpoint_every={}", total + 1),
     ]);
+    overrides
+}
+
+fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: u64) -> anyhow::Result<Phase> {
+    let mut overrides = budget_overrides(global, backend, total);
+    overrides.extend([
+        "system.regions=[\"A\"]".to_string(),
+        format!("system.actors_per_region={actors}"),
+        format!("system.updates={updates}"),
+    ]);
     let config = Config::load(global.config.as_deref(), &overrides)?;
-    let dir = tempfile::tempdir()?;
-    let name = format!("bench-system-{}-{}", std::process::id(), if updates { "on" } else { "off" });
-    let run_dir = dir.path().join(&name);
-    std::fs::create_dir_all(&run_dir)?;
-    std::fs::write(run_dir.join("config.toml"), config.to_toml())?;
-    let topology = Topology::from_config(&config);
-    supervise_run(&config, &name, &run_dir, &topology, "localhost", false, false)?;
-    let s: LearnerSummary = serde_json::from_slice(&std::fs::read(run_dir.join("A/summary.json"))?)?;
+    let s = supervised(&config, if updates { "on" } else { "off" }, &["A"])?.remove(0);
     // With updates on, the rate after the warm-up is the one that matters (the warm-up runs
     // unthrottled).
     let env_steps_per_s = if updates { s.env_steps_per_s_training } else { s.env_steps_per_s };
     Ok(Phase { updates, env_steps: s.env_steps, env_steps_per_s, updates_per_s: s.updates_per_s, mean_policy_lag: s.mean_policy_lag })
 }
 
-pub fn run(global: &GlobalArgs, actors: u32, updates: u64, steps: u64, backend: &str, json: bool) -> anyhow::Result<()> {
+/// `teachers` learners of the quick preset at once, then as many concurrent `bench td3`s.
+fn teachers(global: &GlobalArgs, teachers: usize, updates: u64, backend: &str) -> anyhow::Result<TeachersBench> {
+    let regions = &REGIONS[..teachers];
+    let mut overrides = budget_overrides(global, backend, 1000 + updates);
+    overrides.push(format!("system.regions={}", serde_json::to_string(regions)?));
+    let (preset_name, preset_text) = crate::presets::preset(Preset::Quick);
+    let config = Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?;
+    let learner_updates_per_s: Vec<f64> = supervised(&config, "teachers", regions)?.iter().map(|s| s.updates_per_s).collect();
+    let exe = crate::run::this_executable()?;
+    let children = (0..teachers)
+        .map(|_| {
+            let mut cmd = std::process::Command::new(&exe);
+            if let Some(c) = &global.config {
+                cmd.arg("--config").arg(c);
+            }
+            for o in &global.overrides {
+                cmd.arg("--set").arg(o);
+            }
+            cmd.args(["bench", "td3", "--json", "--updates", &updates.min(2000).to_string()]).stdout(std::process::Stdio::piped()).spawn()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut bench_updates_per_s = Vec::new();
+    for child in children {
+        let out = child.wait_with_output()?;
+        anyhow::ensure!(out.status.success(), "a concurrent bench td3 failed ({})", out.status);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+        bench_updates_per_s.push(v["updates_per_s"].as_f64().ok_or_else(|| anyhow::anyhow!("bench td3 printed no updates_per_s"))?);
+    }
+    let learners_total: f64 = learner_updates_per_s.iter().sum();
+    let benches_total: f64 = bench_updates_per_s.iter().sum();
+    Ok(TeachersBench {
+        backend: backend.into(),
+        teachers,
+        learner_updates_per_s,
+        learners_total_updates_per_s: learners_total,
+        bench_updates_per_s,
+        benches_total_updates_per_s: benches_total,
+        efficiency: learners_total / benches_total.max(1e-9),
+    })
+}
+
+pub fn run(global: &GlobalArgs, actors: u32, n_teachers: usize, updates: u64, steps: u64, backend: &str, json: bool) -> anyhow::Result<()> {
     crate::run::this_executable()?;
     let _: geonav_common::config::Backend = backend.parse().map_err(anyhow::Error::msg)?;
     anyhow::ensure!((1..=64).contains(&actors), "--actors must be 1..=64");
+    anyhow::ensure!((1..=4).contains(&n_teachers), "--teachers must be 1..=4 (regions A-D)");
+    if n_teachers > 1 {
+        let r = teachers(global, n_teachers, updates, backend)?;
+        if json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
+            let list = |v: &[f64]| v.iter().map(|x| format!("{x:.1}")).collect::<Vec<_>>().join(", ");
+            println!("system ({backend}, {n_teachers} teachers of the quick preset at once):");
+            println!("  learners:        {:.1} updates/s in all ({})", r.learners_total_updates_per_s, list(&r.learner_updates_per_s));
+            println!(
+                "  bench td3 x{n_teachers}:    {:.1} updates/s in all ({})",
+                r.benches_total_updates_per_s,
+                list(&r.bench_updates_per_s)
+            );
+            println!("  efficiency:      {:.1}% (learners / concurrent benches)", 100.0 * r.efficiency);
+        }
+        return Ok(());
+    }
     let with_updates = phase(global, actors, backend, true, 1000 + updates)?;
     let without_updates = phase(global, actors, backend, false, steps)?;
     let r = SystemBench { backend: backend.into(), actors, with_updates, without_updates };

@@ -406,6 +406,10 @@ pub enum BenchCommand {
         /// Updates to time.
         #[arg(long, default_value_t = 1000)]
         updates: u64,
+        /// Also time the state of real training: a learner's checkpoint (file, run directory
+        /// or checkpoints/ directory) with its optimiser moments and, if saved, its replay.
+        #[arg(long)]
+        from: Option<std::path::PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -470,6 +474,10 @@ pub enum BenchCommand {
         /// Actor processes.
         #[arg(long, default_value_t = 1)]
         actors: u32,
+        /// Teachers at once (1-4, regions A-D): with 2 or more, the quick preset's learners as
+        /// `geonav run` trains them, against as many concurrent `bench td3` processes.
+        #[arg(long, default_value_t = 1)]
+        teachers: usize,
         /// Updates to time with updates on (after a 1,000-step warm-up).
         #[arg(long, default_value_t = 2_000)]
         updates: u64,

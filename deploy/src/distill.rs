@@ -11,7 +11,7 @@ pub fn run(global: &GlobalArgs, args: DistillArgs) -> anyhow::Result<()> {
     let run_config = args.teachers.join("config.toml");
     let config_path = global.config.clone().or_else(|| run_config.is_file().then_some(run_config));
     let config = Config::load(config_path.as_deref(), &global.overrides)?;
-    crate::roles::configure_runtime(config.train.threads);
+    crate::roles::configure_runtime(&config.train);
     let regions = args.regions.clone().unwrap_or_else(|| config.system.regions.clone());
     let teachers = regions.iter().map(|r| (r.clone(), args.teachers.join(r))).collect();
     let out_dir = args.out.clone().unwrap_or_else(|| args.teachers.join("student"));

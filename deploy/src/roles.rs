@@ -1,7 +1,7 @@
 //! `geonav actor`, `geonav learner` and `geonav router`: one role per process, stopped cleanly
 //! by SIGTERM or SIGINT; the summary is printed as one JSON line on stdout.
 
-use geonav_common::config::RewardMode;
+use geonav_common::config::{RewardMode, TrainConfig};
 
 use crate::cli::{ActorArgs, GlobalArgs, LearnerArgs, RouterArgs};
 
@@ -11,14 +11,15 @@ fn reward(name: Option<&str>) -> anyhow::Result<Option<RewardMode>> {
 }
 use crate::signals::stop_flag;
 
-/// Candle threads of a role process: `train.threads`, or 1 (processes share the cores).
-pub fn configure_runtime(threads: usize) {
-    geonav_learner::runtime::configure(if threads == 0 { 1 } else { threads });
+/// Start-up of a role process: Candle threads `train.threads`, or 1 (processes share the
+/// cores), and denormal flushing as `train.flush_denormals` says.
+pub fn configure_runtime(train: &TrainConfig) {
+    geonav_common::runtime::configure(if train.threads == 0 { 1 } else { train.threads }, train.flush_denormals);
 }
 
 pub fn actor(global: &GlobalArgs, args: ActorArgs) -> anyhow::Result<()> {
     let config = global.config()?;
-    configure_runtime(config.train.threads);
+    configure_runtime(&config.train);
     let stop = stop_flag()?;
     let opts =
         geonav_actor::ActorOptions { run: args.run, region: args.region, index: args.index, reward: reward(args.reward.as_deref())? };
@@ -29,7 +30,7 @@ pub fn actor(global: &GlobalArgs, args: ActorArgs) -> anyhow::Result<()> {
 
 pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
     let config = global.config()?;
-    configure_runtime(config.train.threads);
+    configure_runtime(&config.train);
     let stop = stop_flag()?;
     let opts = geonav_learner::distributed::LearnerOptions {
         run: args.run,

@@ -36,7 +36,7 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
         overrides.push(format!("train.seed={s}"));
     }
     let config = geonav_common::Config::load(global.config.as_deref(), &overrides)?;
-    geonav_learner::runtime::configure(config.train.threads);
+    geonav_common::runtime::configure(config.train.threads, config.train.flush_denormals);
     let world = geonav_common::World::new(config.clone())?;
     let mode = config.reward.mode;
     let mode_name = serde_json::to_value(mode)?.as_str().unwrap_or("reward").to_string();

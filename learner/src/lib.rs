@@ -8,7 +8,6 @@
 //! - [`train_env`]: what the loop needs from an env; the navigation env's implementation.
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
-//! - [`runtime`]: compute threads and allocator settings for the process.
 //! - [`train_log`]: the CSV logs both loops write.
 //! - [`distributed`]: the learner process of the actor-learner system.
 //! - [`rate_limiter`]: samples per insert, Reverb style: which updates and inserts may run.
@@ -25,7 +24,6 @@ pub mod ledger;
 pub mod pendulum;
 pub mod rate_limiter;
 pub mod replay;
-pub mod runtime;
 pub mod status;
 pub mod td3;
 pub mod train;

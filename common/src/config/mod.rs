@@ -141,6 +141,11 @@ pub struct TrainConfig {
     pub success_window: usize,
     /// Candle compute threads; 0: one per core when alone, set to 1 when processes share cores.
     pub threads: usize,
+    /// Flush denormal floats to zero (FTZ and DAZ) on every thread of the learner, actor and
+    /// distiller processes: values below 1.18e-38 become 0. Off, Adam's moments fill with
+    /// denormals in real training and updates run several times slower on x86
+    /// (docs/performance.md#denormal-floats).
+    pub flush_denormals: bool,
     /// Training episodes end as failures (terminated, with `reward.out_of_map_reward`) once F
     /// exceeds this: the vehicle is lost (F = 12 is about twice the start distance). Keeps
     /// random-walk episodes from filling the buffer with returns of -10^5. 0 disables (the
@@ -159,6 +164,7 @@ impl Default for TrainConfig {
             save_replay: false,
             success_window: 100,
             threads: 1,
+            flush_denormals: true,
             lost_f: 0.0,
         }
     }

@@ -3,15 +3,16 @@
 //! `[k, batch, in]`. TD3's twin critics are one `Mlp` with `k = 2`; the actor has `k = 1`.
 //!
 //! The backward pass is written out (no autograd tape): weights are stored `[in, out]` so their
-//! gradients `x^T dz` come out of one matmul already contiguous, bias gradients are a matmul
-//! with a ones vector instead of a reduction, and the ReLU/tanh derivatives are single fused
-//! passes. `tests` checks it against Candle's autograd.
+//! gradients `x^T dz` come out of one matmul already contiguous, bias gradients are one
+//! vectorised column sum, and the bias add with its ReLU (forward) and the ReLU/tanh derivatives
+//! (backward) are single fused passes in place on fresh matmul outputs (so the forward pass is
+//! not for Candle's autograd). `tests` checks it against Candle's autograd.
 
 use candle_core::{DType, Device, Tensor};
 use rand::RngExt;
 
 use super::NnError;
-use super::kernels::{RELU_BACKWARD, TANH_BACKWARD};
+use super::kernels::{Activation, BiasActivation, ColumnSum, RELU_BACKWARD, TANH_BACKWARD};
 
 /// The output non-linearity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,12 +117,18 @@ impl Mlp {
         Ok(Self { shape: MlpShape { k: 1, ..self.shape }, head: self.head, params })
     }
 
-    /// Forward pass on `x: [k, batch, in]`.
+    /// Forward pass on `x: [k, batch, in]`. Each layer is one matmul and one fused pass that
+    /// adds the bias and applies the activation in place on the matmul's fresh output.
     pub fn forward(&self, x: &Tensor) -> Result<Activations, NnError> {
         let p = &self.params;
-        let h1 = x.matmul(&p[0])?.broadcast_add(&p[1])?.relu()?;
-        let h2 = h1.matmul(&p[2])?.broadcast_add(&p[3])?.relu()?;
-        let z = h2.matmul(&p[4])?.broadcast_add(&p[5])?;
+        let layer = |input: &Tensor, w: &Tensor, b: &Tensor, act: Activation| -> Result<Tensor, NnError> {
+            let z = input.matmul(w)?;
+            z.inplace_op2(b, &BiasActivation(act))?;
+            Ok(z)
+        };
+        let h1 = layer(x, &p[0], &p[1], Activation::Relu)?;
+        let h2 = layer(&h1, &p[2], &p[3], Activation::Relu)?;
+        let z = layer(&h2, &p[4], &p[5], Activation::Identity)?;
         let y = match self.head {
             Head::Linear => z.clone(),
             Head::Tanh => z.tanh()?,
@@ -152,8 +159,6 @@ impl Mlp {
         input_grad: bool,
     ) -> Result<(Vec<Tensor>, Option<Tensor>), NnError> {
         let p = &self.params;
-        let (k, batch) = (a.x.dim(0)?, a.x.dim(1)?);
-        let ones = Tensor::ones((k, 1, batch), DType::F32, a.x.device())?;
         let mut dz3 = match self.head {
             Head::Linear => dy.contiguous()?,
             Head::Tanh => a.y.apply_op2_no_bwd(&dy.contiguous()?, &TANH_BACKWARD)?,
@@ -165,14 +170,17 @@ impl Mlp {
         let layer = |input: &Tensor, dz: &Tensor, grads: &mut Vec<Tensor>| -> Result<(), NnError> {
             if param_grads {
                 grads.push(input.transpose(1, 2)?.matmul(dz)?);
-                grads.push(ones.matmul(dz)?);
+                grads.push(dz.apply_op1_no_bwd(&ColumnSum)?);
             }
             Ok(())
         };
         layer(&a.h2, &dz3, &mut grads)?;
-        let dz2 = a.h2.apply_op2_no_bwd(&dz3.matmul(&p[4].transpose(1, 2)?)?, &RELU_BACKWARD)?;
+        // ReLU backward in place on the fresh matmul output.
+        let dz2 = dz3.matmul(&p[4].transpose(1, 2)?)?;
+        dz2.inplace_op2(&a.h2, &RELU_BACKWARD)?;
         layer(&a.h1, &dz2, &mut grads)?;
-        let dz1 = a.h1.apply_op2_no_bwd(&dz2.matmul(&p[2].transpose(1, 2)?)?, &RELU_BACKWARD)?;
+        let dz1 = dz2.matmul(&p[2].transpose(1, 2)?)?;
+        dz1.inplace_op2(&a.h1, &RELU_BACKWARD)?;
         layer(&a.x, &dz1, &mut grads)?;
         // Collected last layer first; return in parameter order.
         if param_grads {
