@@ -7,7 +7,7 @@ use crate::nn::policy::PolicyShape;
 /// `"GNAV"`, first in every message.
 pub const MAGIC: u32 = u32::from_be_bytes(*b"GNAV");
 /// The wire format's version; a receiver refuses any other.
-pub const WIRE_VERSION: u16 = 2;
+pub const WIRE_VERSION: u16 = 3;
 
 /// Which role sent a message.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -63,10 +63,14 @@ pub struct ExperienceBatch {
     pub obs_dim: u16,
     pub act_dim: u16,
     /// `len * obs_dim` values.
+    #[serde(with = "super::f32_bytes")]
     pub obs: Vec<f32>,
     /// `len * act_dim` values.
+    #[serde(with = "super::f32_bytes")]
     pub actions: Vec<f32>,
+    #[serde(with = "super::f32_bytes")]
     pub rewards: Vec<f32>,
+    #[serde(with = "super::f32_bytes")]
     pub next_obs: Vec<f32>,
     /// 1 where the transition terminated the episode (masks the bootstrap), else 0.
     pub terminated: Vec<u8>,
@@ -137,6 +141,7 @@ impl ExperienceView<'_> {
 pub struct PolicyWeights {
     pub version: u64,
     pub shape: PolicyShape,
+    #[serde(with = "super::f32_bytes")]
     pub params: Vec<f32>,
 }
 
