@@ -86,8 +86,13 @@ pub enum Command {
 
 #[derive(Args, Debug)]
 pub struct ReportArgs {
-    /// The run directory (`results/<run>`).
-    pub run: PathBuf,
+    /// The run directory (`results/<run>`); several (seeds) make one aggregate report in
+    /// `--out` (each run's own `results.json`, or a fresh report where there is none).
+    #[arg(required = true, num_args = 1..)]
+    pub runs: Vec<PathBuf>,
+    /// The directory of a report over several runs (`aggregate.md`, `aggregate.json`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Tasks per suite (default: report.tasks of the run's config).
     #[arg(long)]
     pub tasks: Option<usize>,

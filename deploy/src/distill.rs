@@ -3,6 +3,7 @@
 
 use geonav_common::Config;
 use geonav_distiller::{DistillOptions, distill};
+use geonav_learner::evaluation::teacher_policy;
 
 use crate::cli::{DistillArgs, GlobalArgs};
 use crate::signals::stop_flag;
@@ -13,7 +14,7 @@ pub fn run(global: &GlobalArgs, args: DistillArgs) -> anyhow::Result<()> {
     let config = Config::load(config_path.as_deref(), &global.overrides)?;
     crate::roles::configure_runtime(&config.train);
     let regions = args.regions.clone().unwrap_or_else(|| config.system.regions.clone());
-    let teachers = regions.iter().map(|r| (r.clone(), args.teachers.join(r))).collect();
+    let teachers = regions.iter().map(|r| (r.clone(), teacher_policy(&args.teachers.join(r), config.train.teacher))).collect();
     let out_dir = args.out.clone().unwrap_or_else(|| args.teachers.join("student"));
     let stop = stop_flag()?;
     let s = distill(&config, &DistillOptions { teachers, out_dir: out_dir.clone(), resume: args.resume }, &stop)?;

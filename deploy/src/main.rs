@@ -1,6 +1,7 @@
 //! `geonav`: the command line. Thin: it parses arguments, builds a config, and calls the
 //! libraries. Every error ends in one line on stderr and a non-zero exit, never a panic.
 
+mod aggregate;
 mod bench;
 mod bench_hostile;
 mod bench_system;

@@ -13,26 +13,47 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use geonav_common::evaluate::{evaluate, run_episode};
-use geonav_common::metrics::SuiteSummary;
+use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
 use geonav_common::{Config, NavEnv, World};
 use geonav_report::box_plots::draw_box_plots;
 use geonav_report::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
 use geonav_report::field_map::{LabelledRegion, draw_field_map};
 use geonav_report::trajectories::{TaskPaths, draw_trajectories};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::cli::{GlobalArgs, ReportArgs};
 use crate::eval::{NamedPolicy, policy_by_name};
 
 /// One row of a table: a method's SR and SPL per suite.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
     pub method: String,
     pub cells: Vec<(String, f64, f64)>,
 }
 
+/// The episodes of a headline cell (each teacher in its own region, the student in the
+/// unknown region and on long tasks), in task order: what a report over several runs pools.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct EpisodeScores {
+    pub method: String,
+    pub suite: String,
+    pub success: Vec<u8>,
+    pub spl: Vec<f64>,
+}
+
+impl EpisodeScores {
+    fn of(method: &str, suite: &str, episodes: &[EpisodeMetrics]) -> Self {
+        Self {
+            method: method.into(),
+            suite: suite.into(),
+            success: episodes.iter().map(|e| u8::from(e.success)).collect(),
+            spl: episodes.iter().map(|e| e.spl).collect(),
+        }
+    }
+}
+
 /// Everything the report holds.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ReportResults {
     pub run: String,
     pub tasks_per_suite: usize,
@@ -42,19 +63,34 @@ pub struct ReportResults {
     pub long_distance: Vec<Row>,
     pub evaluations: Vec<SuiteSummary>,
     pub figures: Vec<PathBuf>,
+    #[serde(default)]
+    pub headline_episodes: Vec<EpisodeScores>,
 }
 
 pub fn run(global: &GlobalArgs, args: ReportArgs) -> anyhow::Result<()> {
-    let config_path = global.config.clone().unwrap_or_else(|| args.run.join("config.toml"));
-    let mut config = Config::load(Some(&config_path), &global.overrides)?;
-    if let Some(n) = args.tasks {
-        config.report.tasks = n;
+    let report_one = |run_dir: &Path| -> anyhow::Result<ReportResults> {
+        let config_path = global.config.clone().unwrap_or_else(|| run_dir.join("config.toml"));
+        let mut config = Config::load(Some(&config_path), &global.overrides)?;
+        if let Some(n) = args.tasks {
+            config.report.tasks = n;
+        }
+        write_report(run_dir, &config)
+    };
+    if let [one] = args.runs.as_slice() {
+        let r = report_one(one)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
+            println!("report: {}", one.join("report.md").display());
+        }
+        return Ok(());
     }
-    let r = write_report(&args.run, &config)?;
+    let out = args.out.clone().context("several runs need --out DIR for the aggregate report")?;
+    let a = crate::aggregate::write(&args.runs, &out, report_one)?;
     if args.json {
-        println!("{}", serde_json::to_string(&r)?);
+        println!("{}", serde_json::to_string(&a)?);
     } else {
-        println!("report: {}", args.run.join("report.md").display());
+        println!("report over {} runs: {}", a.runs.len(), out.join("aggregate.md").display());
     }
     Ok(())
 }
@@ -76,7 +112,8 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
 
 fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(Vec<(String, NamedPolicy)>, Vec<(String, NamedPolicy)>)> {
     let mut teachers = Vec::new();
-    for (label, p) in teacher_dirs(run_dir, config) {
+    for (label, dir) in teacher_dirs(run_dir, config) {
+        let p = geonav_learner::evaluation::teacher_policy(&dir, config.train.teacher);
         teachers.push((label, policy_by_name(p.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
     let mut others = Vec::new();
@@ -90,12 +127,25 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(V
     Ok((teachers, others))
 }
 
-fn score(world: &World, suite: &str, label: &str, policy: &NamedPolicy, n: usize, seed: u64) -> anyhow::Result<SuiteSummary> {
+/// A suite's summary and its episodes in task order.
+type Scored = (SuiteSummary, Vec<EpisodeMetrics>);
+
+fn score(world: &World, suite: &str, label: &str, policy: &NamedPolicy, n: usize, seed: u64) -> anyhow::Result<Scored> {
     let spec = world.env_spec(suite)?;
     let tasks = world.tasks(&spec, seed, n)?;
-    let mut s = SuiteSummary::new(suite, label, &evaluate(&spec, &tasks, || policy.clone()));
+    let episodes = evaluate(&spec, &tasks, || policy.clone());
+    let mut s = SuiteSummary::new(suite, label, &episodes);
     s.policy = label.to_string();
-    Ok(s)
+    Ok((s, episodes))
+}
+
+/// Whether a (method, suite) cell is a headline: a teacher in its own region (`TD3-ST A` on
+/// `A`), or the student in the unknown region or on long tasks.
+fn headline(label: &str, suite: &str) -> bool {
+    if label == "TD3-STEPD" {
+        return suite == "unknown" || suite == "long";
+    }
+    label.starts_with("TD3-") && label.rsplit(' ').next() == Some(suite)
 }
 
 /// Evaluates, writes `report.md`, `results.json` and the figures into `run_dir`.
@@ -107,15 +157,19 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let obs_dim = world.env_spec(&regions[0])?.obs_dim();
     let (teachers, others) = methods(run_dir, config, obs_dim)?;
     let mut evaluations = Vec::new();
+    let mut headline_episodes = Vec::new();
 
     // Table 3-1: every teacher and the student in every training region.
     let mut table_3_1 = Vec::new();
     for (label, p) in teachers.iter().chain(others.iter().filter(|(l, _)| l == "TD3-STEPD")) {
         let mut cells = Vec::new();
         for r in &regions {
-            let s = score(&world, r, label, p, rc.tasks, rc.seed)?;
+            let (s, episodes) = score(&world, r, label, p, rc.tasks, rc.seed)?;
             cells.push((r.clone(), s.sr_permille, s.spl_permille));
             evaluations.push(s);
+            if headline(label, r) {
+                headline_episodes.push(EpisodeScores::of(label, r, &episodes));
+            }
         }
         table_3_1.push(Row { method: label.clone(), cells });
     }
@@ -124,13 +178,20 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let mut long_distance = Vec::new();
     let mut unknown = Vec::new();
     for (label, p) in teachers.iter().chain(others.iter()) {
-        let s = score(&world, "unknown", label, p, rc.tasks, rc.seed)?;
-        table_3_2.push(Row { method: label.clone(), cells: vec![("unknown".into(), s.sr_permille, s.spl_permille)] });
-        unknown.push((label.clone(), s.clone()));
-        evaluations.push(s);
-        let l = score(&world, "long", label, p, rc.tasks, rc.seed)?;
-        long_distance.push(Row { method: label.clone(), cells: vec![("long".into(), l.sr_permille, l.spl_permille)] });
-        evaluations.push(l);
+        for suite in ["unknown", "long"] {
+            let (s, episodes) = score(&world, suite, label, p, rc.tasks, rc.seed)?;
+            let row = Row { method: label.clone(), cells: vec![(suite.into(), s.sr_permille, s.spl_permille)] };
+            if suite == "unknown" {
+                table_3_2.push(row);
+                unknown.push((label.clone(), s.clone()));
+            } else {
+                long_distance.push(row);
+            }
+            if headline(label, suite) {
+                headline_episodes.push(EpisodeScores::of(label, suite, &episodes));
+            }
+            evaluations.push(s);
+        }
     }
 
     // Figures.
@@ -197,29 +258,52 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     }
 
     let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
-    let r =
-        ReportResults { run, tasks_per_suite: rc.tasks, suite_seed: rc.seed, table_3_1, table_3_2, long_distance, evaluations, figures };
+    let r = ReportResults {
+        run,
+        tasks_per_suite: rc.tasks,
+        suite_seed: rc.seed,
+        table_3_1,
+        table_3_2,
+        long_distance,
+        evaluations,
+        figures,
+        headline_episodes,
+    };
     std::fs::write(run_dir.join("results.json"), serde_json::to_string_pretty(&r)?)?;
     std::fs::write(run_dir.join("report.md"), markdown(&r, config, run_dir))?;
     Ok(r)
 }
 
-fn table(out: &mut String, rows: &[Row]) {
-    let Some(first) = rows.first() else { return };
+/// A markdown table: a row per method, an SR and an SPL column per suite of `suites`, with the
+/// cells as given (`(SR, SPL)` text per suite).
+pub fn markdown_table(out: &mut String, suites: &[&str], rows: &[(String, Vec<(String, String)>)]) {
+    if rows.is_empty() {
+        return;
+    }
     let _ = write!(out, "| method |");
-    for (suite, _, _) in &first.cells {
+    for suite in suites {
         let _ = write!(out, " {suite} SR ‰ | {suite} SPL ‰ |");
     }
     out.push('\n');
-    out.push_str(&"|---".repeat(1 + 2 * first.cells.len()));
+    out.push_str(&"|---".repeat(1 + 2 * suites.len()));
     out.push_str("|\n");
-    for r in rows {
-        let _ = write!(out, "| {} |", r.method);
-        for (_, sr, spl) in &r.cells {
-            let _ = write!(out, " {sr:.0} | {spl:.0} |");
+    for (method, cells) in rows {
+        let _ = write!(out, "| {method} |");
+        for (sr, spl) in cells {
+            let _ = write!(out, " {sr} | {spl} |");
         }
         out.push('\n');
     }
+}
+
+fn table(out: &mut String, rows: &[Row]) {
+    let Some(first) = rows.first() else { return };
+    let suites: Vec<&str> = first.cells.iter().map(|(suite, _, _)| suite.as_str()).collect();
+    let text = rows
+        .iter()
+        .map(|r| (r.method.clone(), r.cells.iter().map(|(_, sr, spl)| (format!("{sr:.0}"), format!("{spl:.0}"))).collect()))
+        .collect::<Vec<_>>();
+    markdown_table(out, &suites, &text);
 }
 
 fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {

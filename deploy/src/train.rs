@@ -1,5 +1,6 @@
 //! `geonav train`: one TD3 agent in one region, in this process; then its reward curve and an
-//! evaluation of the final policy on the region's suite.
+//! evaluation on the region's suite of the policy `train.teacher` picks (the best on the
+//! validation set, when `train.eval_every` evaluated it, else the final one).
 
 use std::path::PathBuf;
 
@@ -7,7 +8,8 @@ use anyhow::Context;
 use geonav_common::config::RewardMode;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
-use geonav_learner::train::{TrainOptions, train};
+use geonav_learner::evaluation::{Evaluator, teacher_policy};
+use geonav_learner::train::{TrainOptions, train_with};
 use geonav_learner::train_env::NavTrainEnv;
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 use serde::Serialize;
@@ -43,7 +45,9 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let out_dir =
         args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
     let mut env = NavTrainEnv::new(world.env(&args.region, config.train.seed)?, &config);
-    let summary = train(&mut env, &config, &TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json })?;
+    let mut evaluator = Evaluator::new(&world, &args.region, &config, &out_dir, args.resume)?;
+    let opts = TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json };
+    let summary = train_with(&mut env, &config, &opts, evaluator.as_mut())?;
 
     let episodes = read_episodes_csv(&out_dir.join("episodes.csv"))?;
     let curve = Curve { label: format!("TD3 {mode_name}, region {}", args.region), points: episodes };
@@ -51,7 +55,8 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
 
     let eval = if args.eval_tasks > 0 {
         let spec = world.env_spec(&args.region)?;
-        let policy = policy_by_name(out_dir.to_str().context("output path is not UTF-8")?, spec.obs_dim(), &config.baselines)?;
+        let chosen = teacher_policy(&out_dir, config.train.teacher);
+        let policy = policy_by_name(chosen.to_str().context("output path is not UTF-8")?, spec.obs_dim(), &config.baselines)?;
         let tasks = world.tasks(&spec, 0, args.eval_tasks)?;
         Some(SuiteSummary::new(&args.region, &format!("TD3 {mode_name}"), &evaluate(&spec, &tasks, || policy.clone())))
     } else {

@@ -61,7 +61,7 @@ fn train_writes_its_outputs_resumes_and_its_checkpoint_evaluates() {
     let header = std::fs::read_to_string(out.join("progress.csv")).unwrap().lines().next().unwrap().to_string();
     assert_eq!(
         header,
-        "global_step,updates,episodes,charts/episodic_return,charts/success_rate,losses/qf1_loss,losses/qf2_loss,losses/actor_loss,charts/SPS"
+        "global_step,updates,episodes,charts/episodic_return,charts/success_rate,losses/qf1_loss,losses/qf2_loss,losses/actor_loss,charts/SPS,eval/sr,eval/spl"
     );
     for f in [
         "config.toml",
@@ -129,4 +129,45 @@ fn resuming_without_a_checkpoint_is_a_clean_error() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no usable checkpoint"), "{err}");
     assert!(!err.contains("panicked"));
+}
+
+/// `train.eval_every`: evaluations are logged in `progress.csv`, `best.json` records the best
+/// logged one, `best.safetensors` is a loadable policy, and a resume keeps the record.
+#[test]
+fn train_evaluates_on_schedule_and_keeps_the_best_policy() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let out_s = out.to_str().unwrap();
+    let eval = ["--set", "train.eval_every=100", "--set", "train.eval_tasks=10"];
+    let mut args = vec!["train", "--region", "A", "--steps", "800", "--seed", "2", "--out", out_s, "--eval-tasks", "10", "--json"];
+    args.extend(TINY);
+    args.extend(eval);
+    let o = ok(geonav(&args));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+
+    // Rows at 400, 500, ... 800 carry an evaluation (none in the 300-step warm-up).
+    let text = std::fs::read_to_string(out.join("progress.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let evals: Vec<(u64, f64, f64)> =
+        rows.iter().filter(|r| !r[9].is_empty()).map(|r| (r[0].parse().unwrap(), r[9].parse().unwrap(), r[10].parse().unwrap())).collect();
+    assert_eq!(evals.iter().map(|e| e.0).collect::<Vec<_>>(), [400, 500, 600, 700, 800], "{text}");
+    let best = evals.iter().fold(evals[0], |b, e| if (e.2, e.1) > (b.2, b.1) { *e } else { b });
+    let record: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("best.json")).unwrap()).unwrap();
+    assert_eq!(record["env_steps"], best.0, "best.json is the best logged evaluation: {record} vs {evals:?}");
+    assert!((record["spl_permille"].as_f64().unwrap() - best.2).abs() < 0.06);
+    assert_eq!(report["train"]["best"]["env_steps"], best.0);
+    let best_file = out.join("best.safetensors");
+    let o = ok(geonav(&["eval", "--policy", best_file.to_str().unwrap(), "--suite", "A", "--tasks", "5", "--json"]));
+    assert_eq!(serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["tasks"], 5);
+
+    // Resumed, the record stands unless a later evaluation beats it.
+    let mut args =
+        vec!["train", "--region", "A", "--steps", "900", "--seed", "2", "--out", out_s, "--resume", "--eval-tasks", "0", "--json"];
+    args.extend(TINY);
+    args.extend(eval);
+    let o = ok(geonav(&args));
+    let resumed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let after = &resumed["train"]["best"];
+    let kept = after["env_steps"] == best.0;
+    assert!(kept || after["spl_permille"].as_f64().unwrap() > best.2 - 0.06, "{after}");
 }

@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Td3;
 use crate::checkpoint::{self, TrainState, checkpoint_dir};
+use crate::evaluation::Evaluator;
 use crate::ledger::{Arrival, Ledgers};
 use crate::rate_limiter::RateLimiter;
 use crate::replay::ReplayBuffer;
@@ -73,6 +74,9 @@ pub struct LearnerSummary {
     /// Reached `train.total_timesteps` (false: stopped early by a signal).
     pub finished: bool,
     pub checkpoint: Option<PathBuf>,
+    /// The best evaluation on the validation set (`best.safetensors`), if evaluated.
+    #[serde(default)]
+    pub best: Option<crate::evaluation::Evaluation>,
 }
 
 /// Resend an unchanged grant this often (a lost grant must not starve an actor).
@@ -138,6 +142,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         (td3, replay, limiter_for(config, 0, 0, c.learning_starts, c.learning_starts))
     };
     let explore_rng = Pcg64Mcg::seed_from_u64(derive_seed(t.seed, 3));
+    let mut evaluator = Evaluator::new(&world, &opts.region, config, &opts.out_dir, resume)?;
     let mut progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &[&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat(), resume)?;
     let mut episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resume)?;
 
@@ -172,6 +177,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
     let status_every = Duration::from_millis(sys.status_every_ms);
     let join_grace = Duration::from_millis(sys.join_grace_ms);
     let mut last_checkpoint = None;
+    let mut evaluated_at = limiter.inserted;
     limiter.updates = td3.updates;
 
     loop {
@@ -268,6 +274,12 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
             busy = true;
         }
 
+        // Evaluation on the validation set (the best policy kept).
+        if let Some(ev) = evaluator.as_mut().filter(|ev| ev.due(evaluated_at, limiter.inserted)) {
+            window.record_eval(ev.evaluate(limiter.inserted, &td3.actor)?);
+        }
+        evaluated_at = limiter.inserted;
+
         // Logs, status, checkpoints.
         let crossed = |every: u64, from: u64, to: u64| to / every > from / every;
         let now_done = limiter.finished();
@@ -360,6 +372,7 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
         send_failures,
         finished,
         checkpoint: Some(path),
+        best: evaluator.as_ref().and_then(Evaluator::best),
     };
     progress_csv.flush()?;
     episodes_csv.flush()?;

@@ -5,6 +5,7 @@
 //! - [`replay`]: the replay buffer (structure of arrays, seeded sampling).
 //! - [`checkpoint`]: atomic, validated safetensors checkpoints; resume.
 //! - [`train`]: the single-process training loop (the paper's serial TD3) and its logs.
+//! - [`evaluation`]: evaluation on a validation set during training; the best policy kept.
 //! - [`train_env`]: what the loop needs from an env; the navigation env's implementation.
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
@@ -20,6 +21,7 @@
 pub mod bench;
 pub mod checkpoint;
 pub mod distributed;
+pub mod evaluation;
 pub mod ledger;
 pub mod pendulum;
 pub mod rate_limiter;

@@ -24,6 +24,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
 use crate::checkpoint::{self, TrainState, checkpoint_dir};
+use crate::evaluation::{Evaluation, Evaluator};
 use crate::replay::ReplayBuffer;
 use crate::td3::{Td3, gaussian};
 use crate::train_env::TrainEnv;
@@ -55,10 +56,23 @@ pub struct TrainSummary {
     pub wall_s: f64,
     pub steps_per_s: f64,
     pub checkpoint: PathBuf,
+    /// The best evaluation on the validation set (`best.safetensors`), if evaluated.
+    pub best: Option<Evaluation>,
 }
 
 /// Trains TD3 on `env` with `config` (`[td3]`, `[train]`), writing into `opts.out_dir`.
 pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
+    train_with(env, config, opts, None)
+}
+
+/// [`train`], evaluating the policy on a validation set on the evaluator's schedule and
+/// keeping the best one (`train.eval_every`).
+pub fn train_with<E: TrainEnv>(
+    env: &mut E,
+    config: &Config,
+    opts: &TrainOptions,
+    mut evaluator: Option<&mut Evaluator>,
+) -> anyhow::Result<TrainSummary> {
     let c = &config.td3;
     let t = &config.train;
     fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
@@ -169,6 +183,9 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
                 }
             }
         }
+        if let Some(ev) = evaluator.as_deref_mut().filter(|ev| ev.due(env_steps - 1, env_steps)) {
+            window.record_eval(ev.evaluate(env_steps, &td3.actor)?);
+        }
         if env_steps % t.log_every == 0 || env_steps == t.total_timesteps {
             let sps = (env_steps - last_log_step) as f64 / last_log_t.elapsed().as_secs_f64().max(1e-9);
             writeln!(progress_csv, "{}", window.row(env_steps, td3.updates, tracker.episodes, tracker.recent_rate(), sps))?;
@@ -203,6 +220,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
         wall_s,
         steps_per_s: env_steps as f64 / wall_s.max(1e-9),
         checkpoint: last_checkpoint.unwrap_or_else(|| ckpt_dir.clone()),
+        best: evaluator.and_then(|ev| ev.best()),
     };
     fs::write(opts.out_dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
     Ok(summary)

@@ -7,10 +7,13 @@ use std::path::Path;
 
 use anyhow::Context;
 
+use crate::evaluation::Evaluation;
 use crate::td3::UpdateStats;
 
 /// Column names of `progress.csv` (the distributed learner appends [`SYSTEM_COLUMNS`]).
-pub const PROGRESS_COLUMNS: [&str; 9] = [
+/// `eval/sr` and `eval/spl` (per mille, on the validation set) are empty in rows without an
+/// evaluation.
+pub const PROGRESS_COLUMNS: [&str; 11] = [
     "global_step",
     "updates",
     "episodes",
@@ -20,6 +23,8 @@ pub const PROGRESS_COLUMNS: [&str; 9] = [
     "losses/qf2_loss",
     "losses/actor_loss",
     "charts/SPS",
+    "eval/sr",
+    "eval/spl",
 ];
 
 /// The distributed learner's extra `progress.csv` columns: throughput, policy lag, and what
@@ -44,6 +49,7 @@ pub struct Window {
     qf1: (f64, u64),
     qf2: (f64, u64),
     actor: (f64, u64),
+    eval: Option<Evaluation>,
 }
 
 fn add(acc: &mut (f64, u64), x: f64) {
@@ -64,14 +70,21 @@ impl Window {
         }
     }
 
+    /// An evaluation on the validation set (the row shows the last one of its interval).
+    pub fn record_eval(&mut self, e: Evaluation) {
+        self.eval = Some(e);
+    }
+
     pub fn record_return(&mut self, r: f64) {
         add(&mut self.returns, r);
     }
 
     /// The first [`PROGRESS_COLUMNS`] of a row, comma-separated.
     pub fn row(&self, env_steps: u64, updates: u64, episodes: u64, success_rate: f64, sps: f64) -> String {
+        let (eval_sr, eval_spl) =
+            self.eval.map_or((String::new(), String::new()), |e| (format!("{}", e.sr_permille), format!("{:.1}", e.spl_permille)));
         format!(
-            "{env_steps},{updates},{episodes},{},{success_rate},{},{},{},{sps:.1}",
+            "{env_steps},{updates},{episodes},{},{success_rate},{},{},{},{sps:.1},{eval_sr},{eval_spl}",
             mean(self.returns),
             mean(self.qf1),
             mean(self.qf2),

@@ -146,6 +146,18 @@ pub struct TrainConfig {
     /// denormals in real training and updates run several times slower on x86
     /// (docs/performance.md#denormal-floats).
     pub flush_denormals: bool,
+    /// Evaluate the deterministic policy every this many env steps on a fixed validation set
+    /// of the teacher's own region (never the report's tasks), log `eval/sr` and `eval/spl`,
+    /// and keep the best policy so far as `best.safetensors` (0: never, the paper).
+    pub eval_every: u64,
+    /// Tasks in the validation set.
+    pub eval_tasks: usize,
+    /// Seed of the validation set (its tasks come from a stream of their own, so they differ
+    /// from every evaluation suite whatever the seeds).
+    pub eval_seed: u64,
+    /// Which policy of a teacher the distiller and the report use: `best` (the best
+    /// validation evaluation's `best.safetensors`, when there is one) or `last`.
+    pub teacher: TeacherChoice,
     /// Training episodes end as failures (terminated, with `reward.out_of_map_reward`) once F
     /// exceeds this: the vehicle is lost (F = 12 is about twice the start distance). Keeps
     /// random-walk episodes from filling the buffer with returns of -10^5. 0 disables (the
@@ -165,9 +177,23 @@ impl Default for TrainConfig {
             success_window: 100,
             threads: 1,
             flush_denormals: true,
+            eval_every: 0,
+            eval_tasks: 200,
+            eval_seed: 7,
+            teacher: TeacherChoice::Best,
             lost_f: 0.0,
         }
     }
+}
+
+/// Which policy of a trained teacher is handed on (`train.teacher`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TeacherChoice {
+    /// The best validation evaluation's policy (`best.safetensors`), else the last.
+    Best,
+    /// The newest checkpoint's policy.
+    Last,
 }
 
 /// `[field]`
@@ -578,6 +604,9 @@ impl Config {
         }
         if !(tr.lost_f == 0.0 || tr.lost_f > 3.0) || !tr.lost_f.is_finite() {
             return bad(format!("train.lost_f must be 0 (off) or above 3 (F at the start), got {}", tr.lost_f));
+        }
+        if tr.eval_every > 0 && tr.eval_tasks == 0 {
+            return bad("train.eval_tasks must be positive when train.eval_every is".into());
         }
         if tr.threads > 256 {
             return bad(format!("train.threads looks wrong: {}", tr.threads));

@@ -203,8 +203,18 @@ pub struct AdamStep<'a> {
     pub eps_hat: f32,
 }
 
+/// Adam's coefficients for one step (see [`AdamStep`]).
+#[derive(Clone, Copy)]
+struct AdamCoefficients {
+    step_size: f32,
+    b1: f32,
+    b2: f32,
+    eps_hat: f32,
+}
+
 #[multiversion(targets = "simd")]
-fn adam(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], step_size: f32, b1: f32, b2: f32, eps_hat: f32) {
+fn adam(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], c: AdamCoefficients) {
+    let AdamCoefficients { step_size, b1, b2, eps_hat } = c;
     for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
         let mi = b1 * *m + (1.0 - b1) * g;
         let vi = b2 * *v + (1.0 - b2) * g * g;
@@ -227,7 +237,8 @@ impl InplaceOp2 for AdamStep<'_> {
         if p.len() != g.len() || m.len() != p.len() || v.len() != p.len() {
             candle_core::bail!("adam: parameter {}, gradient {}, moments {}/{}", p.len(), g.len(), m.len(), v.len());
         }
-        adam(p, g, &mut m, &mut v, self.step_size, self.beta1, self.beta2, self.eps_hat);
+        let c = AdamCoefficients { step_size: self.step_size, b1: self.beta1, b2: self.beta2, eps_hat: self.eps_hat };
+        adam(p, g, &mut m, &mut v, c);
         Ok(())
     }
 }

@@ -1,0 +1,200 @@
+//! Evaluation during training and best-policy selection, as Stable-Baselines3's
+//! `EvalCallback` does it: every `train.eval_every` env steps the deterministic policy (no
+//! exploration noise) flies a fixed, seeded validation set of the teacher's own region; its
+//! SR and SPL are logged (`eval/sr`, `eval/spl` in `progress.csv`), and the best policy so far
+//! is kept as `best.safetensors` beside `best.json` (its evaluation). One implementation for
+//! `geonav train` and the distributed learner.
+//!
+//! The validation tasks come from a stream of their own (`validation_seed`), so they are
+//! never tasks of an evaluation suite (`geonav eval`, the report), whatever the seeds: selection
+//! never sees the tasks it is reported on. "Best" ranks by SPL, then SR: SPL already counts
+//! only successes, so it is the finer of the two.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::Context;
+use geonav_common::config::{TeacherChoice, TrainConfig};
+use geonav_common::env::EnvSpec;
+use geonav_common::evaluate::evaluate;
+use geonav_common::metrics::SuiteSummary;
+use geonav_common::nn::policy::{NetworkPolicy, PolicyNet};
+use geonav_common::task::{Task, derive_seed};
+use geonav_common::{Config, World};
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::save_policy_file;
+
+/// The best policy of a training run, in its run directory.
+pub const BEST_POLICY_FILE: &str = "best.safetensors";
+/// The evaluation that made it the best.
+pub const BEST_JSON: &str = "best.json";
+
+/// The stream index of the validation tasks ("VALIDATE"): apart from the streams of every
+/// evaluation suite, which index tasks by their position 0, 1, 2, ...
+const VALIDATION_STREAM: u64 = 0x5641_4c49_4441_5445;
+
+/// The seed the validation tasks are drawn with.
+pub fn validation_seed(eval_seed: u64) -> u64 {
+    derive_seed(eval_seed, VALIDATION_STREAM)
+}
+
+/// The validation set of `region`: `train.eval_tasks` tasks of its suite.
+pub fn validation_tasks(world: &World, region: &str, train: &TrainConfig) -> anyhow::Result<(Arc<EnvSpec>, Vec<Task>)> {
+    let spec = world.env_spec(region)?;
+    let tasks = world.tasks(&spec, validation_seed(train.eval_seed), train.eval_tasks)?;
+    Ok((spec, tasks))
+}
+
+/// One evaluation on the validation set.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    pub env_steps: u64,
+    pub sr_permille: f64,
+    pub spl_permille: f64,
+}
+
+impl Evaluation {
+    /// Higher SPL, or equal SPL and higher SR.
+    pub fn better_than(&self, other: &Evaluation) -> bool {
+        (self.spl_permille, self.sr_permille) > (other.spl_permille, other.sr_permille)
+    }
+}
+
+/// Evaluates a learner's policy on schedule and keeps the best one.
+pub struct Evaluator {
+    spec: Arc<EnvSpec>,
+    tasks: Vec<Task>,
+    every: u64,
+    /// No evaluation before this many env steps (the policy is not trained yet).
+    learning_starts: u64,
+    out_dir: PathBuf,
+    best: Option<Evaluation>,
+}
+
+impl Evaluator {
+    /// The evaluator of a teacher of `region` writing into `out_dir`, or `None` when
+    /// `train.eval_every` is 0. On `resume` it continues from the `best.json` it finds.
+    pub fn new(world: &World, region: &str, config: &Config, out_dir: &Path, resume: bool) -> anyhow::Result<Option<Self>> {
+        let train = &config.train;
+        if train.eval_every == 0 {
+            return Ok(None);
+        }
+        let (spec, tasks) = validation_tasks(world, region, train)?;
+        let best_json = out_dir.join(BEST_JSON);
+        let best = if resume && best_json.is_file() && out_dir.join(BEST_POLICY_FILE).is_file() {
+            let text = std::fs::read(&best_json).with_context(|| format!("reading {}", best_json.display()))?;
+            Some(serde_json::from_slice(&text).with_context(|| format!("{} is not a best-policy record", best_json.display()))?)
+        } else {
+            None
+        };
+        let (every, learning_starts) = (train.eval_every, config.td3.learning_starts);
+        Ok(Some(Self { spec, tasks, every, learning_starts, out_dir: out_dir.to_path_buf(), best }))
+    }
+
+    /// Whether an evaluation is due on the way from `from` to `to` env steps: a multiple of
+    /// `train.eval_every` crossed after the random warm-up of `td3.learning_starts` steps.
+    pub fn due(&self, from: u64, to: u64) -> bool {
+        from >= self.learning_starts && to / self.every > from / self.every
+    }
+
+    /// The best evaluation so far.
+    pub fn best(&self) -> Option<Evaluation> {
+        self.best
+    }
+
+    /// Evaluates `actor` at `env_steps`; if it is the best so far, saves it as
+    /// `best.safetensors` and its evaluation as `best.json` (both atomically).
+    pub fn evaluate(&mut self, env_steps: u64, actor: &PolicyNet) -> anyhow::Result<Evaluation> {
+        let policy = NetworkPolicy { name: "validation".into(), snapshot: actor.snapshot()? };
+        let summary = SuiteSummary::new(&self.spec.suite, "validation", &evaluate(&self.spec, &self.tasks, || policy.clone()));
+        let e = Evaluation { env_steps, sr_permille: summary.sr_permille, spl_permille: summary.spl_permille };
+        if self.best.is_none_or(|b| e.better_than(&b)) {
+            save_policy_file(&self.out_dir.join(BEST_POLICY_FILE), actor)?;
+            geonav_common::atomic_file::write_atomic(&self.out_dir.join(BEST_JSON), &[serde_json::to_string_pretty(&e)?.as_bytes()])
+                .with_context(|| format!("writing {}", self.out_dir.join(BEST_JSON).display()))?;
+            tracing::info!(env_steps, sr = e.sr_permille, spl = e.spl_permille, "new best policy on the validation set");
+            self.best = Some(e);
+        }
+        Ok(e)
+    }
+}
+
+/// The policy of the teacher in `run_dir` that `choice` hands on: its `best.safetensors` when
+/// `Best` and there is one, else the run directory (its newest checkpoint).
+pub fn teacher_policy(run_dir: &Path, choice: TeacherChoice) -> PathBuf {
+    let best = run_dir.join(BEST_POLICY_FILE);
+    if choice == TeacherChoice::Best && best.is_file() { best } else { run_dir.to_path_buf() }
+}
+
+#[cfg(test)]
+mod tests {
+    use geonav_common::nn::policy::PolicyShape;
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::checkpoint::load_policy;
+
+    fn world() -> World {
+        World::new(Config::default()).unwrap()
+    }
+
+    #[test]
+    fn best_policy_is_the_one_of_the_best_logged_evaluation() {
+        let world = world();
+        let dir = tempfile::tempdir().unwrap();
+        let mut config = Config { train: TrainConfig { eval_every: 1, eval_tasks: 30, ..TrainConfig::default() }, ..Config::default() };
+        config.td3.learning_starts = 10;
+        let mut ev = Evaluator::new(&world, "A", &config, dir.path(), false).unwrap().unwrap();
+        let obs_dim = world.env_spec("A").unwrap().obs_dim();
+        let shape = PolicyShape { obs_dim, act_dim: 2, hidden: [16, 16] };
+        let mut logged = Vec::new();
+        let mut nets = Vec::new();
+        for k in 0..6u64 {
+            let net = PolicyNet::init(shape, &mut rand_pcg::Pcg64Mcg::seed_from_u64(k)).unwrap();
+            logged.push(ev.evaluate(100 * (k + 1), &net).unwrap());
+            nets.push(net);
+        }
+        let best_k = (0..logged.len()).fold(0, |b, k| if logged[k].better_than(&logged[b]) { k } else { b });
+        let record: Evaluation = serde_json::from_slice(&std::fs::read(dir.path().join(BEST_JSON)).unwrap()).unwrap();
+        assert_eq!(record, logged[best_k], "best.json is the best logged evaluation");
+        let (saved, _) = load_policy(&dir.path().join(BEST_POLICY_FILE)).unwrap();
+        let obs: Vec<f32> = (0..obs_dim).map(|i| (i as f32 * 0.7).cos()).collect();
+        assert_eq!(saved.snapshot().unwrap().act2(&obs), nets[best_k].snapshot().unwrap().act2(&obs), "best.safetensors is that policy");
+        // A resumed evaluator keeps the record, and a worse policy does not replace it.
+        let mut again = Evaluator::new(&world, "A", &config, dir.path(), true).unwrap().unwrap();
+        assert_eq!(again.best(), Some(logged[best_k]));
+        let worst_k = (0..logged.len()).fold(0, |w, k| if logged[w].better_than(&logged[k]) { k } else { w });
+        if logged[best_k].better_than(&logged[worst_k]) {
+            again.evaluate(10_000, &nets[worst_k]).unwrap();
+            assert_eq!(again.best(), Some(logged[best_k]));
+        }
+        assert!(ev.due(99, 100) && !ev.due(5, 6), "due every step, but not in the warm-up");
+        assert!(!Evaluator { every: 50, ..again }.due(120, 149));
+    }
+
+    #[test]
+    fn validation_tasks_never_overlap_the_evaluation_suites() {
+        let world = world();
+        let config = Config::default();
+        for eval_seed in [0, 1, config.train.eval_seed] {
+            let train = TrainConfig { eval_seed, eval_tasks: 200, ..TrainConfig::default() };
+            let (spec, validation) = validation_tasks(&world, "A", &train).unwrap();
+            // The report's seed, `geonav eval`'s default (0) and the validation seed itself.
+            for suite_seed in [config.report.seed, 0, 1, eval_seed] {
+                let suite = world.tasks(&spec, suite_seed, 1000).unwrap();
+                let shared = validation.iter().filter(|v| suite.iter().any(|t| t.start == v.start)).count();
+                assert_eq!(shared, 0, "validation seed {eval_seed} shares {shared} starts with suite seed {suite_seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_teacher_choice_picks_best_only_when_there_is_one() {
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(teacher_policy(dir.path(), TeacherChoice::Best), dir.path());
+        std::fs::write(dir.path().join(BEST_POLICY_FILE), b"x").unwrap();
+        assert_eq!(teacher_policy(dir.path(), TeacherChoice::Best), dir.path().join(BEST_POLICY_FILE));
+        assert_eq!(teacher_policy(dir.path(), TeacherChoice::Last), dir.path());
+    }
+}
