@@ -30,6 +30,24 @@ pub fn run_episode<P: Policy + ?Sized>(env: &mut NavEnv, policy: &mut P, task: T
     }
 }
 
+/// As [`evaluate`], also returning each episode's visited positions (start first).
+pub fn evaluate_traced<P, F>(spec: &Arc<EnvSpec>, tasks: &[Task], make_policy: F) -> Vec<(EpisodeMetrics, Vec<LonLat>)>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
+    tasks
+        .par_iter()
+        .map_init(
+            || (NavEnv::new(spec.clone(), 0).ok(), make_policy()),
+            |(env, policy), task| match env {
+                Some(env) => run_episode(env, policy, *task, true),
+                None => (EpisodeRecorder::new(0.0).finish(), Vec::new()),
+            },
+        )
+        .collect()
+}
+
 /// Runs every task of `tasks` with a policy made by `make_policy` per worker thread; results in
 /// task order. Policies must be deterministic given the task for results to be reproducible.
 pub fn evaluate<P, F>(spec: &Arc<EnvSpec>, tasks: &[Task], make_policy: F) -> Vec<EpisodeMetrics>

@@ -14,6 +14,7 @@
 //! - [`observation`]: what the agent observes, normalised by global constants.
 //! - [`env`]: the navigation MDP (`reset`, `step`).
 //! - [`world`]: config + shared grids + suites: where envs come from.
+//! - [`excess_path`]: where a path's length beyond the straight line goes (heading, overshoot).
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
@@ -26,6 +27,7 @@ pub mod atomic_file;
 pub mod config;
 pub mod env;
 pub mod evaluate;
+pub mod excess_path;
 pub mod field;
 pub mod geo;
 pub mod grid;

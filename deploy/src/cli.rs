@@ -375,6 +375,10 @@ pub struct EvalArgs {
     /// Suite seed: the same seed gives the same tasks for every policy.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Also decompose the paths' length beyond the straight line (heading error, overshoot,
+    /// short steps) over the successful episodes (`excess` in the JSON).
+    #[arg(long)]
+    pub excess: bool,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

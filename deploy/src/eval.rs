@@ -3,10 +3,13 @@
 use anyhow::bail;
 use geonav_baselines::{BionicPolicy, Method};
 use geonav_common::config::BaselinesConfig;
-use geonav_common::evaluate::evaluate;
+use geonav_common::env::EnvSpec;
+use geonav_common::evaluate::{evaluate, evaluate_traced};
+use geonav_common::excess_path::{ExcessMeans, ExcessPath};
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::NetworkPolicy;
 use geonav_common::policy::{Oracle, Policy};
+use geonav_common::task::Task;
 use geonav_learner::checkpoint::load_policy;
 use std::path::Path;
 
@@ -20,12 +23,47 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
     }
     let prototype = policy_by_name(&args.policy, spec.obs_dim(), &world.config().baselines)?;
     let tasks = world.tasks(&spec, args.seed, args.tasks)?;
+    if args.excess {
+        return eval_with_excess(&args, &spec, &tasks, &prototype);
+    }
     let episodes = evaluate(&spec, &tasks, || prototype.clone());
     let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else {
         print_table(&summary);
+    }
+    Ok(())
+}
+
+/// `geonav eval --excess`: the summary plus the excess-path decomposition of the successful
+/// episodes (steps under 1 km count as short).
+fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Task], prototype: &NamedPolicy) -> anyhow::Result<()> {
+    #[derive(serde::Serialize)]
+    struct WithExcess {
+        #[serde(flatten)]
+        summary: SuiteSummary,
+        excess: ExcessMeans,
+    }
+    let traced = evaluate_traced(spec, tasks, || prototype.clone());
+    let episodes: Vec<_> = traced.iter().map(|(m, _)| *m).collect();
+    let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
+    let decomposed: Vec<ExcessPath> = traced
+        .iter()
+        .zip(tasks)
+        .filter(|((m, _), _)| m.success)
+        .map(|((_, path), t)| ExcessPath::of(path, t.goal, spec.earth_radius_km, 1.0))
+        .collect();
+    let excess = ExcessPath::mean(&decomposed);
+    if args.json {
+        println!("{}", serde_json::to_string(&WithExcess { summary, excess })?);
+    } else {
+        print_table(&summary);
+        let e = &excess;
+        println!(
+            "excess path over {} successes: straight {:.1} km, flown {:.1} km (+{:.1}): heading {:.1}, overshoot {:.1}, minus final gap {:.1}; {:.1} steps, {:.1} under 1 km",
+            e.episodes, e.straight_km, e.path_km, e.excess_km, e.heading_km, e.overshoot_km, e.final_gap_km, e.steps, e.short_steps
+        );
     }
     Ok(())
 }
