@@ -36,16 +36,7 @@ where
     P: Policy,
     F: Fn() -> P + Sync,
 {
-    tasks
-        .par_iter()
-        .map_init(
-            || (NavEnv::new(spec.clone(), 0).ok(), make_policy()),
-            |(env, policy), task| match env {
-                Some(env) => run_episode(env, policy, *task, true),
-                None => (EpisodeRecorder::new(0.0).finish(), Vec::new()),
-            },
-        )
-        .collect()
+    run_all(spec, tasks, make_policy, true)
 }
 
 /// Runs every task of `tasks` with a policy made by `make_policy` per worker thread; results in
@@ -55,13 +46,21 @@ where
     P: Policy,
     F: Fn() -> P + Sync,
 {
+    run_all(spec, tasks, make_policy, false).into_iter().map(|(m, _)| m).collect()
+}
+
+fn run_all<P, F>(spec: &Arc<EnvSpec>, tasks: &[Task], make_policy: F, trace: bool) -> Vec<(EpisodeMetrics, Vec<LonLat>)>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
     tasks
         .par_iter()
         .map_init(
             || (NavEnv::new(spec.clone(), 0).ok(), make_policy()),
             |(env, policy), task| match env {
-                Some(env) => run_episode(env, policy, *task, false).0,
-                None => EpisodeRecorder::new(0.0).finish(),
+                Some(env) => run_episode(env, policy, *task, trace),
+                None => (EpisodeRecorder::new(0.0).finish(), Vec::new()),
             },
         )
         .collect()
