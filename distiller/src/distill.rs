@@ -153,6 +153,9 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     }
     let log_path = opts.out_dir.join("distill.csv");
     let exists = opts.resume && log_path.exists();
+    if exists {
+        keep_rounds_before(&log_path, state.round)?;
+    }
     let mut log = std::fs::OpenOptions::new().create(true).append(true).open(&log_path)?;
     if !exists {
         writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")?;
@@ -224,6 +227,19 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     };
     geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[serde_json::to_string_pretty(&summary)?.as_bytes()])?;
     Ok(summary)
+}
+
+/// On resume: drops the rows of `distill.csv` from round `round` on. A round is logged before
+/// its checkpoint is written, so a process killed in between logged a round that the resumed
+/// one runs again; without this it would appear twice.
+fn keep_rounds_before(log_path: &Path, round: u32) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(log_path).with_context(|| format!("reading {}", log_path.display()))?;
+    let mut lines = text.lines();
+    let mut kept: Vec<&str> = lines.next().into_iter().collect();
+    kept.extend(lines.filter(|l| l.split(',').next().and_then(|r| r.parse::<u32>().ok()).is_some_and(|r| r < round)));
+    let mut out = kept.join("\n");
+    out.push('\n');
+    geonav_common::atomic_file::write_atomic(log_path, &[out.as_bytes()]).with_context(|| format!("rewriting {}", log_path.display()))
 }
 
 fn tensor_err(path: &Path) -> impl Fn(candle_core::Error) -> CheckpointError + '_ {
@@ -304,4 +320,18 @@ fn load(path: &Path, config: &Config, shape: PolicyShape, regions: &[String]) ->
         datasets.push(d);
     }
     Ok((Student { net: PolicyNet { shape, mlp }, opt }, datasets, state))
+}
+
+#[cfg(test)]
+mod log_tests {
+    use super::keep_rounds_before;
+
+    #[test]
+    fn a_resumed_log_keeps_only_the_rounds_before_the_checkpoint() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("distill.csv");
+        std::fs::write(&log, "round,region\n0,A\n0,B\n1,A\n1,B\n2,A\n").unwrap();
+        keep_rounds_before(&log, 1).unwrap();
+        assert_eq!(std::fs::read_to_string(&log).unwrap(), "round,region\n0,A\n0,B\n");
+    }
 }
