@@ -34,11 +34,14 @@ pub struct ObservationEncoder {
     center: [f64; 3],
     inv_scale: [f64; 3],
     inv_gap_scale: [f64; 3],
+    log_gap_max: f64,
 }
 
 impl ObservationEncoder {
     pub fn new(cfg: &ObservationConfig) -> Self {
-        Self { mode: cfg.mode, center: cfg.center, inv_scale: cfg.scale.map(|s| 1.0 / s), inv_gap_scale: cfg.gap_scale.map(|s| 1.0 / s) }
+        Self { mode: cfg.mode, center: cfg.center, inv_scale: cfg.scale.map(|s| 1.0 / s), inv_gap_scale: cfg.gap_scale.map(|s| 1.0 / s),
+            log_gap_max: cfg.log_gap_max.unwrap_or(f64::INFINITY),
+        }
     }
 
     /// The length of every observation of this mode.
@@ -82,7 +85,7 @@ impl ObservationEncoder {
                     v[3 + i] = if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 };
                 }
                 // log of the norm; 1e-3 of a typical 40 km gap is about 40 m.
-                v[6] = norm.max(1e-3).ln() as f32;
+                v[6] = norm.max(1e-3).ln().min(self.log_gap_max) as f32;
                 v[7] = c as f32;
                 v[8] = s as f32;
             }
@@ -121,5 +124,13 @@ mod tests {
             assert!((o.as_slice()[k] - 1.0 / 3f32.sqrt()).abs() < 1e-4, "{:?}", o.as_slice());
         }
         assert!((o.as_slice()[6] - 3f32.sqrt().ln()).abs() < 1e-4 && (o.as_slice()[7] - 1.0).abs() < 1e-6);
+        // A cap on the log norm changes nothing below it and holds far goals at it.
+        cfg.log_gap_max = Some(1.0);
+        let capped = ObservationEncoder::new(&cfg);
+        assert_eq!(capped.encode(cur, tgt, 0.0), o);
+        let far = [1.0 + 10.0 * 0.21, -48.0 + 10.0 * 0.48, 33_000.0 + 10.0 * 232.0];
+        let f = capped.encode(cur, far, 0.0);
+        assert_eq!(f.as_slice()[6], 1.0);
+        assert!((f.as_slice()[3] - 1.0 / 3f32.sqrt()).abs() < 1e-4);
     }
 }

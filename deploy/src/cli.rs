@@ -156,7 +156,12 @@ pub struct RunArgs {
     /// Continue the run --name from its checkpoints, with the config it was started with.
     #[arg(long)]
     pub resume: bool,
-    /// No progress display; print the final summary as one JSON object.
+    /// Run N seeds one after another (train.seed, train.seed + 1, ...), each a whole run in
+    /// <results>/<name>/s<seed>/, then write the report over them (<results>/<name>/aggregate.md).
+    #[arg(long, value_name = "N")]
+    pub seeds: Option<u32>,
+    /// No progress display; print the final summary as one JSON object (with --seeds: one per
+    /// seed, then the aggregate report's).
     #[arg(long)]
     pub json: bool,
 }

@@ -111,35 +111,82 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
 
 pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
     this_executable()?;
+    let (preset_name, _) = preset(args.preset);
+    let name = args.name.clone().unwrap_or_else(|| {
+        format!("{preset_name}-{}", chrono::DateTime::<chrono::Utc>::from(std::time::SystemTime::now()).format("%Y%m%d-%H%M%S"))
+    });
+    geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("--name: {e}"))?;
+    let Some(seeds) = args.seeds else {
+        return run_one(global, &args, &name, &args.results.join(&name), &[], args.resume);
+    };
+    anyhow::ensure!(seeds >= 1, "--seeds must be at least 1");
+    anyhow::ensure!(args.topology.is_none(), "--seeds runs the default topology of each seed; it cannot be combined with --topology");
+    let parent = args.results.join(&name);
+    anyhow::ensure!(
+        args.resume || !parent.exists(),
+        "{} exists already: pass --resume to continue those runs, or another --name",
+        parent.display()
+    );
+    // The first seed is the resolved config's train.seed; the others follow it.
+    let first = resolve_config(global, &args, &parent.join("s0/config.toml"), &[], false)?.train.seed;
+    let mut dirs = Vec::new();
+    for seed in first..first + seeds as u64 {
+        let dir = parent.join(format!("s{seed}"));
+        let finished = std::fs::read(dir.join("run_summary.json"))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .is_some_and(|v| v["ending"] == "Finished");
+        if finished {
+            eprintln!("run {name}: seed {seed} finished already ({})", dir.display());
+        } else {
+            let resume = args.resume && dir.join("config.toml").exists();
+            run_one(global, &args, &format!("{name}-s{seed}"), &dir, &[format!("train.seed={seed}")], resume)?;
+        }
+        dirs.push(dir);
+    }
+    let aggregate = crate::aggregate::write(&dirs, &parent, |dir| {
+        let config = Config::load(Some(&dir.join("config.toml")), &[])?;
+        crate::report::write_report(dir, &config)
+    })?;
+    if args.json {
+        println!("{}", serde_json::to_string(&aggregate)?);
+    } else {
+        println!("run {name}: {seeds} seeds; report over them: {}", parent.join("aggregate.md").display());
+    }
+    Ok(())
+}
+
+/// The config of a run: on resume the one it was started with (plus --set), else the preset,
+/// then --config, then --set, then `extra` overrides.
+fn resolve_config(global: &GlobalArgs, args: &RunArgs, config_path: &Path, extra: &[String], resume: bool) -> anyhow::Result<Config> {
     let (preset_name, preset_text) = preset(args.preset);
     let mut overrides = global.overrides.clone();
     if let Some(t) = &args.transport {
         let backend: Backend = t.parse().map_err(anyhow::Error::msg)?;
         overrides.push(format!("transport.backend=\"{}\"", if backend == Backend::Ipc { "ipc" } else { "zenoh" }));
     }
-    let name = args.name.clone().unwrap_or_else(|| {
-        format!("{preset_name}-{}", chrono::DateTime::<chrono::Utc>::from(std::time::SystemTime::now()).format("%Y%m%d-%H%M%S"))
-    });
-    geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("--name: {e}"))?;
-    let run_dir = args.results.join(&name);
+    overrides.extend_from_slice(extra);
+    Ok(if resume {
+        Config::load(Some(config_path), &overrides)?
+    } else {
+        Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?
+    })
+}
+
+/// One run named `name` in `run_dir`, to the end: teachers, student, report.
+fn run_one(global: &GlobalArgs, args: &RunArgs, name: &str, run_dir: &Path, extra: &[String], resume: bool) -> anyhow::Result<()> {
+    let (preset_name, _) = preset(args.preset);
     let config_path = run_dir.join("config.toml");
-    let config = if args.resume {
-        anyhow::ensure!(
-            config_path.exists(),
-            "--resume: {} does not exist (no run named {name:?} in {})",
-            config_path.display(),
-            args.results.display()
-        );
-        Config::load(Some(&config_path), &overrides)?
+    if resume {
+        anyhow::ensure!(config_path.exists(), "--resume: {} does not exist (no run named {name:?} there)", config_path.display());
     } else {
         anyhow::ensure!(!run_dir.exists(), "{} exists already: pass --resume to continue that run, or another --name", run_dir.display());
-        Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?
-    };
+    }
+    let mut config = resolve_config(global, args, &config_path, extra, resume)?;
     let mut topology = match &args.topology {
         Some(p) => Topology::load(p)?,
         None => Topology::from_config(&config),
     };
-    let mut config = config;
     topology.settle(&mut config)?;
     anyhow::ensure!(
         topology.has_host("localhost"),
@@ -147,19 +194,19 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         topology.host_names()
     );
     check_credentials(&config, &topology, "localhost")?;
-    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+    std::fs::create_dir_all(run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let run_dir = run_dir.canonicalize()?;
     let config_path = run_dir.join("config.toml");
     std::fs::write(&config_path, config.to_toml())?;
     std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
     let host = HostRun {
         config: &config,
-        name: &name,
+        name,
         preset: preset_name,
         run_dir: &run_dir,
         topology: &topology,
         host: "localhost",
-        resume: args.resume,
+        resume,
         json: args.json,
         distil: true,
     };

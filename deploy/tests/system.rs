@@ -334,3 +334,34 @@ fn bad_run_inputs_are_named() {
     assert!(err(&["run", "--preset", "smoke", "--results", results, "--topology", topo.to_str().unwrap()]).contains("no learner"));
     assert!(err(&["run", "--preset", "smoke", "--results", results, "--name", "nope", "--resume"]).contains("nope"));
 }
+
+#[test]
+fn seeds_make_whole_runs_one_after_another_and_one_report_over_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().to_str().unwrap();
+    let args = |extra: &[&'static str]| {
+        let mut a = vec!["run", "--preset", "smoke", "--results", results, "--name", "sweep", "--seeds", "2", "--json"];
+        a.extend_from_slice(&["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.seed=5"]);
+        a.extend_from_slice(extra);
+        a
+    };
+    ok(geonav().args(args(&[])).output().unwrap());
+    let parent = dir.path().join("sweep");
+    for seed in [5, 6] {
+        let run_dir = parent.join(format!("s{seed}"));
+        check_complete(&run_dir, &["A", "B"], 1, 2000);
+        let config = std::fs::read_to_string(run_dir.join("config.toml")).unwrap();
+        assert!(config.contains(&format!("seed = {seed}\n")), "seed {seed} trained with its own seed:\n{config}");
+        assert_eq!(json(&run_dir.join("run_summary.json"))["run"], format!("sweep-s{seed}"));
+    }
+    let aggregate = json(&parent.join("aggregate.json"));
+    assert_eq!(aggregate["runs"].as_array().unwrap().len(), 2);
+    assert!(parent.join("aggregate.md").exists());
+    // Finished seeds are skipped on resume; without --resume the sweep is not overwritten.
+    let out = ok(geonav().args(args(&["--resume"])).output().unwrap());
+    assert_eq!(String::from_utf8_lossy(&out.stderr).matches("finished already").count(), 2);
+    let out = geonav().args(args(&[])).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("exists already"));
+    let out = geonav().args(["run", "--preset", "smoke", "--results", results, "--seeds", "0"]).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--seeds"));
+}

@@ -1,7 +1,7 @@
 //! The distillation loop: rounds of collect (the student in every region, states labelled by
 //! that region's teacher) then train (MSE, batches interleaved round robin over the regions'
-//! datasets), validated on a seeded task set per region; it stops when the mean validation SR
-//! has not improved for `distill.patience` rounds (or after `distill.max_rounds`). The best
+//! datasets), validated on a seeded task set per region; it stops when the mean validation SR (or
+//! SPL, `distill.select`) has not improved for `distill.patience` rounds (or after `distill.max_rounds`). The best
 //! student is `policy.safetensors`.
 //!
 //! Outputs in `out_dir`: `policy.safetensors` (the best student so far), `distill.csv` (per
@@ -20,6 +20,7 @@ use candle_core::{Device, Tensor};
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
+use geonav_common::config::StudentSelection;
 use geonav_common::task::derive_seed;
 use geonav_common::{Config, World};
 use geonav_learner::checkpoint::{
@@ -75,6 +76,7 @@ struct DistillState {
     format_version: u32,
     /// Rounds completed.
     round: u32,
+    /// The best round's mean validation score (`distill.select`).
     best_score: f64,
     best_round: u32,
     since_best: u32,
@@ -194,13 +196,16 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
                 RegionScore { region: region.clone(), sr_permille: s.sr_permille, spl_permille: s.spl_permille }
             })
             .collect();
-        let score = scores.iter().map(|s| s.sr_permille).sum::<f64>() / scores.len() as f64;
+        let score = match c.select {
+            StudentSelection::Sr => scores.iter().map(|s| s.sr_permille).sum::<f64>(),
+            StudentSelection::Spl => scores.iter().map(|s| s.spl_permille).sum::<f64>(),
+        } / scores.len() as f64;
         for (i, s) in scores.iter().enumerate() {
             let loss = if losses[i].1 == 0 { f64::NAN } else { losses[i].0 / losses[i].1 as f64 };
             writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, datasets[i].len(), s.sr_permille, s.spl_permille)?;
         }
         log.flush()?;
-        tracing::info!(round = state.round, validation_sr = score, "distillation round done");
+        tracing::info!(round = state.round, select = ?c.select, validation = score, "distillation round done");
         if score > state.best_score {
             state.best_score = score;
             state.best_round = state.round;
@@ -218,7 +223,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     let summary = DistillSummary {
         rounds: state.round,
         best_round: state.best_round,
-        best_validation_sr: state.best_score,
+        best_validation_sr: state.best_validation.iter().map(|s| s.sr_permille).sum::<f64>() / state.best_validation.len().max(1) as f64,
         validation: state.best_validation.clone(),
         states_per_region: regions.iter().cloned().zip(datasets.iter().map(Dataset::len)).collect(),
         wall_s: start.elapsed().as_secs_f64(),

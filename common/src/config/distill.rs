@@ -28,6 +28,19 @@ pub struct DistillConfig {
     pub validation_tasks: usize,
     /// Seed of the student's initialisation, sampling and DAgger draws.
     pub seed: u64,
+    /// What "better" means for the student kept and for the patience: the mean validation
+    /// `"sr"` over the regions, or the mean `"spl"` (which also counts failures, as 0).
+    pub select: StudentSelection,
+}
+
+/// How the distiller ranks its rounds' students (`distill.select`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StudentSelection {
+    /// The mean validation success rate (a tie keeps the earlier round).
+    Sr,
+    /// The mean validation SPL (a tie keeps the earlier round).
+    Spl,
 }
 
 impl Default for DistillConfig {
@@ -44,6 +57,7 @@ impl Default for DistillConfig {
             dagger_decay: 0.5,
             validation_tasks: 200,
             seed: 7,
+            select: StudentSelection::Sr,
         }
     }
 }

@@ -15,7 +15,7 @@ pub mod baselines;
 pub mod distill;
 pub mod system;
 pub use baselines::BaselinesConfig;
-pub use distill::DistillConfig;
+pub use distill::{DistillConfig, StudentSelection};
 pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohSecurity};
 
 /// Errors from reading or checking a configuration.
@@ -470,11 +470,14 @@ pub struct ObservationConfig {
     pub scale: [f64; 3],
     /// Typical start-goal gaps of [D deg, I deg, B_H nT] over 40 km, for `gaps_heading`.
     pub gap_scale: [f64; 3],
+    /// `direction_heading` only: the log of the gaps' norm is capped at this value, so a goal
+    /// farther than any training task looks like the farthest one (absent: no cap).
+    pub log_gap_max: Option<f64>,
 }
 
 impl Default for ObservationConfig {
     fn default() -> Self {
-        Self { mode: ObservationMode::Heading, center: [0.0, -50.0, 32_000.0], scale: [5.0, 10.0, 5_000.0], gap_scale: [0.21, 0.48, 232.0] }
+        Self { mode: ObservationMode::Heading, center: [0.0, -50.0, 32_000.0], scale: [5.0, 10.0, 5_000.0], gap_scale: [0.21, 0.48, 232.0], log_gap_max: None }
     }
 }
 
@@ -618,6 +621,14 @@ impl Config {
         if o.center.iter().any(|c| !c.is_finite()) {
             return bad("observation.center must be finite".into());
         }
+        if let Some(m) = o.log_gap_max {
+            if !m.is_finite() {
+                return bad(format!("observation.log_gap_max must be finite, got {m}"));
+            }
+            if o.mode != ObservationMode::DirectionHeading {
+                return bad(format!("observation.log_gap_max applies only to mode \"direction_heading\", not {:?}", o.mode));
+            }
+        }
         let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
         self.system.validate(&regions).map_err(ConfigError::Invalid)?;
         let a = &self.system.ablations;
@@ -724,6 +735,10 @@ mod tests {
         assert!(err.contains("2040-01-01"), "{err}");
         let err = Config::load(None, &["map.regions.A.lon=[95.0, 90.0]".into()]).unwrap_err().to_string();
         assert!(err.contains("map.regions.A"), "{err}");
+        let err = Config::load(None, &["observation.log_gap_max=1.25".into()]).unwrap_err().to_string();
+        assert!(err.contains("log_gap_max") && err.contains("direction_heading"), "{err}");
+        let scale_free = ["observation.mode=\"direction_heading\"".to_string(), "observation.log_gap_max=1.25".into()];
+        assert_eq!(Config::load(None, &scale_free).unwrap().observation.log_gap_max, Some(1.25));
     }
 
     #[test]
