@@ -39,7 +39,11 @@ pub struct ObservationEncoder {
 
 impl ObservationEncoder {
     pub fn new(cfg: &ObservationConfig) -> Self {
-        Self { mode: cfg.mode, center: cfg.center, inv_scale: cfg.scale.map(|s| 1.0 / s), inv_gap_scale: cfg.gap_scale.map(|s| 1.0 / s),
+        Self {
+            mode: cfg.mode,
+            center: cfg.center,
+            inv_scale: cfg.scale.map(|s| 1.0 / s),
+            inv_gap_scale: cfg.gap_scale.map(|s| 1.0 / s),
             log_gap_max: cfg.log_gap_max.unwrap_or(f64::INFINITY),
         }
     }

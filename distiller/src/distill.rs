@@ -17,10 +17,10 @@ use std::time::Instant;
 
 use anyhow::Context;
 use candle_core::{Device, Tensor};
+use geonav_common::config::StudentSelection;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
-use geonav_common::config::StudentSelection;
 use geonav_common::task::derive_seed;
 use geonav_common::{Config, World};
 use geonav_learner::checkpoint::{

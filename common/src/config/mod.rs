@@ -477,7 +477,13 @@ pub struct ObservationConfig {
 
 impl Default for ObservationConfig {
     fn default() -> Self {
-        Self { mode: ObservationMode::Heading, center: [0.0, -50.0, 32_000.0], scale: [5.0, 10.0, 5_000.0], gap_scale: [0.21, 0.48, 232.0], log_gap_max: None }
+        Self {
+            mode: ObservationMode::Heading,
+            center: [0.0, -50.0, 32_000.0],
+            scale: [5.0, 10.0, 5_000.0],
+            gap_scale: [0.21, 0.48, 232.0],
+            log_gap_max: None,
+        }
     }
 }
 
