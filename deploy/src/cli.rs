@@ -47,6 +47,8 @@ pub enum Command {
     Field(FieldArgs),
     /// Score a policy on a seeded task suite.
     Eval(EvalArgs),
+    /// What a policy sees at the start of a suite's tasks: quantiles of every observation value.
+    Observe(ObserveArgs),
     /// Train one TD3 agent in one region, in this process (the paper's serial loop).
     Train(TrainArgs),
     /// Figures from logs.
@@ -384,6 +386,22 @@ pub struct EvalArgs {
     /// short steps) over the successful episodes (`excess` in the JSON).
     #[arg(long)]
     pub excess: bool,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ObserveArgs {
+    /// The suite: a training region (A, B, C, D), `unknown`, `long` or `atlantic`.
+    #[arg(long)]
+    pub suite: String,
+    /// Number of tasks.
+    #[arg(long, default_value_t = 2000)]
+    pub tasks: usize,
+    /// Suite seed (pick one no evaluation uses when the numbers choose a setting).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -12,6 +12,7 @@ mod credentials;
 mod distill;
 mod eval;
 mod field;
+mod observe;
 mod plot;
 mod presets;
 mod report;
@@ -33,6 +34,7 @@ fn main() -> ExitCode {
     let result = match args.command {
         cli::Command::Field(a) => field::run(&args.global, a),
         cli::Command::Eval(a) => eval::run(&args.global, a),
+        cli::Command::Observe(a) => observe::run(&args.global, a),
         cli::Command::Train(a) => train::run(&args.global, a),
         cli::Command::Plot(a) => plot::run(a),
         cli::Command::Bench(a) => bench::run(&args.global, a),

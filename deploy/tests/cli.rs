@@ -56,6 +56,23 @@ fn eval_oracle_json_has_the_documented_keys() {
 }
 
 #[test]
+fn observe_shows_long_tasks_leave_the_training_range_of_the_log_gap_and_the_cap_holds_them() {
+    let log_gap = |suite: &str, extra: &[&str]| {
+        let mut args = vec!["observe", "--suite", suite, "--tasks", "300", "--seed", "11", "--json", "--set", "observation.mode=\"direction_heading\""];
+        args.extend_from_slice(extra);
+        let v = stdout_json(&geonav(&args));
+        assert_eq!(v["values"].as_array().unwrap().len(), 9, "{v}");
+        let q = &v["values"][6]["quantiles"];
+        (q[2][1].as_f64().unwrap(), q[5][1].as_f64().unwrap())
+    };
+    let (_, max_a) = log_gap("A", &[]);
+    let (median_long, _) = log_gap("long", &[]);
+    assert!(median_long > max_a + 1.0, "200-500 km goals look farther than any 30-50 km one: {median_long} vs {max_a}");
+    let (median_capped, max_capped) = log_gap("long", &["--set", "observation.log_gap_max=1.25"]);
+    assert!(median_capped == 1.25 && max_capped == 1.25, "{median_capped} {max_capped}");
+}
+
+#[test]
 fn bench_env_reports_steps_per_second() {
     let v = stdout_json(&geonav(&["bench", "env", "--steps", "20000", "--no-build", "--json"]));
     assert!(v["env_steps_per_s"].as_f64().unwrap() > 0.0);
