@@ -117,7 +117,7 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
     });
     geonav_common::wire::keys::KeySpace::new(&name).map_err(|e| anyhow::anyhow!("--name: {e}"))?;
     let Some(seeds) = args.seeds else {
-        return run_one(global, &args, &name, &args.results.join(&name), &[], args.resume);
+        return run_one(global, &args, &name, &args.results.join(&name), &[], args.resume, None);
     };
     anyhow::ensure!(seeds >= 1, "--seeds must be at least 1");
     anyhow::ensure!(args.topology.is_none(), "--seeds runs the default topology of each seed; it cannot be combined with --topology");
@@ -140,7 +140,8 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
             eprintln!("run {name}: seed {seed} finished already ({})", dir.display());
         } else {
             let resume = args.resume && dir.join("config.toml").exists();
-            run_one(global, &args, &format!("{name}-s{seed}"), &dir, &[format!("train.seed={seed}")], resume)?;
+            let hint = format!("`geonav run --seeds {seeds} --name {name} --resume` (with the same --preset, --config and --set)");
+            run_one(global, &args, &format!("{name}-s{seed}"), &dir, &[format!("train.seed={seed}")], resume, Some(hint))?;
         }
         dirs.push(dir);
     }
@@ -173,8 +174,17 @@ fn resolve_config(global: &GlobalArgs, args: &RunArgs, config_path: &Path, extra
     })
 }
 
-/// One run named `name` in `run_dir`, to the end: teachers, student, report.
-fn run_one(global: &GlobalArgs, args: &RunArgs, name: &str, run_dir: &Path, extra: &[String], resume: bool) -> anyhow::Result<()> {
+/// One run named `name` in `run_dir`, to the end: teachers, student, report. `resume_hint`:
+/// how to continue it when interrupted, when not `geonav run --name NAME --resume`.
+fn run_one(
+    global: &GlobalArgs,
+    args: &RunArgs,
+    name: &str,
+    run_dir: &Path,
+    extra: &[String],
+    resume: bool,
+    resume_hint: Option<String>,
+) -> anyhow::Result<()> {
     let (preset_name, _) = preset(args.preset);
     let config_path = run_dir.join("config.toml");
     if resume {
@@ -209,6 +219,7 @@ fn run_one(global: &GlobalArgs, args: &RunArgs, name: &str, run_dir: &Path, extr
         resume,
         json: args.json,
         distil: true,
+        resume_hint,
     };
     host.run()
 }
@@ -226,13 +237,15 @@ pub struct HostRun<'a> {
     pub json: bool,
     /// Distil the student and write the report here once the teachers are trained.
     pub distil: bool,
+    /// The command that continues an interrupted run, when not `geonav run --name NAME --resume`.
+    pub resume_hint: Option<String>,
 }
 
 impl HostRun<'_> {
     /// Supervises this host's processes to the end, then the later stages; writes
     /// `run_summary.json` and prints the summary.
     pub fn run(&self) -> anyhow::Result<()> {
-        let Self { config, name, preset: preset_name, run_dir, topology, host, resume, json, distil } = *self;
+        let Self { config, name, preset: preset_name, run_dir, topology, host, resume, json, distil, ref resume_hint } = *self;
         let config = config.clone();
         let name = name.to_string();
         let regions: Vec<String> =
@@ -324,10 +337,13 @@ impl HostRun<'_> {
         }
         match ending {
             Ending::Finished | Ending::WallBudget => Ok(()),
-            Ending::Interrupted => anyhow::bail!(
-                "interrupted; checkpoints are in {}: continue with `geonav run --name {name} --resume` (or `geonav up` again)",
-                run_dir.display()
-            ),
+            Ending::Interrupted => {
+                let hint = match resume_hint {
+                    Some(hint) => hint.clone(),
+                    None => format!("`geonav run --name {name} --resume` (or `geonav up` again)"),
+                };
+                anyhow::bail!("interrupted; checkpoints are in {}: continue with {hint}", run_dir.display())
+            }
         }
     }
 }

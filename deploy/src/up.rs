@@ -65,6 +65,7 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
         resume: true,
         json: args.json,
         distil,
+        resume_hint: None,
     }
     .run()
 }

@@ -58,7 +58,18 @@ fn eval_oracle_json_has_the_documented_keys() {
 #[test]
 fn observe_shows_long_tasks_leave_the_training_range_of_the_log_gap_and_the_cap_holds_them() {
     let log_gap = |suite: &str, extra: &[&str]| {
-        let mut args = vec!["observe", "--suite", suite, "--tasks", "300", "--seed", "11", "--json", "--set", "observation.mode=\"direction_heading\""];
+        let mut args = vec![
+            "observe",
+            "--suite",
+            suite,
+            "--tasks",
+            "300",
+            "--seed",
+            "11",
+            "--json",
+            "--set",
+            "observation.mode=\"direction_heading\"",
+        ];
         args.extend_from_slice(extra);
         let v = stdout_json(&geonav(&args));
         assert_eq!(v["values"].as_array().unwrap().len(), 9, "{v}");
