@@ -128,7 +128,7 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         parent.display()
     );
     // The first seed is the resolved config's train.seed; the others follow it.
-    let first = resolve_config(global, &args, &parent.join("s0/config.toml"), &[], false)?.train.seed;
+    let first = resolve_config(global, &args, None, &[])?.train.seed;
     let mut dirs = Vec::new();
     for seed in first..first + seeds as u64 {
         let dir = parent.join(format!("s{seed}"));
@@ -157,9 +157,9 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The config of a run: on resume the one it was started with (plus --set), else the preset,
-/// then --config, then --set, then `extra` overrides.
-fn resolve_config(global: &GlobalArgs, args: &RunArgs, config_path: &Path, extra: &[String], resume: bool) -> anyhow::Result<Config> {
+/// The config of a run: when resuming, the one it was started with (`resume_from`) plus --set;
+/// else the preset, then --config, then --set. `extra` overrides go last.
+fn resolve_config(global: &GlobalArgs, args: &RunArgs, resume_from: Option<&Path>, extra: &[String]) -> anyhow::Result<Config> {
     let (preset_name, preset_text) = preset(args.preset);
     let mut overrides = global.overrides.clone();
     if let Some(t) = &args.transport {
@@ -167,10 +167,9 @@ fn resolve_config(global: &GlobalArgs, args: &RunArgs, config_path: &Path, extra
         overrides.push(format!("transport.backend=\"{}\"", if backend == Backend::Ipc { "ipc" } else { "zenoh" }));
     }
     overrides.extend_from_slice(extra);
-    Ok(if resume {
-        Config::load(Some(config_path), &overrides)?
-    } else {
-        Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?
+    Ok(match resume_from {
+        Some(path) => Config::load(Some(path), &overrides)?,
+        None => Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?,
     })
 }
 
@@ -192,7 +191,7 @@ fn run_one(
     } else {
         anyhow::ensure!(!run_dir.exists(), "{} exists already: pass --resume to continue that run, or another --name", run_dir.display());
     }
-    let mut config = resolve_config(global, args, &config_path, extra, resume)?;
+    let mut config = resolve_config(global, args, resume.then_some(config_path.as_path()), extra)?;
     let mut topology = match &args.topology {
         Some(p) => Topology::load(p)?,
         None => Topology::from_config(&config),

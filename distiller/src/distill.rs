@@ -1,8 +1,8 @@
 //! The distillation loop: rounds of collect (the student in every region, states labelled by
 //! that region's teacher) then train (MSE, batches interleaved round robin over the regions'
-//! datasets), validated on a seeded task set per region; it stops when the mean validation SR (or
-//! SPL, `distill.select`) has not improved for `distill.patience` rounds (or after `distill.max_rounds`). The best
-//! student is `policy.safetensors`.
+//! datasets), validated on a seeded task set per region; it stops when the mean validation SR
+//! (or SPL, `distill.select`) has not improved for `distill.patience` rounds (or after
+//! `distill.max_rounds`). The best student is `policy.safetensors`.
 //!
 //! Outputs in `out_dir`: `policy.safetensors` (the best student so far), `distill.csv` (per
 //! round and region: dataset size, training loss, validation SR and SPL), `checkpoints/`
@@ -87,6 +87,11 @@ struct DistillState {
     /// Per region: the dataset's ring position.
     next: Vec<usize>,
     best_validation: Vec<RegionScore>,
+}
+
+/// The mean of one metric over the regions' scores (0 when there are none).
+fn mean_over(scores: &[RegionScore], metric: fn(&RegionScore) -> f64) -> f64 {
+    scores.iter().map(metric).sum::<f64>() / scores.len().max(1) as f64
 }
 
 /// Runs (or resumes) a distillation of `opts.teachers` into one student.
@@ -197,9 +202,9 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
             })
             .collect();
         let score = match c.select {
-            StudentSelection::Sr => scores.iter().map(|s| s.sr_permille).sum::<f64>(),
-            StudentSelection::Spl => scores.iter().map(|s| s.spl_permille).sum::<f64>(),
-        } / scores.len() as f64;
+            StudentSelection::Sr => mean_over(&scores, |s| s.sr_permille),
+            StudentSelection::Spl => mean_over(&scores, |s| s.spl_permille),
+        };
         for (i, s) in scores.iter().enumerate() {
             let loss = if losses[i].1 == 0 { f64::NAN } else { losses[i].0 / losses[i].1 as f64 };
             writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, datasets[i].len(), s.sr_permille, s.spl_permille)?;
@@ -223,7 +228,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     let summary = DistillSummary {
         rounds: state.round,
         best_round: state.best_round,
-        best_validation_sr: state.best_validation.iter().map(|s| s.sr_permille).sum::<f64>() / state.best_validation.len().max(1) as f64,
+        best_validation_sr: mean_over(&state.best_validation, |s| s.sr_permille),
         validation: state.best_validation.clone(),
         states_per_region: regions.iter().cloned().zip(datasets.iter().map(Dataset::len)).collect(),
         wall_s: start.elapsed().as_secs_f64(),
