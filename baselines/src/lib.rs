@@ -12,11 +12,18 @@
 //!   AFSA) behind one `search` call.
 //! - [`bionic_policy`]: a method as a [`geonav_common::policy::Policy`], seeded per task and
 //!   step, so the same seed gives the same trajectory however episodes are scheduled.
+//! - [`gradient_estimate`]: the local field gradients fitted online from the vehicle's own
+//!   readings and dead reckoning (recursive least squares with forgetting by distance).
+//! - [`parallel_approach`]: the map-free parallel-approach controller built on that estimate,
+//!   `geonav eval --policy parallel`.
 
 pub mod afsa;
 pub mod bionic_policy;
+pub mod gradient_estimate;
 pub mod heading_problem;
 pub mod method;
+pub mod parallel_approach;
 
 pub use bionic_policy::BionicPolicy;
 pub use method::Method;
+pub use parallel_approach::ParallelApproach;

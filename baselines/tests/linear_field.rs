@@ -87,3 +87,42 @@ fn the_same_seed_gives_the_same_trajectory() {
         assert_ne!(a, c, "{}: another seed, other searches", m.name());
     }
 }
+
+#[test]
+fn the_parallel_approach_controller_reaches_the_goal_on_a_linear_field_and_learns_its_gradient() {
+    use geonav_baselines::ParallelApproach;
+    let (mut config, spec) = linear_spec();
+    // This grid's cells are 2 km (0.02 degrees): a probe must cross a cell to see a change.
+    config.baselines.parallel_probe_km = 3.0;
+    let tasks = spec.sampler.suite(&spec.grid, 1, 200).unwrap();
+    let s = SuiteSummary::new("linear", "parallel", &evaluate(&spec, &tasks, || ParallelApproach::new(&config.baselines)));
+    eprintln!("parallel: SR {} SPL {:.0} TNT {:.1}", s.sr_permille, s.spl_permille, s.tnt_steps);
+    assert!(s.sr_permille >= 990.0, "parallel reached the goal on {} per mille of the tasks", s.sr_permille);
+    // Two short probing steps, then (nearly) straight: far straighter than a zigzag.
+    assert!(s.spl_permille >= 800.0, "SPL {}", s.spl_permille);
+
+    // By the goal its estimate is the field's gradient (per km; 1 degree = 111.2 km of
+    // latitude, 111.2 cos(lat) km of longitude), within the grid's rounding: readings are
+    // rounded to 2 km cells, and across the track only the short probes measure the field.
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    let mut p = ParallelApproach::new(&config.baselines);
+    let mut obs = env.reset_to(tasks[0]);
+    p.reset();
+    loop {
+        let step = env.step(p.act(&obs, &env));
+        obs = step.obs;
+        if step.terminated || step.truncated {
+            assert!(step.info.success());
+            break;
+        }
+    }
+    let g = p.estimate().gradient().expect("an estimate after probing");
+    let lat = env.state().position.lat.to_radians();
+    let (km_lon, km_lat) = (111.195 * lat.cos(), 111.195);
+    let truth = [[0.5 / km_lon, 0.1 / km_lat], [-0.2 / km_lon, 1.0 / km_lat], [400.0 / km_lon, -300.0 / km_lat]];
+    for i in 0..3 {
+        let norm = truth[i][0].hypot(truth[i][1]);
+        let err = (g[i][0] - truth[i][0]).hypot(g[i][1] - truth[i][1]) / norm;
+        assert!(err < 0.4, "parameter {i}: estimate {:?}, truth {:?}, relative error {err}", g[i], truth[i]);
+    }
+}

@@ -139,6 +139,20 @@ pub struct NavState {
     pub outcome: Outcome,
 }
 
+/// What the vehicle itself measures, and nothing else: the field where it is, its heading, the
+/// step count, and the task's objective (built from the field values it read at the start and
+/// the goal's values it was given). No position: map-free methods act on this alone.
+#[derive(Clone, Copy, Debug)]
+pub struct Measurement {
+    /// [D, I, B_H] at the current cell.
+    pub values: [f64; 3],
+    pub objective: Objective,
+    /// Current heading, radians from east counter-clockwise.
+    pub heading: f64,
+    /// Steps taken in this episode.
+    pub steps: u32,
+}
+
 /// One navigation environment. Cheap to create: the grid is shared.
 pub struct NavEnv {
     spec: Arc<EnvSpec>,
@@ -217,6 +231,20 @@ impl NavEnv {
             steps: 0,
             outcome: Outcome::Running,
         }
+    }
+
+    /// What the vehicle measures now (no position).
+    #[inline]
+    pub fn measurement(&self) -> Measurement {
+        let s = &self.state;
+        Measurement { values: s.values, objective: s.objective, heading: s.heading, steps: s.steps }
+    }
+
+    /// The step length, km, that `action` moves (as [`NavEnv::step`] decodes it).
+    #[inline]
+    pub fn step_km_of(&self, action: [f32; 2]) -> f64 {
+        let a1 = if action[1].is_finite() { action[1].clamp(-1.0, 1.0) as f64 } else { 0.0 };
+        (a1 + 1.0) * 0.5 * self.spec.max_step_km
     }
 
     /// The current observation.

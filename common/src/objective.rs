@@ -61,6 +61,29 @@ impl Objective {
     /// no gradient).
     #[inline]
     pub fn parallel_approach_heading(&self, values: [f64; 3], grad: &Gradient) -> Option<f64> {
+        let (dx, dy) = self.descent(values, grad)?.direction;
+        Some(dy.atan2(dx)).filter(|h| h.is_finite())
+    }
+
+    /// The displacement, km [east, north], that brings the linearised F to its minimum: the
+    /// Gauss-Newton step, whose direction is lambda' and whose length is the linearised
+    /// remaining distance. Where the normal matrix is near-singular, the minimum of the
+    /// linearised F along the steepest-descent direction. `None` as for lambda'.
+    pub fn gauss_newton_step(&self, values: [f64; 3], grad: &Gradient) -> Option<[f64; 2]> {
+        let d = self.descent(values, grad)?;
+        let (dx, dy) = d.direction;
+        let step = if d.newton {
+            [dx, dy]
+        } else {
+            // Along the gradient b the linear model's minimum is at b * (b.b) / (b' A b).
+            let curvature = d.normal[0] * dx * dx + 2.0 * d.normal[1] * dx * dy + d.normal[2] * dy * dy;
+            let t = (dx * dx + dy * dy) / curvature;
+            [dx * t, dy * t]
+        };
+        step.iter().all(|v| v.is_finite()).then_some(step)
+    }
+
+    fn descent(&self, values: [f64; 3], grad: &Gradient) -> Option<Descent> {
         let s = self.scaled_gaps(values);
         let (mut a00, mut a01, mut a11, mut b0, mut b1) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for i in 0..3 {
@@ -74,9 +97,19 @@ impl Objective {
         }
         let det = a00 * a11 - a01 * a01;
         let trace = a00 + a11;
-        let (dx, dy) = if det > 1e-9 * trace * trace { ((a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det) } else { (b0, b1) };
-        (dx != 0.0 || dy != 0.0).then(|| dy.atan2(dx)).filter(|h| h.is_finite())
+        let newton = det > 1e-9 * trace * trace;
+        let direction = if newton { ((a11 * b0 - a01 * b1) / det, (a00 * b1 - a01 * b0) / det) } else { (b0, b1) };
+        (direction.0 != 0.0 || direction.1 != 0.0).then_some(Descent { direction, newton, normal: [a00, a01, a11] })
     }
+}
+
+/// The linearised descent of F at a point.
+struct Descent {
+    /// The Gauss-Newton step (when `newton`) or the steepest-descent direction, [east, north].
+    direction: (f64, f64),
+    newton: bool,
+    /// The normal matrix `[a00, a01, a11]` of the scaled gradients.
+    normal: [f64; 3],
 }
 
 #[cfg(test)]
@@ -107,6 +140,11 @@ mod tests {
         // Halfway there it still points at the goal.
         let lp = o.parallel_approach_heading(at(gx / 2.0, gy / 2.0), &grad).unwrap();
         assert!((lp - h).abs() < 1e-9);
+        // The Gauss-Newton step is the whole remaining displacement, from anywhere.
+        for (x, y) in [(0.0, 0.0), (gx / 2.0, gy / 2.0), (-7.0, 12.0)] {
+            let d = o.gauss_newton_step(at(x, y), &grad).unwrap();
+            assert!((d[0] - (gx - x)).abs() < 1e-6 && (d[1] - (gy - y)).abs() < 1e-6, "{d:?} from ({x}, {y})");
+        }
     }
 
     #[test]
@@ -116,5 +154,9 @@ mod tests {
         let o = Objective::new([0.0, 0.0, 0.0], [0.1, 0.2, 50.0]).unwrap();
         let lp = o.parallel_approach_heading([0.0, 0.0, 0.0], &grad).unwrap();
         assert!(lp.abs() < 1e-12, "expected east, got {}", lp.to_degrees());
+        // The step is the minimum of the linearised F along east: x minimising
+        // sum_i (1 - g_i x / gap_i)^2 = sum_i (1 - 0.1 x)^2, so x = 10 km.
+        let d = o.gauss_newton_step([0.0, 0.0, 0.0], &grad).unwrap();
+        assert!((d[0] - 10.0).abs() < 1e-9 && d[1].abs() < 1e-12, "{d:?}");
     }
 }

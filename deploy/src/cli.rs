@@ -369,8 +369,9 @@ pub enum FieldCommand {
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    /// The policy: `oracle`, or a checkpoint (a `.safetensors` file, a run directory or its
-    /// `checkpoints/` directory: the newest usable checkpoint).
+    /// The policy: `oracle`, `parallel` (the map-free parallel-approach controller), a bionic
+    /// baseline (`pso`, `afsa`, `de`, `ga`), or a checkpoint (a `.safetensors` file, a run
+    /// directory or its `checkpoints/` directory: the newest usable checkpoint).
     #[arg(long)]
     pub policy: String,
     /// The suite: a training region (A, B, C, D), `unknown`, `long` or `atlantic`.

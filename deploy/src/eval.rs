@@ -1,7 +1,7 @@
 //! `geonav eval`: a policy on a seeded suite, with the same JSON keys for every policy.
 
 use anyhow::bail;
-use geonav_baselines::{BionicPolicy, Method};
+use geonav_baselines::{BionicPolicy, Method, ParallelApproach};
 use geonav_common::config::BaselinesConfig;
 use geonav_common::env::EnvSpec;
 use geonav_common::evaluate::{evaluate, evaluate_traced};
@@ -69,11 +69,13 @@ fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Ta
 }
 
 /// A policy every evaluation command understands: `oracle`, a bionic method
-/// (`pso`, `afsa`, `de`, `ga`), or a checkpoint path.
+/// (`pso`, `afsa`, `de`, `ga`), the map-free parallel-approach controller (`parallel`), or a
+/// checkpoint path.
 #[derive(Clone)]
 pub enum NamedPolicy {
     Oracle(Oracle),
     Bionic(BionicPolicy),
+    Parallel(ParallelApproach),
     Network(NetworkPolicy),
 }
 
@@ -82,7 +84,17 @@ impl Policy for NamedPolicy {
         match self {
             NamedPolicy::Oracle(p) => p.name(),
             NamedPolicy::Bionic(p) => p.name(),
+            NamedPolicy::Parallel(p) => p.name(),
             NamedPolicy::Network(p) => p.name(),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            NamedPolicy::Oracle(p) => p.reset(),
+            NamedPolicy::Bionic(p) => p.reset(),
+            NamedPolicy::Parallel(p) => p.reset(),
+            NamedPolicy::Network(p) => p.reset(),
         }
     }
 
@@ -90,6 +102,7 @@ impl Policy for NamedPolicy {
         match self {
             NamedPolicy::Oracle(p) => p.act(obs, env),
             NamedPolicy::Bionic(p) => p.act(obs, env),
+            NamedPolicy::Parallel(p) => p.act(obs, env),
             NamedPolicy::Network(p) => p.act(obs, env),
         }
     }
@@ -103,9 +116,14 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     if let Some(m) = Method::from_name(name) {
         return Ok(NamedPolicy::Bionic(BionicPolicy::new(m, baselines)));
     }
+    if name == "parallel" {
+        return Ok(NamedPolicy::Parallel(ParallelApproach::new(baselines)));
+    }
     let path = Path::new(name);
     if !path.exists() {
-        bail!("unknown policy {name:?}: not a built-in policy (oracle, pso, afsa, de, ga) and no such checkpoint file or directory");
+        bail!(
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, pso, afsa, de, ga) and no such checkpoint file or directory"
+        );
     }
     let (net, file) = load_policy(path)?;
     if net.shape.obs_dim != obs_dim {

@@ -3,7 +3,8 @@
 //! `results.json` in the run directory.
 //!
 //! Methods: the teachers (TD3-ST, one per region, `<run>/<region>`), the student (TD3-STEPD,
-//! `<run>/student`), the bionic baselines (AFSA, DE, GA, PSO) and the straight-line oracle.
+//! `<run>/student`), the bionic baselines (AFSA, DE, GA, PSO), the map-free parallel-approach
+//! controller (Parallel, beyond the paper) and the straight-line oracle.
 //! Table 3-1: SR and SPL of each teacher and of the student in every training region.
 //! Table 3-2: SR and SPL of every method in the unknown region; the same on the long-distance
 //! unknown suite (200-500 km), beyond the paper.
@@ -121,7 +122,7 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(V
     if student.join(geonav_learner::checkpoint::POLICY_FILE).is_file() {
         others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
-    for (label, name) in [("AFSA", "afsa"), ("DE", "de"), ("GA", "ga"), ("PSO", "pso"), ("Oracle", "oracle")] {
+    for (label, name) in [("AFSA", "afsa"), ("DE", "de"), ("GA", "ga"), ("PSO", "pso"), ("Parallel", "parallel"), ("Oracle", "oracle")] {
         others.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines)?));
     }
     Ok((teachers, others))
@@ -329,6 +330,12 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     table(&mut s, &r.table_3_1);
     let _ = writeln!(s, "\n## Table 3-2: the unknown region\n");
     table(&mut s, &r.table_3_2);
+    let _ = writeln!(
+        s,
+        "\nAFSA, DE, GA, PSO: the bionic baselines (`baselines.*`). Parallel: the map-free parallel-approach controller, \
+         which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). Oracle: straight \
+         at the goal from the true positions."
+    );
     let _ = writeln!(s, "\n## Beyond the paper: long-distance tasks (200-500 km) in the unknown region\n");
     table(&mut s, &r.long_distance);
     let _ = writeln!(s, "\n## Figures\n");

@@ -1,4 +1,5 @@
-//! `[baselines]`: the bionic navigation methods (PSO, AFSA, DE, GA).
+//! `[baselines]`: the bionic navigation methods (PSO, AFSA, DE, GA) and the map-free
+//! parallel-approach controller.
 
 use serde::{Deserialize, Serialize};
 
@@ -22,6 +23,14 @@ pub struct BaselinesConfig {
     pub afsa_crowding: f64,
     /// AFSA: random tries of the prey behaviour.
     pub afsa_try_number: usize,
+    /// Parallel-approach controller: the length of each of its two probing steps, km.
+    pub parallel_probe_km: f64,
+    /// Parallel-approach controller: its gradient fit forgets a reading over this much path, km
+    /// (weight 1/e).
+    pub parallel_memory_km: f64,
+    /// Parallel-approach controller: a step is at most this many times the path flown so far
+    /// (and at least `parallel_probe_km`), so it never extrapolates its fit far beyond its base.
+    pub parallel_trust: f64,
 }
 
 impl Default for BaselinesConfig {
@@ -35,6 +44,9 @@ impl Default for BaselinesConfig {
             afsa_step: 0.1,
             afsa_crowding: 0.618,
             afsa_try_number: 5,
+            parallel_probe_km: 1.5,
+            parallel_memory_km: 100.0,
+            parallel_trust: 1.0,
         }
     }
 }
@@ -58,6 +70,18 @@ impl BaselinesConfig {
             return Err(
                 "baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into()
             );
+        }
+        if !(self.parallel_probe_km > 0.0 && self.parallel_probe_km <= max_step_km) {
+            return Err(format!(
+                "baselines.parallel_probe_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
+                self.parallel_probe_km
+            ));
+        }
+        if !(self.parallel_memory_km > 0.0 && self.parallel_memory_km.is_finite()) {
+            return Err(format!("baselines.parallel_memory_km must be positive and finite, got {}", self.parallel_memory_km));
+        }
+        if !(self.parallel_trust > 0.0 && self.parallel_trust.is_finite()) {
+            return Err(format!("baselines.parallel_trust must be positive and finite, got {}", self.parallel_trust));
         }
         Ok(())
     }

@@ -745,6 +745,10 @@ mod tests {
         assert!(err.contains("log_gap_max") && err.contains("direction_heading"), "{err}");
         let scale_free = ["observation.mode=\"direction_heading\"".to_string(), "observation.log_gap_max=1.25".into()];
         assert_eq!(Config::load(None, &scale_free).unwrap().observation.log_gap_max, Some(1.25));
+        for bad in ["baselines.parallel_probe_km=60.0", "baselines.parallel_memory_km=0.0", "baselines.parallel_trust=-1.0"] {
+            let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
+            assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");
+        }
     }
 
     #[test]
