@@ -12,14 +12,12 @@
 //!   AFSA) behind one `search` call.
 //! - [`bionic_policy`]: a method as a [`geonav_common::policy::Policy`], seeded per task and
 //!   step, so the same seed gives the same trajectory however episodes are scheduled.
-//! - [`gradient_estimate`]: the local field gradients fitted online from the vehicle's own
-//!   readings and dead reckoning (recursive least squares with forgetting by distance).
-//! - [`parallel_approach`]: the map-free parallel-approach controller built on that estimate,
+//! - [`parallel_approach`]: the map-free parallel-approach controller, built on
+//!   `geonav_common::gradient_estimate` (the field's gradients fitted to its own readings),
 //!   `geonav eval --policy parallel`.
 
 pub mod afsa;
 pub mod bionic_policy;
-pub mod gradient_estimate;
 pub mod heading_problem;
 pub mod method;
 pub mod parallel_approach;

@@ -1,6 +1,6 @@
 //! The map-free parallel-approach controller: no map, no learning. It estimates the local
 //! gradients of D, I and B_H from its own readings along its path
-//! ([`crate::gradient_estimate`]), and steers along the paper's parallel-approach heading
+//! ([`geonav_common::gradient_estimate`]), and steers along the paper's parallel-approach heading
 //! lambda' computed from that estimate, with a step as long as the linearised remaining
 //! distance (the Gauss-Newton step of F, capped at the longest step). A plane fitted to readings
 //! a few kilometres apart, each rounded to its grid cell, is not good for 50 km: a step is at
@@ -18,10 +18,9 @@
 use geonav_common::config::BaselinesConfig;
 use geonav_common::env::NavEnv;
 use geonav_common::geo::wrap_angle;
+use geonav_common::gradient_estimate::GradientEstimate;
 use geonav_common::observation::Observation;
 use geonav_common::policy::Policy;
-
-use crate::gradient_estimate::GradientEstimate;
 
 /// The controller and its running estimate.
 #[derive(Clone, Debug)]
@@ -31,8 +30,6 @@ pub struct ParallelApproach {
     estimate: GradientEstimate,
     /// The step length commanded last, km (applied at the next reading).
     commanded_km: f64,
-    /// Path flown this episode, km.
-    flown_km: f64,
 }
 
 impl ParallelApproach {
@@ -42,7 +39,6 @@ impl ParallelApproach {
             trust: cfg.parallel_trust,
             estimate: GradientEstimate::new(cfg.parallel_memory_km),
             commanded_km: 0.0,
-            flown_km: 0.0,
         }
     }
 
@@ -66,7 +62,7 @@ impl ParallelApproach {
             (yaw.signum() * max_yaw, 0.0)
         } else {
             // A plane fitted over a short path is not trusted far beyond it.
-            let trusted_km = (self.trust * self.flown_km).max(self.probe_km);
+            let trusted_km = (self.trust * self.estimate.path_km()).max(self.probe_km);
             (yaw, dx.hypot(dy).min(trusted_km))
         }
     }
@@ -80,7 +76,6 @@ impl Policy for ParallelApproach {
     fn reset(&mut self) {
         self.estimate.clear();
         self.commanded_km = 0.0;
-        self.flown_km = 0.0;
     }
 
     fn act(&mut self, _obs: &Observation, env: &NavEnv) -> [f32; 2] {
@@ -90,7 +85,6 @@ impl Policy for ParallelApproach {
         } else {
             // The heading now is the one the last step was flown along.
             self.estimate.moved(m.heading, self.commanded_km);
-            self.flown_km += self.commanded_km;
         }
         self.estimate.observe(m.values);
         let (yaw, km) = self.decide(env);

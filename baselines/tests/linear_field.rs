@@ -10,6 +10,7 @@ use geonav_common::Config;
 use geonav_common::env::{EnvSpec, NavEnv};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::field::ModelKind;
+use geonav_common::geo::wrap_angle;
 use geonav_common::grid::{Cell, Grid, GridSpec};
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::policy::Policy;
@@ -125,4 +126,75 @@ fn the_parallel_approach_controller_reaches_the_goal_on_a_linear_field_and_learn
         let err = (g[i][0] - truth[i][0]).hypot(g[i][1] - truth[i][1]) / norm;
         assert!(err < 0.4, "parameter {i}: estimate {:?}, truth {:?}, relative error {err}", g[i], truth[i]);
     }
+}
+
+#[test]
+fn with_the_gradient_estimate_the_env_advises_the_way_to_the_goal_after_an_l_of_steps() {
+    let (mut config, _) = linear_spec();
+    config.observation.mode = geonav_common::config::ObservationMode::DirectionHeading;
+    config.observation.gradient_estimate = true;
+    let (_, plain) = linear_spec();
+    let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
+    assert_eq!(spec.obs_dim(), 14);
+    let task = spec.sampler.suite(&spec.grid, 3, 1).unwrap()[0];
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    let obs = env.reset_to(task);
+    assert_eq!(obs.as_slice()[9], 0.0, "one reading: no estimate");
+    // 6 km ahead, then 6 km after a 90 degree turn (the yaw limit): an L (cells are 2 km).
+    let mut last = obs;
+    for a in [[0.0, -0.76], [1.0, -0.76]] {
+        last = env.step(a).obs;
+    }
+    let advice = &last.as_slice()[9..];
+    assert_eq!(advice[0], 1.0, "an L of readings gives an estimate: {advice:?}");
+    let s = env.state();
+    let want = wrap_angle(s.bearing_to_goal - s.heading);
+    let got = (advice[2] as f64).atan2(advice[1] as f64);
+    assert!(wrap_angle(got - want).abs() < 15f64.to_radians(), "advised {:.1} deg, goal at {:.1} deg", got.to_degrees(), want.to_degrees());
+}
+
+#[test]
+fn with_the_yaw_from_the_advice_a_zero_turn_follows_it_and_the_oracle_is_still_straight() {
+    use geonav_common::config::{ObservationMode, YawReference};
+    use geonav_common::policy::Oracle;
+    let (mut config, plain) = linear_spec();
+    config.observation.mode = ObservationMode::DirectionHeading;
+    config.observation.gradient_estimate = true;
+    config.motion.yaw_reference = YawReference::Advice;
+    let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
+    let tasks = spec.sampler.suite(&spec.grid, 4, 100).unwrap();
+    let oracle = SuiteSummary::new("linear", "oracle", &evaluate(&spec, &tasks, || Oracle));
+    assert!(oracle.sr_permille == 1000.0 && oracle.spl_permille > 990.0, "oracle {} / {}", oracle.sr_permille, oracle.spl_permille);
+
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    env.reset_to(tasks[0]);
+    let heading0 = env.state().heading;
+    // No estimate yet: a0 turns from the heading (straight on for 0), half a circle per unit
+    // (a quarter here); 6 km ahead, then 6 km to the left make an L.
+    env.step([0.0, -0.76]);
+    assert!(wrap_angle(env.state().heading - heading0).abs() < 1e-9);
+    env.step([0.5, -0.76]);
+    assert!(wrap_angle(env.state().heading - heading0 - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    let advice = env.gradient_advice().step_km.expect("an estimate after an L");
+    let advised = advice[1].atan2(advice[0]);
+    let before = env.state().heading;
+    env.step([0.0, -0.9]);
+    let turned = wrap_angle(advised - before);
+    let want = before + turned.clamp(-spec.max_yaw, spec.max_yaw);
+    assert!(wrap_angle(env.state().heading - want).abs() < 1e-9, "a0 = 0 follows the advice within the yaw limit");
+
+    // The step length relative to the advice too: a1 = 0 flies the advised length, and the
+    // oracle still arrives (its longest step is twice the advice).
+    config.motion.step_reference = geonav_common::config::StepReference::Advice;
+    let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
+    let oracle = SuiteSummary::new("linear", "oracle", &evaluate(&spec, &tasks, || Oracle));
+    assert!(oracle.sr_permille == 1000.0 && oracle.spl_permille > 950.0, "oracle {} / {}", oracle.sr_permille, oracle.spl_permille);
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    env.reset_to(tasks[0]);
+    env.step([0.0, -0.76]);
+    env.step([0.5, -0.76]);
+    let advice = env.gradient_advice().step_km.unwrap();
+    let length = advice[0].hypot(advice[1]).min(spec.max_step_km);
+    assert!((env.step_km_of([0.0, 0.0]) - length).abs() < 1e-9);
+    assert!((env.step([0.0, 0.0]).info.step_km - length).abs() < 1e-9, "a1 = 0 flies the advised length");
 }

@@ -13,11 +13,12 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use crate::config::{Config, RewardConfig, RewardMode};
+use crate::config::{Config, RewardConfig, RewardMode, StepReference, YawReference};
 use crate::geo::{Fix, LonLat, wrap_angle};
+use crate::gradient_estimate::GradientEstimate;
 use crate::grid::{CellIndex, Grid};
 use crate::objective::Objective;
-use crate::observation::{Observation, ObservationEncoder};
+use crate::observation::{GradientAdvice, Observation, ObservationEncoder};
 use crate::region::Bounds;
 use crate::reward::{Transition, reward};
 use crate::task::{Task, TaskError, TaskSampler, derive_seed};
@@ -38,6 +39,10 @@ pub struct EnvSpec {
     /// Largest yaw change per step, radians.
     pub max_yaw: f64,
     pub earth_radius_km: f64,
+    /// What the yaw turns from (`motion.yaw_reference`).
+    pub yaw_reference: YawReference,
+    /// What the step length scales (`motion.step_reference`).
+    pub step_reference: StepReference,
 }
 
 impl EnvSpec {
@@ -49,11 +54,13 @@ impl EnvSpec {
             map,
             sampler,
             reward: config.reward.clone(),
-            encoder: ObservationEncoder::new(&config.observation),
+            encoder: ObservationEncoder::new(&config.observation, config.motion.max_step_km),
             max_steps: config.task.max_steps,
             max_step_km: config.motion.max_step_km,
             max_yaw: config.motion.max_yaw_deg.to_radians(),
             earth_radius_km: config.motion.earth_radius_km,
+            yaw_reference: config.motion.yaw_reference,
+            step_reference: config.motion.step_reference,
         }
     }
 
@@ -62,6 +69,10 @@ impl EnvSpec {
         self.encoder.dim()
     }
 }
+
+/// With `observation.gradient_estimate`, the env's estimate forgets a reading over this much
+/// path, km (as the parallel-approach controller's default `baselines.parallel_memory_km`).
+pub const GRADIENT_MEMORY_KM: f64 = 100.0;
 
 /// Why an episode ended, or that it has not.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -137,6 +148,9 @@ pub struct NavState {
     pub bearing_to_goal: f64,
     pub steps: u32,
     pub outcome: Outcome,
+    /// The field's gradients fitted to this episode's readings (kept only with
+    /// `observation.gradient_estimate`; otherwise empty).
+    pub estimate: GradientEstimate,
 }
 
 /// What the vehicle itself measures, and nothing else: the field where it is, its heading, the
@@ -215,7 +229,12 @@ impl NavEnv {
             RewardMode::Shaped => objective.parallel_approach_heading(values, &grid.gradient(cell)),
             _ => None,
         };
+        let mut estimate = GradientEstimate::new(GRADIENT_MEMORY_KM);
+        if spec.encoder.wants_gradient_advice() {
+            estimate.observe(values);
+        }
         NavState {
+            estimate,
             task,
             position: task.start,
             fix,
@@ -244,13 +263,46 @@ impl NavEnv {
     #[inline]
     pub fn step_km_of(&self, action: [f32; 2]) -> f64 {
         let a1 = if action[1].is_finite() { action[1].clamp(-1.0, 1.0) as f64 } else { 0.0 };
-        (a1 + 1.0) * 0.5 * self.spec.max_step_km
+        self.step_length(a1)
+    }
+
+    /// The length the advice scales with `motion.step_reference = "advice"`, once there is
+    /// an estimate.
+    #[inline]
+    fn advised_length(&self) -> Option<f64> {
+        match self.spec.step_reference {
+            StepReference::Absolute => None,
+            StepReference::Advice => self.gradient_advice().step_km.map(|[dx, dy]| dx.hypot(dy)),
+        }
+    }
+
+    /// The step length, km, of `a1` in [-1, 1].
+    #[inline]
+    fn step_length(&self, a1: f64) -> f64 {
+        let max = self.spec.max_step_km;
+        match self.advised_length() {
+            Some(advised) => ((a1 + 1.0) * advised).min(max),
+            None => (a1 + 1.0) * 0.5 * max,
+        }
     }
 
     /// The current observation.
     #[inline]
     pub fn observe(&self) -> Observation {
-        self.spec.encoder.encode(self.state.values, self.state.objective.target, self.state.heading)
+        let s = &self.state;
+        self.spec.encoder.encode_advised(s.values, s.objective.target, s.heading.sin_cos(), &self.gradient_advice())
+    }
+
+    /// The gradient estimate's advice at the current reading (empty unless
+    /// `observation.gradient_estimate`).
+    #[inline]
+    pub fn gradient_advice(&self) -> GradientAdvice {
+        let s = &self.state;
+        if !self.spec.encoder.wants_gradient_advice() {
+            return GradientAdvice::default();
+        }
+        let step_km = s.estimate.gradient().and_then(|g| s.objective.gauss_newton_step(s.values, &g));
+        GradientAdvice { step_km, path_km: s.estimate.path_km() }
     }
 
     /// lambda' at the current position.
@@ -273,11 +325,48 @@ impl NavEnv {
         grid.locate(p).map(|c| self.state.objective.value(grid.cell(c).params()))
     }
 
-    /// The action that turns by `yaw` radians and moves `step_km` (both clamped to the limits).
+    /// The direction the yaw turns from: the heading, or (`motion.yaw_reference = "advice"`)
+    /// the gradient estimate's advised direction once there is one.
+    #[inline]
+    fn yaw_origin(&self) -> f64 {
+        let advised = match self.spec.yaw_reference {
+            YawReference::Heading => None,
+            YawReference::Advice => self.gradient_advice().step_km.map(|[dx, dy]| dy.atan2(dx)),
+        };
+        advised.unwrap_or(self.state.heading)
+    }
+
+    /// The largest turn `a0 = ±1` asks for from the yaw origin: `max_yaw` from the heading, or
+    /// half a circle from the advice (so that every heading can be asked for).
+    #[inline]
+    fn yaw_span(&self) -> f64 {
+        match self.spec.yaw_reference {
+            YawReference::Heading => self.spec.max_yaw,
+            YawReference::Advice => std::f64::consts::PI,
+        }
+    }
+
+    /// The heading an action's `a0` (in [-1, 1]) steers to with `motion.yaw_reference =
+    /// "advice"`: `a0` times half a circle from the advised direction, the turn from the
+    /// heading limited to `max_yaw`.
+    #[inline]
+    fn heading_after(&self, a0: f64) -> f64 {
+        let (heading, max_yaw) = (self.state.heading, self.spec.max_yaw);
+        let wanted = self.yaw_origin() + a0 * self.yaw_span();
+        wrap_angle(heading + wrap_angle(wanted - heading).clamp(-max_yaw, max_yaw))
+    }
+
+    /// The action that turns by `yaw` radians from the heading and moves `step_km` (both
+    /// clamped to the limits), whatever the yaw reference.
     pub fn action_for(&self, yaw: f64, step_km: f64) -> [f32; 2] {
-        let a0 = (yaw / self.spec.max_yaw).clamp(-1.0, 1.0);
-        let a1 = (2.0 * step_km / self.spec.max_step_km - 1.0).clamp(-1.0, 1.0);
-        [a0 as f32, a1 as f32]
+        let yaw = wrap_angle(self.state.heading + yaw.clamp(-self.spec.max_yaw, self.spec.max_yaw) - self.yaw_origin());
+        let a0 = (yaw / self.yaw_span()).clamp(-1.0, 1.0);
+        let step_km = step_km.clamp(0.0, self.spec.max_step_km);
+        let a1 = match self.advised_length() {
+            Some(advised) if advised > 0.0 => step_km / advised - 1.0,
+            _ => 2.0 * step_km / self.spec.max_step_km - 1.0,
+        };
+        [a0 as f32, a1.clamp(-1.0, 1.0) as f32]
     }
 
     /// Applies one action. Components outside [-1, 1] are clamped, non-finite ones read as 0.
@@ -295,10 +384,16 @@ impl NavEnv {
             };
         }
         let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
-        let heading = wrap_angle(s.heading + a[0] * spec.max_yaw);
+        let heading = match spec.yaw_reference {
+            YawReference::Heading => wrap_angle(s.heading + a[0] * spec.max_yaw),
+            YawReference::Advice => self.heading_after(a[0]),
+        };
         let heading_sin_cos = heading.sin_cos();
-        let step_fraction = (a[1] + 1.0) * 0.5;
-        let step_km = step_fraction * spec.max_step_km;
+        let step_km = match spec.step_reference {
+            StepReference::Absolute => (a[1] + 1.0) * 0.5 * spec.max_step_km,
+            StepReference::Advice => self.step_length(a[1]),
+        };
+        let step_fraction = step_km / spec.max_step_km;
         let shaped = spec.reward.mode == RewardMode::Shaped;
         let lambda_prime = if shaped { s.lambda_prime } else { None };
         let bearing_before = s.bearing_to_goal;
@@ -312,10 +407,17 @@ impl NavEnv {
         st.fix = fix;
         let f_before = st.f;
         let out_of_map = cell.is_none();
+        let advised = spec.encoder.wants_gradient_advice();
+        if advised {
+            st.estimate.moved(heading, step_km);
+        }
         if let Some(cell) = cell {
             st.cell = cell;
             st.values = spec.grid.cell(cell).params();
             st.f = st.objective.value(st.values);
+            if advised {
+                st.estimate.observe(st.values);
+            }
             // Computed on arrival, so that the neighbours' loads overlap the cell's.
             if shaped {
                 st.lambda_prime = st.objective.parallel_approach_heading(st.values, &spec.grid.gradient(cell));
@@ -338,8 +440,13 @@ impl NavEnv {
         let r = reward(&spec.reward, &transition);
         let outcome = st.outcome;
         let st = &self.state;
+        let obs = if advised {
+            spec.encoder.encode_advised(st.values, st.objective.target, heading_sin_cos, &self.gradient_advice())
+        } else {
+            spec.encoder.encode_with_heading(st.values, st.objective.target, heading_sin_cos)
+        };
         Step {
-            obs: spec.encoder.encode_with_heading(st.values, st.objective.target, heading_sin_cos),
+            obs,
             reward: r,
             terminated: matches!(outcome, Outcome::Success | Outcome::OutOfMap),
             truncated: outcome == Outcome::TimeLimit,

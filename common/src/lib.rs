@@ -10,6 +10,8 @@
 //! - [`region`]: lon/lat rectangles and the areas tasks are drawn from.
 //! - [`task`]: navigation tasks and seeded task suites.
 //! - [`objective`]: the objective F and the parallel-approach heading lambda'.
+//! - [`gradient_estimate`]: the field's local gradients fitted online to the vehicle's own
+//!   readings along its dead-reckoned path (no map).
 //! - [`reward`]: the sparse, extrinsic and shaped rewards.
 //! - [`observation`]: what the agent observes, normalised by global constants.
 //! - [`env`]: the navigation MDP (`reset`, `step`).
@@ -30,6 +32,7 @@ pub mod evaluate;
 pub mod excess_path;
 pub mod field;
 pub mod geo;
+pub mod gradient_estimate;
 pub mod grid;
 pub mod grid_cache;
 pub mod metrics;

@@ -5,8 +5,24 @@
 
 use crate::config::{ObservationConfig, ObservationMode};
 
-/// The longest observation of any mode.
-pub const MAX_OBS_DIM: usize = 9;
+/// The longest observation of any mode (`direction_heading` with the gradient estimate).
+pub const MAX_OBS_DIM: usize = 14;
+
+/// Values the gradient estimate adds (`observation.gradient_estimate`).
+pub const GRADIENT_ADVICE_DIM: usize = 5;
+
+/// Lengths below this fraction of the longest step read as it (log of 0 is not a number).
+const MIN_LENGTH_FRACTION: f64 = 1e-3;
+
+/// What the map-free gradient estimate advises, for `observation.gradient_estimate`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GradientAdvice {
+    /// The Gauss-Newton step of F on the estimated gradients, km [east, north]; `None` until
+    /// the readings span two dimensions.
+    pub step_km: Option<[f64; 2]>,
+    /// The path the fit rests on, km.
+    pub path_km: f64,
+}
 
 /// An observation; `as_slice()` gives the `dim()` values the policy consumes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,26 +51,39 @@ pub struct ObservationEncoder {
     inv_scale: [f64; 3],
     inv_gap_scale: [f64; 3],
     log_gap_max: f64,
+    gradient_estimate: bool,
+    /// Lengths of the gradient advice are divided by this (the longest step, km).
+    inv_length_scale: f64,
 }
 
 impl ObservationEncoder {
-    pub fn new(cfg: &ObservationConfig) -> Self {
+    /// The encoder of `cfg`; the gradient advice's lengths are fractions of `max_step_km`.
+    pub fn new(cfg: &ObservationConfig, max_step_km: f64) -> Self {
         Self {
             mode: cfg.mode,
             center: cfg.center,
             inv_scale: cfg.scale.map(|s| 1.0 / s),
             inv_gap_scale: cfg.gap_scale.map(|s| 1.0 / s),
             log_gap_max: cfg.log_gap_max.unwrap_or(f64::INFINITY),
+            gradient_estimate: cfg.gradient_estimate,
+            inv_length_scale: 1.0 / max_step_km,
         }
+    }
+
+    /// Whether observations carry the gradient advice (the env must keep an estimate).
+    pub fn wants_gradient_advice(&self) -> bool {
+        self.gradient_estimate
     }
 
     /// The length of every observation of this mode.
     pub fn dim(&self) -> usize {
-        match self.mode {
-            ObservationMode::Strict => 6,
-            ObservationMode::Heading | ObservationMode::GapsHeading => 8,
-            ObservationMode::DirectionHeading => 9,
-        }
+        let advice = if self.gradient_estimate { GRADIENT_ADVICE_DIM } else { 0 };
+        advice
+            + match self.mode {
+                ObservationMode::Strict => 6,
+                ObservationMode::Heading | ObservationMode::GapsHeading => 8,
+                ObservationMode::DirectionHeading => 9,
+            }
     }
 
     /// Encodes `current` and `target` [D deg, I deg, B_H nT] and the heading (radians).
@@ -66,6 +95,17 @@ impl ObservationEncoder {
     /// As [`ObservationEncoder::encode`], with the heading given as its (sin, cos).
     #[inline]
     pub fn encode_with_heading(&self, current: [f64; 3], target: [f64; 3], heading_sin_cos: (f64, f64)) -> Observation {
+        self.encode_advised(current, target, heading_sin_cos, &GradientAdvice::default())
+    }
+
+    /// As [`ObservationEncoder::encode_with_heading`], with the gradient estimate's advice
+    /// (used only with `observation.gradient_estimate`). Its five values, after the nine of
+    /// `direction_heading`: 1 if there is an estimate (else 0 and the next three are 0); the
+    /// cos and sin of the advised step's direction relative to the heading; the log of its
+    /// length and of the fit's path, each as a fraction of the longest step within
+    /// [1e-3, 1] (so everything beyond one step reads as one step).
+    #[inline]
+    pub fn encode_advised(&self, current: [f64; 3], target: [f64; 3], heading_sin_cos: (f64, f64), advice: &GradientAdvice) -> Observation {
         let mut v = [0.0f32; MAX_OBS_DIM];
         for i in 0..3 {
             v[i] = ((current[i] - self.center[i]) * self.inv_scale[i]) as f32;
@@ -98,6 +138,19 @@ impl ObservationEncoder {
             v[6] = c as f32;
             v[7] = s as f32;
         }
+        if self.gradient_estimate {
+            let log_length = |km: f64| (km * self.inv_length_scale).clamp(MIN_LENGTH_FRACTION, 1.0).ln() as f32;
+            let a = &mut v[9..9 + GRADIENT_ADVICE_DIM];
+            if let Some([dx, dy]) = advice.step_km {
+                let length = dx.hypot(dy);
+                let (ux, uy) = if length > 0.0 { (dx / length, dy / length) } else { (0.0, 0.0) };
+                a[0] = 1.0;
+                a[1] = (ux * c + uy * s) as f32;
+                a[2] = (c * uy - s * ux) as f32;
+                a[3] = log_length(length);
+            }
+            a[4] = log_length(advice.path_km);
+        }
         Observation { values: v, len: self.dim() as u8 }
     }
 }
@@ -111,18 +164,18 @@ mod tests {
         let mut cfg = ObservationConfig::default();
         let cur = [1.0, -48.0, 33_000.0];
         let tgt = [1.21, -47.52, 33_232.0];
-        let o = ObservationEncoder::new(&cfg).encode(cur, tgt, 0.0);
+        let o = ObservationEncoder::new(&cfg, 50.0).encode(cur, tgt, 0.0);
         assert_eq!(o.dim(), 8);
         assert!((o.as_slice()[0] - 0.2).abs() < 1e-6 && (o.as_slice()[6] - 1.0).abs() < 1e-6);
         cfg.mode = ObservationMode::Strict;
-        assert_eq!(ObservationEncoder::new(&cfg).encode(cur, tgt, 0.0).dim(), 6);
+        assert_eq!(ObservationEncoder::new(&cfg, 50.0).encode(cur, tgt, 0.0).dim(), 6);
         cfg.mode = ObservationMode::GapsHeading;
-        let o = ObservationEncoder::new(&cfg).encode(cur, tgt, 0.0);
+        let o = ObservationEncoder::new(&cfg, 50.0).encode(cur, tgt, 0.0);
         for k in 3..6 {
             assert!((o.as_slice()[k] - 1.0).abs() < 1e-4, "{:?}", o.as_slice());
         }
         cfg.mode = ObservationMode::DirectionHeading;
-        let o = ObservationEncoder::new(&cfg).encode(cur, tgt, 0.0);
+        let o = ObservationEncoder::new(&cfg, 50.0).encode(cur, tgt, 0.0);
         assert_eq!(o.dim(), 9);
         for k in 3..6 {
             assert!((o.as_slice()[k] - 1.0 / 3f32.sqrt()).abs() < 1e-4, "{:?}", o.as_slice());
@@ -130,11 +183,34 @@ mod tests {
         assert!((o.as_slice()[6] - 3f32.sqrt().ln()).abs() < 1e-4 && (o.as_slice()[7] - 1.0).abs() < 1e-6);
         // A cap on the log norm changes nothing below it and holds far goals at it.
         cfg.log_gap_max = Some(1.0);
-        let capped = ObservationEncoder::new(&cfg);
+        let capped = ObservationEncoder::new(&cfg, 50.0);
         assert_eq!(capped.encode(cur, tgt, 0.0), o);
         let far = [1.0 + 10.0 * 0.21, -48.0 + 10.0 * 0.48, 33_000.0 + 10.0 * 232.0];
         let f = capped.encode(cur, far, 0.0);
         assert_eq!(f.as_slice()[6], 1.0);
         assert!((f.as_slice()[3] - 1.0 / 3f32.sqrt()).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_gradient_advice_is_relative_to_the_heading_and_scale_free() {
+        let cfg = ObservationConfig { mode: ObservationMode::DirectionHeading, gradient_estimate: true, ..Default::default() };
+        let e = ObservationEncoder::new(&cfg, 50.0);
+        assert_eq!(e.dim(), 14);
+        let (cur, tgt) = ([1.0, -48.0, 33_000.0], [1.21, -47.52, 33_232.0]);
+        let plain = ObservationEncoder::new(&ObservationConfig { gradient_estimate: false, ..cfg.clone() }, 50.0);
+        // Heading north (pi/2); the advice points west, 10 km, over a 2.5 km path.
+        let north = std::f64::consts::FRAC_PI_2.sin_cos();
+        let o = e.encode_advised(cur, tgt, north, &GradientAdvice { step_km: Some([-10.0, 0.0]), path_km: 2.5 });
+        assert_eq!(&o.as_slice()[..9], plain.encode_with_heading(cur, tgt, north).as_slice(), "the first nine as without");
+        let a = &o.as_slice()[9..];
+        assert_eq!(a[0], 1.0);
+        assert!(a[1].abs() < 1e-6 && (a[2] - 1.0).abs() < 1e-6, "west is a left turn of 90 degrees: {a:?}");
+        assert!((a[3] - 0.2f32.ln()).abs() < 1e-6 && (a[4] - 0.05f32.ln()).abs() < 1e-6, "{a:?}");
+        // Beyond one step it reads as one step; no estimate reads as zeros.
+        let far = e.encode_advised(cur, tgt, north, &GradientAdvice { step_km: Some([0.0, 400.0]), path_km: 0.0 });
+        let want = [1.0, 1.0, 0.0, 0.0, MIN_LENGTH_FRACTION.ln() as f32];
+        assert!(far.as_slice()[9..].iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-6), "{:?}", far.as_slice());
+        let none = e.encode_advised(cur, tgt, north, &GradientAdvice::default());
+        assert_eq!(&none.as_slice()[9..13], &[0.0; 4]);
     }
 }

@@ -307,6 +307,21 @@ fn table(out: &mut String, rows: &[Row]) {
     markdown_table(out, &suites, &text);
 }
 
+/// The data of Fig. 5.2 (and the outcomes) per method in the unknown region: means over the
+/// suite's episodes, so the figure's claims can be checked.
+fn fig_5_2_table(out: &mut String, evaluations: &[SuiteSummary]) {
+    let _ = writeln!(out, "| method | heading MAE ° | heading RMSE ° | TNT (steps) | NE (km) | success / off the map / time limit |");
+    let _ = writeln!(out, "|---|---|---|---|---|---|");
+    for e in evaluations.iter().filter(|e| e.suite == "unknown") {
+        let o = &e.outcomes;
+        let _ = writeln!(
+            out,
+            "| {} | {:.1} | {:.1} | {:.1} | {:.2} | {} / {} / {} |",
+            e.policy, e.heading_mae_deg, e.heading_rmse_deg, e.tnt_steps, e.ne_km, o.success, o.out_of_map, o.time_limit
+        );
+    }
+}
+
 fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# geonav report: run `{}`\n", r.run);
@@ -336,6 +351,8 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
          which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). Oracle: straight \
          at the goal from the true positions."
     );
+    let _ = writeln!(s, "\n## Fig. 5.2 in numbers: the unknown region\n");
+    fig_5_2_table(&mut s, &r.evaluations);
     let _ = writeln!(s, "\n## Beyond the paper: long-distance tasks (200-500 km) in the unknown region\n");
     table(&mut s, &r.long_distance);
     let _ = writeln!(s, "\n## Figures\n");

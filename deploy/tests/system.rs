@@ -89,6 +89,11 @@ fn smoke(transport: &str) {
     assert!(results["table_3_1"][0]["cells"].as_array().unwrap().len() == 4, "a column per training region");
     let report = std::fs::read_to_string(run_dir.join("report.md")).unwrap();
     assert!(report.contains("Table 3-1") && report.contains("Table 3-2") && report.contains("fig5_3_trajectories.png"), "{report}");
+    // Fig. 5.2's data as a table: a row per method in the unknown region.
+    let fig_5_2 = report.split("## Fig. 5.2 in numbers").nth(1).expect("the Fig. 5.2 table").split("\n## ").next().unwrap();
+    for m in all {
+        assert!(fig_5_2.contains(&format!("| {m} |")), "{m} missing from the Fig. 5.2 table: {fig_5_2}");
+    }
     let stages: Vec<(String, f64)> = serde_json::from_value(summary["stages_s"].clone()).unwrap();
     assert_eq!(stages.iter().map(|(s, _)| s.as_str()).collect::<Vec<_>>(), ["teachers", "distillation", "report"]);
     let header = std::fs::read_to_string(run_dir.join("A/progress.csv")).unwrap().lines().next().unwrap().to_string();

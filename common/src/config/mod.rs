@@ -323,11 +323,49 @@ pub struct MotionConfig {
     pub max_yaw_deg: f64,
     /// Radius of the spherical Earth used for motion and distances, km.
     pub earth_radius_km: f64,
+    /// What the yaw `a0` turns from: the vehicle's `"heading"` (the paper), or the gradient
+    /// estimate's `"advice"` (the direction of its Gauss-Newton step; needs
+    /// `observation.gradient_estimate`), falling back to the heading while there is no estimate.
+    /// Either way the turn from the heading is at most `max_yaw_deg`.
+    pub yaw_reference: YawReference,
+    /// What the step length `a1` scales: `"absolute"`, `(a1 + 1) / 2 * max_step_km` (the
+    /// paper), or the gradient estimate's `"advice"`, `(a1 + 1)` times the length of its
+    /// Gauss-Newton step (so `a1 = 0` flies the advised length; at most `max_step_km`; needs
+    /// `observation.gradient_estimate`), absolute while there is no estimate.
+    pub step_reference: StepReference,
+}
+
+/// What the action's step length scales (`motion.step_reference`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepReference {
+    /// A fraction of the longest step (the paper).
+    #[default]
+    Absolute,
+    /// A multiple (0 to 2) of the advised step's length. Not the paper's.
+    Advice,
+}
+
+/// What the action's yaw is relative to (`motion.yaw_reference`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum YawReference {
+    /// The vehicle's heading: `a0 = 0` flies straight on (the paper).
+    #[default]
+    Heading,
+    /// The gradient estimate's advised direction: `a0 = 0` follows it. Not the paper's.
+    Advice,
 }
 
 impl Default for MotionConfig {
     fn default() -> Self {
-        Self { max_step_km: 50.0, max_yaw_deg: 90.0, earth_radius_km: crate::geo::EARTH_RADIUS_KM }
+        Self {
+            max_step_km: 50.0,
+            max_yaw_deg: 90.0,
+            earth_radius_km: crate::geo::EARTH_RADIUS_KM,
+            yaw_reference: YawReference::Heading,
+            step_reference: StepReference::Absolute,
+        }
     }
 }
 
@@ -473,6 +511,12 @@ pub struct ObservationConfig {
     /// `direction_heading` only: the log of the gaps' norm is capped at this value, so a goal
     /// farther than any training task looks like the farthest one (absent: no cap).
     pub log_gap_max: Option<f64>,
+    /// `direction_heading` only: append the map-free gradient estimate's advice (five values:
+    /// whether there is an estimate, the direction of its Gauss-Newton step relative to the
+    /// heading as cos and sin, the log of its length and of the path the fit rests on), from
+    /// the field's gradients fitted to the vehicle's own readings along its dead-reckoned path
+    /// (docs/learning.md#the-gradient-estimate-as-input). Not the paper's.
+    pub gradient_estimate: bool,
 }
 
 impl Default for ObservationConfig {
@@ -483,6 +527,7 @@ impl Default for ObservationConfig {
             scale: [5.0, 10.0, 5_000.0],
             gap_scale: [0.21, 0.48, 232.0],
             log_gap_max: None,
+            gradient_estimate: false,
         }
     }
 }
@@ -635,6 +680,15 @@ impl Config {
                 return bad(format!("observation.log_gap_max applies only to mode \"direction_heading\", not {:?}", o.mode));
             }
         }
+        if self.motion.yaw_reference == YawReference::Advice && !o.gradient_estimate {
+            return bad("motion.yaw_reference = \"advice\" needs observation.gradient_estimate = true".into());
+        }
+        if self.motion.step_reference == StepReference::Advice && !o.gradient_estimate {
+            return bad("motion.step_reference = \"advice\" needs observation.gradient_estimate = true".into());
+        }
+        if o.gradient_estimate && o.mode != ObservationMode::DirectionHeading {
+            return bad(format!("observation.gradient_estimate applies only to mode \"direction_heading\", not {:?}", o.mode));
+        }
         let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
         self.system.validate(&regions).map_err(ConfigError::Invalid)?;
         let a = &self.system.ablations;
@@ -745,6 +799,12 @@ mod tests {
         assert!(err.contains("log_gap_max") && err.contains("direction_heading"), "{err}");
         let scale_free = ["observation.mode=\"direction_heading\"".to_string(), "observation.log_gap_max=1.25".into()];
         assert_eq!(Config::load(None, &scale_free).unwrap().observation.log_gap_max, Some(1.25));
+        let err = Config::load(None, &["observation.gradient_estimate=true".into()]).unwrap_err().to_string();
+        assert!(err.contains("gradient_estimate") && err.contains("direction_heading"), "{err}");
+        let err = Config::load(None, &["motion.yaw_reference=\"advice\"".into()]).unwrap_err().to_string();
+        assert!(err.contains("yaw_reference") && err.contains("gradient_estimate"), "{err}");
+        let err = Config::load(None, &["motion.step_reference=\"advice\"".into()]).unwrap_err().to_string();
+        assert!(err.contains("step_reference") && err.contains("gradient_estimate"), "{err}");
         for bad in ["baselines.parallel_probe_km=60.0", "baselines.parallel_memory_km=0.0", "baselines.parallel_trust=-1.0"] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
             assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");

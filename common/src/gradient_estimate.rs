@@ -7,18 +7,22 @@
 //!
 //! This is recursive least squares with exponential forgetting, kept as weighted sums: the
 //! centred normal equations are solved in closed form (a 2 x 2 system shared by the three
-//! parameters) whenever a gradient is asked for.
+//! parameters) whenever a gradient is asked for. Used by the map-free parallel-approach
+//! controller (crate `baselines`) and, with `observation.gradient_estimate`, by the env to give
+//! a learned policy the same estimate. It allocates nothing and is `Copy`.
 
-use geonav_common::grid::Gradient;
+use crate::grid::Gradient;
 
 /// Readings whose positions span less than this ratio of eigenvalues are collinear: the
 /// gradient across the line is unknown.
 const MIN_SPREAD_RATIO: f64 = 1e-6;
 
 /// The running fit.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GradientEstimate {
     memory_km: f64,
+    /// Path flown since the first reading, km.
+    path_km: f64,
     /// Dead-reckoned position, km [east, north] of the first reading.
     position: [f64; 2],
     /// The first reading's values: the others are stored relative to it (smaller sums).
@@ -39,6 +43,7 @@ impl GradientEstimate {
     pub fn new(memory_km: f64) -> Self {
         Self {
             memory_km,
+            path_km: 0.0,
             position: [0.0; 2],
             origin: [0.0; 3],
             readings: 0,
@@ -60,6 +65,11 @@ impl GradientEstimate {
         self.readings
     }
 
+    /// Path flown since the first reading, km: the base the fit rests on.
+    pub fn path_km(&self) -> f64 {
+        self.path_km
+    }
+
     /// The vehicle moved `km` along `heading` (radians from east counter-clockwise): the
     /// dead-reckoned position advances and older readings fade.
     pub fn moved(&mut self, heading: f64, km: f64) {
@@ -67,6 +77,7 @@ impl GradientEstimate {
             return;
         }
         let (sin, cos) = heading.sin_cos();
+        self.path_km += km;
         self.position[0] += km * cos;
         self.position[1] += km * sin;
         let fade = (-km / self.memory_km).exp();
