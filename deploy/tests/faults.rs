@@ -288,10 +288,14 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     let mut child = train(true);
     let hostile_name = std::ffi::OsString::from("step-999999999999.safetensors");
     wait_for(Duration::from_secs(60), "training to resume and write newer checkpoints", || {
+        // A kill inside a write can leave a temp file (`step-N.tmp.PID`), which sorts after
+        // `step-N.safetensors`: only complete checkpoints count.
         std::fs::read_dir(&ckpts).unwrap().flatten().any(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
             e.file_name() > newest.file_name().unwrap().to_owned()
                 && e.file_name() != hostile_name
-                && !e.file_name().to_string_lossy().contains(".replay.")
+                && name.ends_with(".safetensors")
+                && !name.contains(".replay.")
         })
     });
     signal(child.id() as u64, libc::SIGKILL);
