@@ -263,24 +263,24 @@ impl NavEnv {
     #[inline]
     pub fn step_km_of(&self, action: [f32; 2]) -> f64 {
         let a1 = if action[1].is_finite() { action[1].clamp(-1.0, 1.0) as f64 } else { 0.0 };
-        self.step_length(a1)
+        self.step_length(a1, &self.gradient_advice())
     }
 
     /// The length the advice scales with `motion.step_reference = "advice"`, once there is
     /// an estimate.
     #[inline]
-    fn advised_length(&self) -> Option<f64> {
+    fn advised_length(&self, advice: &GradientAdvice) -> Option<f64> {
         match self.spec.step_reference {
             StepReference::Absolute => None,
-            StepReference::Advice => self.gradient_advice().step_km.map(|[dx, dy]| dx.hypot(dy)),
+            StepReference::Advice => advice.step_km.map(|[dx, dy]| dx.hypot(dy)),
         }
     }
 
-    /// The step length, km, of `a1` in [-1, 1].
+    /// The step length, km, of `a1` in [-1, 1], given the current advice.
     #[inline]
-    fn step_length(&self, a1: f64) -> f64 {
+    fn step_length(&self, a1: f64, advice: &GradientAdvice) -> f64 {
         let max = self.spec.max_step_km;
-        match self.advised_length() {
+        match self.advised_length(advice) {
             Some(advised) => ((a1 + 1.0) * advised).min(max),
             None => (a1 + 1.0) * 0.5 * max,
         }
@@ -328,10 +328,10 @@ impl NavEnv {
     /// The direction the yaw turns from: the heading, or (`motion.yaw_reference = "advice"`)
     /// the gradient estimate's advised direction once there is one.
     #[inline]
-    fn yaw_origin(&self) -> f64 {
+    fn yaw_origin(&self, advice: &GradientAdvice) -> f64 {
         let advised = match self.spec.yaw_reference {
             YawReference::Heading => None,
-            YawReference::Advice => self.gradient_advice().step_km.map(|[dx, dy]| dy.atan2(dx)),
+            YawReference::Advice => advice.step_km.map(|[dx, dy]| dy.atan2(dx)),
         };
         advised.unwrap_or(self.state.heading)
     }
@@ -350,19 +350,20 @@ impl NavEnv {
     /// "advice"`: `a0` times half a circle from the advised direction, the turn from the
     /// heading limited to `max_yaw`.
     #[inline]
-    fn heading_after(&self, a0: f64) -> f64 {
+    fn heading_after(&self, a0: f64, advice: &GradientAdvice) -> f64 {
         let (heading, max_yaw) = (self.state.heading, self.spec.max_yaw);
-        let wanted = self.yaw_origin() + a0 * self.yaw_span();
+        let wanted = self.yaw_origin(advice) + a0 * self.yaw_span();
         wrap_angle(heading + wrap_angle(wanted - heading).clamp(-max_yaw, max_yaw))
     }
 
     /// The action that turns by `yaw` radians from the heading and moves `step_km` (both
     /// clamped to the limits), whatever the yaw reference.
     pub fn action_for(&self, yaw: f64, step_km: f64) -> [f32; 2] {
-        let yaw = wrap_angle(self.state.heading + yaw.clamp(-self.spec.max_yaw, self.spec.max_yaw) - self.yaw_origin());
+        let advice = self.gradient_advice();
+        let yaw = wrap_angle(self.state.heading + yaw.clamp(-self.spec.max_yaw, self.spec.max_yaw) - self.yaw_origin(&advice));
         let a0 = (yaw / self.yaw_span()).clamp(-1.0, 1.0);
         let step_km = step_km.clamp(0.0, self.spec.max_step_km);
-        let a1 = match self.advised_length() {
+        let a1 = match self.advised_length(&advice) {
             Some(advised) if advised > 0.0 => step_km / advised - 1.0,
             _ => 2.0 * step_km / self.spec.max_step_km - 1.0,
         };
@@ -384,15 +385,14 @@ impl NavEnv {
             };
         }
         let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
+        // Computed once for both action components (empty without the gradient estimate).
+        let advice = self.gradient_advice();
         let heading = match spec.yaw_reference {
             YawReference::Heading => wrap_angle(s.heading + a[0] * spec.max_yaw),
-            YawReference::Advice => self.heading_after(a[0]),
+            YawReference::Advice => self.heading_after(a[0], &advice),
         };
         let heading_sin_cos = heading.sin_cos();
-        let step_km = match spec.step_reference {
-            StepReference::Absolute => (a[1] + 1.0) * 0.5 * spec.max_step_km,
-            StepReference::Advice => self.step_length(a[1]),
-        };
+        let step_km = self.step_length(a[1], &advice);
         let step_fraction = step_km / spec.max_step_km;
         let shaped = spec.reward.mode == RewardMode::Shaped;
         let lambda_prime = if shaped { s.lambda_prime } else { None };
