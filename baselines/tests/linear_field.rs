@@ -198,3 +198,47 @@ fn with_the_yaw_from_the_advice_a_zero_turn_follows_it_and_the_oracle_is_still_s
     assert!((env.step_km_of([0.0, 0.0]) - length).abs() < 1e-9);
     assert!((env.step([0.0, 0.0]).info.step_km - length).abs() < 1e-9, "a1 = 0 flies the advised length");
 }
+
+#[test]
+fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_and_the_oracle_still_arrives() {
+    use geonav_baselines::ParallelApproach;
+    use geonav_common::config::{ObservationMode, StepReference, YawReference};
+    use geonav_common::policy::Oracle;
+    let (mut config, plain) = linear_spec();
+    config.baselines.parallel_probe_km = 3.0;
+    config.observation.mode = ObservationMode::DirectionHeading;
+    config.observation.gradient_estimate = true;
+    config.motion.yaw_reference = YawReference::Controller;
+    config.motion.step_reference = StepReference::Controller;
+    config.validate().unwrap();
+    let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
+    let tasks = spec.sampler.suite(&spec.grid, 5, 50).unwrap();
+
+    // The zero action, step for step, is the controller (which keeps an estimate of its own).
+    struct Zero;
+    impl Policy for Zero {
+        fn name(&self) -> String {
+            "zero".into()
+        }
+        fn act(&mut self, _: &geonav_common::observation::Observation, _: &NavEnv) -> [f32; 2] {
+            [0.0, 0.0]
+        }
+    }
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    let mut successes = 0;
+    for task in &tasks {
+        let (zero, zero_path) = run_episode(&mut env, &mut Zero, *task, true);
+        let (controller, controller_path) = run_episode(&mut env, &mut ParallelApproach::new(&config.baselines), *task, true);
+        assert_eq!(zero_path.len(), controller_path.len(), "the same number of steps");
+        for (a, b) in zero_path.iter().zip(&controller_path) {
+            assert!((a.lon - b.lon).abs() < 1e-9 && (a.lat - b.lat).abs() < 1e-9, "zero action at {a:?}, controller at {b:?}");
+        }
+        assert_eq!(zero, controller);
+        successes += zero.success as usize;
+    }
+    assert!(successes >= 49, "the zero action reached {successes} of 50 goals");
+
+    // Every heading and length stays reachable: the oracle, through action_for, still arrives.
+    let oracle = SuiteSummary::new("linear", "oracle", &evaluate(&spec, &tasks, || Oracle));
+    assert!(oracle.sr_permille == 1000.0 && oracle.spl_permille > 990.0, "oracle {} / {}", oracle.sr_permille, oracle.spl_permille);
+}

@@ -19,6 +19,7 @@ use crate::gradient_estimate::GradientEstimate;
 use crate::grid::{CellIndex, Grid};
 use crate::objective::Objective;
 use crate::observation::{GradientAdvice, Observation, ObservationEncoder};
+use crate::parallel_rule::{ParallelDecision, ParallelRule};
 use crate::region::Bounds;
 use crate::reward::{Transition, reward};
 use crate::task::{Task, TaskError, TaskSampler, derive_seed};
@@ -43,6 +44,11 @@ pub struct EnvSpec {
     pub yaw_reference: YawReference,
     /// What the step length scales (`motion.step_reference`).
     pub step_reference: StepReference,
+    /// The parallel-approach controller the `"controller"` references follow.
+    pub parallel: ParallelRule,
+    /// With `observation.gradient_estimate`, the env's estimate forgets a reading over this
+    /// much path, km (`baselines.parallel_memory_km`, as the controller's).
+    pub gradient_memory_km: f64,
 }
 
 impl EnvSpec {
@@ -61,6 +67,8 @@ impl EnvSpec {
             earth_radius_km: config.motion.earth_radius_km,
             yaw_reference: config.motion.yaw_reference,
             step_reference: config.motion.step_reference,
+            parallel: ParallelRule::new(&config.baselines),
+            gradient_memory_km: config.baselines.parallel_memory_km,
         }
     }
 
@@ -69,10 +77,6 @@ impl EnvSpec {
         self.encoder.dim()
     }
 }
-
-/// With `observation.gradient_estimate`, the env's estimate forgets a reading over this much
-/// path, km (as the parallel-approach controller's default `baselines.parallel_memory_km`).
-pub const GRADIENT_MEMORY_KM: f64 = 100.0;
 
 /// Why an episode ended, or that it has not.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -229,7 +233,7 @@ impl NavEnv {
             RewardMode::Shaped => objective.parallel_approach_heading(values, &grid.gradient(cell)),
             _ => None,
         };
-        let mut estimate = GradientEstimate::new(GRADIENT_MEMORY_KM);
+        let mut estimate = GradientEstimate::new(spec.gradient_memory_km);
         if spec.encoder.wants_gradient_advice() {
             estimate.observe(values);
         }
@@ -263,27 +267,33 @@ impl NavEnv {
     #[inline]
     pub fn step_km_of(&self, action: [f32; 2]) -> f64 {
         let a1 = if action[1].is_finite() { action[1].clamp(-1.0, 1.0) as f64 } else { 0.0 };
-        self.step_length(a1, &self.gradient_advice())
+        self.step_length(a1, &self.reference())
     }
 
-    /// The length the advice scales with `motion.step_reference = "advice"`, once there is
-    /// an estimate.
+    /// The step length, km, of `a1` in [-1, 1], given the current references.
     #[inline]
-    fn advised_length(&self, advice: &GradientAdvice) -> Option<f64> {
-        match self.spec.step_reference {
-            StepReference::Absolute => None,
-            StepReference::Advice => advice.step_km.map(|[dx, dy]| dx.hypot(dy)),
-        }
-    }
-
-    /// The step length, km, of `a1` in [-1, 1], given the current advice.
-    #[inline]
-    fn step_length(&self, a1: f64, advice: &GradientAdvice) -> f64 {
+    fn step_length(&self, a1: f64, r: &Reference) -> f64 {
         let max = self.spec.max_step_km;
-        match self.advised_length(advice) {
-            Some(advised) => ((a1 + 1.0) * advised).min(max),
-            None => (a1 + 1.0) * 0.5 * max,
+        let absolute = (a1 + 1.0) * 0.5 * max;
+        match self.spec.step_reference {
+            StepReference::Absolute => absolute,
+            StepReference::Advice => r.advised_length().map_or(absolute, |advised| ((a1 + 1.0) * advised).min(max)),
+            StepReference::Controller => r.controller.map_or(absolute, |c| (c.step_km + a1 * 0.5 * max).clamp(0.0, max)),
         }
+    }
+
+    /// What the action is relative to now: the gradient estimate's advice and, with a
+    /// `"controller"` reference, the parallel-approach controller's decision.
+    #[inline]
+    fn reference(&self) -> Reference {
+        let spec = &self.spec;
+        let advice = self.gradient_advice();
+        let wants_controller = spec.yaw_reference == YawReference::Controller || spec.step_reference == StepReference::Controller;
+        let controller = (wants_controller && spec.encoder.wants_gradient_advice()).then(|| {
+            let s = &self.state;
+            spec.parallel.decide(&s.estimate, &s.objective, s.values, s.heading, spec.max_yaw)
+        });
+        Reference { advice, controller }
     }
 
     /// The current observation.
@@ -326,14 +336,17 @@ impl NavEnv {
     }
 
     /// The direction the yaw turns from: the heading, or (`motion.yaw_reference = "advice"`)
-    /// the gradient estimate's advised direction once there is one.
+    /// the gradient estimate's advised direction once there is one, or (`"controller"`) the
+    /// heading the parallel-approach controller would fly.
     #[inline]
-    fn yaw_origin(&self, advice: &GradientAdvice) -> f64 {
-        let advised = match self.spec.yaw_reference {
+    fn yaw_origin(&self, r: &Reference) -> f64 {
+        let heading = self.state.heading;
+        let origin = match self.spec.yaw_reference {
             YawReference::Heading => None,
-            YawReference::Advice => advice.step_km.map(|[dx, dy]| dy.atan2(dx)),
+            YawReference::Advice => r.advice.step_km.map(|[dx, dy]| dy.atan2(dx)),
+            YawReference::Controller => r.controller.map(|c| heading + c.yaw),
         };
-        advised.unwrap_or(self.state.heading)
+        origin.unwrap_or(heading)
     }
 
     /// The largest turn `a0 = ±1` asks for from the yaw origin: `max_yaw` from the heading, or
@@ -342,30 +355,36 @@ impl NavEnv {
     fn yaw_span(&self) -> f64 {
         match self.spec.yaw_reference {
             YawReference::Heading => self.spec.max_yaw,
-            YawReference::Advice => std::f64::consts::PI,
+            YawReference::Advice | YawReference::Controller => std::f64::consts::PI,
         }
     }
 
     /// The heading an action's `a0` (in [-1, 1]) steers to with `motion.yaw_reference =
-    /// "advice"`: `a0` times half a circle from the advised direction, the turn from the
-    /// heading limited to `max_yaw`.
+    /// "advice"` or `"controller"`: `a0` times half a circle from the reference direction, the
+    /// turn from the heading limited to `max_yaw`.
     #[inline]
-    fn heading_after(&self, a0: f64, advice: &GradientAdvice) -> f64 {
+    fn heading_after(&self, a0: f64, r: &Reference) -> f64 {
         let (heading, max_yaw) = (self.state.heading, self.spec.max_yaw);
-        let wanted = self.yaw_origin(advice) + a0 * self.yaw_span();
+        let wanted = self.yaw_origin(r) + a0 * self.yaw_span();
         wrap_angle(heading + wrap_angle(wanted - heading).clamp(-max_yaw, max_yaw))
     }
 
     /// The action that turns by `yaw` radians from the heading and moves `step_km` (both
     /// clamped to the limits), whatever the yaw reference.
     pub fn action_for(&self, yaw: f64, step_km: f64) -> [f32; 2] {
-        let advice = self.gradient_advice();
-        let yaw = wrap_angle(self.state.heading + yaw.clamp(-self.spec.max_yaw, self.spec.max_yaw) - self.yaw_origin(&advice));
+        let r = self.reference();
+        let max = self.spec.max_step_km;
+        let yaw = wrap_angle(self.state.heading + yaw.clamp(-self.spec.max_yaw, self.spec.max_yaw) - self.yaw_origin(&r));
         let a0 = (yaw / self.yaw_span()).clamp(-1.0, 1.0);
-        let step_km = step_km.clamp(0.0, self.spec.max_step_km);
-        let a1 = match self.advised_length(&advice) {
-            Some(advised) if advised > 0.0 => step_km / advised - 1.0,
-            _ => 2.0 * step_km / self.spec.max_step_km - 1.0,
+        let step_km = step_km.clamp(0.0, max);
+        let absolute = 2.0 * step_km / max - 1.0;
+        let a1 = match self.spec.step_reference {
+            StepReference::Absolute => absolute,
+            StepReference::Advice => match r.advised_length() {
+                Some(advised) if advised > 0.0 => step_km / advised - 1.0,
+                _ => absolute,
+            },
+            StepReference::Controller => r.controller.map_or(absolute, |c| (step_km - c.step_km) / (0.5 * max)),
         };
         [a0 as f32, a1.clamp(-1.0, 1.0) as f32]
     }
@@ -386,13 +405,13 @@ impl NavEnv {
         }
         let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
         // Computed once for both action components (empty without the gradient estimate).
-        let advice = self.gradient_advice();
+        let r = self.reference();
         let heading = match spec.yaw_reference {
             YawReference::Heading => wrap_angle(s.heading + a[0] * spec.max_yaw),
-            YawReference::Advice => self.heading_after(a[0], &advice),
+            YawReference::Advice | YawReference::Controller => self.heading_after(a[0], &r),
         };
         let heading_sin_cos = heading.sin_cos();
-        let step_km = self.step_length(a[1], &advice);
+        let step_km = self.step_length(a[1], &r);
         let step_fraction = step_km / spec.max_step_km;
         let shaped = spec.reward.mode == RewardMode::Shaped;
         let lambda_prime = if shaped { s.lambda_prime } else { None };
@@ -467,5 +486,20 @@ impl NavEnv {
             steps: s.steps,
             outcome: s.outcome,
         }
+    }
+}
+
+/// What an action is relative to at one reading (see [`NavEnv::step`]).
+#[derive(Clone, Copy, Debug)]
+struct Reference {
+    advice: GradientAdvice,
+    /// The parallel-approach controller's decision (with a `"controller"` reference only).
+    controller: Option<ParallelDecision>,
+}
+
+impl Reference {
+    /// The advised (Gauss-Newton) step's length, km, once there is an estimate.
+    fn advised_length(&self) -> Option<f64> {
+        self.advice.step_km.map(|[dx, dy]| dx.hypot(dy))
     }
 }

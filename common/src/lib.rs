@@ -12,6 +12,7 @@
 //! - [`objective`]: the objective F and the parallel-approach heading lambda'.
 //! - [`gradient_estimate`]: the field's local gradients fitted online to the vehicle's own
 //!   readings along its dead-reckoned path (no map).
+//! - [`parallel_rule`]: the map-free parallel-approach controller's turn and step from that fit.
 //! - [`reward`]: the sparse, extrinsic and shaped rewards.
 //! - [`observation`]: what the agent observes, normalised by global constants.
 //! - [`env`]: the navigation MDP (`reset`, `step`).
@@ -39,6 +40,7 @@ pub mod metrics;
 pub mod nn;
 pub mod objective;
 pub mod observation;
+pub mod parallel_rule;
 pub mod policy;
 pub mod region;
 pub mod reward;

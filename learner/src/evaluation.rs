@@ -93,9 +93,13 @@ impl Evaluator {
     }
 
     /// Whether an evaluation is due on the way from `from` to `to` env steps: a multiple of
-    /// `train.eval_every` crossed after the random warm-up of `td3.learning_starts` steps.
+    /// `train.eval_every` crossed at or after the end of the random warm-up of
+    /// `td3.learning_starts` steps. The first evaluation is thus of the policy as it starts to
+    /// learn, so a run never hands on a policy worse on validation than its starting point
+    /// (which matters with `td3.actor_output_init = "zero"`, whose untrained actor is a
+    /// controller).
     pub fn due(&self, from: u64, to: u64) -> bool {
-        from >= self.learning_starts && to / self.every > from / self.every
+        to >= self.learning_starts && to / self.every > from / self.every
     }
 
     /// The best evaluation so far.
@@ -170,6 +174,7 @@ mod tests {
             assert_eq!(again.best(), Some(logged[best_k]));
         }
         assert!(ev.due(99, 100) && !ev.due(5, 6), "due every step, but not in the warm-up");
+        assert!(ev.due(9, 10) && !ev.due(8, 9), "due at the end of the warm-up, before any update");
         assert!(!Evaluator { every: 50, ..again }.due(120, 149));
     }
 

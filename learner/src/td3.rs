@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use candle_core::{Device, Tensor};
-use geonav_common::config::Td3Config;
+use geonav_common::config::{OutputInit, Td3Config};
 use geonav_common::nn::NnError;
 use geonav_common::nn::adam::Adam;
 use geonav_common::nn::kernels::Polyak;
@@ -66,7 +66,10 @@ impl Td3 {
     pub fn new(cfg: &Td3Config, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self, NnError> {
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
         let shape = PolicyShape { obs_dim, act_dim, hidden: cfg.hidden };
-        let actor = PolicyNet::init(shape, &mut rng)?;
+        let mut actor = PolicyNet::init(shape, &mut rng)?;
+        if cfg.actor_output_init == OutputInit::Zero {
+            actor.zero_output_layer()?;
+        }
         let critic = Mlp::init(Self::critic_shape(&shape), Head::Linear, &mut rng)?;
         let actor_opt = Adam::new(cfg.learning_rate, &actor.mlp.param_sizes());
         let critic_opt = Adam::new(cfg.learning_rate, &critic.param_sizes());
@@ -132,21 +135,31 @@ impl Td3 {
         Ok(stats)
     }
 
-    /// The actor's step: loss `-mean Q1(s, pi(s))`, gradient through Q1 into the actor.
+    /// The actor's step: loss `-mean Q1(s, pi(s))`, gradient through Q1 into the actor. With
+    /// `td3.zero_action_alpha = alpha > 0` the loss is TD3+BC's (Fujimoto and Gu 2021) with the
+    /// zero action as the behaviour, `-alpha mean Q1 / mean |Q1| + mean(pi(s)^2)`.
     fn actor_step(&mut self, obs: &Tensor) -> Result<f32, NnError> {
         let t0 = Instant::now();
         let batch = obs.dim(0)?;
         let a = self.actor.mlp.forward(&obs.unsqueeze(0)?)?;
         let q1 = self.critic.select(0)?;
         let qa = q1.forward(&Tensor::cat(&[obs, &a.y.squeeze(0)?], 1)?.unsqueeze(0)?)?;
-        let mut loss = -qa.y.mean_all()?.to_scalar::<f32>()?;
-        let dq = Tensor::full(-1.0f32 / batch as f32, (1, batch, 1), &Device::Cpu)?;
+        let n = (batch * self.shape.act_dim) as f64;
+        let alpha = self.cfg.zero_action_alpha;
+        // The Q term's weight: 1, or alpha over the batch's mean |Q1| (not differentiated).
+        let q_weight = if alpha > 0.0 { alpha / (qa.y.abs()?.mean_all()?.to_scalar::<f32>()? as f64).max(1e-6) } else { 1.0 };
+        let mut loss = (-q_weight * qa.y.mean_all()?.to_scalar::<f32>()? as f64) as f32;
+        let dq = Tensor::full((-q_weight / batch as f64) as f32, (1, batch, 1), &Device::Cpu)?;
         let (_, dx) = q1.backward(&qa, &dq, false, true)?;
-        let da = dx.expect("input gradient requested").narrow(2, self.shape.obs_dim, self.shape.act_dim)?;
+        let mut da = dx.expect("input gradient requested").narrow(2, self.shape.obs_dim, self.shape.act_dim)?;
+        if alpha > 0.0 {
+            // mean(a^2) over batch and action: dL/da = 2 a / (B * act_dim).
+            loss += a.y.sqr()?.mean_all()?.to_scalar::<f32>()?;
+            da = (da + (&a.y * (2.0 / n))?)?;
+        }
         // Optional penalty lambda * mean(z^2) on the pre-tanh output: dL/dz = 2 lambda z / (B * act_dim).
         let l2 = self.cfg.preactivation_l2;
         let dz = if l2 > 0.0 {
-            let n = (batch * self.shape.act_dim) as f64;
             loss += (l2 * a.z.sqr()?.mean_all()?.to_scalar::<f32>()? as f64) as f32;
             Some((&a.z * (2.0 * l2 / n))?)
         } else {
@@ -251,6 +264,43 @@ mod tests {
         assert!((bt[0] - 0.745).abs() < 1e-5 && (bt[1] - 2.495).abs() < 1e-5, "{bt:?}");
         let actor_after: Vec<Vec<f32>> = td3.actor.mlp.params.iter().map(|p| p.flatten_all().unwrap().to_vec1().unwrap()).collect();
         assert_eq!(actor_before, actor_after);
+    }
+
+    /// The case above with `zero_action_alpha = 2.5`: Q1 ignores the action, so the actor's loss
+    /// is `-2.5 * Q1 / |Q1| + mean(a^2) = -2.5 + mean(a^2)` and its only gradient pulls the
+    /// actions toward zero.
+    #[test]
+    fn the_zero_action_term_has_the_td3_bc_loss_and_pulls_the_actor_to_zero() {
+        let cfg = Td3Config { hidden: [4, 3], learning_rate: 0.01, policy_frequency: 1, batch_size: 2, zero_action_alpha: 2.5, ..Td3Config::default() };
+        let mut td3 = Td3::new(&cfg, 2, 1, 0).unwrap();
+        for net in [&td3.critic, &td3.critic_target] {
+            for p in &net.params {
+                set(p, &vec![0.0; p.elem_count()]);
+            }
+        }
+        set(&td3.critic.params[5], &[0.5, 2.0]);
+        let dev = Device::Cpu;
+        let obs = [[0.3f32, -0.1], [0.2, 0.4]];
+        let batch = Batch {
+            obs: Tensor::new(&obs, &dev).unwrap(),
+            actions: Tensor::new(&[[0.5f32], [-0.5]], &dev).unwrap(),
+            rewards: Tensor::new(&[[1.0f32], [-2.0]], &dev).unwrap(),
+            next_obs: Tensor::new(&[[0.1f32, 0.1], [0.0, 0.2]], &dev).unwrap(),
+            terminated: Tensor::new(&[[0.0f32], [1.0]], &dev).unwrap(),
+        };
+        let act = |td3: &Td3| {
+            obs.map(|o| {
+                let mut a = [0.0f32];
+                td3.actor.snapshot().unwrap().act_into(&o, &mut a);
+                a[0]
+            })
+        };
+        let before = act(&td3);
+        let s = td3.update(&batch).unwrap();
+        let mean_sq = (before[0] * before[0] + before[1] * before[1]) / 2.0;
+        assert!((s.actor_loss.unwrap() - (-2.5 + mean_sq)).abs() < 1e-5, "actor loss {:?}, actions {before:?}", s.actor_loss);
+        let after = act(&td3);
+        assert!(after[0].abs() + after[1].abs() < before[0].abs() + before[1].abs(), "{before:?} -> {after:?}");
     }
 
     #[test]

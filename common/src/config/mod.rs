@@ -99,6 +99,27 @@ pub struct Td3Config {
     /// tanh head out of saturation, where its gradient vanishes and an action (here: the step
     /// length) can stick at a bound for good. 0 in the paper and in cleanrl.
     pub preactivation_l2: f64,
+    /// The actor's output layer at the start: `"uniform"` like every other layer (the paper), or
+    /// `"zero"`, so the untrained actor outputs the zero action. With the `"controller"` motion
+    /// references that is the parallel-approach controller, and the actor learns a residual
+    /// on it (Silver et al. 2018, "Residual policy learning").
+    pub actor_output_init: OutputInit,
+    /// TD3+BC's alpha (Fujimoto and Gu 2021) with the zero action as the behaviour: the actor
+    /// minimises `-alpha mean Q1 / mean |Q1| + mean(pi(s)^2)`, so it leaves the zero action (with
+    /// the `"controller"` motion references: the parallel-approach controller) only where the
+    /// critic says that pays. 0: off, the actor maximises Q1 alone (the paper).
+    pub zero_action_alpha: f64,
+}
+
+/// How the actor's output layer starts (`td3.actor_output_init`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputInit {
+    /// Uniform in +-1/sqrt(fan_in), like the hidden layers (the paper).
+    #[default]
+    Uniform,
+    /// Weights and bias zero: the untrained actor outputs the zero action. Not the paper's.
+    Zero,
 }
 
 impl Default for Td3Config {
@@ -117,6 +138,8 @@ impl Default for Td3Config {
             hidden: [400, 300],
             updates_per_step: 1,
             preactivation_l2: 0.0,
+            actor_output_init: OutputInit::Uniform,
+            zero_action_alpha: 0.0,
         }
     }
 }
@@ -326,12 +349,16 @@ pub struct MotionConfig {
     /// What the yaw `a0` turns from: the vehicle's `"heading"` (the paper), or the gradient
     /// estimate's `"advice"` (the direction of its Gauss-Newton step; needs
     /// `observation.gradient_estimate`), falling back to the heading while there is no estimate.
-    /// Either way the turn from the heading is at most `max_yaw_deg`.
+    /// `"controller"` turns from the heading the map-free parallel-approach controller would
+    /// fly (probing while it has no estimate). Either way the turn from the heading is at most
+    /// `max_yaw_deg`.
     pub yaw_reference: YawReference,
     /// What the step length `a1` scales: `"absolute"`, `(a1 + 1) / 2 * max_step_km` (the
     /// paper), or the gradient estimate's `"advice"`, `(a1 + 1)` times the length of its
     /// Gauss-Newton step (so `a1 = 0` flies the advised length; at most `max_step_km`; needs
-    /// `observation.gradient_estimate`), absolute while there is no estimate.
+    /// `observation.gradient_estimate`), absolute while there is no estimate. `"controller"`
+    /// adds `a1` times half the longest step to the map-free parallel-approach controller's
+    /// step (`[baselines]`'s `parallel_*` keys), within [0, `max_step_km`].
     pub step_reference: StepReference,
 }
 
@@ -344,6 +371,9 @@ pub enum StepReference {
     Absolute,
     /// A multiple (0 to 2) of the advised step's length. Not the paper's.
     Advice,
+    /// The map-free parallel-approach controller's step length plus `a1` times half the
+    /// longest step (so `a1 = 0` flies the controller's step). Not the paper's.
+    Controller,
 }
 
 /// What the action's yaw is relative to (`motion.yaw_reference`).
@@ -355,6 +385,9 @@ pub enum YawReference {
     Heading,
     /// The gradient estimate's advised direction: `a0 = 0` follows it. Not the paper's.
     Advice,
+    /// The map-free parallel-approach controller's heading (probing while it has no estimate):
+    /// `a0 = 0` turns as it would. Not the paper's.
+    Controller,
 }
 
 impl Default for MotionConfig {
@@ -641,6 +674,7 @@ impl Config {
             ("noise_clip", t.noise_clip),
             ("exploration_noise", t.exploration_noise),
             ("preactivation_l2", t.preactivation_l2),
+            ("zero_action_alpha", t.zero_action_alpha),
         ] {
             if !(0.0..=10.0).contains(&v) {
                 return bad(format!("td3.{name} must be within [0, 10], got {v}"));
@@ -680,11 +714,11 @@ impl Config {
                 return bad(format!("observation.log_gap_max applies only to mode \"direction_heading\", not {:?}", o.mode));
             }
         }
-        if self.motion.yaw_reference == YawReference::Advice && !o.gradient_estimate {
-            return bad("motion.yaw_reference = \"advice\" needs observation.gradient_estimate = true".into());
+        if self.motion.yaw_reference != YawReference::Heading && !o.gradient_estimate {
+            return bad(format!("motion.yaw_reference = {:?} needs observation.gradient_estimate = true", self.motion.yaw_reference));
         }
-        if self.motion.step_reference == StepReference::Advice && !o.gradient_estimate {
-            return bad("motion.step_reference = \"advice\" needs observation.gradient_estimate = true".into());
+        if self.motion.step_reference != StepReference::Absolute && !o.gradient_estimate {
+            return bad(format!("motion.step_reference = {:?} needs observation.gradient_estimate = true", self.motion.step_reference));
         }
         if o.gradient_estimate && o.mode != ObservationMode::DirectionHeading {
             return bad(format!("observation.gradient_estimate applies only to mode \"direction_heading\", not {:?}", o.mode));

@@ -57,6 +57,15 @@ impl PolicyNet {
         Ok(Self { shape, mlp: Mlp::init(shape.mlp(), Head::Tanh, rng)? })
     }
 
+    /// Sets the output layer's weights and bias to zero, so that the network outputs the zero
+    /// action for every observation (`td3.actor_output_init = "zero"`).
+    pub fn zero_output_layer(&mut self) -> Result<(), NnError> {
+        for p in &mut self.mlp.params[4..] {
+            *p = p.zeros_like()?;
+        }
+        Ok(())
+    }
+
     /// Actions for a batch of observations `[batch, obs_dim]` -> `[batch, act_dim]`.
     pub fn act_batch(&self, obs: &Tensor) -> Result<Tensor, NnError> {
         Ok(self.mlp.forward(&obs.unsqueeze(0)?)?.y.squeeze(0)?)
@@ -232,6 +241,19 @@ mod tests {
         let flat = net.snapshot().unwrap().to_flat();
         assert_eq!(PolicySnapshot::from_flat(shape, &flat).unwrap().act2(&obs), got, "the wire form acts the same");
         assert!(PolicySnapshot::from_flat(shape, &flat[1..]).is_none());
+    }
+
+    #[test]
+    fn a_zeroed_output_layer_gives_the_zero_action_and_keeps_the_hidden_layers() {
+        let shape = PolicyShape { obs_dim: 8, act_dim: 2, hidden: [40, 30] };
+        let mut net = PolicyNet::init(shape, &mut rand_pcg::Pcg64Mcg::seed_from_u64(3)).unwrap();
+        let fc1 = net.mlp.params[0].flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        net.zero_output_layer().unwrap();
+        assert_eq!(net.mlp.params[0].flatten_all().unwrap().to_vec1::<f32>().unwrap(), fc1);
+        for i in 0..5 {
+            let obs: Vec<f32> = (0..8).map(|j| ((i * 8 + j) as f32 * 0.71).sin() * 3.0).collect();
+            assert_eq!(net.snapshot().unwrap().act2(&obs), [0.0, 0.0]);
+        }
     }
 
     #[test]
