@@ -92,14 +92,14 @@ impl Evaluator {
         Ok(Some(Self { spec, tasks, every, learning_starts, out_dir: out_dir.to_path_buf(), best }))
     }
 
-    /// Whether an evaluation is due on the way from `from` to `to` env steps: a multiple of
-    /// `train.eval_every` crossed at or after the end of the random warm-up of
-    /// `td3.learning_starts` steps. The first evaluation is thus of the policy as it starts to
-    /// learn, so a run never hands on a policy worse on validation than its starting point
+    /// Whether an evaluation is due on the way from `from` to `to` env steps: the end of the
+    /// random warm-up of `td3.learning_starts` steps, or a multiple of `train.eval_every` crossed
+    /// after it. The first evaluation is thus of the policy as it starts to learn, so a run never hands on a policy worse on validation than its starting point
     /// (which matters with `td3.actor_output_init = "zero"`, whose untrained actor is a
     /// controller).
     pub fn due(&self, from: u64, to: u64) -> bool {
-        to >= self.learning_starts && to / self.every > from / self.every
+        let warm_up_ends = from < self.learning_starts && to >= self.learning_starts;
+        warm_up_ends || (to >= self.learning_starts && to / self.every > from / self.every)
     }
 
     /// The best evaluation so far.
@@ -175,7 +175,9 @@ mod tests {
         }
         assert!(ev.due(99, 100) && !ev.due(5, 6), "due every step, but not in the warm-up");
         assert!(ev.due(9, 10) && !ev.due(8, 9), "due at the end of the warm-up, before any update");
-        assert!(!Evaluator { every: 50, ..again }.due(120, 149));
+        let sparse = Evaluator { every: 50, ..again };
+        assert!(!sparse.due(120, 149) && sparse.due(149, 150));
+        assert!(sparse.due(9, 10) && !sparse.due(10, 11), "the warm-up's end even off the schedule");
     }
 
     #[test]

@@ -119,9 +119,12 @@ impl Td3 {
         self.profile.critic_adam_s += (t3 - t2).as_secs_f64();
         self.updates += 1;
         let mut stats = UpdateStats { qf1_loss: losses[0], qf2_loss: losses[1], actor_loss: None };
-        // Delayed policy update: maximise Q1(s, pi(s)), then move the targets.
+        // Delayed policy update: maximise Q1(s, pi(s)) (once the critics' burn-in is over), then
+        // move the targets.
         if self.updates % c.policy_frequency == 0 {
-            stats.actor_loss = Some(self.actor_step(&b.obs)?);
+            if self.updates > c.critic_burn_in {
+                stats.actor_loss = Some(self.actor_step(&b.obs)?);
+            }
             let t4 = Instant::now();
             let tau = Polyak { tau: c.tau as f32 };
             for (t, o) in self.actor_target.mlp.params.iter().zip(&self.actor.mlp.params) {

@@ -109,6 +109,10 @@ pub struct Td3Config {
     /// the `"controller"` motion references: the parallel-approach controller) only where the
     /// critic says that pays. 0: off, the actor maximises Q1 alone (the paper).
     pub zero_action_alpha: f64,
+    /// Updates of the critics alone before the actor's start (the burn-in of Silver et al.
+    /// 2018's residual policy learning: the critics first learn the value of the starting
+    /// policy, so its first gradients are not noise). 0: none (the paper).
+    pub critic_burn_in: u64,
 }
 
 /// How the actor's output layer starts (`td3.actor_output_init`).
@@ -140,6 +144,7 @@ impl Default for Td3Config {
             preactivation_l2: 0.0,
             actor_output_init: OutputInit::Uniform,
             zero_action_alpha: 0.0,
+            critic_burn_in: 0,
         }
     }
 }
