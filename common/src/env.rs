@@ -455,7 +455,7 @@ impl NavEnv {
         } else {
             Outcome::Running
         };
-        let transition = Transition { f_before, f_after: st.f, heading, lambda_prime, step_fraction, success, out_of_map };
+        let transition = Transition { f_before, f_after: st.f, heading, lambda_prime, step_fraction, step_km, success, out_of_map };
         let r = reward(&spec.reward, &transition);
         let outcome = st.outcome;
         let st = &self.state;

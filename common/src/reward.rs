@@ -18,6 +18,8 @@ pub struct Transition {
     pub lambda_prime: Option<f64>,
     /// Step length over the longest step, in [0, 1].
     pub step_fraction: f64,
+    /// Step length, km.
+    pub step_km: f64,
     pub success: bool,
     pub out_of_map: bool,
 }
@@ -37,7 +39,8 @@ pub fn reward(cfg: &RewardConfig, t: &Transition) -> f64 {
         },
     };
     let time = if t.success { 0.0 } else { cfg.step_reward };
-    time + match cfg.mode {
+    time + cfg.km_reward * t.step_km
+        + match cfg.mode {
         RewardMode::Shaped => extrinsic + intrinsic(cfg, t),
         _ => extrinsic,
     }
@@ -60,7 +63,7 @@ mod tests {
     use super::*;
 
     fn t(f_before: f64, f_after: f64, heading: f64) -> Transition {
-        Transition { f_before, f_after, heading, lambda_prime: Some(0.3), step_fraction: 0.5, success: false, out_of_map: false }
+        Transition { f_before, f_after, heading, lambda_prime: Some(0.3), step_fraction: 0.5, step_km: 25.0, success: false, out_of_map: false }
     }
 
     #[test]
@@ -107,6 +110,14 @@ mod tests {
         let cfg = RewardConfig { mode: RewardMode::Sparse, step_reward: -1.0, ..Default::default() };
         assert_eq!(reward(&cfg, &t(3.0, 2.0, 0.0)), -1.0);
         assert_eq!(reward(&cfg, &Transition { success: true, ..t(1.0, 0.0, 0.0) }), 200.0);
+    }
+
+    #[test]
+    fn the_km_reward_is_paid_per_kilometre_on_every_step_success_too() {
+        let cfg = RewardConfig { mode: RewardMode::Sparse, km_reward: -0.5, ..Default::default() };
+        assert_eq!(reward(&cfg, &t(3.0, 2.0, 0.0)), -12.5);
+        assert_eq!(reward(&cfg, &Transition { success: true, ..t(1.0, 0.0, 0.0) }), 200.0 - 12.5);
+        assert_eq!(reward(&cfg, &Transition { step_km: 0.0, ..t(3.0, 2.0, 0.0) }), 0.0, "turning in place is free");
     }
 
     #[test]

@@ -73,6 +73,8 @@ pub struct Config {
 pub struct Td3Config {
     /// Adam learning rate of actor and critics (paper: 3e-4; no weight decay).
     pub learning_rate: f64,
+    /// The actor's own Adam learning rate; absent: `learning_rate` (the paper).
+    pub actor_learning_rate: Option<f64>,
     /// Replay buffer capacity, transitions (paper: 50,000).
     pub buffer_size: usize,
     /// Discount factor (paper: 0.995).
@@ -130,6 +132,7 @@ impl Default for Td3Config {
     fn default() -> Self {
         Self {
             learning_rate: 3e-4,
+            actor_learning_rate: None,
             buffer_size: 50_000,
             gamma: 0.995,
             tau: 0.005,
@@ -495,6 +498,10 @@ pub struct RewardConfig {
     /// Added to the reward of every step that does not succeed (a time penalty when negative).
     /// 0 in the paper.
     pub step_reward: f64,
+    /// Added per kilometre flown to the reward of every step, the last one too (a path-length
+    /// cost when negative, so that the return favours the short paths SPL scores). 0 in the
+    /// paper.
+    pub km_reward: f64,
     /// Success threshold on the objective F (`F < zeta`). With the default grid and tasks a
     /// straight-line approach crosses it about 1.5 km from the goal (median; see docs/world.md).
     pub zeta: f64,
@@ -511,6 +518,7 @@ impl Default for RewardConfig {
             intrinsic_scale: IntrinsicScale::PerStep,
             out_of_map_reward: -100.0,
             step_reward: 0.0,
+            km_reward: 0.0,
             zeta: 0.005,
         }
     }
@@ -660,6 +668,7 @@ impl Config {
             ("beta", r.beta),
             ("out_of_map_reward", r.out_of_map_reward),
             ("step_reward", r.step_reward),
+            ("km_reward", r.km_reward),
         ] {
             if !v.is_finite() {
                 return bad(format!("reward.{name} must be a finite number, got {v}"));
@@ -669,7 +678,8 @@ impl Config {
             return bad(format!("reward.zeta must be within (0, 3) (F is 3 at the start), got {}", r.zeta));
         }
         let t = &self.td3;
-        for (name, v) in [("learning_rate", t.learning_rate), ("gamma", t.gamma), ("tau", t.tau)] {
+        let actor_lr = t.actor_learning_rate.unwrap_or(t.learning_rate);
+        for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", actor_lr), ("gamma", t.gamma), ("tau", t.tau)] {
             if !(v > 0.0 && v <= 1.0) {
                 return bad(format!("td3.{name} must be within (0, 1], got {v}"));
             }
