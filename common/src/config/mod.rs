@@ -460,7 +460,7 @@ pub fn teacher_id(region: &str, reward: Option<RewardMode>) -> String {
 pub enum IntrinsicScale {
     /// The paper: `beta * (pi/4 - |lambda - lambda'|)` every step, whatever the step length.
     PerStep,
-    /// Multiplied by `L / max_step_km`, so turning in place earns nothing (see DESIGN.md §5).
+    /// Multiplied by `L / max_step_km`, so turning in place earns nothing.
     ByDistance,
 }
 
@@ -534,7 +534,7 @@ pub enum ObservationMode {
     /// yaw, so the agent needs its heading; a compass gives it).
     Heading,
     /// The same information re-coded: current values standardised, goal-minus-current gaps
-    /// divided by their typical 40 km size, plus the heading (DESIGN.md §5). Not the paper's.
+    /// divided by their typical 40 km size, plus the heading. Not the paper's.
     GapsHeading,
     /// Scale-free re-coding: current values standardised, the unit vector of the scaled gaps,
     /// the log of their norm, plus the heading (9 values). Near the goal the gaps shrink to

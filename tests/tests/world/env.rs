@@ -1,4 +1,4 @@
-//! The env's contract (DESIGN.md §1): F = 3 at reset, determinism, every termination reason,
+//! The env's contract: F = 3 at reset, determinism, every termination reason,
 //! the signs of the rewards, and lambda' against the true bearing.
 
 use std::f64::consts::PI;
