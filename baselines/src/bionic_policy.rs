@@ -1,5 +1,6 @@
-//! A bionic method as a policy: at each step, the turn its search finds best, and the fixed
-//! step length. The search is seeded by the method's seed, the task and the step number, so a
+//! A bionic method with map look-ahead as a policy (`baselines.sensing = "map_lookahead"`,
+//! labelled `PSO+map` and so on): at each step, the turn its search over F one step ahead on
+//! the field map finds best, and the fixed step length. The search is seeded by the method's seed, the task and the step number, so a
 //! trajectory depends on nothing else (not on which thread or in which order episodes run).
 
 use geonav_common::config::BaselinesConfig;
@@ -37,7 +38,7 @@ impl BionicPolicy {
 
 impl Policy for BionicPolicy {
     fn name(&self) -> String {
-        self.method.name().to_uppercase()
+        format!("{}+map", self.method.name().to_uppercase())
     }
 
     fn act(&mut self, _obs: &Observation, env: &NavEnv) -> [f32; 2] {

@@ -9,6 +9,8 @@ use std::cell::Cell;
 use geonav_common::env::NavEnv;
 use geonav_common::geo::wrap_angle;
 
+use crate::method::SearchProblem;
+
 /// F of a position off the map (worse than any on it).
 pub const OFF_MAP: f64 = 1e12;
 
@@ -47,5 +49,14 @@ impl<'e> HeadingProblem<'e> {
 
     pub fn exhausted(&self) -> bool {
         self.evaluations.get() >= self.budget
+    }
+}
+
+impl SearchProblem for HeadingProblem<'_> {
+    fn evaluate(&self, x: f64) -> f64 {
+        HeadingProblem::evaluate(self, x)
+    }
+    fn done(&self) -> bool {
+        self.exhausted()
     }
 }

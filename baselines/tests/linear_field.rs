@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use geonav_baselines::{BionicPolicy, Method};
 use geonav_common::Config;
+use geonav_common::config::BaselinesConfig;
 use geonav_common::env::{EnvSpec, NavEnv};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::field::ModelKind;
@@ -241,4 +242,37 @@ fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_
     // Every heading and length stays reachable: the oracle, through action_for, still arrives.
     let oracle = SuiteSummary::new("linear", "oracle", &evaluate(&spec, &tasks, || Oracle));
     assert!(oracle.sr_permille == 1000.0 && oracle.spl_permille > 990.0, "oracle {} / {}", oracle.sr_permille, oracle.spl_permille);
+}
+
+#[test]
+fn without_a_map_every_evaluation_is_one_flown_step_and_the_same_seed_flies_the_same_path() {
+    use geonav_baselines::TrialFlight;
+    let (config, spec) = linear_spec();
+    let tasks = spec.sampler.suite(&spec.grid, 6, 100).unwrap();
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    for m in Method::ALL {
+        let s = SuiteSummary::new("linear", m.name(), &evaluate(&spec, &tasks, || TrialFlight::new(m, &config.baselines)));
+        eprintln!("{} without a map: SR {} SPL {:.0} TNT {:.1} NE {:.1}", m.name(), s.sr_permille, s.spl_permille, s.tnt_steps, s.ne_km);
+        // Every step flies the fixed step (a candidate beyond the yaw limit at the limit).
+        let mut p = TrialFlight::new(m, &config.baselines);
+        let mut obs = env.reset_to(tasks[0]);
+        p.reset();
+        let mut headings = Vec::new();
+        loop {
+            let step = env.step(p.act(&obs, &env));
+            assert!((step.info.step_km - config.baselines.step_km).abs() < 1e-4, "{}: a step of {} km", m.name(), step.info.step_km);
+            headings.push(step.info.heading);
+            obs = step.obs;
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+        assert!(headings.len() > config.baselines.population, "{}: the first population alone takes a step per member", m.name());
+        let (_, a) = run_episode(&mut env, &mut TrialFlight::new(m, &config.baselines), tasks[1], true);
+        let (_, b) = run_episode(&mut env, &mut TrialFlight::new(m, &config.baselines), tasks[1], true);
+        assert_eq!(a, b, "{}: the same seed flies the same path", m.name());
+        let other = BaselinesConfig { seed: 1, ..config.baselines.clone() };
+        let (_, c) = run_episode(&mut env, &mut TrialFlight::new(m, &other), tasks[1], true);
+        assert_ne!(a, c, "{}: another seed searches differently", m.name());
+    }
 }

@@ -1,8 +1,8 @@
 //! `geonav eval`: a policy on a seeded suite, with the same JSON keys for every policy.
 
 use anyhow::bail;
-use geonav_baselines::{BionicPolicy, Method, ParallelApproach};
-use geonav_common::config::BaselinesConfig;
+use geonav_baselines::{BionicPolicy, Method, ParallelApproach, TrialFlight};
+use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::env::EnvSpec;
 use geonav_common::evaluate::{evaluate, evaluate_traced};
 use geonav_common::excess_path::{ExcessMeans, ExcessPath};
@@ -68,13 +68,14 @@ fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Ta
     Ok(())
 }
 
-/// A policy every evaluation command understands: `oracle`, a bionic method
-/// (`pso`, `afsa`, `de`, `ga`), the map-free parallel-approach controller (`parallel`), or a
-/// checkpoint path.
+/// A policy every evaluation command understands: `oracle`, a bionic method (`pso`, `afsa`,
+/// `de`, `ga`, sensing as `baselines.sensing` says; `pso+map` and so on always with map
+/// look-ahead), the map-free parallel-approach controller (`parallel`), or a checkpoint path.
 #[derive(Clone)]
 pub enum NamedPolicy {
     Oracle(Oracle),
     Bionic(BionicPolicy),
+    TrialFlight(TrialFlight),
     Parallel(ParallelApproach),
     Network(NetworkPolicy),
 }
@@ -84,6 +85,7 @@ impl Policy for NamedPolicy {
         match self {
             NamedPolicy::Oracle(p) => p.name(),
             NamedPolicy::Bionic(p) => p.name(),
+            NamedPolicy::TrialFlight(p) => p.name(),
             NamedPolicy::Parallel(p) => p.name(),
             NamedPolicy::Network(p) => p.name(),
         }
@@ -93,6 +95,7 @@ impl Policy for NamedPolicy {
         match self {
             NamedPolicy::Oracle(p) => p.reset(),
             NamedPolicy::Bionic(p) => p.reset(),
+            NamedPolicy::TrialFlight(p) => p.reset(),
             NamedPolicy::Parallel(p) => p.reset(),
             NamedPolicy::Network(p) => p.reset(),
         }
@@ -102,6 +105,7 @@ impl Policy for NamedPolicy {
         match self {
             NamedPolicy::Oracle(p) => p.act(obs, env),
             NamedPolicy::Bionic(p) => p.act(obs, env),
+            NamedPolicy::TrialFlight(p) => p.act(obs, env),
             NamedPolicy::Parallel(p) => p.act(obs, env),
             NamedPolicy::Network(p) => p.act(obs, env),
         }
@@ -113,8 +117,14 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     if name == "oracle" {
         return Ok(NamedPolicy::Oracle(Oracle));
     }
-    if let Some(m) = Method::from_name(name) {
+    if let Some(m) = name.strip_suffix("+map").and_then(Method::from_name) {
         return Ok(NamedPolicy::Bionic(BionicPolicy::new(m, baselines)));
+    }
+    if let Some(m) = Method::from_name(name) {
+        return Ok(match baselines.sensing {
+            Sensing::MapFree => NamedPolicy::TrialFlight(TrialFlight::new(m, baselines)),
+            Sensing::MapLookahead => NamedPolicy::Bionic(BionicPolicy::new(m, baselines)),
+        });
     }
     if name == "parallel" {
         return Ok(NamedPolicy::Parallel(ParallelApproach::new(baselines)));
@@ -122,7 +132,7 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     let path = Path::new(name);
     if !path.exists() {
         bail!(
-            "unknown policy {name:?}: not a built-in policy (oracle, parallel, pso, afsa, de, ga) and no such checkpoint file or directory"
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map) and no such checkpoint file or directory"
         );
     }
     let (net, file) = load_policy(path)?;

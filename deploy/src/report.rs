@@ -3,8 +3,10 @@
 //! `results.json` in the run directory.
 //!
 //! Methods: the teachers (TD3-ST, one per region, `<run>/<region>`), the student (TD3-STEPD,
-//! `<run>/student`), the bionic baselines (AFSA, DE, GA, PSO), the map-free parallel-approach
-//! controller (Parallel, beyond the paper) and the straight-line oracle.
+//! `<run>/student`), the bionic baselines without a map (AFSA, DE, GA, PSO: every fitness
+//! evaluation a flown step, as the paper's) and with map look-ahead (AFSA+map, ...: an upper
+//! bound of what a map buys), the map-free parallel-approach controller (Parallel, beyond the
+//! paper) and the straight-line oracle.
 //! Table 3-1: SR and SPL of each teacher and of the student in every training region.
 //! Table 3-2: SR and SPL of every method in the unknown region; the same on the long-distance
 //! unknown suite (200-500 km), beyond the paper.
@@ -15,6 +17,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
+use geonav_common::policy::Policy;
+use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::{Config, NavEnv, World};
 use geonav_report::box_plots::draw_box_plots;
 use geonav_report::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
@@ -122,7 +126,16 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(V
     if student.join(geonav_learner::checkpoint::POLICY_FILE).is_file() {
         others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
-    for (label, name) in [("AFSA", "afsa"), ("DE", "de"), ("GA", "ga"), ("PSO", "pso"), ("Parallel", "parallel"), ("Oracle", "oracle")] {
+    // The bionic methods without a map (the paper's), then with map look-ahead (`PSO+map`, an
+    // upper bound of what a map buys).
+    let map_free = BaselinesConfig { sensing: Sensing::MapFree, ..config.baselines.clone() };
+    for (name, baselines) in ["afsa", "de", "ga", "pso"].into_iter().map(|n| (n.to_string(), &map_free)).chain(
+        ["afsa", "de", "ga", "pso"].into_iter().map(|n| (format!("{n}+map"), &config.baselines)),
+    ) {
+        let p = policy_by_name(&name, obs_dim, baselines)?;
+        others.push((p.name(), p));
+    }
+    for (label, name) in [("Parallel", "parallel"), ("Oracle", "oracle")] {
         others.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines)?));
     }
     Ok((teachers, others))
@@ -347,7 +360,10 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     table(&mut s, &r.table_3_2);
     let _ = writeln!(
         s,
-        "\nAFSA, DE, GA, PSO: the bionic baselines (`baselines.*`). Parallel: the map-free parallel-approach controller, \
+        "\nAFSA, DE, GA, PSO: the bionic baselines without a map (`baselines.*`): each candidate heading is flown for \
+         `baselines.step_km` and F measured on arrival is its fitness. AFSA+map, ...: the same methods reading F from \
+         the field map one step ahead, `baselines.evaluations_per_step` candidates per step (an upper bound of what a \
+         map buys). Parallel: the map-free parallel-approach controller, \
          which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). Oracle: straight \
          at the goal from the true positions."
     );

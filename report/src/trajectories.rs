@@ -10,6 +10,9 @@ use plotters::prelude::*;
 use crate::font::{FAMILY, ensure_font};
 use crate::{FigureError, draw_err};
 
+/// Legend entries per row.
+const LEGEND_PER_ROW: usize = 9;
+
 /// One task's panel: its start, goal and each method's path.
 pub struct TaskPaths {
     pub start: LonLat,
@@ -22,26 +25,30 @@ pub struct TaskPaths {
 pub fn draw_trajectories(out: &Path, grid: &Grid, tasks: &[TaskPaths], title: &str) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
-    let root = BitMapBackend::new(out, (1500, 1560)).into_drawing_area();
+    // The legend: up to nine methods a row.
+    let methods = tasks.first().map_or(0, |t| t.paths.len());
+    let legend_rows = methods.div_ceil(LEGEND_PER_ROW).max(1) as i32;
+    let top_height = 40 + 22 * legend_rows;
+    let root = BitMapBackend::new(out, (1500, 1500 + top_height as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
-    let (top, body) = root.split_vertically(60);
+    let (top, body) = root.split_vertically(top_height);
     top.draw(&Text::new(title.to_string(), (14, 8), (FAMILY, 24).into_font())).map_err(&err)?;
     if let Some(first) = tasks.first() {
         // The legend: one colour per method.
         for (i, (name, _)) in first.paths.iter().enumerate() {
-            let x = 14 + 150 * i as i32;
+            let x = 14 + 160 * (i % LEGEND_PER_ROW) as i32;
+            let y = 40 + 22 * (i / LEGEND_PER_ROW) as i32;
             let c = Palette99::pick(i).to_rgba();
-            top.draw(&Rectangle::new([(x, 40), (x + 24, 52)], c.filled())).map_err(&err)?;
-            top.draw(&Text::new(name.clone(), (x + 30, 36), (FAMILY, 16).into_font())).map_err(&err)?;
+            top.draw(&Rectangle::new([(x, y), (x + 24, y + 12)], c.filled())).map_err(&err)?;
+            top.draw(&Text::new(name.clone(), (x + 30, y - 4), (FAMILY, 16).into_font())).map_err(&err)?;
         }
     }
     for (panel, task) in body.split_evenly((3, 3)).iter().zip(tasks) {
-        let pts = || task.paths.iter().flat_map(|(_, p)| p.iter()).chain([&task.start, &task.goal]);
-        let (mut lon0, mut lon1, mut lat0, mut lat1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for p in pts() {
-            (lon0, lon1, lat0, lat1) = (lon0.min(p.lon), lon1.max(p.lon), lat0.min(p.lat), lat1.max(p.lat));
-        }
-        let pad = 0.1 * (lon1 - lon0).max(lat1 - lat0).max(0.1);
+        // Around start and goal: a path that wanders off leaves the panel (where it leaves shows
+        // which way it went) rather than shrinking every other path to a dot.
+        let (s, g) = (task.start, task.goal);
+        let (lon0, lon1, lat0, lat1) = (s.lon.min(g.lon), s.lon.max(g.lon), s.lat.min(g.lat), s.lat.max(g.lat));
+        let pad = 0.6 * (lon1 - lon0).max(lat1 - lat0).max(0.1);
         let (lon0, lon1, lat0, lat1) = (lon0 - pad, lon1 + pad, lat0 - pad, lat1 + pad);
         let mut chart = ChartBuilder::on(panel)
             .margin(8)
@@ -76,9 +83,13 @@ pub fn draw_trajectories(out: &Path, grid: &Grid, tasks: &[TaskPaths], title: &s
             .map_err(&err)?;
         for (i, (_, path)) in task.paths.iter().enumerate() {
             let c = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(std::iter::once(PathElement::new(path.iter().map(|p| (p.lon, p.lat)).collect::<Vec<_>>(), c.stroke_width(2))))
-                .map_err(&err)?;
+            let inside = |p: &LonLat| (lon0..=lon1).contains(&p.lon) && (lat0..=lat1).contains(&p.lat);
+            // Up to where the path first leaves the panel, that point moved onto its edge.
+            let mut points: Vec<(f64, f64)> = path.iter().take_while(|p| inside(p)).map(|p| (p.lon, p.lat)).collect();
+            if let Some(out) = path.get(points.len()) {
+                points.push((out.lon.clamp(lon0, lon1), out.lat.clamp(lat0, lat1)));
+            }
+            chart.draw_series(std::iter::once(PathElement::new(points, c.stroke_width(2)))).map_err(&err)?;
         }
         chart.draw_series(std::iter::once(Circle::new((task.start.lon, task.start.lat), 6, BLACK.filled()))).map_err(&err)?;
         chart.draw_series(std::iter::once(TriangleMarker::new((task.goal.lon, task.goal.lat), 9, RED.filled()))).map_err(&err)?;

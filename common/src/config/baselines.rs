@@ -7,9 +7,18 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BaselinesConfig {
+    /// What the bionic methods sense: `"map_free"`, F only where the vehicle is, every fitness
+    /// evaluation a real move (the paper's methods); or `"map_lookahead"`, F from the field map
+    /// at candidate positions one step ahead (an upper bound of what a map buys).
+    pub sensing: Sensing,
+    /// Map-free only: a flown candidate's fitness, `"change"` (`ln(F on arrival / F before the
+    /// flight)`: how far, relatively, that heading descended, wherever it was tried) or
+    /// `"value"` (F on arrival).
+    pub trial_fitness: TrialFitness,
     /// The fixed step length every method moves per step, km.
     pub step_km: f64,
-    /// F evaluations per step, the same for every method.
+    /// F evaluations per step, the same for every method (`map_lookahead` only: map-free, every
+    /// evaluation is a step).
     pub evaluations_per_step: u64,
     /// Particles, individuals or fish.
     pub population: usize,
@@ -36,6 +45,8 @@ pub struct BaselinesConfig {
 impl Default for BaselinesConfig {
     fn default() -> Self {
         Self {
+            sensing: Sensing::MapFree,
+            trial_fitness: TrialFitness::Change,
             step_km: 5.0,
             evaluations_per_step: 200,
             population: 20,
@@ -49,6 +60,28 @@ impl Default for BaselinesConfig {
             parallel_trust: 1.0,
         }
     }
+}
+
+/// What the bionic methods sense (`baselines.sensing`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sensing {
+    /// F where the vehicle is; every fitness evaluation of a candidate heading is flown.
+    #[default]
+    MapFree,
+    /// F from the field map at each candidate position one step ahead.
+    MapLookahead,
+}
+
+/// A flown candidate's fitness (`baselines.trial_fitness`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrialFitness {
+    /// `ln(F after / F before)` of the flight.
+    #[default]
+    Change,
+    /// F after the flight.
+    Value,
 }
 
 impl BaselinesConfig {

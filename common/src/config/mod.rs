@@ -14,7 +14,7 @@ use crate::region::Bounds;
 pub mod baselines;
 pub mod distill;
 pub mod system;
-pub use baselines::BaselinesConfig;
+pub use baselines::{BaselinesConfig, Sensing, TrialFitness};
 pub use distill::{DistillConfig, StudentSelection};
 pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohSecurity};
 
