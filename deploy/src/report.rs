@@ -361,7 +361,7 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     let _ = writeln!(
         s,
         "\nAFSA, DE, GA, PSO: the bionic baselines without a map (`baselines.*`): each candidate heading is flown for \
-         `baselines.step_km` and F measured on arrival is its fitness. AFSA+map, ...: the same methods reading F from \
+         `baselines.step_km`, and the change of F over that flight is its fitness (`baselines.trial_fitness`). AFSA+map, ...: the same methods reading F from \
          the field map one step ahead, `baselines.evaluations_per_step` candidates per step (an upper bound of what a \
          map buys). Parallel: the map-free parallel-approach controller, \
          which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). Oracle: straight \
