@@ -111,7 +111,8 @@ impl TrialFlight {
     /// nothing else.
     fn episode_seed(&self, env: &NavEnv) -> u64 {
         let t = &env.state().task;
-        let task = [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(self.cfg.seed, |h, v| derive_seed(h, v.to_bits()));
+        let task =
+            [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(self.cfg.seed, |h, v| derive_seed(h, v.to_bits()));
         derive_seed(task, self.method as u64)
     }
 

@@ -40,7 +40,14 @@ impl ParallelRule {
 
     /// The decision at the reading `values` with `heading`, for `objective`, given the estimate
     /// over the readings so far (including `values`) and the largest turn `max_yaw`.
-    pub fn decide(&self, estimate: &GradientEstimate, objective: &Objective, values: [f64; 3], heading: f64, max_yaw: f64) -> ParallelDecision {
+    pub fn decide(
+        &self,
+        estimate: &GradientEstimate,
+        objective: &Objective,
+        values: [f64; 3],
+        heading: f64,
+        max_yaw: f64,
+    ) -> ParallelDecision {
         let step = estimate.gradient().and_then(|g| objective.gauss_newton_step(values, &g));
         let Some([dx, dy]) = step else {
             // Probe: ahead first, then after the largest turn (an L of readings).

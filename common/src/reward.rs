@@ -41,9 +41,9 @@ pub fn reward(cfg: &RewardConfig, t: &Transition) -> f64 {
     let time = if t.success { 0.0 } else { cfg.step_reward };
     time + cfg.km_reward * t.step_km
         + match cfg.mode {
-        RewardMode::Shaped => extrinsic + intrinsic(cfg, t),
-        _ => extrinsic,
-    }
+            RewardMode::Shaped => extrinsic + intrinsic(cfg, t),
+            _ => extrinsic,
+        }
 }
 
 /// The intrinsic reward `beta * (pi/4 - |lambda - lambda'|)`, optionally scaled by the step
@@ -63,7 +63,16 @@ mod tests {
     use super::*;
 
     fn t(f_before: f64, f_after: f64, heading: f64) -> Transition {
-        Transition { f_before, f_after, heading, lambda_prime: Some(0.3), step_fraction: 0.5, step_km: 25.0, success: false, out_of_map: false }
+        Transition {
+            f_before,
+            f_after,
+            heading,
+            lambda_prime: Some(0.3),
+            step_fraction: 0.5,
+            step_km: 25.0,
+            success: false,
+            out_of_map: false,
+        }
     }
 
     #[test]

@@ -15,10 +15,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
 use geonav_common::policy::Policy;
-use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::{Config, NavEnv, World};
 use geonav_report::box_plots::draw_box_plots;
 use geonav_report::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
@@ -129,9 +129,11 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(V
     // The bionic methods without a map (the paper's), then with map look-ahead (`PSO+map`, an
     // upper bound of what a map buys).
     let map_free = BaselinesConfig { sensing: Sensing::MapFree, ..config.baselines.clone() };
-    for (name, baselines) in ["afsa", "de", "ga", "pso"].into_iter().map(|n| (n.to_string(), &map_free)).chain(
-        ["afsa", "de", "ga", "pso"].into_iter().map(|n| (format!("{n}+map"), &config.baselines)),
-    ) {
+    for (name, baselines) in ["afsa", "de", "ga", "pso"]
+        .into_iter()
+        .map(|n| (n.to_string(), &map_free))
+        .chain(["afsa", "de", "ga", "pso"].into_iter().map(|n| (format!("{n}+map"), &config.baselines)))
+    {
         let p = policy_by_name(&name, obs_dim, baselines)?;
         others.push((p.name(), p));
     }

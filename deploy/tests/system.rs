@@ -83,7 +83,23 @@ fn smoke(transport: &str) {
     let results = json(&run_dir.join("results.json"));
     let methods = |t: &str| results[t].as_array().unwrap().iter().map(|r| r["method"].as_str().unwrap().to_string()).collect::<Vec<_>>();
     assert_eq!(methods("table_3_1"), ["TD3-ST A", "TD3-ST B", "TD3-ST C", "TD3-ST D", "TD3-STEPD"]);
-    let all = ["TD3-ST A", "TD3-ST B", "TD3-ST C", "TD3-ST D", "TD3-STEPD", "AFSA", "DE", "GA", "PSO", "AFSA+map", "DE+map", "GA+map", "PSO+map", "Parallel", "Oracle"];
+    let all = [
+        "TD3-ST A",
+        "TD3-ST B",
+        "TD3-ST C",
+        "TD3-ST D",
+        "TD3-STEPD",
+        "AFSA",
+        "DE",
+        "GA",
+        "PSO",
+        "AFSA+map",
+        "DE+map",
+        "GA+map",
+        "PSO+map",
+        "Parallel",
+        "Oracle",
+    ];
     assert_eq!(methods("table_3_2"), all);
     assert_eq!(methods("long_distance"), all);
     assert!(results["table_3_1"][0]["cells"].as_array().unwrap().len() == 4, "a column per training region");

@@ -216,6 +216,30 @@ mod tests {
         t.inplace_op2(&src, &Polyak { tau: 1.0 }).unwrap();
     }
 
+    /// The hand-computed case's networks and minibatch: every critic weight and hidden bias
+    /// zero, online output biases Q1 = 0.5, Q2 = 2.0, target ones Q1' = 1.0, Q2' = 3.0.
+    fn hand_case(cfg: &Td3Config) -> (Td3, Batch) {
+        let td3 = Td3::new(cfg, 2, 1, 0).unwrap();
+        for net in [&td3.critic, &td3.critic_target] {
+            for p in &net.params {
+                set(p, &vec![0.0; p.elem_count()]);
+            }
+        }
+        set(&td3.critic.params[5], &[0.5, 2.0]);
+        set(&td3.critic_target.params[5], &[1.0, 3.0]);
+        let dev = Device::Cpu;
+        let batch = Batch {
+            obs: Tensor::new(&HAND_OBS, &dev).unwrap(),
+            actions: Tensor::new(&[[0.5f32], [-0.5]], &dev).unwrap(),
+            rewards: Tensor::new(&[[1.0f32], [-2.0]], &dev).unwrap(),
+            next_obs: Tensor::new(&[[0.1f32, 0.1], [0.0, 0.2]], &dev).unwrap(),
+            terminated: Tensor::new(&[[0.0f32], [1.0]], &dev).unwrap(),
+        };
+        (td3, batch)
+    }
+
+    const HAND_OBS: [[f32; 2]; 2] = [[0.3, -0.1], [0.2, 0.4]];
+
     /// A case computed by hand. All critic weights and hidden biases are zero, so each critic
     /// outputs its last bias whatever the input: online Q1 = 0.5, Q2 = 2.0; target Q1' = 1.0,
     /// Q2' = 3.0. Rewards [1, -2], terminated [0, 1], gamma 0.9:
@@ -237,23 +261,8 @@ mod tests {
             batch_size: 2,
             ..Td3Config::default()
         };
-        let mut td3 = Td3::new(&cfg, 2, 1, 0).unwrap();
-        for net in [&td3.critic, &td3.critic_target] {
-            for p in &net.params {
-                set(p, &vec![0.0; p.elem_count()]);
-            }
-        }
-        set(&td3.critic.params[5], &[0.5, 2.0]);
-        set(&td3.critic_target.params[5], &[1.0, 3.0]);
+        let (mut td3, batch) = hand_case(&cfg);
         let actor_before: Vec<Vec<f32>> = td3.actor.mlp.params.iter().map(|p| p.flatten_all().unwrap().to_vec1().unwrap()).collect();
-        let dev = Device::Cpu;
-        let batch = Batch {
-            obs: Tensor::new(&[[0.3f32, -0.1], [0.2, 0.4]], &dev).unwrap(),
-            actions: Tensor::new(&[[0.5f32], [-0.5]], &dev).unwrap(),
-            rewards: Tensor::new(&[[1.0f32], [-2.0]], &dev).unwrap(),
-            next_obs: Tensor::new(&[[0.1f32, 0.1], [0.0, 0.2]], &dev).unwrap(),
-            terminated: Tensor::new(&[[0.0f32], [1.0]], &dev).unwrap(),
-        };
         let s = td3.update(&batch).unwrap();
         assert!((s.qf1_loss - 4.105).abs() < 1e-5, "qf1_loss {}", s.qf1_loss);
         assert!((s.qf2_loss - 8.005).abs() < 1e-5, "qf2_loss {}", s.qf2_loss);
@@ -274,23 +283,16 @@ mod tests {
     /// actions toward zero.
     #[test]
     fn the_zero_action_term_has_the_td3_bc_loss_and_pulls_the_actor_to_zero() {
-        let cfg = Td3Config { hidden: [4, 3], learning_rate: 0.01, policy_frequency: 1, batch_size: 2, zero_action_alpha: 2.5, ..Td3Config::default() };
-        let mut td3 = Td3::new(&cfg, 2, 1, 0).unwrap();
-        for net in [&td3.critic, &td3.critic_target] {
-            for p in &net.params {
-                set(p, &vec![0.0; p.elem_count()]);
-            }
-        }
-        set(&td3.critic.params[5], &[0.5, 2.0]);
-        let dev = Device::Cpu;
-        let obs = [[0.3f32, -0.1], [0.2, 0.4]];
-        let batch = Batch {
-            obs: Tensor::new(&obs, &dev).unwrap(),
-            actions: Tensor::new(&[[0.5f32], [-0.5]], &dev).unwrap(),
-            rewards: Tensor::new(&[[1.0f32], [-2.0]], &dev).unwrap(),
-            next_obs: Tensor::new(&[[0.1f32, 0.1], [0.0, 0.2]], &dev).unwrap(),
-            terminated: Tensor::new(&[[0.0f32], [1.0]], &dev).unwrap(),
+        let cfg = Td3Config {
+            hidden: [4, 3],
+            learning_rate: 0.01,
+            policy_frequency: 1,
+            batch_size: 2,
+            zero_action_alpha: 2.5,
+            ..Td3Config::default()
         };
+        let (mut td3, batch) = hand_case(&cfg);
+        let obs = HAND_OBS;
         let act = |td3: &Td3| {
             obs.map(|o| {
                 let mut a = [0.0f32];
