@@ -276,3 +276,67 @@ fn without_a_map_every_evaluation_is_one_flown_step_and_the_same_seed_flies_the_
         assert_ne!(a, c, "{}: another seed searches differently", m.name());
     }
 }
+
+/// The linear field's grid with every node outside `keep` replaced by another field (the
+/// same shape, other gradients).
+fn grid_kept_only_at(plain: &Arc<EnvSpec>, keep: &std::collections::HashSet<(u32, u32)>) -> Arc<Grid> {
+    let grid = &plain.grid;
+    let spec = grid.spec().clone();
+    let (nx, ny) = (spec.nx(), spec.ny());
+    let mut cells = Vec::with_capacity(nx * ny);
+    for iy in 0..ny as u32 {
+        for ix in 0..nx as u32 {
+            let c = geonav_common::grid::CellIndex { ix, iy };
+            cells.push(if keep.contains(&(ix, iy)) {
+                grid.cell(c)
+            } else {
+                let (x, y) = (ix as f64 * 0.02 - 5.0, iy as f64 * 0.02 - 5.0);
+                let (d, i, bh) = (3.0 - 0.7 * x + 0.4 * y, -45.0 + 0.6 * x - 0.3 * y, 27_000.0 - 250.0 * x + 500.0 * y);
+                Cell { d_deg: d as f32, i_deg: i as f32, bh_nt: bh as f32, f_nt: 50_000.0 }
+            });
+        }
+    }
+    Grid::from_cells(spec, cells).unwrap().shared()
+}
+
+#[test]
+fn without_a_map_no_method_reads_the_field_off_its_path() {
+    use geonav_baselines::{ParallelApproach, TrialFlight};
+    // Fly each task, then fly it again on a grid that keeps the field only at the nodes the
+    // first flight visited (and at the goal): a method that read the field anywhere else would
+    // see other values there and fly differently.
+    let (mut config, plain) = linear_spec();
+    config.baselines.parallel_probe_km = 3.0;
+    let tasks = plain.sampler.suite(&plain.grid, 7, 20).unwrap();
+    let methods: Vec<(String, Box<dyn Fn() -> Box<dyn Policy>>)> = Method::ALL
+        .into_iter()
+        .map(|m| {
+            let b = config.baselines.clone();
+            (
+                m.name().to_string(),
+                Box::new(move || Box::new(TrialFlight::new(m, &b)) as Box<dyn Policy>) as Box<dyn Fn() -> Box<dyn Policy>>,
+            )
+        })
+        .chain(std::iter::once({
+            let b = config.baselines.clone();
+            (
+                "parallel".to_string(),
+                Box::new(move || Box::new(ParallelApproach::new(&b)) as Box<dyn Policy>) as Box<dyn Fn() -> Box<dyn Policy>>,
+            )
+        }))
+        .collect();
+    for (name, make) in &methods {
+        for task in &tasks {
+            let mut env = NavEnv::new(plain.clone(), 0).unwrap();
+            let (_, path) = run_episode(&mut env, make().as_mut(), *task, true);
+            let mut keep: std::collections::HashSet<(u32, u32)> =
+                path.iter().filter_map(|p| plain.grid.locate(*p)).map(|c| (c.ix, c.iy)).collect();
+            let goal = plain.grid.locate_clamped(task.goal);
+            keep.insert((goal.ix, goal.iy));
+            let elsewhere = Arc::new(EnvSpec::new(&config, "linear", grid_kept_only_at(&plain, &keep), plain.map, plain.sampler.clone()));
+            let mut env = NavEnv::new(elsewhere, 0).unwrap();
+            let (_, again) = run_episode(&mut env, make().as_mut(), *task, true);
+            assert_eq!(path, again, "{name}: the path changed with the field off it");
+        }
+    }
+}
