@@ -52,12 +52,13 @@ fn smoke(transport: &str) {
     assert_eq!(summary["ending"], "Finished", "{summary}");
     let run_dir = dir.path().join("smoke");
     check_complete(&run_dir, &["A", "B", "C", "D"], 2, 2000);
-    // The smoke preset evaluates every 500 steps after its 500-step warm-up: the learners keep
+    // The smoke preset evaluates at the end of its 500-step warm-up and every 500 steps: the learners keep
     // their best policy, which the distiller and the report then use (`train.teacher = "best"`).
     for r in ["A", "B", "C", "D"] {
         let best = json(&run_dir.join(r).join("best.json"));
-        // Evaluated when experience crosses 1000, 1500 and 2000 steps (it arrives in batches).
-        assert!((1000..=2000).contains(&best["env_steps"].as_u64().unwrap()), "{r}: {best}");
+        // Evaluated at the warm-up's end (the batch that crosses 500 steps) and when experience
+        // crosses 1000, 1500 and 2000 steps (it arrives in batches).
+        assert!((500..=2000).contains(&best["env_steps"].as_u64().unwrap()), "{r}: {best}");
         assert_eq!(json(&run_dir.join(r).join("summary.json"))["best"], best, "{r}");
         assert!(run_dir.join(r).join("best.safetensors").is_file(), "{r}: no best.safetensors");
     }

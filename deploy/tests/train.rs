@@ -145,12 +145,12 @@ fn train_evaluates_on_schedule_and_keeps_the_best_policy() {
     let o = ok(geonav(&args));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
 
-    // Rows at 400, 500, ... 800 carry an evaluation (none in the 300-step warm-up).
+    // Rows at 300 (the warm-up's end, before any update), 400, ... 800 carry an evaluation.
     let text = std::fs::read_to_string(out.join("progress.csv")).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
     let evals: Vec<(u64, f64, f64)> =
         rows.iter().filter(|r| !r[9].is_empty()).map(|r| (r[0].parse().unwrap(), r[9].parse().unwrap(), r[10].parse().unwrap())).collect();
-    assert_eq!(evals.iter().map(|e| e.0).collect::<Vec<_>>(), [400, 500, 600, 700, 800], "{text}");
+    assert_eq!(evals.iter().map(|e| e.0).collect::<Vec<_>>(), [300, 400, 500, 600, 700, 800], "{text}");
     let best = evals.iter().fold(evals[0], |b, e| if (e.2, e.1) > (b.2, b.1) { *e } else { b });
     let record: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("best.json")).unwrap()).unwrap();
     assert_eq!(record["env_steps"], best.0, "best.json is the best logged evaluation: {record} vs {evals:?}");
