@@ -308,21 +308,16 @@ fn without_a_map_no_method_reads_the_field_off_its_path() {
     let (mut config, plain) = linear_spec();
     config.baselines.parallel_probe_km = 3.0;
     let tasks = plain.sampler.suite(&plain.grid, 7, 20).unwrap();
-    let methods: Vec<(String, Box<dyn Fn() -> Box<dyn Policy>>)> = Method::ALL
+    type MakePolicy = Box<dyn Fn() -> Box<dyn Policy>>;
+    let methods: Vec<(String, MakePolicy)> = Method::ALL
         .into_iter()
         .map(|m| {
             let b = config.baselines.clone();
-            (
-                m.name().to_string(),
-                Box::new(move || Box::new(TrialFlight::new(m, &b)) as Box<dyn Policy>) as Box<dyn Fn() -> Box<dyn Policy>>,
-            )
+            (m.name().to_string(), Box::new(move || Box::new(TrialFlight::new(m, &b)) as Box<dyn Policy>) as MakePolicy)
         })
         .chain(std::iter::once({
             let b = config.baselines.clone();
-            (
-                "parallel".to_string(),
-                Box::new(move || Box::new(ParallelApproach::new(&b)) as Box<dyn Policy>) as Box<dyn Fn() -> Box<dyn Policy>>,
-            )
+            ("parallel".to_string(), Box::new(move || Box::new(ParallelApproach::new(&b)) as Box<dyn Policy>) as MakePolicy)
         }))
         .collect();
     for (name, make) in &methods {

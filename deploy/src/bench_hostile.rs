@@ -95,7 +95,7 @@ pub fn run(seconds: f64, json: bool) -> anyhow::Result<()> {
     let mut peak = rss_start;
     let mut accepted = 0u64;
     while child.try_wait()?.is_none() {
-        let draining = (start.elapsed().as_secs() % 2) == 0;
+        let draining = start.elapsed().as_secs().is_multiple_of(2);
         if draining {
             exp.drain(usize::MAX, &mut |_, _| {})?;
             for s in &mut subs {

@@ -115,7 +115,11 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
     out
 }
 
-fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(Vec<(String, NamedPolicy)>, Vec<(String, NamedPolicy)>)> {
+/// Labelled policies, in table order.
+type Methods = Vec<(String, NamedPolicy)>;
+
+/// The teachers, then every other method.
+fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(Methods, Methods)> {
     let mut teachers = Vec::new();
     for (label, dir) in teacher_dirs(run_dir, config) {
         let p = geonav_learner::evaluation::teacher_policy(&dir, config.train.teacher);

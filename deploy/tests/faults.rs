@@ -292,7 +292,7 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
         // `step-N.safetensors`: only complete checkpoints count.
         std::fs::read_dir(&ckpts).unwrap().flatten().any(|e| {
             let name = e.file_name().to_string_lossy().into_owned();
-            e.file_name() > newest.file_name().unwrap().to_owned()
+            e.file_name().as_os_str() > newest.file_name().unwrap()
                 && e.file_name() != hostile_name
                 && name.ends_with(".safetensors")
                 && !name.contains(".replay.")

@@ -40,7 +40,7 @@ fn check_complete(run_dir: &Path, regions: &[&str], actors: u32, total: u64) {
         for f in ["progress.csv", "episodes.csv", "config.toml", "status.json"] {
             assert!(run_dir.join(r).join(f).exists(), "{r}/{f} missing");
         }
-        assert!(!std::fs::read_dir(run_dir.join(r).join("checkpoints")).unwrap().next().is_none(), "{r}: no checkpoint");
+        assert!(std::fs::read_dir(run_dir.join(r).join("checkpoints")).unwrap().next().is_some(), "{r}: no checkpoint");
     }
 }
 

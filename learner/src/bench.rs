@@ -150,13 +150,15 @@ pub struct PendulumBench {
 /// The hyperparameters RL Baselines3 Zoo uses for TD3 on Pendulum-v1 (lr 1e-3, gamma 0.98,
 /// 10,000 random steps, N(0, 0.1) exploration, 400-300), scaled to `steps`.
 pub fn pendulum_config(steps: u64, seed: u64) -> Config {
-    let mut c = Config::default();
-    c.td3 = Td3Config {
-        learning_rate: 1e-3,
-        gamma: 0.98,
-        buffer_size: 200_000,
-        learning_starts: (steps / 2).min(10_000),
-        ..Td3Config::default()
+    let mut c = Config {
+        td3: Td3Config {
+            learning_rate: 1e-3,
+            gamma: 0.98,
+            buffer_size: 200_000,
+            learning_starts: (steps / 2).min(10_000),
+            ..Td3Config::default()
+        },
+        ..Config::default()
     };
     c.train.total_timesteps = steps;
     c.train.seed = seed;

@@ -74,11 +74,11 @@ impl Ledgers {
     /// The ledger of `(index, incarnation)`; a new incarnation of an index replaces the old one
     /// (that process is gone: its credits are void), a retired one comes back as it was.
     pub fn entry(&mut self, index: u32, incarnation: u64) -> &mut ActorLedger {
-        if !self.actors.contains_key(&index) {
-            if let Some(old) = self.retired.remove(&index).filter(|l| l.incarnation == incarnation) {
-                tracing::info!(actor = index, "actor {index} is back");
-                self.actors.insert(index, old);
-            }
+        if !self.actors.contains_key(&index)
+            && let Some(old) = self.retired.remove(&index).filter(|l| l.incarnation == incarnation)
+        {
+            tracing::info!(actor = index, "actor {index} is back");
+            self.actors.insert(index, old);
         }
         let fresh = || ActorLedger {
             index,

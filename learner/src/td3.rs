@@ -121,7 +121,7 @@ impl Td3 {
         let mut stats = UpdateStats { qf1_loss: losses[0], qf2_loss: losses[1], actor_loss: None };
         // Delayed policy update: maximise Q1(s, pi(s)) (once the critics' burn-in is over), then
         // move the targets.
-        if self.updates % c.policy_frequency == 0 {
+        if self.updates.is_multiple_of(c.policy_frequency) {
             if self.updates > c.critic_burn_in {
                 stats.actor_loss = Some(self.actor_step(&b.obs)?);
             }

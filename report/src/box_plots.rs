@@ -11,6 +11,9 @@ use crate::font::{FAMILY, ensure_font};
 use crate::{FigureError, draw_err};
 
 /// Draws the four panels for `methods` (label, summary) to a PNG.
+/// A panel's title and the distribution it draws from a summary.
+type Pick = fn(&SuiteSummary) -> Distribution;
+
 pub fn draw_box_plots(out: &Path, methods: &[(String, SuiteSummary)], title: &str) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
@@ -19,7 +22,7 @@ pub fn draw_box_plots(out: &Path, methods: &[(String, SuiteSummary)], title: &st
     let (top, body) = root.split_vertically(40);
     top.draw(&Text::new(title.to_string(), (14, 8), (FAMILY, 24).into_font())).map_err(&err)?;
     let panels = body.split_evenly((2, 2));
-    let pick: [(&str, fn(&SuiteSummary) -> Distribution); 4] = [
+    let pick: [(&str, Pick); 4] = [
         ("Heading MAE (degrees)", |s| s.distributions.heading_mae_deg),
         ("Heading RMSE (degrees)", |s| s.distributions.heading_rmse_deg),
         ("NE: final distance to the goal (km)", |s| s.distributions.ne_km),

@@ -50,7 +50,7 @@ pub struct ZenohTransport {
 
 /// `["a","b"]` (quotes and backslashes, which no endpoint has, are dropped).
 fn json_list(items: &[String]) -> String {
-    let quoted: Vec<String> = items.iter().map(|s| format!("\"{}\"", s.replace('\\', "").replace('"', ""))).collect();
+    let quoted: Vec<String> = items.iter().map(|s| format!("\"{}\"", s.replace(['\\', '"'], ""))).collect();
     format!("[{}]", quoted.join(","))
 }
 

@@ -157,7 +157,9 @@ fn a_peer_without_credentials_gets_no_session() {
     let [c0, c1, c2] = cert(&set, "actor-A");
     let [o0, o1, o2] = cert(&other_ca, "actor-A");
 
-    let attempts: Vec<(&str, String, Vec<(&str, String)>)> = vec![
+    // (what is tried, the endpoint dialled, the dialler's security settings)
+    type Attempt<'a> = (&'a str, String, Vec<(&'a str, String)>);
+    let attempts: Vec<Attempt> = vec![
         ("plain TCP to the TLS port, no credentials", format!("tcp/127.0.0.1:{port}"), vec![]),
         ("TLS without a client certificate", endpoint.clone(), vec![ca.clone(), user[0].clone(), user[1].clone()]),
         ("a client certificate of another CA", endpoint.clone(), vec![ca.clone(), o0, o1, o2, user[0].clone(), user[1].clone()]),

@@ -98,8 +98,10 @@ impl BaselinesConfig {
                 self.population, self.evaluations_per_step
             ));
         }
-        let positive = [self.afsa_visual, self.afsa_step].iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 2.0);
-        if !positive || !(self.afsa_crowding > 0.0 && self.afsa_crowding <= 1.0) || self.afsa_try_number == 0 {
+        let in_range = [self.afsa_visual, self.afsa_step].iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 2.0)
+            && self.afsa_crowding > 0.0
+            && self.afsa_crowding <= 1.0;
+        if !in_range || self.afsa_try_number == 0 {
             return Err(
                 "baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into()
             );

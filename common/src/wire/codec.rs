@@ -164,10 +164,10 @@ pub fn validate_header(h: &Header, expect: &Expectation) -> Result<(), Reject> {
     if h.sender.region.len() > MAX_REGION_LEN {
         return Err(Reject::BadShape(format!("region name of {} bytes", h.sender.region.len())));
     }
-    if let Some(region) = &expect.region {
-        if &h.sender.region != region {
-            return Err(Reject::WrongRegion(h.sender.region.clone()));
-        }
+    if let Some(region) = &expect.region
+        && &h.sender.region != region
+    {
+        return Err(Reject::WrongRegion(h.sender.region.clone()));
     }
     Ok(())
 }
