@@ -18,6 +18,7 @@
 //! A bulletin board keeps the best position ever seen. Minimisation over one bounded
 //! dimension, here the turn in [-1, 1].
 
+use geonav_common::config::BaselinesConfig;
 use rand::RngExt;
 
 /// AFSA's parameters (distances in the units of the search interval).
@@ -28,6 +29,13 @@ pub struct AfsaParams {
     pub step: f64,
     pub crowding: f64,
     pub try_number: usize,
+}
+
+impl AfsaParams {
+    /// The parameters of `[baselines]` (`population` fish, `afsa_*`).
+    pub fn from_config(c: &BaselinesConfig) -> Self {
+        Self { fish: c.population, visual: c.afsa_visual, step: c.afsa_step, crowding: c.afsa_crowding, try_number: c.afsa_try_number }
+    }
 }
 
 /// Which behaviour a fish took (for tests and diagnostics).

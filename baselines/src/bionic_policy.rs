@@ -1,7 +1,8 @@
 //! A bionic method with map look-ahead as a policy (`baselines.sensing = "map_lookahead"`,
 //! labelled `PSO+map` and so on): at each step, the turn its search over F one step ahead on
-//! the field map finds best, and the fixed step length. The search is seeded by the method's seed, the task and the step number, so a
-//! trajectory depends on nothing else (not on which thread or in which order episodes run).
+//! the field map finds best, and the fixed step length. The search is seeded by the method's
+//! seed, the task and the step number, so a trajectory depends on nothing else (not on which
+//! thread or in which order episodes run).
 
 use geonav_common::config::BaselinesConfig;
 use geonav_common::env::NavEnv;
@@ -11,7 +12,7 @@ use geonav_common::task::derive_seed;
 
 use crate::afsa::AfsaParams;
 use crate::heading_problem::HeadingProblem;
-use crate::method::{Method, search};
+use crate::method::{Method, search, task_seed};
 
 /// A method with its settings.
 #[derive(Clone, Debug)]
@@ -29,10 +30,7 @@ impl BionicPolicy {
 
     fn step_seed(&self, env: &NavEnv) -> u64 {
         let s = env.state();
-        let t = &s.task;
-        let task =
-            [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(self.cfg.seed, |h, v| derive_seed(h, v.to_bits()));
-        derive_seed(task, s.steps as u64 * 4 + self.method as u64)
+        derive_seed(task_seed(self.cfg.seed, &s.task), s.steps as u64 * 4 + self.method as u64)
     }
 }
 
@@ -44,14 +42,7 @@ impl Policy for BionicPolicy {
     fn act(&mut self, _obs: &Observation, env: &NavEnv) -> [f32; 2] {
         let c = &self.cfg;
         let problem = HeadingProblem::new(env, c.step_km, c.evaluations_per_step);
-        let afsa = AfsaParams {
-            fish: c.population,
-            visual: c.afsa_visual,
-            step: c.afsa_step,
-            crowding: c.afsa_crowding,
-            try_number: c.afsa_try_number,
-        };
-        let x = search(self.method, &problem, c.population, afsa, self.step_seed(env));
+        let x = search(self.method, &problem, c.population, AfsaParams::from_config(c), self.step_seed(env));
         self.last_evaluations = problem.evaluations();
         env.action_for(x * env.spec().max_yaw, c.step_km)
     }

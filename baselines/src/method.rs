@@ -5,6 +5,7 @@
 //! look-ahead's heading problem (until its evaluation budget is spent) or the map-free trial
 //! flights (until the episode ends). AFSA is [`crate::afsa`].
 
+use geonav_common::task::{Task, derive_seed};
 use metaheuristics_nature as mh;
 use mh::{Bounded, ObjFunc};
 use rand::SeedableRng;
@@ -37,6 +38,13 @@ impl Method {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|m| m.name() == name)
     }
+}
+
+/// A search seed for `task` from `base` (`baselines.seed`): the same task gets the same seed
+/// however episodes are scheduled.
+pub fn task_seed(base: u64, task: &Task) -> u64 {
+    let t = task;
+    [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(base, |h, v| derive_seed(h, v.to_bits()))
 }
 
 /// The search interval: the turn, as a fraction of the yaw limit (map look-ahead), or the

@@ -3,9 +3,10 @@
 //! move. The candidate is flown for `baselines.step_km`, F is measured on arrival, and the
 //! method is told the candidate's fitness: by default the relative change of F over its
 //! flight, `ln(F after / F before)` (`baselines.trial_fitness = "change"`, so a heading is
-//! judged by its own descent wherever it was tried), or F on arrival (`"value"`). The next candidate it asks for is the next step. The population lives for the whole episode, so a generation of PSO, DE or GA
-//! spans as many steps as it has members, and AFSA's prey, swarm and follow behaviours act on
-//! the headings tried so far. The episode's step limit is the budget, and every trial's path
+//! judged by its own descent wherever it was tried), or F on arrival (`"value"`). The next
+//! candidate it asks for is the next step. The population lives for the whole episode, so a
+//! generation of PSO, DE or GA spans as many steps as it has members, and AFSA's prey, swarm
+//! and follow behaviours act on the headings tried so far. The episode's step limit is the budget, and every trial's path
 //! counts in SPL.
 //!
 //! The search variable is the absolute heading, `x` in [-1, 1] times half a circle (the goal's
@@ -29,10 +30,10 @@ use geonav_common::env::NavEnv;
 use geonav_common::geo::wrap_angle;
 use geonav_common::observation::Observation;
 use geonav_common::policy::Policy;
-use geonav_common::task::derive_seed;
+use geonav_common::task::{Task, derive_seed};
 
 use crate::afsa::AfsaParams;
-use crate::method::{Method, SearchProblem, search};
+use crate::method::{Method, SearchProblem, search, task_seed};
 
 /// A map-free bionic method as a policy.
 pub struct TrialFlight {
@@ -55,10 +56,13 @@ struct SearchThread {
 }
 
 impl SearchThread {
-    fn start(method: Method, cfg: &BaselinesConfig, seed: u64) -> Self {
+    /// The search of one episode of `task`, seeded by the method's seed mixed with the task, so
+    /// a trajectory depends on nothing else.
+    fn start(method: Method, cfg: &BaselinesConfig, task: &Task) -> Self {
+        let seed = derive_seed(task_seed(cfg.seed, task), method as u64);
         let (ask_tx, asks) = channel();
         let (tells, tell_rx) = channel();
-        let (population, afsa) = (cfg.population, afsa_params(cfg));
+        let (population, afsa) = (cfg.population, AfsaParams::from_config(cfg));
         let thread = std::thread::spawn(move || {
             let remote = RemoteFlights { asks: ask_tx, tells: tell_rx, closed: Cell::new(false) };
             search(method, &remote, population, afsa, seed);
@@ -98,22 +102,9 @@ impl SearchProblem for RemoteFlights {
     }
 }
 
-fn afsa_params(c: &BaselinesConfig) -> AfsaParams {
-    AfsaParams { fish: c.population, visual: c.afsa_visual, step: c.afsa_step, crowding: c.afsa_crowding, try_number: c.afsa_try_number }
-}
-
 impl TrialFlight {
     pub fn new(method: Method, cfg: &BaselinesConfig) -> Self {
         Self { method, cfg: cfg.clone(), search: Mutex::new(None), f_before: f64::NAN }
-    }
-
-    /// The search's seed: the method's seed mixed with the task, so a trajectory depends on
-    /// nothing else.
-    fn episode_seed(&self, env: &NavEnv) -> u64 {
-        let t = &env.state().task;
-        let task =
-            [t.start.lon, t.start.lat, t.goal.lon, t.goal.lat, t.heading].iter().fold(self.cfg.seed, |h, v| derive_seed(h, v.to_bits()));
-        derive_seed(task, self.method as u64)
     }
 
     fn stop_search(&mut self) {
@@ -151,7 +142,6 @@ impl Policy for TrialFlight {
         if m.steps == 0 {
             self.stop_search();
         }
-        let seed = self.episode_seed(env);
         let f = m.objective.value(m.values);
         let fitness = match self.cfg.trial_fitness {
             TrialFitness::Change => (f / self.f_before).ln(),
@@ -165,7 +155,7 @@ impl Policy for TrialFlight {
                 let _ = s.tells.send(fitness);
                 s
             }
-            None => slot.insert(SearchThread::start(self.method, &self.cfg, seed)),
+            None => slot.insert(SearchThread::start(self.method, &self.cfg, &env.state().task)),
         };
         // A search only ends when told to; should its thread have gone, fly straight on.
         let heading = search.asks.recv().map_or(m.heading, |x| x.clamp(-1.0, 1.0) * std::f64::consts::PI);

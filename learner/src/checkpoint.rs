@@ -244,14 +244,7 @@ pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
     let actor_target = mlp("actor_target.", Head::Tanh, shape.mlp())?;
     let critic = mlp("critic.", Head::Linear, critic_shape)?;
     let critic_target = mlp("critic_target.", Head::Linear, critic_shape)?;
-    let actor_opt = read_adam(
-        &tensors,
-        path,
-        "adam.actor.",
-        &actor,
-        config.td3.actor_learning_rate.unwrap_or(config.td3.learning_rate),
-        state.actor_adam_t,
-    )?;
+    let actor_opt = read_adam(&tensors, path, "adam.actor.", &actor, config.td3.actor_lr(), state.actor_adam_t)?;
     let critic_opt = read_adam(&tensors, path, "adam.critic.", &critic, config.td3.learning_rate, state.critic_adam_t)?;
     let td3 = Td3 {
         cfg: config.td3.clone(),

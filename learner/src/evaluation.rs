@@ -94,9 +94,9 @@ impl Evaluator {
 
     /// Whether an evaluation is due on the way from `from` to `to` env steps: the end of the
     /// random warm-up of `td3.learning_starts` steps, or a multiple of `train.eval_every` crossed
-    /// after it. The first evaluation is thus of the policy as it starts to learn, so a run never hands on a policy worse on validation than its starting point
-    /// (which matters with `td3.actor_output_init = "zero"`, whose untrained actor is a
-    /// controller).
+    /// after it. The first evaluation is thus of the policy as it starts to learn, so a run
+    /// never hands on a policy worse on validation than its starting point (which matters with
+    /// `td3.actor_output_init = "zero"`, whose untrained actor is a controller).
     pub fn due(&self, from: u64, to: u64) -> bool {
         let warm_up_ends = from < self.learning_starts && to >= self.learning_starts;
         warm_up_ends || (to >= self.learning_starts && to / self.every > from / self.every)

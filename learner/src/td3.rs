@@ -71,7 +71,7 @@ impl Td3 {
             actor.zero_output_layer()?;
         }
         let critic = Mlp::init(Self::critic_shape(&shape), Head::Linear, &mut rng)?;
-        let actor_opt = Adam::new(cfg.actor_learning_rate.unwrap_or(cfg.learning_rate), &actor.mlp.param_sizes());
+        let actor_opt = Adam::new(cfg.actor_lr(), &actor.mlp.param_sizes());
         let critic_opt = Adam::new(cfg.learning_rate, &critic.param_sizes());
         Ok(Self {
             cfg: cfg.clone(),

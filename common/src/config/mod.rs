@@ -128,6 +128,13 @@ pub enum OutputInit {
     Zero,
 }
 
+impl Td3Config {
+    /// The actor's learning rate: `actor_learning_rate`, else `learning_rate`.
+    pub fn actor_lr(&self) -> f64 {
+        self.actor_learning_rate.unwrap_or(self.learning_rate)
+    }
+}
+
 impl Default for Td3Config {
     fn default() -> Self {
         Self {
@@ -678,8 +685,7 @@ impl Config {
             return bad(format!("reward.zeta must be within (0, 3) (F is 3 at the start), got {}", r.zeta));
         }
         let t = &self.td3;
-        let actor_lr = t.actor_learning_rate.unwrap_or(t.learning_rate);
-        for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", actor_lr), ("gamma", t.gamma), ("tau", t.tau)] {
+        for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", t.actor_lr()), ("gamma", t.gamma), ("tau", t.tau)] {
             if !(v > 0.0 && v <= 1.0) {
                 return bad(format!("td3.{name} must be within (0, 1], got {v}"));
             }
