@@ -94,8 +94,10 @@ fn the_same_seed_gives_the_same_trajectory() {
 fn the_parallel_approach_controller_reaches_the_goal_on_a_linear_field_and_learns_its_gradient() {
     use geonav_baselines::ParallelApproach;
     let (mut config, spec) = linear_spec();
-    // This grid's cells are 2 km (0.02 degrees): a probe must cross a cell to see a change.
+    // This grid's cells are 2 km (0.02 degrees): a probe must cross a cell to see a change,
+    // and steps that grow by the whole path flown (trust 1), as chosen for such probes.
     config.baselines.parallel_probe_km = 3.0;
+    config.baselines.parallel_trust = 1.0;
     let tasks = spec.sampler.suite(&spec.grid, 1, 200).unwrap();
     let s = SuiteSummary::new("linear", "parallel", &evaluate(&spec, &tasks, || ParallelApproach::new(&config.baselines)));
     eprintln!("parallel: SR {} SPL {:.0} TNT {:.1}", s.sr_permille, s.spl_permille, s.tnt_steps);

@@ -134,12 +134,15 @@ pub enum Preset {
     Full,
     /// The paper's setting: 600k env steps per teacher.
     Paper,
+    /// Beyond the paper: the quick budget, each policy a TD3 residual on the map-free
+    /// parallel-approach controller.
+    Residual,
 }
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// The preset under --config and --set (configs/presets/<preset>.toml): smoke, quick,
-    /// full or paper.
+    /// full, paper or residual.
     #[arg(long, value_enum, default_value_t = Preset::Quick)]
     pub preset: Preset,
     /// The transport: ipc (iceoryx2 shared memory) or zenoh (TCP). Default: transport.backend.

@@ -10,5 +10,6 @@ pub fn preset(p: Preset) -> (&'static str, &'static str) {
         Preset::Quick => ("quick", include_str!("../../configs/presets/quick.toml")),
         Preset::Full => ("full", include_str!("../../configs/presets/full.toml")),
         Preset::Paper => ("paper", include_str!("../../configs/presets/paper.toml")),
+        Preset::Residual => ("residual", include_str!("../../configs/presets/residual.toml")),
     }
 }

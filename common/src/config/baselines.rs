@@ -55,9 +55,9 @@ impl Default for BaselinesConfig {
             afsa_step: 0.1,
             afsa_crowding: 0.618,
             afsa_try_number: 5,
-            parallel_probe_km: 1.5,
+            parallel_probe_km: 1.0,
             parallel_memory_km: 100.0,
-            parallel_trust: 1.0,
+            parallel_trust: 0.2,
         }
     }
 }
