@@ -4,16 +4,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use geonav_common::exploration;
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::task::derive_seed;
+use geonav_common::train_env::{NavTrainEnv, TrainEnv};
 use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
 use geonav_common::{Config, World};
-use geonav_learner::td3::gaussian;
-use geonav_learner::train_env::{NavTrainEnv, TrainEnv};
 use geonav_transport::{Identity, Transport, connect};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
@@ -180,15 +180,11 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
         turn = (turn + 1) % n_slots;
         let random = credits.is_random(pending);
         if random {
-            for a in action.iter_mut() {
-                *a = rng.random_range(-1.0f32..=1.0);
-            }
+            exploration::random_action(&mut action, &mut rng);
         } else {
             let snapshot = policy.snapshot().expect("checked above");
             snapshot.act_into(&slot.obs, &mut action);
-            for a in action.iter_mut() {
-                *a = (*a + (gaussian(&mut rng) * config.td3.exploration_noise) as f32).clamp(-1.0, 1.0);
-            }
+            exploration::add_noise(&mut action, config.td3.exploration_noise, &mut rng);
             block_version = block_version.min(policy.version().expect("checked above"));
         }
         let s = slot.env.step(&action, &mut next_obs);

@@ -21,6 +21,9 @@
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
+//! - [`train_env`]: what a training loop needs from an env (no allocation per step), and the
+//!   navigation env's implementation with the lost-vehicle guard.
+//! - [`exploration`]: warm-up random actions and Gaussian exploration noise.
 //! - [`wire`]: the messages between processes and their checked codec.
 //! - [`runtime`]: process start-up: compute threads, allocator, denormal flushing.
 //! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
@@ -31,6 +34,7 @@ pub mod config;
 pub mod env;
 pub mod evaluate;
 pub mod excess_path;
+pub mod exploration;
 pub mod field;
 pub mod geo;
 pub mod gradient_estimate;
@@ -46,6 +50,7 @@ pub mod region;
 pub mod reward;
 pub mod runtime;
 pub mod task;
+pub mod train_env;
 pub mod wire;
 pub mod world;
 

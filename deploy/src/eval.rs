@@ -7,10 +7,10 @@ use geonav_common::env::EnvSpec;
 use geonav_common::evaluate::{evaluate, evaluate_traced};
 use geonav_common::excess_path::{ExcessMeans, ExcessPath};
 use geonav_common::metrics::SuiteSummary;
+use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
 use geonav_common::policy::{Oracle, Policy};
 use geonav_common::task::Task;
-use geonav_learner::checkpoint::load_policy;
 use std::path::Path;
 
 use crate::cli::{EvalArgs, GlobalArgs};

@@ -127,7 +127,7 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(M
     }
     let mut others = Vec::new();
     let student = run_dir.join("student");
-    if student.join(geonav_learner::checkpoint::POLICY_FILE).is_file() {
+    if student.join(geonav_common::nn::network_file::POLICY_FILE).is_file() {
         others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
     // The bionic methods without a map (the paper's), then with map look-ahead (`PSO+map`, an

@@ -8,9 +8,9 @@ use anyhow::Context;
 use geonav_common::config::RewardMode;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
+use geonav_common::train_env::NavTrainEnv;
 use geonav_learner::evaluation::{Evaluator, teacher_policy};
 use geonav_learner::train::{TrainOptions, train_with};
-use geonav_learner::train_env::NavTrainEnv;
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 use serde::Serialize;
 

@@ -79,7 +79,7 @@ fn start_training(results: &Path, name: &str, transport: &str, total: u64, extra
 fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice() {
     let _serial = serial();
     let baseline = iceoryx_resources();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     // Long enough that the last incarnation trains for a while before the budget is spent.
     let total = 100_000;
     let (child, run_dir) = start_training(dir.path(), "kill-actor", "ipc", total, &[], 2000);
@@ -124,7 +124,7 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
 fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
     let _serial = serial();
     for transport in ["ipc", "zenoh"] {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::RunDir::new();
         let total = 8000;
         let (child, run_dir) = start_training(dir.path(), "pause", transport, total, &[], 2000);
         let learner = pid_of(&run_dir, "learner-A").unwrap();
@@ -174,7 +174,7 @@ fn a_learner_paused_for_30_s_holds_its_actors_and_nothing_is_dropped() {
 fn a_stopped_actor_never_stalls_its_learner() {
     let _serial = serial();
     for transport in ["ipc", "zenoh"] {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::RunDir::new();
         let total = 8000;
         let (child, run_dir) = start_training(dir.path(), "stop-actor", transport, total, &[], 1000);
         let actor = pid_of(&run_dir, "actor-A-1").unwrap();
@@ -237,7 +237,7 @@ fn eval_newest(out: &Path) -> Output {
 #[test]
 fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let out = dir.path().join("train");
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
     let train = |resume: bool| {
@@ -313,7 +313,7 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
 #[test]
 fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_round() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let config = smoke_config();
     for region in ["A", "B"] {
         ok(geonav()
@@ -385,7 +385,7 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
 #[test]
 fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counted_once() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let total = 40_000;
     let (child, run_dir) = start_training(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
     let out = ok(geonav()

@@ -96,8 +96,8 @@ fn three_host_run(
     sets: impl FnOnce(&mut Lab) -> Vec<(&'static str, Vec<String>)>,
     faults: impl FnOnce(&Lab, &Path) -> u32,
 ) {
-    let mut lab = Lab::new(&["h1", "h2", "h3"]).expect("test hosts need root and iproute2");
-    let dir = tempfile::tempdir().unwrap();
+    let Some(mut lab) = Lab::for_test(&["h1", "h2", "h3"]) else { return };
+    let dir = common::RunDir::new();
     let sets = sets(&mut lab);
     let topo = match setup {
         Setup::Peers => topology(&lab, dir.path(), &sets, ""),

@@ -7,10 +7,10 @@ use std::process::Command;
 
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
+use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
 use geonav_common::{Config, World};
 use geonav_learner::Td3;
-use geonav_learner::checkpoint::load_policy;
 
 #[test]
 fn a_distributed_run_learns_to_navigate_like_the_serial_loop() {

@@ -45,7 +45,7 @@ fn check_complete(run_dir: &Path, regions: &[&str], actors: u32, total: u64) {
 }
 
 fn smoke(transport: &str) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     let out = ok(geonav().args(run_args(results, "smoke", transport, &["--set", "system.actors_per_region=2"])).output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -147,7 +147,7 @@ fn spawn_run(results: &str, name: &str, transport: &str, extra: &[&str]) -> Chil
 }
 
 fn learner_restarted_mid_run_is_rejoined(transport: &str) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     // One region, 2 actors, a budget long enough to kill the learner in the middle.
     let extra = [
@@ -219,7 +219,7 @@ fn a_learner_killed_mid_run_is_restarted_and_rejoined_by_its_actors_over_zenoh()
 }
 
 fn killed_actor_is_replaced(transport: &str) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     let extra = [
         "--set",
@@ -271,7 +271,7 @@ fn alive(pid: u64) -> bool {
 
 #[test]
 fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=12000"];
     let child = spawn_run(results, "interrupted", "ipc", &extra);
@@ -303,7 +303,7 @@ fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
 
 #[test]
 fn two_runs_side_by_side_stay_isolated() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     for transport in ["ipc", "zenoh"] {
         let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=4000"];
@@ -321,7 +321,7 @@ fn two_runs_side_by_side_stay_isolated() {
 
 #[test]
 fn ablation_teachers_are_trained_reported_and_left_out_of_the_student() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "system.ablations=[\"sparse\", \"extrinsic\"]"];
     ok(geonav().args(run_args(results, "ablations", "ipc", &extra)).output().unwrap());
@@ -341,7 +341,7 @@ fn ablation_teachers_are_trained_reported_and_left_out_of_the_student() {
 
 #[test]
 fn bad_run_inputs_are_named() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     let err = |args: &[&str]| {
         let out = geonav().args(args).output().unwrap();
@@ -359,7 +359,7 @@ fn bad_run_inputs_are_named() {
 
 #[test]
 fn seeds_make_whole_runs_one_after_another_and_one_report_over_them() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
     let args = |extra: &[&'static str]| {
         let mut a = vec!["run", "--preset", "smoke", "--results", results, "--name", "sweep", "--seeds", "2", "--json"];

@@ -20,13 +20,13 @@ use candle_core::{Device, Tensor};
 use geonav_common::config::StudentSelection;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
-use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
-use geonav_common::task::derive_seed;
-use geonav_common::{Config, World};
-use geonav_learner::checkpoint::{
+use geonav_common::nn::network_file::{
     self, CheckpointError, POLICY_FILE, invalid, load_policy, named_adam, named_mlp, read, read_adam, read_mlp, save_policy_file,
     write_atomic,
 };
+use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
+use geonav_common::task::derive_seed;
+use geonav_common::{Config, World};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -123,7 +123,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     }
     let shape = shape.expect("at least one teacher");
     let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
-    let ckpt_dir = checkpoint::checkpoint_dir(&opts.out_dir);
+    let ckpt_dir = network_file::checkpoint_dir(&opts.out_dir);
 
     let (mut student, mut datasets, mut state) = match opts.resume.then(|| load_latest(&ckpt_dir, config, shape, &regions)).transpose()? {
         Some(Some(loaded)) => {
@@ -274,7 +274,7 @@ fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillStat
     let meta = HashMap::from([("geonav".to_string(), serde_json::to_string(state)?)]);
     let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
     write_atomic(&path, &bytes)?;
-    checkpoint::prune(dir, 2, &path);
+    network_file::prune(dir, 2, &path);
     Ok(())
 }
 
@@ -283,7 +283,7 @@ type Restored = (Student, Vec<Dataset>, DistillState);
 /// The newest usable checkpoint (older ones are tried when newer ones fail; each failure is
 /// logged with its reason). `None`: there is none.
 fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> anyhow::Result<Option<Restored>> {
-    let files = checkpoint::list(dir);
+    let files = network_file::list(dir);
     for path in &files {
         match load(path, config, shape, regions) {
             Ok(r) => return Ok(Some(r)),

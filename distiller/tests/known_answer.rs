@@ -6,10 +6,10 @@ use std::sync::atomic::AtomicBool;
 
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
+use geonav_common::nn::network_file::{load_policy, save_policy_file};
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape};
 use geonav_common::{Config, World};
 use geonav_distiller::{DistillOptions, distill};
-use geonav_learner::checkpoint::{load_policy, save_policy_file};
 use rand::SeedableRng;
 
 fn small(rounds: u32) -> Config {

@@ -15,7 +15,7 @@ use crate::pendulum::Pendulum;
 use crate::replay::ReplayBuffer;
 use crate::td3::{Profile, Td3};
 use crate::train::{TrainOptions, train};
-use crate::train_env::TrainEnv;
+use geonav_common::train_env::TrainEnv;
 
 /// `geonav bench td3`'s result.
 #[derive(Clone, Debug, Serialize)]
@@ -175,7 +175,7 @@ pub fn bench_pendulum(steps: u64, seed: u64, out_dir: &std::path::Path, progress
     let start = Instant::now();
     train(&mut env, &config, &TrainOptions { out_dir: out_dir.to_path_buf(), resume: false, progress })?;
     let train_s = start.elapsed().as_secs_f64();
-    let (net, _) = crate::checkpoint::load_policy(out_dir)?;
+    let (net, _) = geonav_common::nn::network_file::load_policy(out_dir)?;
     let mut policy = net.snapshot()?;
     let mut eval = Pendulum::new(seed + 1000);
     let mut obs = [0.0f32; 3];

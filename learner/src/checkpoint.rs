@@ -16,29 +16,15 @@ use candle_core::{Device, Tensor};
 use geonav_common::Config;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::NnError;
-use geonav_common::nn::adam::Adam;
-use geonav_common::nn::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
+use geonav_common::nn::mlp::Head;
+pub use geonav_common::nn::network_file::{CheckpointError, FORMAT_VERSION, checkpoint_dir, list, prune, replay_path};
+use geonav_common::nn::network_file::{META_KEY, invalid, io, named_adam, named_mlp, read, read_adam, read_mlp, write_atomic};
 use geonav_common::nn::policy::{PolicyNet, PolicyShape, check_tensor};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::replay::ReplayBuffer;
 use crate::td3::{Profile, Td3};
-
-/// Bumped when the layout changes; older files are refused by name.
-pub const FORMAT_VERSION: u32 = 1;
-const META_KEY: &str = "geonav";
-
-/// Errors from saving or loading checkpoints.
-#[derive(Debug, thiserror::Error)]
-pub enum CheckpointError {
-    #[error("checkpoint {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("checkpoint {path} is unusable: {reason}")]
-    Invalid { path: PathBuf, reason: String },
-    #[error("no usable checkpoint in {dir}{details}")]
-    NoneUsable { dir: PathBuf, details: String },
-}
 
 /// Everything besides tensors that a resumed run needs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -111,37 +97,6 @@ pub struct Loaded {
     pub replay: Option<ReplayBuffer>,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
-    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
-}
-
-pub fn invalid(path: &Path, reason: impl Into<String>) -> CheckpointError {
-    CheckpointError::Invalid { path: path.to_path_buf(), reason: reason.into() }
-}
-
-/// The checkpoint directory of a run directory.
-pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
-    run_dir.join("checkpoints")
-}
-
-/// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    geonav_common::atomic_file::write_atomic(path, &[bytes]).map_err(io(path))
-}
-
-pub fn named_mlp(prefix: &str, mlp: &Mlp) -> Vec<(String, Tensor)> {
-    PARAM_NAMES.iter().zip(&mlp.params).map(|(n, p)| (format!("{prefix}{n}"), p.clone())).collect()
-}
-
-pub fn named_adam(prefix: &str, adam: &Adam, mlp: &Mlp) -> Result<Vec<(String, Tensor)>, NnError> {
-    let mut out = Vec::new();
-    for (i, (n, p)) in PARAM_NAMES.iter().zip(&mlp.params).enumerate() {
-        out.push((format!("{prefix}m.{n}"), Tensor::from_slice(&adam.m[i], p.dims(), &Device::Cpu)?));
-        out.push((format!("{prefix}v.{n}"), Tensor::from_slice(&adam.v[i], p.dims(), &Device::Cpu)?));
-    }
-    Ok(out)
-}
-
 /// Saves a checkpoint into `dir` and prunes old ones; returns its path.
 pub fn save(dir: &Path, td3: &Td3, state: &TrainState, replay: Option<&ReplayBuffer>, keep: usize) -> Result<PathBuf, CheckpointError> {
     fs::create_dir_all(dir).map_err(io(dir))?;
@@ -164,10 +119,6 @@ pub fn save(dir: &Path, td3: &Td3, state: &TrainState, replay: Option<&ReplayBuf
     Ok(path)
 }
 
-fn replay_path(checkpoint: &Path) -> PathBuf {
-    checkpoint.with_extension("replay.safetensors")
-}
-
 fn save_replay(path: &Path, rb: &ReplayBuffer) -> Result<(), CheckpointError> {
     let dev = Device::Cpu;
     let err = |e: candle_core::Error| invalid(path, e.to_string());
@@ -184,45 +135,6 @@ fn save_replay(path: &Path, rb: &ReplayBuffer) -> Result<(), CheckpointError> {
     let bytes =
         safetensors::serialize(tensors, Some(HashMap::from([(META_KEY.to_string(), meta)]))).map_err(|e| invalid(path, e.to_string()))?;
     write_atomic(path, &bytes)
-}
-
-/// Checkpoint files in `dir`, newest first.
-pub fn list(dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = fs::read_dir(dir).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
-    files.retain(|p| {
-        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        name.starts_with("step-") && name.ends_with(".safetensors") && !name.ends_with(".replay.safetensors")
-    });
-    files.sort();
-    files.reverse();
-    files
-}
-
-/// Removes all but the `keep` newest checkpoints up to `newest` (the one just written). Files
-/// named after a later step are not counted and left alone: a stray or hostile
-/// `step-999999999999` must not make a run delete its own checkpoints.
-pub fn prune(dir: &Path, keep: usize, newest: &Path) {
-    let ours = list(dir).into_iter().filter(|p| p.file_name() <= newest.file_name());
-    for old in ours.skip(keep) {
-        let _ = fs::remove_file(replay_path(&old));
-        let _ = fs::remove_file(&old);
-    }
-}
-
-/// Reads a file's tensors and `geonav` metadata, refusing anything malformed.
-pub fn read(path: &Path) -> Result<(HashMap<String, Tensor>, String), CheckpointError> {
-    let bytes = fs::read(path).map_err(io(path))?;
-    let (_, metadata) =
-        safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| invalid(path, format!("not a safetensors file: {e}")))?;
-    let meta = metadata
-        .metadata()
-        .as_ref()
-        .and_then(|m| m.get(META_KEY))
-        .cloned()
-        .ok_or_else(|| invalid(path, "no geonav metadata (not a geonav checkpoint)"))?;
-    let tensors =
-        candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| invalid(path, format!("bad tensor data: {e}")))?;
-    Ok((tensors, meta))
 }
 
 /// Loads one checkpoint file.
@@ -261,41 +173,6 @@ pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
     };
     let replay = if state.has_replay { Some(load_replay(&replay_path(path), shape)?) } else { None };
     Ok(Loaded { path: path.to_path_buf(), td3, state, replay })
-}
-
-/// Adam's moments for `net` stored under `prefix` (`<prefix>m.<name>`, `<prefix>v.<name>`),
-/// every tensor checked.
-pub fn read_adam(
-    tensors: &HashMap<String, Tensor>,
-    path: &Path,
-    prefix: &str,
-    net: &Mlp,
-    lr: f64,
-    t: u64,
-) -> Result<Adam, CheckpointError> {
-    let mut opt = Adam::new(lr, &net.param_sizes());
-    opt.t = t;
-    for (i, (n, p)) in PARAM_NAMES.iter().zip(&net.params).enumerate() {
-        for (which, slot) in [("m", &mut opt.m[i]), ("v", &mut opt.v[i])] {
-            let name = format!("{prefix}{which}.{n}");
-            let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
-            check_tensor(&name, t, p.dims()).map_err(|e| invalid(path, e.to_string()))?;
-            *slot = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(|e| invalid(path, e.to_string()))?;
-        }
-    }
-    Ok(opt)
-}
-
-/// The network stored under `prefix`, every tensor checked.
-pub fn read_mlp(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, head: Head, shape: MlpShape) -> Result<Mlp, CheckpointError> {
-    let mut params = Vec::new();
-    for (n, want) in PARAM_NAMES.iter().zip(shape.param_shapes()) {
-        let name = format!("{prefix}{n}");
-        let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
-        check_tensor(&name, t, &want).map_err(|e| invalid(path, e.to_string()))?;
-        params.push(t.clone());
-    }
-    Mlp::from_params(shape, head, params).map_err(|e| invalid(path, e.to_string()))
 }
 
 fn load_replay(path: &Path, shape: PolicyShape) -> Result<ReplayBuffer, CheckpointError> {
@@ -345,54 +222,12 @@ pub fn load_latest(dir: &Path) -> Result<Loaded, CheckpointError> {
     Err(CheckpointError::NoneUsable { dir: dir.to_path_buf(), details })
 }
 
-/// The file name of a bare policy (a distilled student) in its directory.
-pub const POLICY_FILE: &str = "policy.safetensors";
-
-/// What a policy file's metadata must hold (a TD3 checkpoint's holds more).
-#[derive(Serialize, Deserialize)]
-struct PolicyMeta {
-    shape: PolicyShape,
-}
-
-/// Saves a bare policy (its `actor.` tensors and shape) atomically: what `geonav eval` and the
-/// report read for a distilled student.
-pub fn save_policy_file(path: &Path, net: &PolicyNet) -> Result<(), CheckpointError> {
-    let meta = serde_json::to_string(&PolicyMeta { shape: net.shape }).map_err(|e| invalid(path, e.to_string()))?;
-    let bytes = safetensors::serialize(named_mlp("actor.", &net.mlp), Some(HashMap::from([(META_KEY.to_string(), meta)])))
-        .map_err(|e| invalid(path, e.to_string()))?;
-    if let Some(dir) = path.parent() {
-        fs::create_dir_all(dir).map_err(io(dir))?;
-    }
-    write_atomic(path, &bytes)
-}
-
-/// Loads only the policy (the actor) of a checkpoint file, of a policy file, or of a directory:
-/// the newest usable checkpoint of a run directory or checkpoint directory, or the
-/// `policy.safetensors` of a distillation's directory. For evaluation and actor processes.
-pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError> {
-    let file = if path.is_dir() {
-        if path.join(POLICY_FILE).is_file() {
-            path.join(POLICY_FILE)
-        } else {
-            let dir = if checkpoint_dir(path).is_dir() { checkpoint_dir(path) } else { path.to_path_buf() };
-            return load_latest(&dir).map(|l| (l.td3.actor, l.path));
-        }
-    } else {
-        path.to_path_buf()
-    };
-    if !file.exists() {
-        return Err(invalid(&file, "no such file or directory"));
-    }
-    let (tensors, meta) = read(&file)?;
-    let meta: PolicyMeta = serde_json::from_str(&meta).map_err(|e| invalid(&file, format!("bad metadata: {e}")))?;
-    let mlp = read_mlp(&tensors, &file, "actor.", Head::Tanh, meta.shape.mlp())?;
-    Ok((PolicyNet { shape: meta.shape, mlp }, file))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use geonav_common::config::Td3Config;
+    use geonav_common::nn::mlp::Mlp;
+    use geonav_common::nn::network_file::load_policy;
     use rand::SeedableRng;
 
     fn state(td3: &Td3, env_steps: u64) -> TrainState {

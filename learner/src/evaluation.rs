@@ -23,7 +23,7 @@ use geonav_common::task::{Task, derive_seed};
 use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::save_policy_file;
+use geonav_common::nn::network_file::save_policy_file;
 
 /// The best policy of a training run, in its run directory.
 pub const BEST_POLICY_FILE: &str = "best.safetensors";
@@ -137,7 +137,7 @@ mod tests {
     use rand::SeedableRng;
 
     use super::*;
-    use crate::checkpoint::load_policy;
+    use geonav_common::nn::network_file::load_policy;
 
     fn world() -> World {
         World::new(Config::default()).unwrap()

@@ -6,7 +6,6 @@
 //! - [`checkpoint`]: atomic, validated safetensors checkpoints; resume.
 //! - [`train`]: the single-process training loop (the paper's serial TD3) and its logs.
 //! - [`evaluation`]: evaluation on a validation set during training; the best policy kept.
-//! - [`train_env`]: what the loop needs from an env; the navigation env's implementation.
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
 //! - [`train_log`]: the CSV logs both loops write.
@@ -29,7 +28,6 @@ pub mod replay;
 pub mod status;
 pub mod td3;
 pub mod train;
-pub mod train_env;
 pub mod train_log;
 
 pub use td3::Td3;

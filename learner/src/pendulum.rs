@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use crate::train_env::{EnvStep, TrainEnv};
+use geonav_common::train_env::{EnvStep, TrainEnv};
 
 pub const MAX_SPEED: f64 = 8.0;
 pub const MAX_TORQUE: f64 = 2.0;

@@ -5,12 +5,13 @@ use std::time::Instant;
 
 use candle_core::{Device, Tensor};
 use geonav_common::config::{OutputInit, Td3Config};
+use geonav_common::exploration::gaussian;
 use geonav_common::nn::NnError;
 use geonav_common::nn::adam::Adam;
 use geonav_common::nn::kernels::Polyak;
 use geonav_common::nn::mlp::{Head, Mlp, MlpShape};
 use geonav_common::nn::policy::{PolicyNet, PolicyShape};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use crate::replay::Batch;
@@ -52,13 +53,6 @@ pub struct Profile {
     pub actor_forward_backward_s: f64,
     pub actor_adam_s: f64,
     pub polyak_s: f64,
-}
-
-/// A standard normal sample by Box-Muller.
-pub fn gaussian<R: rand::Rng + ?Sized>(rng: &mut R) -> f64 {
-    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
-    let u2: f64 = rng.random_range(0.0..1.0);
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
 impl Td3 {

@@ -19,16 +19,17 @@ use geonav_common::Config;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::task::derive_seed;
 use indicatif::{ProgressBar, ProgressStyle};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
 use crate::checkpoint::{self, TrainState, checkpoint_dir};
 use crate::evaluation::{Evaluation, Evaluator};
 use crate::replay::ReplayBuffer;
-use crate::td3::{Td3, gaussian};
-use crate::train_env::TrainEnv;
+use crate::td3::Td3;
 use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, Window, open_csv};
+use geonav_common::exploration;
+use geonav_common::train_env::TrainEnv;
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -143,14 +144,10 @@ pub fn train_with<E: TrainEnv>(
 
     while env_steps < t.total_timesteps {
         if env_steps < c.learning_starts {
-            for a in action.iter_mut() {
-                *a = explore_rng.random_range(-1.0f32..=1.0);
-            }
+            exploration::random_action(&mut action, &mut explore_rng);
         } else {
             policy.act_into(&obs, &mut action);
-            for a in action.iter_mut() {
-                *a = (*a + (gaussian(&mut explore_rng) * c.exploration_noise) as f32).clamp(-1.0, 1.0);
-            }
+            exploration::add_noise(&mut action, c.exploration_noise, &mut explore_rng);
         }
         let s = env.step(&action, &mut next_obs);
         replay.push(&obs, &action, s.reward, &next_obs, s.terminated);

@@ -6,6 +6,8 @@
 //!   twin critics), forward and backward.
 //! - [`policy`]: the actor network (obs -> tanh action) that the learner trains, the actor
 //!   processes run and the distiller distils; its parameter names.
+//! - [`network_file`]: networks in safetensors files: checked reading, atomic writing, policy
+//!   files and the policy out of a checkpoint.
 //! - [`adam`]: Adam (no weight decay) applied in place over the raw buffers.
 //! - [`kernels`]: fused CPU kernels as Candle custom ops (ReLU backward, Adam step, Polyak
 //!   averaging).
@@ -13,6 +15,7 @@
 pub mod adam;
 pub mod kernels;
 pub mod mlp;
+pub mod network_file;
 pub mod policy;
 
 /// Errors from the networks.

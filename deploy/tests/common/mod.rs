@@ -7,6 +7,30 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+/// A test's temporary directory (runs, process logs) that is kept when the test fails, with
+/// its path printed, so a failure under load can be read afterwards; removed on success.
+pub struct RunDir(Option<tempfile::TempDir>);
+
+impl RunDir {
+    pub fn new() -> Self {
+        Self(Some(tempfile::tempdir().expect("a temporary directory")))
+    }
+
+    pub fn path(&self) -> &Path {
+        self.0.as_ref().expect("present until dropped").path()
+    }
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        if std::thread::panicking()
+            && let Some(dir) = self.0.take()
+        {
+            eprintln!("test failed: its run directory and every process log are kept in {}", dir.keep().display());
+        }
+    }
+}
+
 /// The built `geonav` binary, without the caller's RUST_LOG.
 pub fn geonav() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_geonav"));

@@ -3,12 +3,12 @@
 
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
+use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
+use geonav_common::train_env::NavTrainEnv;
 use geonav_common::{Config, World};
 use geonav_learner::Td3;
-use geonav_learner::checkpoint::load_policy;
 use geonav_learner::train::{TrainOptions, train};
-use geonav_learner::train_env::NavTrainEnv;
 
 /// The shipped tuned setting (`configs/tuned.toml`, docs/learning.md) with a shorter budget.
 fn config(steps: u64) -> Config {

@@ -1,7 +1,7 @@
 //! What the training loop needs from an environment, without allocation per step, implemented
 //! for the navigation env and for Pendulum-v1.
 
-use geonav_common::env::NavEnv;
+use crate::env::NavEnv;
 
 /// The outcome of one step.
 #[derive(Clone, Copy, Debug)]
@@ -37,7 +37,7 @@ pub struct NavTrainEnv {
 }
 
 impl NavTrainEnv {
-    pub fn new(env: NavEnv, config: &geonav_common::Config) -> Self {
+    pub fn new(env: NavEnv, config: &crate::Config) -> Self {
         let lost_f = (config.train.lost_f > 0.0).then_some(config.train.lost_f);
         Self { env, lost_f, lost_reward: config.reward.out_of_map_reward as f32 }
     }

@@ -1,0 +1,214 @@
+//! Networks in safetensors files, shared by every role that saves or loads one: the named
+//! tensors of an MLP and of Adam's moments, reading that checks every tensor's name, dtype,
+//! shape and finiteness and says what is wrong, atomic writing, bare policy files (a distilled
+//! student), and the policy out of a learner's checkpoint, checkpoint directory or run
+//! directory. The learner's whole checkpoint (critics, targets, counters, replay) is
+//! `geonav_learner::checkpoint`, written with these pieces.
+
+use std::collections::HashMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use candle_core::{Device, Tensor};
+use serde::{Deserialize, Serialize};
+
+use super::NnError;
+use super::adam::Adam;
+use super::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
+use super::policy::{PolicyNet, PolicyShape, check_tensor};
+
+/// Bumped when the layout changes; older files are refused by name.
+pub const FORMAT_VERSION: u32 = 1;
+
+pub const META_KEY: &str = "geonav";
+
+/// Errors from saving or loading checkpoints.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("checkpoint {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("checkpoint {path} is unusable: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+    #[error("no usable checkpoint in {dir}{details}")]
+    NoneUsable { dir: PathBuf, details: String },
+}
+
+pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
+}
+
+pub fn invalid(path: &Path, reason: impl Into<String>) -> CheckpointError {
+    CheckpointError::Invalid { path: path.to_path_buf(), reason: reason.into() }
+}
+
+/// The checkpoint directory of a run directory.
+pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoints")
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    crate::atomic_file::write_atomic(path, &[bytes]).map_err(io(path))
+}
+
+pub fn named_mlp(prefix: &str, mlp: &Mlp) -> Vec<(String, Tensor)> {
+    PARAM_NAMES.iter().zip(&mlp.params).map(|(n, p)| (format!("{prefix}{n}"), p.clone())).collect()
+}
+
+pub fn named_adam(prefix: &str, adam: &Adam, mlp: &Mlp) -> Result<Vec<(String, Tensor)>, NnError> {
+    let mut out = Vec::new();
+    for (i, (n, p)) in PARAM_NAMES.iter().zip(&mlp.params).enumerate() {
+        out.push((format!("{prefix}m.{n}"), Tensor::from_slice(&adam.m[i], p.dims(), &Device::Cpu)?));
+        out.push((format!("{prefix}v.{n}"), Tensor::from_slice(&adam.v[i], p.dims(), &Device::Cpu)?));
+    }
+    Ok(out)
+}
+
+/// Checkpoint files in `dir`, newest first.
+pub fn list(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = fs::read_dir(dir).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
+    files.retain(|p| {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        name.starts_with("step-") && name.ends_with(".safetensors") && !name.ends_with(".replay.safetensors")
+    });
+    files.sort();
+    files.reverse();
+    files
+}
+
+/// The replay file beside a checkpoint.
+pub fn replay_path(checkpoint: &Path) -> PathBuf {
+    checkpoint.with_extension("replay.safetensors")
+}
+
+/// Removes all but the `keep` newest checkpoints up to `newest` (the one just written). Files
+/// named after a later step are not counted and left alone: a stray or hostile
+/// `step-999999999999` must not make a run delete its own checkpoints.
+pub fn prune(dir: &Path, keep: usize, newest: &Path) {
+    let ours = list(dir).into_iter().filter(|p| p.file_name() <= newest.file_name());
+    for old in ours.skip(keep) {
+        let _ = fs::remove_file(replay_path(&old));
+        let _ = fs::remove_file(&old);
+    }
+}
+
+/// Reads a file's tensors and `geonav` metadata, refusing anything malformed.
+pub fn read(path: &Path) -> Result<(HashMap<String, Tensor>, String), CheckpointError> {
+    let bytes = fs::read(path).map_err(io(path))?;
+    let (_, metadata) =
+        safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| invalid(path, format!("not a safetensors file: {e}")))?;
+    let meta = metadata
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(META_KEY))
+        .cloned()
+        .ok_or_else(|| invalid(path, "no geonav metadata (not a geonav checkpoint)"))?;
+    let tensors =
+        candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| invalid(path, format!("bad tensor data: {e}")))?;
+    Ok((tensors, meta))
+}
+
+/// Adam's moments for `net` stored under `prefix` (`<prefix>m.<name>`, `<prefix>v.<name>`),
+/// every tensor checked.
+pub fn read_adam(
+    tensors: &HashMap<String, Tensor>,
+    path: &Path,
+    prefix: &str,
+    net: &Mlp,
+    lr: f64,
+    t: u64,
+) -> Result<Adam, CheckpointError> {
+    let mut opt = Adam::new(lr, &net.param_sizes());
+    opt.t = t;
+    for (i, (n, p)) in PARAM_NAMES.iter().zip(&net.params).enumerate() {
+        for (which, slot) in [("m", &mut opt.m[i]), ("v", &mut opt.v[i])] {
+            let name = format!("{prefix}{which}.{n}");
+            let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
+            check_tensor(&name, t, p.dims()).map_err(|e| invalid(path, e.to_string()))?;
+            *slot = t.flatten_all().and_then(|t| t.to_vec1::<f32>()).map_err(|e| invalid(path, e.to_string()))?;
+        }
+    }
+    Ok(opt)
+}
+
+/// The network stored under `prefix`, every tensor checked.
+pub fn read_mlp(tensors: &HashMap<String, Tensor>, path: &Path, prefix: &str, head: Head, shape: MlpShape) -> Result<Mlp, CheckpointError> {
+    let mut params = Vec::new();
+    for (n, want) in PARAM_NAMES.iter().zip(shape.param_shapes()) {
+        let name = format!("{prefix}{n}");
+        let t = tensors.get(&name).ok_or_else(|| invalid(path, format!("tensor {name} is missing")))?;
+        check_tensor(&name, t, &want).map_err(|e| invalid(path, e.to_string()))?;
+        params.push(t.clone());
+    }
+    Mlp::from_params(shape, head, params).map_err(|e| invalid(path, e.to_string()))
+}
+
+/// The file name of a bare policy (a distilled student) in its directory.
+pub const POLICY_FILE: &str = "policy.safetensors";
+
+/// What a policy file's metadata must hold (a TD3 checkpoint's holds more).
+#[derive(Serialize, Deserialize)]
+struct PolicyMeta {
+    shape: PolicyShape,
+    /// A checkpoint's layout version (a bare policy file has none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    format_version: Option<u32>,
+}
+
+/// Saves a bare policy (its `actor.` tensors and shape) atomically: what `geonav eval` and the
+/// report read for a distilled student.
+pub fn save_policy_file(path: &Path, net: &PolicyNet) -> Result<(), CheckpointError> {
+    let meta = serde_json::to_string(&PolicyMeta { shape: net.shape, format_version: None }).map_err(|e| invalid(path, e.to_string()))?;
+    let bytes = safetensors::serialize(named_mlp("actor.", &net.mlp), Some(HashMap::from([(META_KEY.to_string(), meta)])))
+        .map_err(|e| invalid(path, e.to_string()))?;
+    if let Some(dir) = path.parent() {
+        fs::create_dir_all(dir).map_err(io(dir))?;
+    }
+    write_atomic(path, &bytes)
+}
+
+/// Loads only the policy (the actor) of a checkpoint file, of a policy file, or of a directory:
+/// the newest checkpoint of a run directory or checkpoint directory whose actor reads (older
+/// ones are tried when newer ones fail, with a warning saying why), or the
+/// `policy.safetensors` of a distillation's directory. For evaluation and actor processes.
+pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError> {
+    if !path.is_dir() {
+        if !path.exists() {
+            return Err(invalid(path, "no such file or directory"));
+        }
+        return read_policy(path).map(|net| (net, path.to_path_buf()));
+    }
+    if path.join(POLICY_FILE).is_file() {
+        let file = path.join(POLICY_FILE);
+        return read_policy(&file).map(|net| (net, file));
+    }
+    let dir = if checkpoint_dir(path).is_dir() { checkpoint_dir(path) } else { path.to_path_buf() };
+    let mut reasons = Vec::new();
+    for file in list(&dir) {
+        match read_policy(&file) {
+            Ok(net) => {
+                if !reasons.is_empty() {
+                    tracing::warn!(path = %file.display(), skipped = %reasons.join("; "), "using an older checkpoint");
+                }
+                return Ok((net, file));
+            }
+            Err(e) => {
+                tracing::warn!("{e}");
+                reasons.push(e.to_string());
+            }
+        }
+    }
+    let details = if reasons.is_empty() { String::new() } else { format!(": {}", reasons.join("; ")) };
+    Err(CheckpointError::NoneUsable { dir, details })
+}
+
+/// The `actor.` network of one policy or checkpoint file, every tensor checked.
+fn read_policy(file: &Path) -> Result<PolicyNet, CheckpointError> {
+    let (tensors, meta) = read(file)?;
+    let meta: PolicyMeta = serde_json::from_str(&meta).map_err(|e| invalid(file, format!("bad metadata: {e}")))?;
+    if let Some(version) = meta.format_version.filter(|&v| v != FORMAT_VERSION) {
+        return Err(invalid(file, format!("format version {version}, this build reads {FORMAT_VERSION}")));
+    }
+    let mlp = read_mlp(&tensors, file, "actor.", Head::Tanh, meta.shape.mlp())?;
+    Ok(PolicyNet { shape: meta.shape, mlp })
+}
