@@ -1,17 +1,19 @@
 //! The policy network: observation -> action in [-1, 1]^act_dim through a 400-300 ReLU MLP with a
 //! tanh head (the paper's actor). The learner trains it, actor processes run it, the distiller
-//! distils into it; all three agree on these parameter names and layouts:
+//! distils into it; all three agree on these parameter names and layouts, which are also what
+//! policy files and checkpoints hold (a batch of one network, `k = 1`, as [`super::mlp`]
+//! stores it):
 //!
 //! | name | shape |
 //! |---|---|
-//! | `fc1.weight` | `[obs_dim, h1]` |
-//! | `fc1.bias` | `[h1]` |
-//! | `fc2.weight` | `[h1, h2]` |
-//! | `fc2.bias` | `[h2]` |
-//! | `fc3.weight` | `[h2, act_dim]` |
-//! | `fc3.bias` | `[act_dim]` |
+//! | `fc1.weight` | `[1, obs_dim, h1]` |
+//! | `fc1.bias` | `[1, 1, h1]` |
+//! | `fc2.weight` | `[1, h1, h2]` |
+//! | `fc2.bias` | `[1, 1, h2]` |
+//! | `fc3.weight` | `[1, h2, act_dim]` |
+//! | `fc3.bias` | `[1, 1, act_dim]` |
 //!
-//! (weights are `[in, out]`, the transpose of PyTorch's layout), optionally under a prefix such
+//! (weights are `[in, out]`, the transpose of PyTorch's `[out, in]`), optionally under a prefix such
 //! as `actor.`. [`PolicySnapshot`] runs one observation at a time in plain Rust, without
 //! Candle's per-op overhead or allocation, for actors and evaluation.
 
