@@ -6,8 +6,8 @@
 //! judged by its own descent wherever it was tried), or F on arrival (`"value"`). The next
 //! candidate it asks for is the next step. The population lives for the whole episode, so a
 //! generation of PSO, DE or GA spans as many steps as it has members, and AFSA's prey, swarm
-//! and follow behaviours act on the headings tried so far. The episode's step limit is the budget, and every trial's path
-//! counts in SPL.
+//! and follow behaviours act on the headings tried so far. The episode's step limit is the
+//! budget, and every trial's path counts in SPL.
 //!
 //! The search variable is the absolute heading, `x` in [-1, 1] times half a circle (the goal's
 //! direction does not turn with the vehicle). A candidate beyond the yaw limit is flown at the

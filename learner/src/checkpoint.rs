@@ -18,7 +18,9 @@ use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::NnError;
 use geonav_common::nn::mlp::Head;
 pub use geonav_common::nn::network_file::{CheckpointError, FORMAT_VERSION, checkpoint_dir, list, prune, replay_path};
-use geonav_common::nn::network_file::{META_KEY, invalid, io, named_adam, named_mlp, read, read_adam, read_mlp, write_atomic};
+use geonav_common::nn::network_file::{
+    META_KEY, invalid, io, named_adam, named_mlp, newest_usable, read, read_adam, read_mlp, write_atomic,
+};
 use geonav_common::nn::policy::{PolicyNet, PolicyShape, check_tensor};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -203,23 +205,7 @@ fn load_replay(path: &Path, shape: PolicyShape) -> Result<ReplayBuffer, Checkpoi
 
 /// The newest checkpoint in `dir` that loads; older ones are tried when newer ones fail.
 pub fn load_latest(dir: &Path) -> Result<Loaded, CheckpointError> {
-    let mut reasons = Vec::new();
-    for path in list(dir) {
-        match load(&path) {
-            Ok(loaded) => {
-                if !reasons.is_empty() {
-                    tracing::warn!(path = %path.display(), skipped = %reasons.join("; "), "using an older checkpoint");
-                }
-                return Ok(loaded);
-            }
-            Err(e) => {
-                tracing::warn!("{e}");
-                reasons.push(e.to_string());
-            }
-        }
-    }
-    let details = if reasons.is_empty() { String::new() } else { format!(": {}", reasons.join("; ")) };
-    Err(CheckpointError::NoneUsable { dir: dir.to_path_buf(), details })
+    newest_usable(dir, load).map(|(loaded, _)| loaded)
 }
 
 #[cfg(test)]

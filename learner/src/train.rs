@@ -16,8 +16,10 @@ use std::time::Instant;
 
 use anyhow::Context;
 use geonav_common::Config;
+use geonav_common::exploration;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::task::derive_seed;
+use geonav_common::train_env::TrainEnv;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -28,8 +30,6 @@ use crate::evaluation::{Evaluation, Evaluator};
 use crate::replay::ReplayBuffer;
 use crate::td3::Td3;
 use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, Window, open_csv};
-use geonav_common::exploration;
-use geonav_common::train_env::TrainEnv;
 
 /// How to run.
 #[derive(Clone, Debug)]

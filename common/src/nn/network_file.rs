@@ -20,6 +20,7 @@ use super::policy::{PolicyNet, PolicyShape, check_tensor};
 /// Bumped when the layout changes; older files are refused by name.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// The safetensors metadata key under which geonav keeps a file's JSON metadata.
 pub const META_KEY: &str = "geonav";
 
 /// Errors from saving or loading checkpoints.
@@ -33,6 +34,7 @@ pub enum CheckpointError {
     NoneUsable { dir: PathBuf, details: String },
 }
 
+/// Maps an I/O error on `path` into a [`CheckpointError`] naming it.
 pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
     move |source| CheckpointError::Io { path: path.to_path_buf(), source }
 }
@@ -183,14 +185,21 @@ pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError>
         return read_policy(&file).map(|net| (net, file));
     }
     let dir = if checkpoint_dir(path).is_dir() { checkpoint_dir(path) } else { path.to_path_buf() };
+    newest_usable(&dir, read_policy)
+}
+
+/// The newest checkpoint in `dir` that `load` accepts, with its path; older ones are tried when
+/// newer ones fail (each failure logged, and named in the warning when an older one is used
+/// or in the error when none is).
+pub fn newest_usable<T>(dir: &Path, load: impl Fn(&Path) -> Result<T, CheckpointError>) -> Result<(T, PathBuf), CheckpointError> {
     let mut reasons = Vec::new();
-    for file in list(&dir) {
-        match read_policy(&file) {
-            Ok(net) => {
+    for file in list(dir) {
+        match load(&file) {
+            Ok(loaded) => {
                 if !reasons.is_empty() {
                     tracing::warn!(path = %file.display(), skipped = %reasons.join("; "), "using an older checkpoint");
                 }
-                return Ok((net, file));
+                return Ok((loaded, file));
             }
             Err(e) => {
                 tracing::warn!("{e}");
@@ -199,7 +208,7 @@ pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError>
         }
     }
     let details = if reasons.is_empty() { String::new() } else { format!(": {}", reasons.join("; ")) };
-    Err(CheckpointError::NoneUsable { dir, details })
+    Err(CheckpointError::NoneUsable { dir: dir.to_path_buf(), details })
 }
 
 /// The `actor.` network of one policy or checkpoint file, every tensor checked.
