@@ -5,6 +5,12 @@
 //! is kept as `best.safetensors` beside `best.json` (its evaluation). One implementation for
 //! `geonav train` and the distributed learner.
 //!
+//! Two switches make selection harder to fool: `train.eval_regions` pools the validation sets
+//! of several regions (a residual on a controller that works everywhere must not unlearn that
+//! elsewhere), and `train.selection_margin` replaces the best policy only when the candidate's
+//! lead is more than that many standard errors of the paired per-task SPL differences (the
+//! same tasks flown by both), so a lead within the validation set's noise is not taken.
+//!
 //! The validation tasks come from a stream of their own (`validation_seed`), so they are
 //! never tasks of an evaluation suite (`geonav eval`, the report), whatever the seeds: selection
 //! never sees the tasks it is reported on. "Best" ranks by SPL, then SR: SPL already counts
@@ -46,6 +52,11 @@ pub fn validation_tasks(world: &World, region: &str, train: &TrainConfig) -> any
     Ok((spec, tasks))
 }
 
+/// The regions a teacher of `region` is validated on: `train.eval_regions`, or its own.
+pub fn validation_regions(region: &str, train: &TrainConfig) -> Vec<String> {
+    if train.eval_regions.is_empty() { vec![region.to_string()] } else { train.eval_regions.clone() }
+}
+
 /// One evaluation on the validation set.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
@@ -61,15 +72,45 @@ impl Evaluation {
     }
 }
 
+/// What `best.json` holds: the best evaluation and the SPL of each of its validation tasks
+/// (for the paired comparison of `train.selection_margin`; absent in older records).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BestRecord {
+    #[serde(flatten)]
+    pub evaluation: Evaluation,
+    #[serde(default)]
+    pub task_spl: Vec<f64>,
+}
+
+/// Whether a candidate whose per-task SPL is `candidate` should replace the best so far.
+/// With `margin` 0 it is [`Evaluation::better_than`]; above 0 it must also lead by more
+/// than `margin` standard errors of the paired differences over the same tasks. A record of
+/// another task count (another validation set) is compared by the plain rule.
+pub fn replaces_best(candidate: (&Evaluation, &[f64]), best: &BestRecord, margin: f64) -> bool {
+    let (e, spl) = candidate;
+    if !e.better_than(&best.evaluation) {
+        return false;
+    }
+    if margin == 0.0 || spl.len() != best.task_spl.len() || spl.len() < 2 {
+        return true;
+    }
+    let n = spl.len() as f64;
+    let d: Vec<f64> = spl.iter().zip(&best.task_spl).map(|(a, b)| a - b).collect();
+    let mean = d.iter().sum::<f64>() / n;
+    let var = d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+    mean > margin * (var / n).sqrt()
+}
+
 /// Evaluates a learner's policy on schedule and keeps the best one.
 pub struct Evaluator {
-    spec: Arc<EnvSpec>,
-    tasks: Vec<Task>,
+    /// One validation set per region of `train.eval_regions` (pooled).
+    sets: Vec<(Arc<EnvSpec>, Vec<Task>)>,
     every: u64,
     /// No evaluation before this many env steps (the policy is not trained yet).
     learning_starts: u64,
+    margin: f64,
     out_dir: PathBuf,
-    best: Option<Evaluation>,
+    best: Option<BestRecord>,
 }
 
 impl Evaluator {
@@ -80,7 +121,10 @@ impl Evaluator {
         if train.eval_every == 0 {
             return Ok(None);
         }
-        let (spec, tasks) = validation_tasks(world, region, train)?;
+        let sets = validation_regions(region, train)
+            .iter()
+            .map(|r| validation_tasks(world, r, train).with_context(|| format!("train.eval_regions: region {r:?}")))
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let best_json = out_dir.join(BEST_JSON);
         let best = if resume && best_json.is_file() && out_dir.join(BEST_POLICY_FILE).is_file() {
             let text = std::fs::read(&best_json).with_context(|| format!("reading {}", best_json.display()))?;
@@ -88,8 +132,8 @@ impl Evaluator {
         } else {
             None
         };
-        let (every, learning_starts) = (train.eval_every, config.td3.learning_starts);
-        Ok(Some(Self { spec, tasks, every, learning_starts, out_dir: out_dir.to_path_buf(), best }))
+        let (every, learning_starts, margin) = (train.eval_every, config.td3.learning_starts, train.selection_margin);
+        Ok(Some(Self { sets, every, learning_starts, margin, out_dir: out_dir.to_path_buf(), best }))
     }
 
     /// Whether an evaluation is due on the way from `from` to `to` env steps: the end of the
@@ -104,21 +148,24 @@ impl Evaluator {
 
     /// The best evaluation so far.
     pub fn best(&self) -> Option<Evaluation> {
-        self.best
+        self.best.as_ref().map(|b| b.evaluation)
     }
 
     /// Evaluates `actor` at `env_steps`; if it is the best so far, saves it as
     /// `best.safetensors` and its evaluation as `best.json` (both atomically).
     pub fn evaluate(&mut self, env_steps: u64, actor: &PolicyNet) -> anyhow::Result<Evaluation> {
         let policy = NetworkPolicy { name: "validation".into(), snapshot: actor.snapshot()? };
-        let summary = SuiteSummary::new(&self.spec.suite, "validation", &evaluate(&self.spec, &self.tasks, || policy.clone()));
+        let episodes: Vec<_> = self.sets.iter().flat_map(|(spec, tasks)| evaluate(spec, tasks, || policy.clone())).collect();
+        let summary = SuiteSummary::new("validation", "validation", &episodes);
         let e = Evaluation { env_steps, sr_permille: summary.sr_permille, spl_permille: summary.spl_permille };
-        if self.best.is_none_or(|b| e.better_than(&b)) {
+        let task_spl: Vec<f64> = episodes.iter().map(|m| m.spl).collect();
+        if self.best.as_ref().is_none_or(|b| replaces_best((&e, &task_spl), b, self.margin)) {
+            let record = BestRecord { evaluation: e, task_spl };
             save_policy_file(&self.out_dir.join(BEST_POLICY_FILE), actor)?;
-            geonav_common::atomic_file::write_atomic(&self.out_dir.join(BEST_JSON), &[serde_json::to_string_pretty(&e)?.as_bytes()])
+            geonav_common::atomic_file::write_atomic(&self.out_dir.join(BEST_JSON), &[serde_json::to_string_pretty(&record)?.as_bytes()])
                 .with_context(|| format!("writing {}", self.out_dir.join(BEST_JSON).display()))?;
             tracing::info!(env_steps, sr = e.sr_permille, spl = e.spl_permille, "new best policy on the validation set");
-            self.best = Some(e);
+            self.best = Some(record);
         }
         Ok(e)
     }
@@ -168,6 +215,7 @@ mod tests {
         // A resumed evaluator keeps the record, and a worse policy does not replace it.
         let mut again = Evaluator::new(&world, "A", &config, dir.path(), true).unwrap().unwrap();
         assert_eq!(again.best(), Some(logged[best_k]));
+        assert_eq!(again.best.as_ref().unwrap().task_spl.len(), 30, "best.json keeps the per-task SPL");
         let worst_k = (0..logged.len()).fold(0, |w, k| if logged[w].better_than(&logged[k]) { k } else { w });
         if logged[best_k].better_than(&logged[worst_k]) {
             again.evaluate(10_000, &nets[worst_k]).unwrap();
@@ -178,6 +226,47 @@ mod tests {
         let sparse = Evaluator { every: 50, ..again };
         assert!(!sparse.due(120, 149) && sparse.due(149, 150));
         assert!(sparse.due(9, 10) && !sparse.due(10, 11), "the warm-up's end even off the schedule");
+    }
+
+    #[test]
+    fn a_lead_within_the_paired_noise_does_not_replace_the_best() {
+        let best_spl: Vec<f64> = (0..100).map(|k| 0.9 + 0.05 * ((k as f64) * 1.3).sin()).collect();
+        let mean = |v: &[f64]| 1000.0 * v.iter().sum::<f64>() / v.len() as f64;
+        let eval = |spl: &[f64]| Evaluation { env_steps: 1, sr_permille: 1000.0, spl_permille: mean(spl) };
+        let best = BestRecord { evaluation: eval(&best_spl), task_spl: best_spl.clone() };
+        // A uniform lead of 2 per mille: no noise at all, so any margin takes it.
+        let steady: Vec<f64> = best_spl.iter().map(|s| s + 0.002).collect();
+        assert!(replaces_best((&eval(&steady), &steady), &best, 3.0));
+        // The same mean lead from one task far better and the rest a little worse: noise.
+        let mut lucky: Vec<f64> = best_spl.iter().map(|s| s - 0.001).collect();
+        lucky[0] += 0.3;
+        assert!(mean(&lucky) > mean(&best_spl));
+        assert!(replaces_best((&eval(&lucky), &lucky), &best, 0.0), "margin 0 is the plain rule");
+        assert!(!replaces_best((&eval(&lucky), &lucky), &best, 2.0), "a one-task lead is within the noise");
+        // Worse never replaces, and a record of another validation set falls back to the plain rule.
+        let worse: Vec<f64> = best_spl.iter().map(|s| s - 0.01).collect();
+        assert!(!replaces_best((&eval(&worse), &worse), &best, 0.0));
+        let other = BestRecord { task_spl: vec![0.5; 7], ..best.clone() };
+        assert!(replaces_best((&eval(&lucky), &lucky), &other, 2.0));
+    }
+
+    #[test]
+    fn validation_pools_the_eval_regions() {
+        let world = world();
+        let dir = tempfile::tempdir().unwrap();
+        let train = TrainConfig { eval_every: 1, eval_tasks: 5, eval_regions: vec!["A".into(), "C".into()], ..TrainConfig::default() };
+        let config = Config { train, ..Config::default() };
+        let ev = Evaluator::new(&world, "B", &config, dir.path(), false).unwrap().unwrap();
+        let suites: Vec<&str> = ev.sets.iter().map(|(spec, tasks)| (tasks.len() == 5).then_some(spec.suite.as_str()).unwrap()).collect();
+        assert_eq!(suites, ["A", "C"]);
+        let own = Evaluator::new(
+            &world,
+            "B",
+            &Config { train: TrainConfig { eval_every: 1, ..TrainConfig::default() }, ..Config::default() },
+            dir.path(),
+            false,
+        );
+        assert_eq!(own.unwrap().unwrap().sets.iter().map(|(s, _)| s.suite.as_str()).collect::<Vec<_>>(), ["B"]);
     }
 
     #[test]

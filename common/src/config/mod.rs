@@ -193,6 +193,13 @@ pub struct TrainConfig {
     /// Seed of the validation set (its tasks come from a stream of their own, so they differ
     /// from every evaluation suite whatever the seeds).
     pub eval_seed: u64,
+    /// Regions whose validation sets (`eval_tasks` tasks each) are pooled into one; empty: the
+    /// teacher's own region.
+    pub eval_regions: Vec<String>,
+    /// A candidate replaces the best policy only if its SPL leads by more than this many
+    /// standard errors of the paired per-task differences on the same validation tasks (0: any
+    /// lead, the plain rule).
+    pub selection_margin: f64,
     /// Which policy of a teacher the distiller and the report use: `best` (the best
     /// validation evaluation's `best.safetensors`, when there is one) or `last`.
     pub teacher: TeacherChoice,
@@ -218,6 +225,8 @@ impl Default for TrainConfig {
             eval_every: 0,
             eval_tasks: 200,
             eval_seed: 7,
+            eval_regions: Vec::new(),
+            selection_margin: 0.0,
             teacher: TeacherChoice::Best,
             lost_f: 0.0,
         }
@@ -717,6 +726,12 @@ impl Config {
         if tr.eval_every > 0 && tr.eval_tasks == 0 {
             return bad("train.eval_tasks must be positive when train.eval_every is".into());
         }
+        if let Some(r) = tr.eval_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
+            return bad(format!("train.eval_regions: {r:?} is not a region of map.regions"));
+        }
+        if !(tr.selection_margin.is_finite() && (0.0..=10.0).contains(&tr.selection_margin)) {
+            return bad(format!("train.selection_margin must be within [0, 10] standard errors, got {}", tr.selection_margin));
+        }
         if tr.threads > 256 {
             return bad(format!("train.threads looks wrong: {}", tr.threads));
         }
@@ -878,6 +893,10 @@ mod tests {
         assert!(err.contains("batch_sise") && err.contains("preset p"), "{err}");
         let err = Config::load(None, &["system.regions=[\"Z\"]".into()]).unwrap_err().to_string();
         assert!(err.contains("system.regions"), "{err}");
+        let err = Config::load(None, &["train.eval_regions=[\"A\", \"unknown\"]".into()]).unwrap_err().to_string();
+        assert!(err.contains("train.eval_regions") && err.contains("unknown"), "{err}");
+        let err = Config::load(None, &["train.selection_margin=-1".into()]).unwrap_err().to_string();
+        assert!(err.contains("train.selection_margin"), "{err}");
         let err = Config::load(None, &["transport.backend=shm".into()]).unwrap_err().to_string();
         assert!(err.contains("shm"), "{err}");
     }
