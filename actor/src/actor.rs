@@ -12,7 +12,7 @@ use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
 use geonav_common::{Config, World};
-use geonav_transport::{Identity, Transport, connect};
+use geonav_transport::{ExperiencePublisher, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -72,174 +72,284 @@ const IDLE_LONGEST: Duration = Duration::from_millis(4);
 /// Runs actor `opts` until the learner says stop or `stop` is raised.
 pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> anyhow::Result<ActorSummary> {
     let config = &config.for_teacher(opts.reward);
-    let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
-    let sys = &config.system;
-    let world = World::new(config.clone())?;
-    let region_index =
-        sys.regions.iter().position(|r| *r == opts.region).with_context(|| format!("region {:?} is not in system.regions", opts.region))?
-            as u64;
-    let reward_index = opts.reward.map_or(0, |m| 1 + m as u64);
-    let actor_seed = derive_seed(config.train.seed, 10_000 + region_index * 1_000 + reward_index * 100 + opts.index as u64);
-    let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
-    for e in 0..sys.envs_per_actor as u64 {
-        let mut env = NavTrainEnv::new(world.env(&opts.region, derive_seed(actor_seed, e))?, config);
-        let mut obs = vec![0.0; env.obs_dim()];
-        env.reset(Some(derive_seed(actor_seed, 1_000_000 + e)), &mut obs)?;
-        slots.push(Slot { env, obs, ret: 0.0, len: 0 });
+    let mut actor = Actor::open(config, opts)?;
+    while !stop.load(Ordering::Relaxed) && !actor.summary.stopped_by_learner {
+        actor.read_control()?;
+        actor.read_policy()?;
+        if actor.starving()? {
+            actor.starve()?;
+            continue;
+        }
+        actor.fed();
+        actor.step()?;
+        actor.send_if_full()?;
+        actor.flush_stats_if_due()?;
     }
-    let obs_dim = slots[0].env.obs_dim();
-    let act_dim = slots[0].env.act_dim();
-    let shape = PolicyShape { obs_dim, act_dim, hidden: config.td3.hidden };
+    actor.finish()
+}
 
-    let identity = Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?;
-    let incarnation = identity.incarnation;
-    let run_id = identity.run_id;
-    let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
-    let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: shape };
-    let mut exp = transport.experience_publisher(obs_dim, act_dim)?;
-    let mut policy_sub = transport.subscriber(Channel::Policy, expect.clone())?;
-    let mut ctl_sub = transport.subscriber(Channel::Ctl, expect.clone())?;
-    let mut ctl_pub = transport.publisher(Channel::Ctl, &teacher)?;
-    let mut stats_pub = transport.publisher(Channel::Stats, &teacher)?;
-    tracing::info!(teacher = %teacher, index = opts.index, incarnation = format!("{incarnation:016x}"), backend = ?transport.backend(), "actor up");
+/// The actor's transport endpoints.
+struct Endpoints {
+    experience: Box<dyn ExperiencePublisher>,
+    policy: Box<dyn MessageSubscriber>,
+    control_in: Box<dyn MessageSubscriber>,
+    control_out: Box<dyn MessagePublisher>,
+    stats: Box<dyn MessagePublisher>,
+    /// The session the endpoints live on: dropped after them, when the actor ends.
+    _transport: Box<dyn Transport>,
+}
 
-    let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(actor_seed, 2_000_000));
-    let mut credits = Credits::default();
-    let mut policy = NewestPolicy::default();
-    let mut summary = ActorSummary::default();
-    let mut pending_stats: Vec<EpisodeStat> = Vec::new();
-    let mut last_stats = Instant::now();
-    let mut last_join: Option<Instant> = None;
-    let mut starving_since: Option<Instant> = None;
-    let mut last_grant = (0u64, 0u64);
-    let stats_every = Duration::from_millis(sys.stats_every_ms);
-    let mut next_obs = vec![0.0f32; obs_dim];
-    let mut action = vec![0.0f32; act_dim];
-    let mut block_version = NO_POLICY;
-    let mut turn = 0usize;
-    let mut idle = IDLE_FIRST;
+/// One actor between two turns of its loop. A turn reads grants and weights; a starving
+/// actor ([`Actor::starve`]) asks again and resends what was not acknowledged, a fed one
+/// steps one of its envs and sends the block once it is full or uses up the credits.
+struct Actor<'a> {
+    config: &'a Config,
+    index: u32,
+    incarnation: u64,
+    shape: PolicyShape,
+    net: Endpoints,
+    slots: Vec<Slot>,
+    /// The slot that steps next (round robin).
+    turn: usize,
+    next_obs: Vec<f32>,
+    action: Vec<f32>,
+    /// Exploration: warm-up actions and noise.
+    rng: Pcg64Mcg,
+    credits: Credits,
+    policy: NewestPolicy,
+    /// The oldest policy version in the block being filled.
+    block_version: u64,
+    summary: ActorSummary,
+    pending_stats: Vec<EpisodeStat>,
+    last_stats: Instant,
+    last_join: Option<Instant>,
+    starving_since: Option<Instant>,
+    /// The last (granted, acknowledged) pair heard: a change is progress.
+    last_grant: (u64, u64),
+    idle: Duration,
+}
 
-    while !stop.load(Ordering::Relaxed) && !summary.stopped_by_learner {
-        // Control: grants addressed to this incarnation, and stop.
-        ctl_sub.drain(usize::MAX, &mut |m| match m.body {
+impl<'a> Actor<'a> {
+    /// Its envs (seeded from the actor's own stream) and its endpoints.
+    fn open(config: &'a Config, opts: &ActorOptions) -> anyhow::Result<Self> {
+        let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
+        let sys = &config.system;
+        let world = World::new(config.clone())?;
+        let region_index = sys
+            .regions
+            .iter()
+            .position(|r| *r == opts.region)
+            .with_context(|| format!("region {:?} is not in system.regions", opts.region))? as u64;
+        let reward_index = opts.reward.map_or(0, |m| 1 + m as u64);
+        let actor_seed = derive_seed(config.train.seed, 10_000 + region_index * 1_000 + reward_index * 100 + opts.index as u64);
+        let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
+        for e in 0..sys.envs_per_actor as u64 {
+            let mut env = NavTrainEnv::new(world.env(&opts.region, derive_seed(actor_seed, e))?, config);
+            let mut obs = vec![0.0; env.obs_dim()];
+            env.reset(Some(derive_seed(actor_seed, 1_000_000 + e)), &mut obs)?;
+            slots.push(Slot { env, obs, ret: 0.0, len: 0 });
+        }
+        let (obs_dim, act_dim) = (slots[0].env.obs_dim(), slots[0].env.act_dim());
+        let shape = PolicyShape { obs_dim, act_dim, hidden: config.td3.hidden };
+
+        let identity = Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?;
+        let (incarnation, run_id) = (identity.incarnation, identity.run_id);
+        let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
+        let backend = transport.backend();
+        let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: shape };
+        let net = Endpoints {
+            experience: transport.experience_publisher(obs_dim, act_dim)?,
+            policy: transport.subscriber(Channel::Policy, expect.clone())?,
+            control_in: transport.subscriber(Channel::Ctl, expect)?,
+            control_out: transport.publisher(Channel::Ctl, &teacher)?,
+            stats: transport.publisher(Channel::Stats, &teacher)?,
+            _transport: transport,
+        };
+        tracing::info!(teacher = %teacher, index = opts.index, incarnation = format!("{incarnation:016x}"), ?backend, "actor up");
+        Ok(Self {
+            config,
+            index: opts.index,
+            incarnation,
+            shape,
+            net,
+            slots,
+            turn: 0,
+            next_obs: vec![0.0; obs_dim],
+            action: vec![0.0; act_dim],
+            rng: Pcg64Mcg::seed_from_u64(derive_seed(actor_seed, 2_000_000)),
+            credits: Credits::default(),
+            policy: NewestPolicy::default(),
+            block_version: NO_POLICY,
+            summary: ActorSummary::default(),
+            pending_stats: Vec::new(),
+            last_stats: Instant::now(),
+            last_join: None,
+            starving_since: None,
+            last_grant: (0, 0),
+            idle: IDLE_FIRST,
+        })
+    }
+
+    /// Grants addressed to this incarnation, and stop.
+    fn read_control(&mut self) -> anyhow::Result<()> {
+        let (index, incarnation) = (self.index, self.incarnation);
+        let (credits, experience, starving_since, last_grant, summary) =
+            (&mut self.credits, &mut self.net.experience, &mut self.starving_since, &mut self.last_grant, &mut self.summary);
+        self.net.control_in.drain(usize::MAX, &mut |m| match m.body {
             Body::Control(Control::Credits { actor, incarnation: inc, granted, random_until, acked })
-                if actor == opts.index && inc == incarnation =>
+                if actor == index && inc == incarnation =>
             {
                 if credits.learner().is_some_and(|l| l != m.header.incarnation) {
-                    exp.forget_unacknowledged();
+                    experience.forget_unacknowledged();
                 }
                 // Progress (a new grant or acknowledgement) restarts the resend clock; a
                 // repeated grant does not.
-                if (granted, acked) != last_grant {
-                    starving_since = None;
-                    last_grant = (granted, acked);
+                if (granted, acked) != *last_grant {
+                    *starving_since = None;
+                    *last_grant = (granted, acked);
                 }
                 credits.grant(m.header.incarnation, granted, random_until);
-                exp.acknowledge(acked);
+                experience.acknowledge(acked);
             }
             Body::Control(Control::Stop) => summary.stopped_by_learner = true,
             _ => {}
         })?;
-        policy_sub.drain(usize::MAX, &mut |m| {
+        Ok(())
+    }
+
+    /// The newest weights of the current learner.
+    fn read_policy(&mut self) -> anyhow::Result<()> {
+        let (policy, shape) = (&mut self.policy, self.shape);
+        self.net.policy.drain(usize::MAX, &mut |m| {
             if let Body::Policy(w) = m.body {
                 policy.offer(m.header.incarnation, w, shape);
             }
         })?;
-        let pending = exp.block()?.len() as u64;
-        let need_policy = !credits.is_random(pending) && policy.version().is_none();
-        if credits.available() <= pending || need_policy {
-            if last_join.is_none_or(|t| t.elapsed() >= JOIN_EVERY) {
-                // A paused or gone learner does not read its joins: a failed one is repeated.
-                if let Err(e) = ctl_pub.send(Body::Control(Control::Join), policy.version().unwrap_or(NO_POLICY)) {
-                    summary.unsent_joins += 1;
-                    tracing::debug!("join not delivered: {e}");
-                }
-                last_join = Some(Instant::now());
-            }
-            // No word from the learner for a while: what it has not acknowledged may have
-            // been lost with a broken link. Send it again (duplicates are dropped there).
-            let since = *starving_since.get_or_insert_with(Instant::now);
-            if since.elapsed() >= RESEND_AFTER {
-                match exp.resend_unacknowledged() {
-                    Ok(n) => summary.resent_batches += n as u64,
-                    Err(e) => tracing::debug!("resending: {e}"),
-                }
-                starving_since = Some(Instant::now());
-            }
-            flush_stats(&mut *stats_pub, &mut pending_stats, &mut last_stats)?;
-            std::thread::sleep(idle);
-            idle = (idle * 2).min(IDLE_LONGEST);
-            continue;
-        }
-        idle = IDLE_FIRST;
-        last_join = None;
-        starving_since = None;
+        Ok(())
+    }
 
-        let n_slots = slots.len();
-        let slot = &mut slots[turn];
-        turn = (turn + 1) % n_slots;
-        let random = credits.is_random(pending);
-        if random {
-            exploration::random_action(&mut action, &mut rng);
-        } else {
-            let snapshot = policy.snapshot().expect("checked above");
-            snapshot.act_into(&slot.obs, &mut action);
-            exploration::add_noise(&mut action, config.td3.exploration_noise, &mut rng);
-            block_version = block_version.min(policy.version().expect("checked above"));
+    /// No credit left for another step, or a policy step due with no policy yet.
+    fn starving(&mut self) -> anyhow::Result<bool> {
+        let pending = self.net.experience.block()?.len() as u64;
+        let need_policy = !self.credits.is_random(pending) && self.policy.version().is_none();
+        Ok(self.credits.available() <= pending || need_policy)
+    }
+
+    /// Asks for credits and weights (every [`JOIN_EVERY`]), resends what the learner has not
+    /// acknowledged after [`RESEND_AFTER`] without progress, flushes statistics, and sleeps.
+    fn starve(&mut self) -> anyhow::Result<()> {
+        if self.last_join.is_none_or(|t| t.elapsed() >= JOIN_EVERY) {
+            // A paused or gone learner does not read its joins: a failed one is repeated.
+            if let Err(e) = self.net.control_out.send(Body::Control(Control::Join), self.policy.version().unwrap_or(NO_POLICY)) {
+                self.summary.unsent_joins += 1;
+                tracing::debug!("join not delivered: {e}");
+            }
+            self.last_join = Some(Instant::now());
         }
-        let s = slot.env.step(&action, &mut next_obs);
-        exp.block()?.push(&slot.obs, &action, s.reward, &next_obs, s.terminated);
-        summary.env_steps += 1;
+        // No word from the learner for a while: what it has not acknowledged may have been
+        // lost with a broken link. Send it again (duplicates are dropped there).
+        let since = *self.starving_since.get_or_insert_with(Instant::now);
+        if since.elapsed() >= RESEND_AFTER {
+            match self.net.experience.resend_unacknowledged() {
+                Ok(n) => self.summary.resent_batches += n as u64,
+                Err(e) => tracing::debug!("resending: {e}"),
+            }
+            self.starving_since = Some(Instant::now());
+        }
+        self.flush_stats()?;
+        std::thread::sleep(self.idle);
+        self.idle = (self.idle * 2).min(IDLE_LONGEST);
+        Ok(())
+    }
+
+    /// Credits arrived: the starving clocks restart.
+    fn fed(&mut self) {
+        self.idle = IDLE_FIRST;
+        self.last_join = None;
+        self.starving_since = None;
+    }
+
+    /// One step of the next env, with a warm-up action or the noisy policy, into the block.
+    fn step(&mut self) -> anyhow::Result<()> {
+        let pending = self.net.experience.block()?.len() as u64;
+        let n_slots = self.slots.len();
+        let slot = &mut self.slots[self.turn];
+        self.turn = (self.turn + 1) % n_slots;
+        if self.credits.is_random(pending) {
+            exploration::random_action(&mut self.action, &mut self.rng);
+        } else {
+            let version = self.policy.version();
+            let (Some(snapshot), Some(version)) = (self.policy.snapshot(), version) else {
+                anyhow::bail!("a policy step without a policy (starving() lets none through)");
+            };
+            snapshot.act_into(&slot.obs, &mut self.action);
+            exploration::add_noise(&mut self.action, self.config.td3.exploration_noise, &mut self.rng);
+            self.block_version = self.block_version.min(version);
+        }
+        let s = slot.env.step(&self.action, &mut self.next_obs);
+        self.net.experience.block()?.push(&slot.obs, &self.action, s.reward, &self.next_obs, s.terminated);
+        self.summary.env_steps += 1;
         slot.ret += s.reward as f64;
         slot.len += 1;
-        std::mem::swap(&mut slot.obs, &mut next_obs);
+        std::mem::swap(&mut slot.obs, &mut self.next_obs);
         if s.terminated || s.truncated {
-            pending_stats.push(EpisodeStat { episodic_return: slot.ret as f32, length: slot.len, success: s.success });
-            summary.episodes += 1;
+            self.pending_stats.push(EpisodeStat { episodic_return: slot.ret as f32, length: slot.len, success: s.success });
+            self.summary.episodes += 1;
             slot.ret = 0.0;
             slot.len = 0;
             slot.env.reset(None, &mut slot.obs)?;
         }
+        Ok(())
+    }
 
-        let block = exp.block()?;
+    /// Sends the block once it holds `system.batch_transitions`, is full, or uses up the credits.
+    fn send_if_full(&mut self) -> anyhow::Result<()> {
+        let block = self.net.experience.block()?;
         let n = block.len() as u64;
-        if n >= sys.batch_transitions as u64 || block.is_full() || n >= credits.available() {
-            match exp.send(block_version) {
-                Ok(0) => summary.unreceived_batches += 1,
-                Ok(_) => {}
-                Err(e) => {
-                    if summary.send_failures == 0 {
-                        tracing::warn!("experience batch lost: {e} (further failures are only counted)");
-                    }
-                    summary.send_failures += 1;
+        if !(n >= self.config.system.batch_transitions as u64 || block.is_full() || n >= self.credits.available()) {
+            return Ok(());
+        }
+        match self.net.experience.send(self.block_version) {
+            Ok(0) => self.summary.unreceived_batches += 1,
+            Ok(_) => {}
+            Err(e) => {
+                if self.summary.send_failures == 0 {
+                    tracing::warn!("experience batch lost: {e} (further failures are only counted)");
                 }
+                self.summary.send_failures += 1;
             }
-            summary.batches += 1;
-            credits.record_sent(n);
-            block_version = NO_POLICY;
         }
-        if last_stats.elapsed() >= stats_every || pending_stats.len() >= MAX_EPISODES_PER_REPORT {
-            flush_stats(&mut *stats_pub, &mut pending_stats, &mut last_stats)?;
-        }
+        self.summary.batches += 1;
+        self.credits.record_sent(n);
+        self.block_version = NO_POLICY;
+        Ok(())
     }
-    flush_stats(&mut *stats_pub, &mut pending_stats, &mut last_stats)?;
-    summary.policies_received = policy.replaced;
-    summary.rejected_messages = policy_sub.rejects().total() + ctl_sub.rejects().total();
-    tracing::info!(?summary, "actor stopping");
-    Ok(summary)
-}
 
-fn flush_stats(
-    stats: &mut dyn geonav_transport::MessagePublisher,
-    pending: &mut Vec<EpisodeStat>,
-    last: &mut Instant,
-) -> anyhow::Result<()> {
-    if !pending.is_empty() {
-        let episodes = std::mem::take(pending);
-        if let Err(e) = stats.send(Body::Stats(EpisodeStats { episodes }), NO_POLICY) {
-            tracing::warn!("episode statistics lost: {e}");
+    fn flush_stats_if_due(&mut self) -> anyhow::Result<()> {
+        let every = Duration::from_millis(self.config.system.stats_every_ms);
+        if self.last_stats.elapsed() >= every || self.pending_stats.len() >= MAX_EPISODES_PER_REPORT {
+            self.flush_stats()?;
         }
+        Ok(())
     }
-    *last = Instant::now();
-    Ok(())
+
+    /// The finished episodes' statistics to the learner.
+    fn flush_stats(&mut self) -> anyhow::Result<()> {
+        if !self.pending_stats.is_empty() {
+            let episodes = std::mem::take(&mut self.pending_stats);
+            if let Err(e) = self.net.stats.send(Body::Stats(EpisodeStats { episodes }), NO_POLICY) {
+                tracing::warn!("episode statistics lost: {e}");
+            }
+        }
+        self.last_stats = Instant::now();
+        Ok(())
+    }
+
+    fn finish(mut self) -> anyhow::Result<ActorSummary> {
+        self.flush_stats()?;
+        self.summary.policies_received = self.policy.replaced;
+        self.summary.rejected_messages = self.net.policy.rejects().total() + self.net.control_in.rejects().total();
+        tracing::info!(summary = ?self.summary, "actor stopping");
+        Ok(self.summary)
+    }
 }

@@ -55,7 +55,10 @@ fn smoke(transport: &str) {
     // The smoke preset evaluates at the end of its 500-step warm-up and every 500 steps: the learners keep
     // their best policy, which the distiller and the report then use (`train.teacher = "best"`).
     for r in ["A", "B", "C", "D"] {
-        let best = json(&run_dir.join(r).join("best.json"));
+        let mut best = json(&run_dir.join(r).join("best.json"));
+        // best.json also keeps the per-task SPL of its validation tasks (for the paired selection).
+        assert!(best["task_spl"].as_array().is_some_and(|t| !t.is_empty()), "{r}: {best}");
+        best.as_object_mut().unwrap().remove("task_spl");
         // Evaluated at the warm-up's end (the batch that crosses 500 steps) and when experience
         // crosses 1000, 1500 and 2000 steps (it arrives in batches).
         assert!((500..=2000).contains(&best["env_steps"].as_u64().unwrap()), "{r}: {best}");

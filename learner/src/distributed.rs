@@ -9,6 +9,7 @@
 //! policy at most a few dozen updates behind.
 
 use std::collections::BTreeSet;
+use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,13 +17,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use geonav_common::metrics::SuccessTracker;
-use geonav_common::task::derive_seed;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, NO_POLICY, PolicyWeights, Role};
 use geonav_common::{Config, World};
 use geonav_transport::{ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
-use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +31,7 @@ use crate::evaluation::Evaluator;
 use crate::ledger::{Arrival, Ledgers};
 use crate::rate_limiter::RateLimiter;
 use crate::replay::ReplayBuffer;
+use crate::start::start;
 use crate::status::LearnerStatus;
 use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, SYSTEM_COLUMNS, Window, open_csv};
 
@@ -86,109 +86,210 @@ const LIVELINESS_EVERY: Duration = Duration::from_millis(500);
 /// An actor the transport no longer shows alive is dropped after this long unheard.
 const DEAD_AFTER: Duration = Duration::from_secs(1);
 
-/// Counters over one log or status interval.
-#[derive(Default)]
-struct Interval {
-    lag_sum: f64,
-    lag_n: u64,
+/// A mean of the policy lag (updates the learner was ahead of the policy that acted) over
+/// some span: a log interval, a status interval, the whole run.
+#[derive(Clone, Copy, Default)]
+struct LagMean {
+    sum: f64,
+    n: u64,
+}
+
+impl LagMean {
+    fn add(&mut self, lag: f64) {
+        self.sum += lag;
+        self.n += 1;
+    }
+
+    fn mean(&self) -> f64 {
+        if self.n == 0 { 0.0 } else { self.sum / self.n as f64 }
+    }
+}
+
+/// A point a rate is measured from.
+#[derive(Clone, Copy)]
+struct Mark {
+    at: Instant,
+    env_steps: u64,
+    updates: u64,
+}
+
+impl Mark {
+    fn now(limiter: &RateLimiter) -> Self {
+        Self { at: Instant::now(), env_steps: limiter.inserted, updates: limiter.updates }
+    }
+
+    /// Env steps and updates per second since this mark.
+    fn rates(&self, limiter: &RateLimiter) -> (f64, f64) {
+        let dt = self.at.elapsed().as_secs_f64().max(1e-9);
+        ((limiter.inserted - self.env_steps) as f64 / dt, (limiter.updates - self.updates) as f64 / dt)
+    }
+}
+
+/// The learner's transport endpoints.
+struct Endpoints {
+    experience: Box<dyn ExperienceSubscriber>,
+    stats: Box<dyn MessageSubscriber>,
+    control_in: Box<dyn MessageSubscriber>,
+    control_out: Box<dyn MessagePublisher>,
+    policy: Box<dyn MessagePublisher>,
+    /// The session the endpoints live on (also asked who is alive): dropped after them.
+    transport: Box<dyn Transport>,
+}
+
+impl Endpoints {
+    /// Messages the subscribers refused, over all of them.
+    fn rejected(&self) -> u64 {
+        self.experience.rejects().total() + [&self.stats, &self.control_in].iter().map(|s| s.rejects().total()).sum::<u64>()
+    }
 }
 
 /// Runs the learner of `opts.region` until its budget is spent or `stop` is raised.
 pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) -> anyhow::Result<LearnerSummary> {
     let config = &config.for_teacher(opts.reward);
-    // The key-space segment and the summary's name: the region, or `<region>-<reward>`.
-    let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
-    let c = &config.td3;
-    let t = &config.train;
-    let sys = &config.system;
-    std::fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
-    std::fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
-    let world = World::new(config.clone())?;
-    let obs_dim = world.env_spec(&opts.region)?.obs_dim();
-    let act_dim = 2;
-    let ckpt_dir = checkpoint_dir(&opts.out_dir);
-
-    let mut tracker = SuccessTracker::new(t.success_window);
-    let mut first_policy_success = None;
-    let resume = opts.resume && !checkpoint::list(&ckpt_dir).is_empty();
-    let (mut td3, mut replay, mut limiter) = if resume {
-        let loaded = checkpoint::load_latest(&ckpt_dir).context("resuming")?;
-        anyhow::ensure!(
-            loaded.state.shape.obs_dim == obs_dim,
-            "checkpoint {} has obs_dim {}, region {} has {obs_dim}",
-            loaded.path.display(),
-            loaded.state.shape.obs_dim,
-            opts.region
-        );
-        tracing::info!(path = %loaded.path.display(), env_steps = loaded.state.env_steps, "resuming");
-        let mut td3 = loaded.td3;
-        td3.cfg = c.clone();
-        tracker.episodes = loaded.state.episodes;
-        tracker.first_success_episode = loaded.state.first_success_episode;
-        first_policy_success = loaded.state.first_policy_success_episode;
-        for s in &loaded.state.recent_successes {
-            tracker.record_window_only(*s);
-        }
-        let steps = loaded.state.env_steps;
-        let (replay, warmup_until) = match loaded.replay {
-            Some(rb) => (rb, steps),
-            None => (ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, derive_seed(t.seed, 2 + steps)), steps + c.learning_starts),
-        };
-        let limiter = limiter_for(config, steps, td3.updates, warmup_until, c.learning_starts);
-        (td3, replay, limiter)
-    } else {
-        let td3 = Td3::new(c, obs_dim, act_dim, derive_seed(t.seed, 1))?;
-        let replay = ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, derive_seed(t.seed, 2));
-        (td3, replay, limiter_for(config, 0, 0, c.learning_starts, c.learning_starts))
-    };
-    let explore_rng = Pcg64Mcg::seed_from_u64(derive_seed(t.seed, 3));
-    let mut evaluator = Evaluator::new(&world, &opts.region, config, &opts.out_dir, resume)?;
-    let mut progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &[&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat(), resume)?;
-    let mut episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resume)?;
-
-    let identity = Identity::new(&opts.run, Role::Learner, &teacher, 0)?;
-    let run_id = identity.run_id;
-    let incarnation = identity.incarnation;
-    let mut transport: Box<dyn Transport> = connect(&config.transport, identity)?;
-    let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: td3.shape };
-    let mut exp_sub = transport.experience_subscriber(expect.clone())?;
-    let mut stats_sub = transport.subscriber(Channel::Stats, expect.clone())?;
-    let mut ctl_sub = transport.subscriber(Channel::Ctl, expect.clone())?;
-    let mut ctl_pub = transport.publisher(Channel::Ctl, &teacher)?;
-    let mut policy_pub = transport.publisher(Channel::Policy, &teacher)?;
-    tracing::info!(teacher = %teacher, incarnation = format!("{incarnation:016x}"), backend = ?transport.backend(), env_steps = limiter.inserted, "learner up");
-
-    let cap = sys.credits_per_actor();
-    let mut ledgers = Ledgers::default();
-    let mut window = Window::default();
-    let mut interval = Interval::default();
-    let mut status_interval = Interval::default();
-    let (mut lag_total, mut lag_count) = (0.0f64, 0u64);
-    let mut send_failures = 0u64;
-    let mut last_liveliness: Option<Instant> = None;
-    let mut published_at: Option<u64> = None;
-    let mut wants_policy = false;
-    let start = Instant::now();
-    let start_steps = limiter.inserted;
-    let mut first_insert: Option<(Instant, u64)> = None;
-    let mut first_update: Option<(Instant, u64, u64)> = None;
-    let (mut log_t, mut log_steps, mut log_updates) = (Instant::now(), limiter.inserted, limiter.updates);
-    let (mut status_t, mut status_steps, mut status_updates) = (Instant::now(), limiter.inserted, limiter.updates);
-    let status_every = Duration::from_millis(sys.status_every_ms);
-    let join_grace = Duration::from_millis(sys.join_grace_ms);
-    let mut last_checkpoint = None;
-    let mut evaluated_at = limiter.inserted;
-    limiter.updates = td3.updates;
-
+    let mut learner = Learner::open(config, opts)?;
     loop {
-        let mut busy = false;
         if stop.load(Ordering::Relaxed) {
             tracing::info!("stop requested: checkpointing and leaving");
             break;
         }
-        // Experience: dedup, insert.
-        let before = limiter.inserted;
-        let mut inserted_batch = |h: &geonav_common::wire::message::Header, v: &geonav_common::wire::message::ExperienceView<'_>| {
+        let busy = learner.tick()?;
+        if learner.limiter.finished() {
+            tracing::info!(env_steps = learner.limiter.inserted, updates = learner.limiter.updates, "budget spent: stopping the actors");
+            break;
+        }
+        if !busy {
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+    learner.finish()
+}
+
+/// One learner between two turns of its loop. A turn ([`Learner::tick`]) ingests experience,
+/// reads episode statistics and joins, retires dead actors, publishes weights, grants credits,
+/// runs the updates the rate limiter allows, and evaluates, logs, reports status and
+/// checkpoints when each is due.
+struct Learner<'a> {
+    config: &'a Config,
+    opts: &'a LearnerOptions,
+    /// The key-space segment and the summary's name: the region, or `<region>-<reward>`.
+    teacher: String,
+    td3: Td3,
+    replay: ReplayBuffer,
+    limiter: RateLimiter,
+    tracker: SuccessTracker,
+    first_policy_success: Option<u64>,
+    /// Saved with each checkpoint (the actors explore, so the learner never draws from it).
+    explore_rng: Pcg64Mcg,
+    evaluator: Option<Evaluator>,
+    evaluated_at: u64,
+    net: Endpoints,
+    ledgers: Ledgers,
+    window: Window,
+    lag: [LagMean; 3],
+    send_failures: u64,
+    last_liveliness: Option<Instant>,
+    published_at: Option<u64>,
+    wants_policy: bool,
+    started: Instant,
+    first_insert: Option<(Instant, u64)>,
+    first_update: Option<(Instant, u64, u64)>,
+    log_mark: Mark,
+    status_mark: Mark,
+    checkpointed_at: u64,
+    progress_csv: File,
+    episodes_csv: File,
+}
+
+/// Which span each of [`Learner::lag`]'s means covers.
+const LAG_LOG: usize = 0;
+const LAG_STATUS: usize = 1;
+const LAG_RUN: usize = 2;
+
+impl<'a> Learner<'a> {
+    /// Sets up the run directory, starts fresh or resumes, and connects.
+    fn open(config: &'a Config, opts: &'a LearnerOptions) -> anyhow::Result<Self> {
+        let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
+        std::fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
+        std::fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
+        let world = World::new(config.clone())?;
+        let (obs_dim, act_dim) = (world.env_spec(&opts.region)?.obs_dim(), 2);
+        let ckpt_dir = checkpoint_dir(&opts.out_dir);
+        let resume = opts.resume && !checkpoint::list(&ckpt_dir).is_empty();
+        let s = start(config, obs_dim, act_dim, &ckpt_dir, resume)?;
+        let learning_starts = config.td3.learning_starts;
+        let mut limiter = limiter_for(config, s.env_steps, s.td3.updates, s.warmup_until, learning_starts);
+        limiter.updates = s.td3.updates;
+        let evaluator = Evaluator::new(&world, &opts.region, config, &opts.out_dir, resume)?;
+        let progress_columns = [&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat();
+        let progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &progress_columns, resume)?;
+        let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resume)?;
+
+        let identity = Identity::new(&opts.run, Role::Learner, &teacher, 0)?;
+        let (run_id, incarnation) = (identity.run_id, identity.incarnation);
+        let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
+        let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: s.td3.shape };
+        let net = Endpoints {
+            experience: transport.experience_subscriber(expect.clone())?,
+            stats: transport.subscriber(Channel::Stats, expect.clone())?,
+            control_in: transport.subscriber(Channel::Ctl, expect)?,
+            control_out: transport.publisher(Channel::Ctl, &teacher)?,
+            policy: transport.publisher(Channel::Policy, &teacher)?,
+            transport,
+        };
+        let backend = net.transport.backend();
+        tracing::info!(teacher = %teacher, incarnation = format!("{incarnation:016x}"), ?backend, env_steps = limiter.inserted, "learner up");
+        Ok(Self {
+            config,
+            opts,
+            teacher,
+            td3: s.td3,
+            replay: s.replay,
+            tracker: s.tracker,
+            first_policy_success: s.first_policy_success,
+            explore_rng: s.explore_rng,
+            evaluator,
+            evaluated_at: limiter.inserted,
+            net,
+            ledgers: Ledgers::default(),
+            window: Window::default(),
+            lag: [LagMean::default(); 3],
+            send_failures: 0,
+            last_liveliness: None,
+            published_at: None,
+            wants_policy: false,
+            started: Instant::now(),
+            first_insert: None,
+            first_update: None,
+            log_mark: Mark::now(&limiter),
+            status_mark: Mark::now(&limiter),
+            checkpointed_at: limiter.inserted,
+            progress_csv,
+            episodes_csv,
+            limiter,
+        })
+    }
+
+    /// One turn of the loop; whether it did any work.
+    fn tick(&mut self) -> anyhow::Result<bool> {
+        let ingested = self.ingest()?;
+        self.read_stats()?;
+        self.read_joins()?;
+        self.retire_the_dead()?;
+        self.publish_if_due()?;
+        self.grant()?;
+        let updated = self.update()?;
+        self.evaluate_if_due()?;
+        self.log_if_due()?;
+        self.status_if_due()?;
+        self.checkpoint_if_due()?;
+        Ok(ingested || updated)
+    }
+
+    /// Fresh experience into the replay (duplicates dropped by the ledgers).
+    fn ingest(&mut self) -> anyhow::Result<bool> {
+        let before = self.limiter.inserted;
+        let (ledgers, replay, limiter, lag) = (&mut self.ledgers, &mut self.replay, &mut self.limiter, &mut self.lag);
+        self.net.experience.drain(64, &mut |h, v| {
             let n = v.len() as u64;
             if ledgers.arrive(h.sender.index, h.incarnation, h.seq, n) == Arrival::Duplicate {
                 return;
@@ -196,194 +297,236 @@ pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) ->
             replay.push_batch(v);
             limiter.inserted += n;
             if h.policy_version != NO_POLICY {
-                let lag = limiter.updates.saturating_sub(h.policy_version) as f64;
-                interval.lag_sum += lag;
-                interval.lag_n += 1;
-                status_interval.lag_sum += lag;
-                status_interval.lag_n += 1;
-                lag_total += lag;
-                lag_count += 1;
+                let behind = limiter.updates.saturating_sub(h.policy_version) as f64;
+                lag.iter_mut().for_each(|m| m.add(behind));
             }
-        };
-        exp_sub.drain(64, &mut inserted_batch)?;
-        if limiter.inserted != before {
-            busy = true;
-            first_insert.get_or_insert((Instant::now(), before));
+        })?;
+        let ingested = self.limiter.inserted != before;
+        if ingested {
+            self.first_insert.get_or_insert((Instant::now(), before));
         }
+        Ok(ingested)
+    }
 
-        // Episode statistics and joins.
-        stats_sub.drain(usize::MAX, &mut |m| {
+    /// The actors' episode statistics: the success window, `episodes.csv`.
+    fn read_stats(&mut self) -> anyhow::Result<()> {
+        let learning_starts = self.config.td3.learning_starts;
+        let (ledgers, tracker, window, first, csv) =
+            (&mut self.ledgers, &mut self.tracker, &mut self.window, &mut self.first_policy_success, &mut self.episodes_csv);
+        let inserted = self.limiter.inserted;
+        self.net.stats.drain(usize::MAX, &mut |m| {
             if let Body::Stats(s) = m.body {
                 ledgers.entry(m.header.sender.index, m.header.incarnation);
                 for e in s.episodes {
                     tracker.record(e.success);
-                    if e.success && limiter.inserted > config.td3.learning_starts && first_policy_success.is_none() {
-                        first_policy_success = Some(tracker.episodes);
+                    if e.success && inserted > learning_starts && first.is_none() {
+                        *first = Some(tracker.episodes);
                     }
                     window.record_return(e.episodic_return as f64);
-                    let _ = writeln!(
-                        episodes_csv,
-                        "{},{},{},{},{}",
-                        tracker.episodes, limiter.inserted, e.episodic_return, e.length, e.success as u8
-                    );
+                    let _ = writeln!(csv, "{},{},{},{},{}", tracker.episodes, inserted, e.episodic_return, e.length, e.success as u8);
                 }
             }
         })?;
-        ctl_sub.drain(usize::MAX, &mut |m| {
+        Ok(())
+    }
+
+    /// Actors that join get the weights at once.
+    fn read_joins(&mut self) -> anyhow::Result<()> {
+        let (ledgers, wants_policy) = (&mut self.ledgers, &mut self.wants_policy);
+        self.net.control_in.drain(usize::MAX, &mut |m| {
             if let Body::Control(Control::Join) = m.body {
-                let l = ledgers.entry(m.header.sender.index, m.header.incarnation);
-                l.announced_at = None;
-                wants_policy = true;
+                ledgers.entry(m.header.sender.index, m.header.incarnation).announced_at = None;
+                *wants_policy = true;
             }
         })?;
+        Ok(())
+    }
 
-        // Who is alive.
-        if last_liveliness.is_none_or(|t| t.elapsed() >= LIVELINESS_EVERY) {
-            let alive: BTreeSet<String> = transport.alive(&teacher)?;
-            let timeout = Duration::from_millis(sys.peer_timeout_ms);
-            for gone in ledgers.retire(|l| {
-                let heard = l.last_heard.elapsed();
-                heard > timeout || (heard > DEAD_AFTER && !alive.contains(&l.index.to_string()))
-            }) {
-                tracing::info!(actor = gone, "actor gone: its unused credits return to the pool");
-            }
-            last_liveliness = Some(Instant::now());
+    /// Drops the actors the transport no longer shows alive (or unheard for too long); their
+    /// unused credits return to the pool.
+    fn retire_the_dead(&mut self) -> anyhow::Result<()> {
+        if self.last_liveliness.is_some_and(|t| t.elapsed() < LIVELINESS_EVERY) {
+            return Ok(());
         }
+        let alive: BTreeSet<String> = self.net.transport.alive(&self.teacher)?;
+        let timeout = Duration::from_millis(self.config.system.peer_timeout_ms);
+        for gone in self.ledgers.retire(|l| {
+            let heard = l.last_heard.elapsed();
+            heard > timeout || (heard > DEAD_AFTER && !alive.contains(&l.index.to_string()))
+        }) {
+            tracing::info!(actor = gone, "actor gone: its unused credits return to the pool");
+        }
+        self.last_liveliness = Some(Instant::now());
+        Ok(())
+    }
 
-        // Weights: to joiners, and every `publish_every` updates.
-        if wants_policy || published_at.is_none_or(|v| limiter.updates >= v + sys.publish_every) {
+    /// Weights to joiners, and every `system.publish_every` updates.
+    fn publish_if_due(&mut self) -> anyhow::Result<()> {
+        let every = self.config.system.publish_every;
+        if self.wants_policy || self.published_at.is_none_or(|v| self.limiter.updates >= v + every) {
+            let td3 = &self.td3;
             let weights = PolicyWeights { version: td3.updates, shape: td3.shape, params: td3.actor.snapshot()?.to_flat() };
-            count_failure(policy_pub.send(Body::Policy(weights), td3.updates), &mut send_failures, "policy weights");
-            published_at = Some(limiter.updates);
-            wants_policy = false;
+            count_failure(self.net.policy.send(Body::Policy(weights), td3.updates), &mut self.send_failures, "policy weights");
+            self.published_at = Some(self.limiter.updates);
+            self.wants_policy = false;
         }
+        Ok(())
+    }
 
-        // Credits.
-        let assembled = ledgers.actors.len() >= opts.expected_actors as usize || start.elapsed() >= join_grace;
+    /// Credits, once the expected actors joined or the join grace is over.
+    fn grant(&mut self) -> anyhow::Result<()> {
+        let sys = &self.config.system;
+        let assembled = self.ledgers.actors.len() >= self.opts.expected_actors as usize
+            || self.started.elapsed() >= Duration::from_millis(sys.join_grace_ms);
         if assembled {
-            grant_credits(&mut ledgers, &limiter, cap, (sys.batch_transitions as u64).min(cap), &mut *ctl_pub, &mut send_failures);
+            let cap = sys.credits_per_actor();
+            let chunk = (sys.batch_transitions as u64).min(cap);
+            grant_credits(&mut self.ledgers, &self.limiter, cap, chunk, &mut *self.net.control_out, &mut self.send_failures);
         }
-
-        // Updates.
-        if limiter.updates_ready() > 0 && replay.len >= c.batch_size {
-            let batch = replay.sample(c.batch_size)?;
-            first_update.get_or_insert((Instant::now(), td3.updates, limiter.inserted));
-            let u = td3.update(&batch)?;
-            window.record_update(&u);
-            limiter.updates = td3.updates;
-            busy = true;
-        }
-
-        // Evaluation on the validation set (the best policy kept).
-        if let Some(ev) = evaluator.as_mut().filter(|ev| ev.due(evaluated_at, limiter.inserted)) {
-            window.record_eval(ev.evaluate(limiter.inserted, &td3.actor)?);
-        }
-        evaluated_at = limiter.inserted;
-
-        // Logs, status, checkpoints.
-        let crossed = |every: u64, from: u64, to: u64| to / every > from / every;
-        let now_done = limiter.finished();
-        if crossed(t.log_every, log_steps, limiter.inserted) || (now_done && log_steps < limiter.inserted) {
-            let dt = log_t.elapsed().as_secs_f64().max(1e-9);
-            let sps = (limiter.inserted - log_steps) as f64 / dt;
-            let ups = (limiter.updates - log_updates) as f64 / dt;
-            let lag = if interval.lag_n == 0 { 0.0 } else { interval.lag_sum / interval.lag_n as f64 };
-            writeln!(
-                progress_csv,
-                "{},{ups:.1},{lag:.1},{},{},{},{send_failures},{}",
-                window.row(limiter.inserted, limiter.updates, tracker.episodes, tracker.recent_rate(), sps),
-                ledgers.duplicates,
-                ledgers.gaps,
-                rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
-                ledgers.actors.len()
-            )?;
-            progress_csv.flush()?;
-            episodes_csv.flush()?;
-            window = Window::default();
-            interval = Interval::default();
-            (log_t, log_steps, log_updates) = (Instant::now(), limiter.inserted, limiter.updates);
-        }
-        if status_t.elapsed() >= status_every || now_done {
-            let dt = status_t.elapsed().as_secs_f64().max(1e-9);
-            let status = LearnerStatus {
-                region: teacher.clone(),
-                env_steps: limiter.inserted,
-                total_timesteps: t.total_timesteps,
-                updates: limiter.updates,
-                episodes: tracker.episodes,
-                env_steps_per_s: (limiter.inserted - status_steps) as f64 / dt,
-                updates_per_s: (limiter.updates - status_updates) as f64 / dt,
-                recent_success_rate: tracker.recent_rate(),
-                policy_lag: if status_interval.lag_n == 0 { 0.0 } else { status_interval.lag_sum / status_interval.lag_n as f64 },
-                actors_alive: ledgers.actors.len(),
-                batches: ledgers.batches,
-                duplicates: ledgers.duplicates,
-                gaps: ledgers.gaps,
-                rejected: rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
-                done: now_done,
-            };
-            status.write(&opts.out_dir)?;
-            status_interval = Interval::default();
-            (status_t, status_steps, status_updates) = (Instant::now(), limiter.inserted, limiter.updates);
-        }
-        if crossed(t.checkpoint_every, last_checkpoint_steps(&last_checkpoint, start_steps), limiter.inserted) && !now_done {
-            last_checkpoint =
-                Some((limiter.inserted, save(&td3, &replay, &limiter, &tracker, first_policy_success, &explore_rng, config, &ckpt_dir)?));
-        }
-        if now_done {
-            tracing::info!(env_steps = limiter.inserted, updates = limiter.updates, "budget spent: stopping the actors");
-            break;
-        }
-        if !busy {
-            std::thread::sleep(Duration::from_micros(200));
-        }
+        Ok(())
     }
-    // Rates end here: the final checkpoint and the stop messages are not training.
-    let rate = |first: Option<(Instant, u64)>, now: u64| first.map_or(0.0, |(t, n)| (now - n) as f64 / t.elapsed().as_secs_f64().max(1e-9));
-    let env_steps_per_s = rate(first_insert, limiter.inserted);
-    let updates_per_s = rate(first_update.map(|(t, u, _)| (t, u)), limiter.updates);
-    let env_steps_per_s_training = rate(first_update.map(|(t, _, i)| (t, i)), limiter.inserted);
-    let path = save(&td3, &replay, &limiter, &tracker, first_policy_success, &explore_rng, config, &ckpt_dir)?;
-    let finished = limiter.finished();
-    if finished {
-        // Stop is idempotent: sent a few times against loss (the supervisor also ends actors
-        // whose learner has finished).
-        for _ in 0..3 {
-            count_failure(ctl_pub.send(Body::Control(Control::Stop), td3.updates), &mut send_failures, "stop");
-            std::thread::sleep(Duration::from_millis(50));
+
+    /// One update, when the rate limiter allows it.
+    fn update(&mut self) -> anyhow::Result<bool> {
+        let batch_size = self.config.td3.batch_size;
+        if self.limiter.updates_ready() == 0 || self.replay.len < batch_size {
+            return Ok(false);
         }
+        let batch = self.replay.sample(batch_size)?;
+        self.first_update.get_or_insert((Instant::now(), self.td3.updates, self.limiter.inserted));
+        let u = self.td3.update(&batch)?;
+        self.window.record_update(&u);
+        self.limiter.updates = self.td3.updates;
+        Ok(true)
     }
-    let wall_s = start.elapsed().as_secs_f64();
-    let summary = LearnerSummary {
-        region: teacher.clone(),
-        env_steps: limiter.inserted,
-        updates: limiter.updates,
-        episodes: tracker.episodes,
-        recent_success_rate: tracker.recent_rate(),
-        wall_s,
-        env_steps_per_s,
-        updates_per_s,
-        env_steps_per_s_training,
-        mean_policy_lag: if lag_count == 0 { 0.0 } else { lag_total / lag_count as f64 },
-        batches: ledgers.batches,
-        duplicates: ledgers.duplicates,
-        gaps: ledgers.gaps,
-        rejected: rejected(&*exp_sub, &[&*stats_sub, &*ctl_sub]),
-        send_failures,
-        finished,
-        checkpoint: Some(path),
-        best: evaluator.as_ref().and_then(Evaluator::best),
-    };
-    progress_csv.flush()?;
-    episodes_csv.flush()?;
-    geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[serde_json::to_string_pretty(&summary)?.as_bytes()])?;
-    tracing::info!(?summary, "learner stopping");
-    Ok(summary)
+
+    /// Evaluation on the validation set (the best policy kept).
+    fn evaluate_if_due(&mut self) -> anyhow::Result<()> {
+        if let Some(ev) = self.evaluator.as_mut().filter(|ev| ev.due(self.evaluated_at, self.limiter.inserted)) {
+            self.window.record_eval(ev.evaluate(self.limiter.inserted, &self.td3.actor)?);
+        }
+        self.evaluated_at = self.limiter.inserted;
+        Ok(())
+    }
+
+    /// A `progress.csv` row every `train.log_every` env steps, and at the end of the budget.
+    fn log_if_due(&mut self) -> anyhow::Result<()> {
+        let (limiter, from) = (&self.limiter, self.log_mark.env_steps);
+        if !(crossed(self.config.train.log_every, from, limiter.inserted) || (limiter.finished() && from < limiter.inserted)) {
+            return Ok(());
+        }
+        let (sps, ups) = self.log_mark.rates(limiter);
+        let row = self.window.row(limiter.inserted, limiter.updates, self.tracker.episodes, self.tracker.recent_rate(), sps);
+        let l = &self.ledgers;
+        let (rejected, actors, failures) = (self.net.rejected(), l.actors.len(), self.send_failures);
+        let lag = self.lag[LAG_LOG].mean();
+        writeln!(self.progress_csv, "{row},{ups:.1},{lag:.1},{},{},{rejected},{failures},{actors}", l.duplicates, l.gaps)?;
+        self.progress_csv.flush()?;
+        self.episodes_csv.flush()?;
+        self.window = Window::default();
+        self.lag[LAG_LOG] = LagMean::default();
+        self.log_mark = Mark::now(&self.limiter);
+        Ok(())
+    }
+
+    /// `status.json` every `system.status_every_ms`, and at the end of the budget.
+    fn status_if_due(&mut self) -> anyhow::Result<()> {
+        let done = self.limiter.finished();
+        if self.status_mark.at.elapsed() < Duration::from_millis(self.config.system.status_every_ms) && !done {
+            return Ok(());
+        }
+        let (env_steps_per_s, updates_per_s) = self.status_mark.rates(&self.limiter);
+        let status = LearnerStatus {
+            region: self.teacher.clone(),
+            env_steps: self.limiter.inserted,
+            total_timesteps: self.config.train.total_timesteps,
+            updates: self.limiter.updates,
+            episodes: self.tracker.episodes,
+            env_steps_per_s,
+            updates_per_s,
+            recent_success_rate: self.tracker.recent_rate(),
+            policy_lag: self.lag[LAG_STATUS].mean(),
+            actors_alive: self.ledgers.actors.len(),
+            batches: self.ledgers.batches,
+            duplicates: self.ledgers.duplicates,
+            gaps: self.ledgers.gaps,
+            rejected: self.net.rejected(),
+            done,
+        };
+        status.write(&self.opts.out_dir)?;
+        self.lag[LAG_STATUS] = LagMean::default();
+        self.status_mark = Mark::now(&self.limiter);
+        Ok(())
+    }
+
+    /// A checkpoint every `train.checkpoint_every` env steps (the last one is [`Learner::finish`]'s).
+    fn checkpoint_if_due(&mut self) -> anyhow::Result<()> {
+        if crossed(self.config.train.checkpoint_every, self.checkpointed_at, self.limiter.inserted) && !self.limiter.finished() {
+            self.save()?;
+            self.checkpointed_at = self.limiter.inserted;
+        }
+        Ok(())
+    }
+
+    fn save(&self) -> anyhow::Result<PathBuf> {
+        let (td3, config) = (&self.td3, self.config);
+        let state = TrainState::capture(td3, self.limiter.inserted, &self.tracker, self.first_policy_success, &self.explore_rng, config);
+        let t = &config.train;
+        let replay = t.save_replay.then_some(&self.replay);
+        Ok(checkpoint::save(&checkpoint_dir(&self.opts.out_dir), td3, &state, replay, t.keep_checkpoints)?)
+    }
+
+    /// The final checkpoint, the actors told to stop (when the budget is spent), and the
+    /// summary, also written (atomically) as `summary.json`.
+    fn finish(mut self) -> anyhow::Result<LearnerSummary> {
+        // Rates end here: the final checkpoint and the stop messages are not training.
+        let rate =
+            |first: Option<(Instant, u64)>, now: u64| first.map_or(0.0, |(t, n)| (now - n) as f64 / t.elapsed().as_secs_f64().max(1e-9));
+        let env_steps_per_s = rate(self.first_insert, self.limiter.inserted);
+        let updates_per_s = rate(self.first_update.map(|(t, u, _)| (t, u)), self.limiter.updates);
+        let env_steps_per_s_training = rate(self.first_update.map(|(t, _, i)| (t, i)), self.limiter.inserted);
+        let path = self.save()?;
+        let finished = self.limiter.finished();
+        if finished {
+            // Stop is idempotent: sent a few times against loss (the supervisor also ends actors
+            // whose learner has finished).
+            for _ in 0..3 {
+                count_failure(self.net.control_out.send(Body::Control(Control::Stop), self.td3.updates), &mut self.send_failures, "stop");
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+        let summary = LearnerSummary {
+            region: self.teacher.clone(),
+            env_steps: self.limiter.inserted,
+            updates: self.limiter.updates,
+            episodes: self.tracker.episodes,
+            recent_success_rate: self.tracker.recent_rate(),
+            wall_s: self.started.elapsed().as_secs_f64(),
+            env_steps_per_s,
+            updates_per_s,
+            env_steps_per_s_training,
+            mean_policy_lag: self.lag[LAG_RUN].mean(),
+            batches: self.ledgers.batches,
+            duplicates: self.ledgers.duplicates,
+            gaps: self.ledgers.gaps,
+            rejected: self.net.rejected(),
+            send_failures: self.send_failures,
+            finished,
+            checkpoint: Some(path),
+            best: self.evaluator.as_ref().and_then(Evaluator::best),
+        };
+        self.progress_csv.flush()?;
+        self.episodes_csv.flush()?;
+        let json = serde_json::to_string_pretty(&summary)?;
+        geonav_common::atomic_file::write_atomic(&self.opts.out_dir.join("summary.json"), &[json.as_bytes()])?;
+        tracing::info!(?summary, "learner stopping");
+        Ok(summary)
+    }
 }
 
-/// Messages the learner's subscribers refused, over all of them.
-fn rejected(exp: &dyn ExperienceSubscriber, others: &[&dyn MessageSubscriber]) -> u64 {
-    exp.rejects().total() + others.iter().map(|s| s.rejects().total()).sum::<u64>()
+/// Whether a multiple of `every` lies in `(from, to]`.
+fn crossed(every: u64, from: u64, to: u64) -> bool {
+    to / every > from / every
 }
 
 fn limiter_for(config: &Config, inserted: u64, updates: u64, warmup_until: u64, random_until: u64) -> RateLimiter {
@@ -398,25 +541,6 @@ fn limiter_for(config: &Config, inserted: u64, updates: u64, warmup_until: u64, 
         total: config.train.total_timesteps,
         train: config.system.updates,
     }
-}
-
-fn last_checkpoint_steps(last: &Option<(u64, PathBuf)>, start: u64) -> u64 {
-    last.as_ref().map_or(start, |(s, _)| *s)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn save(
-    td3: &Td3,
-    replay: &ReplayBuffer,
-    limiter: &RateLimiter,
-    tracker: &SuccessTracker,
-    first_policy_success: Option<u64>,
-    explore_rng: &Pcg64Mcg,
-    config: &Config,
-    dir: &std::path::Path,
-) -> anyhow::Result<PathBuf> {
-    let state = TrainState::capture(td3, limiter.inserted, tracker, first_policy_success, explore_rng, config);
-    Ok(checkpoint::save(dir, td3, &state, config.train.save_replay.then_some(replay), config.train.keep_checkpoints)?)
 }
 
 fn count_failure(r: Result<usize, geonav_transport::TransportError>, failures: &mut u64, what: &str) {

@@ -5,6 +5,7 @@
 //! - [`replay`]: the replay buffer (structure of arrays, seeded sampling).
 //! - [`checkpoint`]: atomic, validated safetensors checkpoints; resume.
 //! - [`train`]: the single-process training loop (the paper's serial TD3) and its logs.
+//! - [`start`]: a fresh start or the newest usable checkpoint, for both loops.
 //! - [`evaluation`]: evaluation on a validation set during training; the best policy kept.
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
@@ -25,6 +26,7 @@ pub mod ledger;
 pub mod pendulum;
 pub mod rate_limiter;
 pub mod replay;
+pub mod start;
 pub mod status;
 pub mod td3;
 pub mod train;

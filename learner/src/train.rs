@@ -4,12 +4,14 @@
 //!
 //! Outputs in the run directory: `config.toml`, `progress.csv` (a row every `train.log_every`
 //! env steps, cleanrl's metric names), `episodes.csv` (a row per episode), `checkpoints/`.
-//! Resuming (`resume = true`) continues from the newest usable checkpoint: networks,
-//! optimisers, counters and RNG streams are restored; the episode in flight at the checkpoint
-//! is dropped (a new one starts); without a saved replay buffer the buffer restarts empty and
-//! `learning_starts` transitions are collected with the restored policy before updates resume.
+//! Resuming (`resume = true`) continues from the newest usable checkpoint ([`crate::start`]);
+//! the episode in flight at the checkpoint is dropped (a new one starts).
+//!
+//! The loop is [`SerialRun`]: one env step ([`SerialRun::act`]), the updates it allows
+//! ([`SerialRun::update`]), then the evaluation, log and checkpoint that are due.
 
-use std::fs;
+use std::collections::VecDeque;
+use std::fs::{self, File};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -18,16 +20,17 @@ use anyhow::Context;
 use geonav_common::Config;
 use geonav_common::exploration;
 use geonav_common::metrics::SuccessTracker;
+use geonav_common::nn::policy::PolicySnapshot;
 use geonav_common::task::derive_seed;
 use geonav_common::train_env::TrainEnv;
 use indicatif::{ProgressBar, ProgressStyle};
-use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
 use crate::checkpoint::{self, TrainState, checkpoint_dir};
 use crate::evaluation::{Evaluation, Evaluator};
 use crate::replay::ReplayBuffer;
+use crate::start::{Start, start};
 use crate::td3::Td3;
 use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, Window, open_csv};
 
@@ -74,151 +77,198 @@ pub fn train_with<E: TrainEnv>(
     opts: &TrainOptions,
     mut evaluator: Option<&mut Evaluator>,
 ) -> anyhow::Result<TrainSummary> {
-    let c = &config.td3;
-    let t = &config.train;
     fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
     fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
-    let (obs_dim, act_dim) = (env.obs_dim(), env.act_dim());
-    let ckpt_dir = checkpoint_dir(&opts.out_dir);
+    let begin = start(config, env.obs_dim(), env.act_dim(), &checkpoint_dir(&opts.out_dir), opts.resume)?;
+    let mut run = SerialRun::new(config, opts, begin, env.obs_dim())?;
+    env.reset(Some(derive_seed(config.train.seed, 1_000_000 + run.tracker.episodes)), &mut run.obs)?;
+    while run.env_steps < config.train.total_timesteps {
+        run.act(env)?;
+        run.update()?;
+        if let Some(ev) = evaluator.as_deref_mut().filter(|ev| ev.due(run.env_steps - 1, run.env_steps)) {
+            run.window.record_eval(ev.evaluate(run.env_steps, &run.td3.actor)?);
+        }
+        run.log_if_due()?;
+        run.checkpoint_if_due()?;
+    }
+    run.finish(evaluator.and_then(|ev| ev.best()))
+}
 
-    let mut tracker = SuccessTracker::new(t.success_window);
-    let mut recent_returns = std::collections::VecDeque::with_capacity(t.success_window);
-    let (mut td3, mut replay, mut explore_rng, mut env_steps, mut warmup_until);
-    let mut first_policy_success = None;
-    if opts.resume {
-        let loaded = checkpoint::load_latest(&ckpt_dir).context("resuming")?;
-        anyhow::ensure!(
-            loaded.state.shape.obs_dim == obs_dim && loaded.state.shape.act_dim == act_dim,
-            "checkpoint {} was trained with obs_dim {} / act_dim {}, this env has {obs_dim} / {act_dim}",
-            loaded.path.display(),
-            loaded.state.shape.obs_dim,
-            loaded.state.shape.act_dim
+/// The state of the serial loop between env steps.
+struct SerialRun<'a> {
+    config: &'a Config,
+    opts: &'a TrainOptions,
+    td3: Td3,
+    replay: ReplayBuffer,
+    explore_rng: Pcg64Mcg,
+    tracker: SuccessTracker,
+    first_policy_success: Option<u64>,
+    env_steps: u64,
+    warmup_until: u64,
+    /// The actor the env steps with (refreshed after every actor update).
+    policy: PolicySnapshot,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    action: Vec<f32>,
+    episode: (f64, u64),
+    recent_returns: VecDeque<f64>,
+    window: Window,
+    progress_csv: File,
+    episodes_csv: File,
+    bar: ProgressBar,
+    started: Instant,
+    last_log: (Instant, u64),
+    last_checkpoint: Option<PathBuf>,
+}
+
+impl<'a> SerialRun<'a> {
+    fn new(config: &'a Config, opts: &'a TrainOptions, s: Start, obs_dim: usize) -> anyhow::Result<Self> {
+        let t = &config.train;
+        let progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &PROGRESS_COLUMNS, s.resumed)?;
+        let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, s.resumed)?;
+        let bar = if opts.progress { ProgressBar::new(t.total_timesteps) } else { ProgressBar::hidden() };
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} steps {per_sec} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        tracing::info!(path = %loaded.path.display(), env_steps = loaded.state.env_steps, "resuming");
-        td3 = loaded.td3;
-        td3.cfg = c.clone();
-        env_steps = loaded.state.env_steps;
-        explore_rng = loaded.state.explore_rng;
-        tracker.episodes = loaded.state.episodes;
-        tracker.first_success_episode = loaded.state.first_success_episode;
-        first_policy_success = loaded.state.first_policy_success_episode;
-        for s in &loaded.state.recent_successes {
-            tracker.record_window_only(*s);
-        }
-        warmup_until = env_steps;
-        replay = match loaded.replay {
-            Some(rb) => rb,
-            None => {
-                warmup_until = env_steps + c.learning_starts;
-                ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, derive_seed(t.seed, 2 + env_steps))
-            }
-        };
-    } else {
-        td3 = Td3::new(c, obs_dim, act_dim, derive_seed(t.seed, 1))?;
-        replay = ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, derive_seed(t.seed, 2));
-        explore_rng = Pcg64Mcg::seed_from_u64(derive_seed(t.seed, 3));
-        env_steps = 0;
-        warmup_until = c.learning_starts;
+        bar.set_position(s.env_steps);
+        Ok(Self {
+            config,
+            opts,
+            policy: s.td3.actor.snapshot()?,
+            action: vec![0.0; s.td3.shape.act_dim],
+            td3: s.td3,
+            replay: s.replay,
+            explore_rng: s.explore_rng,
+            tracker: s.tracker,
+            first_policy_success: s.first_policy_success,
+            env_steps: s.env_steps,
+            warmup_until: s.warmup_until,
+            obs: vec![0.0; obs_dim],
+            next_obs: vec![0.0; obs_dim],
+            episode: (0.0, 0),
+            recent_returns: VecDeque::with_capacity(t.success_window),
+            window: Window::default(),
+            progress_csv,
+            episodes_csv,
+            bar,
+            started: Instant::now(),
+            last_log: (Instant::now(), s.env_steps),
+            last_checkpoint: None,
+        })
     }
-    let append = opts.resume;
-    let mut progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &PROGRESS_COLUMNS, append)?;
-    let mut episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, append)?;
 
-    let bar = if opts.progress { ProgressBar::new(t.total_timesteps) } else { ProgressBar::hidden() };
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} steps {per_sec} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_position(env_steps);
-
-    let mut obs = vec![0.0f32; obs_dim];
-    let mut next_obs = vec![0.0f32; obs_dim];
-    let mut action = vec![0.0f32; act_dim];
-    env.reset(Some(derive_seed(t.seed, 1_000_000 + tracker.episodes)), &mut obs)?;
-    let mut policy = td3.actor.snapshot()?;
-    let (mut ep_return, mut ep_len) = (0.0f64, 0u64);
-    let mut window = Window::default();
-    let start = Instant::now();
-    let (mut last_log_t, mut last_log_step) = (Instant::now(), env_steps);
-    let mut last_checkpoint = None;
-
-    while env_steps < t.total_timesteps {
-        if env_steps < c.learning_starts {
-            exploration::random_action(&mut action, &mut explore_rng);
+    /// One env step with the warm-up's random action or the noisy policy; the transition
+    /// into the replay, and at an episode's end its statistics and a reset.
+    fn act<E: TrainEnv>(&mut self, env: &mut E) -> anyhow::Result<()> {
+        let c = &self.config.td3;
+        if self.env_steps < c.learning_starts {
+            exploration::random_action(&mut self.action, &mut self.explore_rng);
         } else {
-            policy.act_into(&obs, &mut action);
-            exploration::add_noise(&mut action, c.exploration_noise, &mut explore_rng);
+            self.policy.act_into(&self.obs, &mut self.action);
+            exploration::add_noise(&mut self.action, c.exploration_noise, &mut self.explore_rng);
         }
-        let s = env.step(&action, &mut next_obs);
-        replay.push(&obs, &action, s.reward, &next_obs, s.terminated);
-        ep_return += s.reward as f64;
-        ep_len += 1;
-        env_steps += 1;
-        std::mem::swap(&mut obs, &mut next_obs);
+        let s = env.step(&self.action, &mut self.next_obs);
+        self.replay.push(&self.obs, &self.action, s.reward, &self.next_obs, s.terminated);
+        self.episode.0 += s.reward as f64;
+        self.episode.1 += 1;
+        self.env_steps += 1;
+        std::mem::swap(&mut self.obs, &mut self.next_obs);
         if s.terminated || s.truncated {
-            tracker.record(s.success);
-            if s.success && env_steps > c.learning_starts && first_policy_success.is_none() {
-                first_policy_success = Some(tracker.episodes);
-            }
-            if recent_returns.len() == t.success_window {
-                recent_returns.pop_front();
-            }
-            recent_returns.push_back(ep_return);
-            window.record_return(ep_return);
-            writeln!(episodes_csv, "{},{},{},{},{}", tracker.episodes, env_steps, ep_return, ep_len, s.success as u8)?;
-            ep_return = 0.0;
-            ep_len = 0;
-            env.reset(None, &mut obs)?;
+            self.end_episode(s.success)?;
+            env.reset(None, &mut self.obs)?;
         }
-        if env_steps > warmup_until && replay.len >= c.batch_size {
-            for _ in 0..c.updates_per_step {
-                let batch = replay.sample(c.batch_size)?;
-                let u = td3.update(&batch)?;
-                window.record_update(&u);
-                if u.actor_loss.is_some() {
-                    policy = td3.actor.snapshot()?;
-                }
-            }
-        }
-        if let Some(ev) = evaluator.as_deref_mut().filter(|ev| ev.due(env_steps - 1, env_steps)) {
-            window.record_eval(ev.evaluate(env_steps, &td3.actor)?);
-        }
-        if env_steps % t.log_every == 0 || env_steps == t.total_timesteps {
-            let sps = (env_steps - last_log_step) as f64 / last_log_t.elapsed().as_secs_f64().max(1e-9);
-            writeln!(progress_csv, "{}", window.row(env_steps, td3.updates, tracker.episodes, tracker.recent_rate(), sps))?;
-            progress_csv.flush()?;
-            episodes_csv.flush()?;
-            window = Window::default();
-            (last_log_t, last_log_step) = (Instant::now(), env_steps);
-            bar.set_position(env_steps);
-            bar.set_message(format!(
-                "SR(last {}) {:.0} per mille, {} episodes",
-                t.success_window,
-                1000.0 * tracker.recent_rate(),
-                tracker.episodes
-            ));
-        }
-        if env_steps % t.checkpoint_every == 0 || env_steps == t.total_timesteps {
-            let state = TrainState::capture(&td3, env_steps, &tracker, first_policy_success, &explore_rng, config);
-            let path = checkpoint::save(&ckpt_dir, &td3, &state, t.save_replay.then_some(&replay), t.keep_checkpoints)?;
-            last_checkpoint = Some(path);
-        }
+        Ok(())
     }
-    bar.finish_and_clear();
-    let wall_s = start.elapsed().as_secs_f64();
-    let summary = TrainSummary {
-        env_steps,
-        updates: td3.updates,
-        episodes: tracker.episodes,
-        first_success_episode: tracker.first_success_episode,
-        first_policy_success_episode: first_policy_success,
-        recent_success_rate: tracker.recent_rate(),
-        recent_return: if recent_returns.is_empty() { 0.0 } else { recent_returns.iter().sum::<f64>() / recent_returns.len() as f64 },
-        wall_s,
-        steps_per_s: env_steps as f64 / wall_s.max(1e-9),
-        checkpoint: last_checkpoint.unwrap_or_else(|| ckpt_dir.clone()),
-        best: evaluator.and_then(|ev| ev.best()),
-    };
-    fs::write(opts.out_dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
-    Ok(summary)
+
+    fn end_episode(&mut self, success: bool) -> anyhow::Result<()> {
+        let (ep_return, ep_len) = std::mem::take(&mut self.episode);
+        self.tracker.record(success);
+        if success && self.env_steps > self.config.td3.learning_starts && self.first_policy_success.is_none() {
+            self.first_policy_success = Some(self.tracker.episodes);
+        }
+        if self.recent_returns.len() == self.config.train.success_window {
+            self.recent_returns.pop_front();
+        }
+        self.recent_returns.push_back(ep_return);
+        self.window.record_return(ep_return);
+        writeln!(self.episodes_csv, "{},{},{},{},{}", self.tracker.episodes, self.env_steps, ep_return, ep_len, success as u8)?;
+        Ok(())
+    }
+
+    /// `td3.updates_per_step` updates once the warm-up is over.
+    fn update(&mut self) -> anyhow::Result<()> {
+        let c = &self.config.td3;
+        if self.env_steps <= self.warmup_until || self.replay.len < c.batch_size {
+            return Ok(());
+        }
+        for _ in 0..c.updates_per_step {
+            let batch = self.replay.sample(c.batch_size)?;
+            let u = self.td3.update(&batch)?;
+            self.window.record_update(&u);
+            if u.actor_loss.is_some() {
+                self.policy = self.td3.actor.snapshot()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn log_if_due(&mut self) -> anyhow::Result<()> {
+        let t = &self.config.train;
+        if !(self.env_steps.is_multiple_of(t.log_every) || self.env_steps == t.total_timesteps) {
+            return Ok(());
+        }
+        let (log_t, log_step) = self.last_log;
+        let sps = (self.env_steps - log_step) as f64 / log_t.elapsed().as_secs_f64().max(1e-9);
+        let row = self.window.row(self.env_steps, self.td3.updates, self.tracker.episodes, self.tracker.recent_rate(), sps);
+        writeln!(self.progress_csv, "{row}")?;
+        self.progress_csv.flush()?;
+        self.episodes_csv.flush()?;
+        self.window = Window::default();
+        self.last_log = (Instant::now(), self.env_steps);
+        self.bar.set_position(self.env_steps);
+        self.bar.set_message(format!(
+            "SR(last {}) {:.0} per mille, {} episodes",
+            t.success_window,
+            1000.0 * self.tracker.recent_rate(),
+            self.tracker.episodes
+        ));
+        Ok(())
+    }
+
+    fn checkpoint_if_due(&mut self) -> anyhow::Result<()> {
+        let t = &self.config.train;
+        if self.env_steps.is_multiple_of(t.checkpoint_every) || self.env_steps == t.total_timesteps {
+            let state =
+                TrainState::capture(&self.td3, self.env_steps, &self.tracker, self.first_policy_success, &self.explore_rng, self.config);
+            let dir = checkpoint_dir(&self.opts.out_dir);
+            self.last_checkpoint =
+                Some(checkpoint::save(&dir, &self.td3, &state, t.save_replay.then_some(&self.replay), t.keep_checkpoints)?);
+        }
+        Ok(())
+    }
+
+    /// The summary, also written (atomically) as `summary.json`.
+    fn finish(self, best: Option<Evaluation>) -> anyhow::Result<TrainSummary> {
+        self.bar.finish_and_clear();
+        let wall_s = self.started.elapsed().as_secs_f64();
+        let returns = &self.recent_returns;
+        let summary = TrainSummary {
+            env_steps: self.env_steps,
+            updates: self.td3.updates,
+            episodes: self.tracker.episodes,
+            first_success_episode: self.tracker.first_success_episode,
+            first_policy_success_episode: self.first_policy_success,
+            recent_success_rate: self.tracker.recent_rate(),
+            recent_return: if returns.is_empty() { 0.0 } else { returns.iter().sum::<f64>() / returns.len() as f64 },
+            wall_s,
+            steps_per_s: self.env_steps as f64 / wall_s.max(1e-9),
+            checkpoint: self.last_checkpoint.unwrap_or_else(|| checkpoint_dir(&self.opts.out_dir)),
+            best,
+        };
+        let path = self.opts.out_dir.join("summary.json");
+        geonav_common::atomic_file::write_atomic(&path, &[serde_json::to_string_pretty(&summary)?.as_bytes()])
+            .with_context(|| format!("writing {}", path.display()))?;
+        Ok(summary)
+    }
 }
