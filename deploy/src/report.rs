@@ -176,59 +176,101 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     anyhow::ensure!(!regions.is_empty(), "{}: no teacher checkpoints (<region>/checkpoints) to report on", run_dir.display());
     let obs_dim = world.env_spec(&regions[0])?.obs_dim();
     let (teachers, others) = methods(run_dir, config, obs_dim)?;
-    let mut evaluations = Vec::new();
-    let mut headline_episodes = Vec::new();
+    let tables = tables(&world, &regions, &teachers, &others, rc.tasks, rc.seed)?;
+    let all: Methods = teachers.into_iter().chain(others).collect();
+    let figures = figures(&world, run_dir, config, &regions, &all, &tables.unknown)?;
+    let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
+    let r = ReportResults {
+        run,
+        tasks_per_suite: rc.tasks,
+        suite_seed: rc.seed,
+        table_3_1: tables.table_3_1,
+        table_3_2: tables.table_3_2,
+        long_distance: tables.long_distance,
+        evaluations: tables.evaluations,
+        figures,
+        headline_episodes: tables.headline_episodes,
+    };
+    for (name, text) in [("results.json", serde_json::to_string_pretty(&r)?), ("report.md", markdown(&r, config, run_dir))] {
+        let path = run_dir.join(name);
+        geonav_common::atomic_file::write_atomic(&path, &[text.as_bytes()]).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(r)
+}
 
-    // Table 3-1: every teacher and the student in every training region.
-    let mut table_3_1 = Vec::new();
+/// The report's tables, the evaluations behind them, and the unknown region's scores (for
+/// the box plots).
+struct Tables {
+    table_3_1: Vec<Row>,
+    table_3_2: Vec<Row>,
+    long_distance: Vec<Row>,
+    evaluations: Vec<SuiteSummary>,
+    headline_episodes: Vec<EpisodeScores>,
+    unknown: Vec<(String, SuiteSummary)>,
+}
+
+/// Table 3-1 (every teacher and the student in every training region), Table 3-2 (every
+/// method in the unknown region) and the long-distance suite, on `n` tasks of suite seed `seed`.
+fn tables(world: &World, regions: &[String], teachers: &Methods, others: &Methods, n: usize, seed: u64) -> anyhow::Result<Tables> {
+    let mut t = Tables {
+        table_3_1: Vec::new(),
+        table_3_2: Vec::new(),
+        long_distance: Vec::new(),
+        evaluations: Vec::new(),
+        headline_episodes: Vec::new(),
+        unknown: Vec::new(),
+    };
     for (label, p) in teachers.iter().chain(others.iter().filter(|(l, _)| l == "TD3-STEPD")) {
         let mut cells = Vec::new();
-        for r in &regions {
-            let (s, episodes) = score(&world, r, label, p, rc.tasks, rc.seed)?;
+        for r in regions {
+            let (s, episodes) = score(world, r, label, p, n, seed)?;
             cells.push((r.clone(), s.sr_permille, s.spl_permille));
-            evaluations.push(s);
+            t.evaluations.push(s);
             if headline(label, r) {
-                headline_episodes.push(EpisodeScores::of(label, r, &episodes));
+                t.headline_episodes.push(EpisodeScores::of(label, r, &episodes));
             }
         }
-        table_3_1.push(Row { method: label.clone(), cells });
+        t.table_3_1.push(Row { method: label.clone(), cells });
     }
-    // Table 3-2 and the long-distance suite: every method.
-    let mut table_3_2 = Vec::new();
-    let mut long_distance = Vec::new();
-    let mut unknown = Vec::new();
     for (label, p) in teachers.iter().chain(others.iter()) {
         for suite in ["unknown", "long"] {
-            let (s, episodes) = score(&world, suite, label, p, rc.tasks, rc.seed)?;
+            let (s, episodes) = score(world, suite, label, p, n, seed)?;
             let row = Row { method: label.clone(), cells: vec![(suite.into(), s.sr_permille, s.spl_permille)] };
             if suite == "unknown" {
-                table_3_2.push(row);
-                unknown.push((label.clone(), s.clone()));
+                t.table_3_2.push(row);
+                t.unknown.push((label.clone(), s.clone()));
             } else {
-                long_distance.push(row);
+                t.long_distance.push(row);
             }
             if headline(label, suite) {
-                headline_episodes.push(EpisodeScores::of(label, suite, &episodes));
+                t.headline_episodes.push(EpisodeScores::of(label, suite, &episodes));
             }
-            evaluations.push(s);
+            t.evaluations.push(s);
         }
     }
+    Ok(t)
+}
 
-    // Figures.
+/// Fig. 3.2 (the field map), Fig. 5.1 (the teachers' reward curves), Fig. 5.2 (box plots in
+/// the unknown region) and Fig. 5.3 (trajectories of every method), under `<run>/figures`.
+fn figures(
+    world: &World,
+    run_dir: &Path,
+    config: &Config,
+    regions: &[String],
+    methods: &Methods,
+    unknown: &[(String, SuiteSummary)],
+) -> anyhow::Result<Vec<PathBuf>> {
+    let rc = &config.report;
     let fig_dir = run_dir.join("figures");
-    std::fs::create_dir_all(&fig_dir)?;
+    std::fs::create_dir_all(&fig_dir).with_context(|| format!("creating {}", fig_dir.display()))?;
     let mut figures = Vec::new();
     let c = world.config();
     let labelled: Vec<LabelledRegion> = c.map.regions.iter().map(|(name, b)| LabelledRegion { name, bounds: *b }).collect();
     let (grid, _) = world.grid(c.map.bounds)?;
     let f = fig_dir.join("fig3_2_field_map.png");
-    draw_field_map(
-        &f,
-        &grid,
-        c.map.bounds,
-        &labelled,
-        &format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date),
-    )?;
+    let title = format!("Total intensity F, {} at {}", c.field.model.display_name(), c.field.date);
+    draw_field_map(&f, &grid, c.map.bounds, &labelled, &title)?;
     figures.push(f);
     // Fig. 5.1: a panel per region with its teachers (every reward mode the run trained).
     let dirs = teacher_dirs(run_dir, config);
@@ -253,11 +295,8 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         figures.push(f);
     }
     let f = fig_dir.join("fig5_2_box_plots.png");
-    draw_box_plots(
-        &f,
-        &unknown.iter().filter(|(l, _)| l != "Oracle").cloned().collect::<Vec<_>>(),
-        &format!("Fig. 5.2: the unknown region, {} tasks per method", rc.tasks),
-    )?;
+    let boxes: Vec<_> = unknown.iter().filter(|(l, _)| l != "Oracle").cloned().collect();
+    draw_box_plots(&f, &boxes, &format!("Fig. 5.2: the unknown region, {} tasks per method", rc.tasks))?;
     figures.push(f);
     if rc.trajectories > 0 {
         let spec = world.env_spec("unknown")?;
@@ -266,7 +305,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         let mut panels = Vec::new();
         for t in &tasks {
             let mut paths = Vec::new();
-            for (label, p) in teachers.iter().chain(others.iter()) {
+            for (label, p) in methods {
                 let mut p = p.clone();
                 paths.push((label.clone(), run_episode(&mut env, &mut p, *t, true).1));
             }
@@ -276,22 +315,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         draw_trajectories(&f, &grid, &panels, "Fig. 5.3: trajectories in the unknown region (start: black dot, goal: red triangle)")?;
         figures.push(f);
     }
-
-    let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
-    let r = ReportResults {
-        run,
-        tasks_per_suite: rc.tasks,
-        suite_seed: rc.seed,
-        table_3_1,
-        table_3_2,
-        long_distance,
-        evaluations,
-        figures,
-        headline_episodes,
-    };
-    std::fs::write(run_dir.join("results.json"), serde_json::to_string_pretty(&r)?)?;
-    std::fs::write(run_dir.join("report.md"), markdown(&r, config, run_dir))?;
-    Ok(r)
+    Ok(figures)
 }
 
 /// A markdown table: a row per method, an SR and an SPL column per suite of `suites`, with the

@@ -12,12 +12,14 @@
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::Context;
 use candle_core::{Device, Tensor};
 use geonav_common::config::StudentSelection;
+use geonav_common::env::EnvSpec;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::network_file::{
@@ -25,7 +27,7 @@ use geonav_common::nn::network_file::{
     write_atomic,
 };
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
-use geonav_common::task::derive_seed;
+use geonav_common::task::{Task, derive_seed};
 use geonav_common::{Config, World};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -97,58 +99,17 @@ fn mean_over(scores: &[RegionScore], metric: fn(&RegionScore) -> f64) -> f64 {
 /// Runs (or resumes) a distillation of `opts.teachers` into one student.
 pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> anyhow::Result<DistillSummary> {
     let c = &config.distill;
-    anyhow::ensure!(!opts.teachers.is_empty(), "no teachers to distil");
     std::fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
     let world = World::new(config.clone())?;
-    let mut teachers: Vec<PolicySnapshot> = Vec::new();
-    let mut shape = None;
-    for (region, path) in &opts.teachers {
-        let (net, file) = load_policy(path).with_context(|| format!("teacher of region {region}"))?;
-        let obs_dim = world.env_spec(region)?.obs_dim();
-        anyhow::ensure!(
-            net.shape.obs_dim == obs_dim,
-            "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)",
-            file.display(),
-            net.shape.obs_dim
-        );
-        anyhow::ensure!(
-            shape.is_none_or(|s| s == net.shape),
-            "teacher {} has shape {:?}, the others {:?}: a student needs one architecture",
-            file.display(),
-            net.shape,
-            shape
-        );
-        shape = Some(net.shape);
-        teachers.push(net.snapshot()?);
-    }
-    let shape = shape.expect("at least one teacher");
+    let (mut teachers, shape) = load_teachers(&world, &opts.teachers)?;
     let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
     let ckpt_dir = network_file::checkpoint_dir(&opts.out_dir);
-
     let (mut student, mut datasets, mut state) = match opts.resume.then(|| load_latest(&ckpt_dir, config, shape, &regions)).transpose()? {
         Some(Some(loaded)) => {
             tracing::info!(round = loaded.2.round, "resuming the distillation");
             loaded
         }
-        _ => {
-            let mut rng = Pcg64Mcg::seed_from_u64(c.seed);
-            let student = Student::new(shape, c.learning_rate, &mut rng)?;
-            let datasets = regions.iter().map(|_| Dataset::new(shape.obs_dim, shape.act_dim, c.dataset_capacity)).collect();
-            let state = DistillState {
-                format_version: FORMAT_VERSION,
-                round: 0,
-                best_score: -1.0,
-                best_round: 0,
-                since_best: 0,
-                rng,
-                adam_t: 0,
-                shape,
-                regions: regions.clone(),
-                next: vec![0; regions.len()],
-                best_validation: Vec::new(),
-            };
-            (student, datasets, state)
-        }
+        _ => fresh(config, shape, &regions)?,
     };
     let mut envs = Vec::new();
     let mut validation = Vec::new();
@@ -156,17 +117,9 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
         let spec = world.env_spec(region)?;
         envs.push(RegionEnv::new(world.env(region, derive_seed(c.seed, 100 + 1000 * state.round as u64 + i as u64))?)?);
         let tasks = world.tasks(&spec, derive_seed(c.seed, 50_000 + i as u64), c.validation_tasks)?;
-        validation.push((spec, tasks));
+        validation.push((region.clone(), spec, tasks));
     }
-    let log_path = opts.out_dir.join("distill.csv");
-    let exists = opts.resume && log_path.exists();
-    if exists {
-        keep_rounds_before(&log_path, state.round)?;
-    }
-    let mut log = std::fs::OpenOptions::new().create(true).append(true).open(&log_path)?;
-    if !exists {
-        writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")?;
-    }
+    let mut log = open_log(&opts.out_dir.join("distill.csv"), opts.resume, state.round)?;
     let start = Instant::now();
     let mut interrupted = false;
     while state.round < c.max_rounds && state.since_best < c.patience {
@@ -179,43 +132,19 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
         for (i, env) in envs.iter_mut().enumerate() {
             collect(env, &mut snapshot, &mut teachers[i], c.states_per_round, beta, &mut state.rng, &mut datasets[i])?;
         }
-        let nonempty: Vec<usize> = (0..datasets.len()).filter(|&i| !datasets[i].is_empty()).collect();
-        let mut losses = vec![(0.0f64, 0u64); datasets.len()];
-        for u in 0..c.updates_per_round {
-            let k = dataset_of(u, &nonempty);
-            let (obs, act) = datasets[k].sample(c.batch_size, &mut state.rng);
-            let l = student.step(&obs, &act)?;
-            losses[k].0 += l as f64;
-            losses[k].1 += 1;
-        }
-        let snapshot = student.net.snapshot()?;
-        let scores: Vec<RegionScore> = regions
-            .iter()
-            .zip(&validation)
-            .map(|(region, (spec, tasks))| {
-                let s = SuiteSummary::new(
-                    region,
-                    "student",
-                    &evaluate(spec, tasks, || NetworkPolicy { name: "student".into(), snapshot: snapshot.clone() }),
-                );
-                RegionScore { region: region.clone(), sr_permille: s.sr_permille, spl_permille: s.spl_permille }
-            })
-            .collect();
+        let losses = train_round(&mut student, &datasets, config, &mut state.rng)?;
+        let scores = validate(&student, &validation)?;
         let score = match c.select {
             StudentSelection::Sr => mean_over(&scores, |s| s.sr_permille),
             StudentSelection::Spl => mean_over(&scores, |s| s.spl_permille),
         };
-        for (i, s) in scores.iter().enumerate() {
-            let loss = if losses[i].1 == 0 { f64::NAN } else { losses[i].0 / losses[i].1 as f64 };
-            writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, datasets[i].len(), s.sr_permille, s.spl_permille)?;
+        for ((s, loss), dataset) in scores.iter().zip(&losses).zip(&datasets) {
+            writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, dataset.len(), s.sr_permille, s.spl_permille)?;
         }
         log.flush()?;
         tracing::info!(round = state.round, select = ?c.select, validation = score, "distillation round done");
         if score > state.best_score {
-            state.best_score = score;
-            state.best_round = state.round;
-            state.since_best = 0;
-            state.best_validation = scores;
+            (state.best_score, state.best_round, state.since_best, state.best_validation) = (score, state.round, 0, scores);
             save_policy_file(&opts.out_dir.join(POLICY_FILE), &student.net)?;
         } else {
             state.since_best += 1;
@@ -237,6 +166,99 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     };
     geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[serde_json::to_string_pretty(&summary)?.as_bytes()])?;
     Ok(summary)
+}
+
+/// The teachers' policies, checked against their regions' observations and against each
+/// other (a student has one architecture), and that architecture.
+fn load_teachers(world: &World, teachers: &[(String, PathBuf)]) -> anyhow::Result<(Vec<PolicySnapshot>, PolicyShape)> {
+    let mut snapshots = Vec::new();
+    let mut shape = None;
+    for (region, path) in teachers {
+        let (net, file) = load_policy(path).with_context(|| format!("teacher of region {region}"))?;
+        let obs_dim = world.env_spec(region)?.obs_dim();
+        anyhow::ensure!(
+            net.shape.obs_dim == obs_dim,
+            "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)",
+            file.display(),
+            net.shape.obs_dim
+        );
+        anyhow::ensure!(
+            shape.is_none_or(|s| s == net.shape),
+            "teacher {} has shape {:?}, the others {:?}: a student needs one architecture",
+            file.display(),
+            net.shape,
+            shape
+        );
+        shape = Some(net.shape);
+        snapshots.push(net.snapshot()?);
+    }
+    let shape = shape.context("no teachers to distil")?;
+    Ok((snapshots, shape))
+}
+
+/// A new student, empty datasets, and round 0.
+fn fresh(config: &Config, shape: PolicyShape, regions: &[String]) -> anyhow::Result<(Student, Vec<Dataset>, DistillState)> {
+    let c = &config.distill;
+    let mut rng = Pcg64Mcg::seed_from_u64(c.seed);
+    let student = Student::new(shape, c.learning_rate, &mut rng)?;
+    let datasets = regions.iter().map(|_| Dataset::new(shape.obs_dim, shape.act_dim, c.dataset_capacity)).collect();
+    let state = DistillState {
+        format_version: FORMAT_VERSION,
+        round: 0,
+        best_score: -1.0,
+        best_round: 0,
+        since_best: 0,
+        rng,
+        adam_t: 0,
+        shape,
+        regions: regions.to_vec(),
+        next: vec![0; regions.len()],
+        best_validation: Vec::new(),
+    };
+    Ok((student, datasets, state))
+}
+
+/// `distill.csv` for appending: with its header when new, without the rows of rounds a
+/// resumed distillation runs again.
+fn open_log(log_path: &Path, resume: bool, round: u32) -> anyhow::Result<std::fs::File> {
+    let exists = resume && log_path.exists();
+    if exists {
+        keep_rounds_before(log_path, round)?;
+    }
+    let mut log =
+        std::fs::OpenOptions::new().create(true).append(true).open(log_path).with_context(|| format!("opening {}", log_path.display()))?;
+    if !exists {
+        writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")?;
+    }
+    Ok(log)
+}
+
+/// `distill.updates_per_round` MSE steps, batches interleaved round robin over the regions'
+/// non-empty datasets; the mean loss per region (NaN for one that got no batch).
+fn train_round(student: &mut Student, datasets: &[Dataset], config: &Config, rng: &mut Pcg64Mcg) -> anyhow::Result<Vec<f64>> {
+    let c = &config.distill;
+    let nonempty: Vec<usize> = (0..datasets.len()).filter(|&i| !datasets[i].is_empty()).collect();
+    let mut losses = vec![(0.0f64, 0u64); datasets.len()];
+    for u in 0..c.updates_per_round {
+        let k = dataset_of(u, &nonempty);
+        let (obs, act) = datasets[k].sample(c.batch_size, rng);
+        losses[k].0 += student.step(&obs, &act)? as f64;
+        losses[k].1 += 1;
+    }
+    Ok(losses.into_iter().map(|(sum, n)| if n == 0 { f64::NAN } else { sum / n as f64 }).collect())
+}
+
+/// The student on each region's validation tasks.
+fn validate(student: &Student, validation: &[(String, Arc<EnvSpec>, Vec<Task>)]) -> anyhow::Result<Vec<RegionScore>> {
+    let snapshot = student.net.snapshot()?;
+    let policy = NetworkPolicy { name: "student".into(), snapshot };
+    Ok(validation
+        .iter()
+        .map(|(region, spec, tasks)| {
+            let s = SuiteSummary::new(region, "student", &evaluate(spec, tasks, || policy.clone()));
+            RegionScore { region: region.clone(), sr_permille: s.sr_permille, spl_permille: s.spl_permille }
+        })
+        .collect())
 }
 
 /// On resume: drops the rows of `distill.csv` from round `round` on. A round is logged before

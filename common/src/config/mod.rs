@@ -632,6 +632,28 @@ impl Config {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |m: String| Err(ConfigError::Invalid(m));
         self.field.model()?;
+        self.validate_map()?;
+        self.validate_task_and_motion()?;
+        self.validate_reward()?;
+        self.validate_td3()?;
+        self.validate_train()?;
+        self.validate_observation()?;
+        let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
+        self.system.validate(&regions).map_err(ConfigError::Invalid)?;
+        let a = &self.system.ablations;
+        if a.contains(&self.reward.mode) || (1..a.len()).any(|i| a[..i].contains(&a[i])) {
+            return bad(format!("system.ablations {a:?} must not repeat a reward or contain reward.mode ({:?})", self.reward.mode));
+        }
+        self.transport.validate().map_err(ConfigError::Invalid)?;
+        self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
+        self.distill.validate().map_err(ConfigError::Invalid)?;
+        self.report.validate().map_err(ConfigError::Invalid)?;
+        Ok(())
+    }
+
+    /// `[grid]` and `[map]`: the cell size, the bounds, the regions' names and extents.
+    fn validate_map(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
         let g = &self.grid;
         if !(g.cell_deg.is_finite() && g.cell_deg >= 0.001 && g.cell_deg <= 1.0) {
             return bad(format!("grid.cell_deg must be within 0.001..=1 degrees, got {}", g.cell_deg));
@@ -654,6 +676,12 @@ impl Config {
                 return bad(format!("map.regions.{name} must lie inside map.bounds"));
             }
         }
+        Ok(())
+    }
+
+    /// `[task]` and `[motion]`.
+    fn validate_task_and_motion(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
         let t = &self.task;
         if !(t.min_km > 0.0 && t.min_km <= t.max_km && t.max_km <= 5000.0) {
             return bad(format!("task: need 0 < min_km <= max_km <= 5000, got {} and {}", t.min_km, t.max_km));
@@ -677,6 +705,12 @@ impl Config {
         if !(mo.earth_radius_km > 1000.0 && mo.earth_radius_km < 10_000.0) {
             return bad(format!("motion.earth_radius_km looks wrong: {}", mo.earth_radius_km));
         }
+        Ok(())
+    }
+
+    /// `[reward]`: finite terms, zeta within F's range.
+    fn validate_reward(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
         let r = &self.reward;
         for (name, v) in [
             ("r_goal", r.r_goal),
@@ -693,6 +727,12 @@ impl Config {
         if !(r.zeta > 0.0 && r.zeta < 3.0) {
             return bad(format!("reward.zeta must be within (0, 3) (F is 3 at the start), got {}", r.zeta));
         }
+        Ok(())
+    }
+
+    /// `[td3]`: rates, noises, sizes.
+    fn validate_td3(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
         let t = &self.td3;
         for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", t.actor_lr()), ("gamma", t.gamma), ("tau", t.tau)] {
             if !(v > 0.0 && v <= 1.0) {
@@ -716,6 +756,12 @@ impl Config {
         if t.policy_frequency == 0 || t.updates_per_step == 0 || t.hidden.contains(&0) {
             return bad("td3.policy_frequency, td3.updates_per_step and td3.hidden must be positive".into());
         }
+        Ok(())
+    }
+
+    /// `[train]`: schedules, evaluation, selection.
+    fn validate_train(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
         let tr = &self.train;
         if tr.log_every == 0 || tr.checkpoint_every == 0 || tr.keep_checkpoints == 0 || tr.success_window == 0 {
             return bad("train.log_every, train.checkpoint_every, train.keep_checkpoints and train.success_window must be positive".into());
@@ -735,6 +781,12 @@ impl Config {
         if tr.threads > 256 {
             return bad(format!("train.threads looks wrong: {}", tr.threads));
         }
+        Ok(())
+    }
+
+    /// `[observation]`, and the motion references that need the gradient estimate.
+    fn validate_observation(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError::Invalid(m));
         let o = &self.observation;
         if o.scale.iter().chain(o.gap_scale.iter()).any(|s| !(s.is_finite() && *s > 0.0)) {
             return bad("observation.scale and observation.gap_scale must be positive".into());
@@ -759,16 +811,6 @@ impl Config {
         if o.gradient_estimate && o.mode != ObservationMode::DirectionHeading {
             return bad(format!("observation.gradient_estimate applies only to mode \"direction_heading\", not {:?}", o.mode));
         }
-        let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
-        self.system.validate(&regions).map_err(ConfigError::Invalid)?;
-        let a = &self.system.ablations;
-        if a.contains(&self.reward.mode) || (1..a.len()).any(|i| a[..i].contains(&a[i])) {
-            return bad(format!("system.ablations {a:?} must not repeat a reward or contain reward.mode ({:?})", self.reward.mode));
-        }
-        self.transport.validate().map_err(ConfigError::Invalid)?;
-        self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
-        self.distill.validate().map_err(ConfigError::Invalid)?;
-        self.report.validate().map_err(ConfigError::Invalid)?;
         Ok(())
     }
 
