@@ -278,17 +278,7 @@ impl HostRun<'_> {
             .iter()
             .filter_map(|r| std::fs::read(run_dir.join(r).join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()))
             .collect();
-        let curves: Vec<Curve> = regions
-            .iter()
-            .filter_map(|r| {
-                read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points })
-            })
-            .filter(|c| !c.points.is_empty())
-            .collect();
-        if !curves.is_empty() {
-            std::fs::create_dir_all(run_dir.join("figures"))?;
-            draw_reward_curves(&run_dir.join("figures/reward_curves.png"), &curves, "Teachers: reward curves", 100)?;
-        }
+        draw_teacher_curves(run_dir, &regions)?;
         let summary = RunSummary {
             run: name.clone(),
             preset: preset_name.into(),
@@ -301,38 +291,13 @@ impl HostRun<'_> {
             report,
             restarts,
         };
-        std::fs::write(run_dir.join("run_summary.json"), serde_json::to_string_pretty(&summary)?)?;
+        let path = run_dir.join("run_summary.json");
+        geonav_common::atomic_file::write_atomic(&path, &[serde_json::to_string_pretty(&summary)?.as_bytes()])
+            .with_context(|| format!("writing {}", path.display()))?;
         if json {
             println!("{}", serde_json::to_string(&summary)?);
         } else {
-            println!("run {name}: {ending:?} after {:.0} s", summary.wall_s);
-            println!(
-                "{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}",
-                "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag"
-            );
-            for l in &summary.learners {
-                println!(
-                    "{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}",
-                    l.region,
-                    l.env_steps,
-                    l.updates,
-                    l.episodes,
-                    1000.0 * l.recent_success_rate,
-                    l.env_steps_per_s,
-                    l.mean_policy_lag
-                );
-            }
-            let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
-            if !crashed.is_empty() {
-                println!("restarted: {}", crashed.join(", "));
-            }
-            if let Some(s) = &summary.student {
-                println!("student: {} rounds, mean validation SR {:.0} per mille in the training regions", s.rounds, s.best_validation_sr);
-            }
-            if let Some(r) = &summary.report {
-                println!("report: {}", r.display());
-            }
-            println!("outputs in {}", run_dir.display());
+            print_summary(&summary, run_dir);
         }
         match ending {
             Ending::Finished | Ending::WallBudget => Ok(()),
@@ -345,6 +310,54 @@ impl HostRun<'_> {
             }
         }
     }
+}
+
+/// `figures/reward_curves.png`: the teachers' reward curves, from their `episodes.csv`.
+fn draw_teacher_curves(run_dir: &Path, regions: &[String]) -> anyhow::Result<()> {
+    let curves: Vec<Curve> = regions
+        .iter()
+        .filter_map(|r| {
+            read_episodes_csv(&run_dir.join(r).join("episodes.csv")).ok().map(|points| Curve { label: format!("teacher {r}"), points })
+        })
+        .filter(|c| !c.points.is_empty())
+        .collect();
+    if !curves.is_empty() {
+        std::fs::create_dir_all(run_dir.join("figures"))?;
+        draw_reward_curves(&run_dir.join("figures/reward_curves.png"), &curves, "Teachers: reward curves", 100)?;
+    }
+    Ok(())
+}
+
+/// The run's summary for a terminal: a row per teacher, restarts, student, report.
+fn print_summary(summary: &RunSummary, run_dir: &Path) {
+    println!("run {}: {} after {:.0} s", summary.run, summary.ending, summary.wall_s);
+    println!(
+        "{:<12} {:>10} {:>10} {:>9} {:>12} {:>9} {:>9}",
+        "teacher", "env steps", "updates", "episodes", "SR (recent)", "steps/s", "lag"
+    );
+    for l in &summary.learners {
+        println!(
+            "{:<12} {:>10} {:>10} {:>9} {:>9.0} ‰ {:>9.1} {:>9.1}",
+            l.region,
+            l.env_steps,
+            l.updates,
+            l.episodes,
+            1000.0 * l.recent_success_rate,
+            l.env_steps_per_s,
+            l.mean_policy_lag
+        );
+    }
+    let crashed: Vec<String> = summary.restarts.iter().filter(|(_, n)| *n > 0).map(|(p, n)| format!("{p} x{n}")).collect();
+    if !crashed.is_empty() {
+        println!("restarted: {}", crashed.join(", "));
+    }
+    if let Some(s) = &summary.student {
+        println!("student: {} rounds, mean validation SR {:.0} per mille in the training regions", s.rounds, s.best_validation_sr);
+    }
+    if let Some(r) = &summary.report {
+        println!("report: {}", r.display());
+    }
+    println!("outputs in {}", run_dir.display());
 }
 
 /// Starts the processes of this host for run `name` (config already written to
