@@ -3,10 +3,9 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
 use geonav_common::exploration;
 use geonav_common::nn::policy::PolicyShape;
-use geonav_common::task::derive_seed;
+use geonav_common::seed_streams::SeedStreams;
 use geonav_common::train_env::{NavTrainEnv, TrainEnv};
 use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
@@ -135,18 +134,13 @@ impl<'a> Actor<'a> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         let sys = &config.system;
         let world = World::new(config.clone())?;
-        let region_index = sys
-            .regions
-            .iter()
-            .position(|r| *r == opts.region)
-            .with_context(|| format!("region {:?} is not in system.regions", opts.region))? as u64;
-        let reward_index = opts.reward.map_or(0, |m| 1 + m as u64);
-        let actor_seed = derive_seed(config.train.seed, 10_000 + region_index * 1_000 + reward_index * 100 + opts.index as u64);
+        anyhow::ensure!(sys.regions.contains(&opts.region), "region {:?} is not in system.regions", opts.region);
+        let seeds = SeedStreams::new(config.train.seed).actor(&teacher, opts.index);
         let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
         for e in 0..sys.envs_per_actor as u64 {
-            let mut env = NavTrainEnv::new(world.env(&opts.region, derive_seed(actor_seed, e))?, config);
+            let mut env = NavTrainEnv::new(world.env(&opts.region, seeds.env(e))?, config);
             let mut obs = vec![0.0; env.obs_dim()];
-            env.reset(Some(derive_seed(actor_seed, 1_000_000 + e)), &mut obs)?;
+            env.reset(Some(seeds.first_episode(e)), &mut obs)?;
             slots.push(Slot { env, obs, ret: 0.0, len: 0 });
         }
         let (obs_dim, act_dim) = (slots[0].env.obs_dim(), slots[0].env.act_dim());
@@ -176,7 +170,7 @@ impl<'a> Actor<'a> {
             turn: 0,
             next_obs: vec![0.0; obs_dim],
             action: vec![0.0; act_dim],
-            rng: Pcg64Mcg::seed_from_u64(derive_seed(actor_seed, 2_000_000)),
+            rng: Pcg64Mcg::seed_from_u64(seeds.exploration()),
             credits: Credits::default(),
             policy: NewestPolicy::default(),
             block_version: NO_POLICY,

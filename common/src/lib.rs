@@ -49,6 +49,7 @@ pub mod policy;
 pub mod region;
 pub mod reward;
 pub mod runtime;
+pub mod seed_streams;
 pub mod task;
 pub mod train_env;
 pub mod wire;

@@ -27,7 +27,8 @@ use geonav_common::nn::network_file::{
     write_atomic,
 };
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
-use geonav_common::task::{Task, derive_seed};
+use geonav_common::seed_streams::SeedStreams;
+use geonav_common::task::Task;
 use geonav_common::{Config, World};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -113,10 +114,11 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
     };
     let mut envs = Vec::new();
     let mut validation = Vec::new();
-    for (i, region) in regions.iter().enumerate() {
+    let seeds = SeedStreams::new(c.seed);
+    for region in &regions {
         let spec = world.env_spec(region)?;
-        envs.push(RegionEnv::new(world.env(region, derive_seed(c.seed, 100 + 1000 * state.round as u64 + i as u64))?)?);
-        let tasks = world.tasks(&spec, derive_seed(c.seed, 50_000 + i as u64), c.validation_tasks)?;
+        envs.push(RegionEnv::new(world.env(region, seeds.distill_env(region, state.round))?)?);
+        let tasks = world.tasks(&spec, seeds.distill_validation(region), c.validation_tasks)?;
         validation.push((region.clone(), spec, tasks));
     }
     let mut log = open_log(&opts.out_dir.join("distill.csv"), opts.resume, state.round)?;

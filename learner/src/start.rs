@@ -10,7 +10,7 @@ use std::path::Path;
 use anyhow::Context;
 use geonav_common::Config;
 use geonav_common::metrics::SuccessTracker;
-use geonav_common::task::derive_seed;
+use geonav_common::seed_streams::SeedStreams;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
@@ -39,12 +39,13 @@ pub struct Start {
 /// none is usable, or if it was trained for other observation or action sizes).
 pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, resume: bool) -> anyhow::Result<Start> {
     let (c, t) = (&config.td3, &config.train);
+    let seeds = SeedStreams::new(t.seed);
     let mut tracker = SuccessTracker::new(t.success_window);
     if !resume {
         return Ok(Start {
-            td3: Td3::new(c, obs_dim, act_dim, derive_seed(t.seed, 1))?,
-            replay: ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, derive_seed(t.seed, 2)),
-            explore_rng: Pcg64Mcg::seed_from_u64(derive_seed(t.seed, 3)),
+            td3: Td3::new(c, obs_dim, act_dim, seeds.network_init())?,
+            replay: ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, seeds.replay(0)),
+            explore_rng: Pcg64Mcg::seed_from_u64(seeds.exploration()),
             tracker,
             first_policy_success: None,
             env_steps: 0,
@@ -72,7 +73,7 @@ pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, r
     let env_steps = loaded.state.env_steps;
     let (replay, warmup_until) = match loaded.replay {
         Some(replay) => (replay, env_steps),
-        None => (ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, derive_seed(t.seed, 2 + env_steps)), env_steps + c.learning_starts),
+        None => (ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, seeds.replay(env_steps)), env_steps + c.learning_starts),
     };
     Ok(Start {
         td3,

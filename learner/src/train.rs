@@ -21,7 +21,7 @@ use geonav_common::Config;
 use geonav_common::exploration;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::policy::PolicySnapshot;
-use geonav_common::task::derive_seed;
+use geonav_common::seed_streams::SeedStreams;
 use geonav_common::train_env::TrainEnv;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand_pcg::Pcg64Mcg;
@@ -81,7 +81,8 @@ pub fn train_with<E: TrainEnv>(
     fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
     let begin = start(config, env.obs_dim(), env.act_dim(), &checkpoint_dir(&opts.out_dir), opts.resume)?;
     let mut run = SerialRun::new(config, opts, begin, env.obs_dim())?;
-    env.reset(Some(derive_seed(config.train.seed, 1_000_000 + run.tracker.episodes)), &mut run.obs)?;
+    let first_episode = SeedStreams::new(config.train.seed).training_episode(run.tracker.episodes);
+    env.reset(Some(first_episode), &mut run.obs)?;
     while run.env_steps < config.train.total_timesteps {
         run.act(env)?;
         run.update()?;
