@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::geo::LonLat;
 
 /// A lon/lat rectangle in degrees, `lon = [west, east]`, `lat = [south, north]`.
@@ -31,19 +32,22 @@ impl Bounds {
     }
 
     /// Checks that the rectangle is well formed; `what` names it in the error.
-    pub fn validate(&self, what: &str) -> Result<(), String> {
+    pub fn validate(&self, what: &str) -> Result<(), ConfigError> {
         let finite = self.lon.iter().chain(self.lat.iter()).all(|v| v.is_finite());
         if !finite {
-            return Err(format!("{what}: bounds must be finite numbers"));
+            return Err(ConfigError::Invalid(format!("{what}: bounds must be finite numbers")));
         }
         if self.lon[0] >= self.lon[1] || self.lat[0] >= self.lat[1] {
-            return Err(format!("{what}: bounds must be [low, high] with low < high, got lon {:?} lat {:?}", self.lon, self.lat));
+            return Err(ConfigError::Invalid(format!(
+                "{what}: bounds must be [low, high] with low < high, got lon {:?} lat {:?}",
+                self.lon, self.lat
+            )));
         }
         if self.lat[0] < -89.0 || self.lat[1] > 89.0 {
-            return Err(format!("{what}: latitudes must lie within -89..89, got {:?}", self.lat));
+            return Err(ConfigError::Invalid(format!("{what}: latitudes must lie within -89..89, got {:?}", self.lat)));
         }
         if self.lon[0] < -180.0 || self.lon[1] > 360.0 {
-            return Err(format!("{what}: longitudes must lie within -180..360, got {:?}", self.lon));
+            return Err(ConfigError::Invalid(format!("{what}: longitudes must lie within -180..360, got {:?}", self.lon)));
         }
         Ok(())
     }
@@ -93,6 +97,6 @@ mod tests {
     #[test]
     fn malformed_bounds_are_named() {
         let err = Bounds::new([95.0, 90.0], [-15.0, -10.0]).validate("region A").unwrap_err();
-        assert!(err.contains("region A"), "{err}");
+        assert!(err.to_string().contains("region A"), "{err}");
     }
 }

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::ConfigError;
+
 /// `[baselines]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -85,38 +87,44 @@ pub enum TrialFitness {
 }
 
 impl BaselinesConfig {
-    pub fn validate(&self, max_step_km: f64) -> Result<(), String> {
+    pub fn validate(&self, max_step_km: f64) -> Result<(), ConfigError> {
         if !(self.step_km > 0.0 && self.step_km <= max_step_km) {
-            return Err(format!("baselines.step_km must be within 0..=motion.max_step_km ({max_step_km}), got {}", self.step_km));
+            return Err(ConfigError::Invalid(format!(
+                "baselines.step_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
+                self.step_km
+            )));
         }
         if self.population < 2 || self.population > 1000 {
-            return Err(format!("baselines.population must be 2..=1000, got {}", self.population));
+            return Err(ConfigError::Invalid(format!("baselines.population must be 2..=1000, got {}", self.population)));
         }
         if self.evaluations_per_step < self.population as u64 || self.evaluations_per_step > 1_000_000 {
-            return Err(format!(
+            return Err(ConfigError::Invalid(format!(
                 "baselines.evaluations_per_step must be at least baselines.population ({}) and at most 10^6, got {}",
                 self.population, self.evaluations_per_step
-            ));
+            )));
         }
         let in_range = [self.afsa_visual, self.afsa_step].iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 2.0)
             && self.afsa_crowding > 0.0
             && self.afsa_crowding <= 1.0;
         if !in_range || self.afsa_try_number == 0 {
-            return Err(
-                "baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into()
-            );
-        }
-        if !(self.parallel_probe_km > 0.0 && self.parallel_probe_km <= max_step_km) {
-            return Err(format!(
-                "baselines.parallel_probe_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
-                self.parallel_probe_km
+            return Err(ConfigError::Invalid(
+                "baselines.afsa_visual and afsa_step must be within 0..=2, afsa_crowding within 0..=1, afsa_try_number positive".into(),
             ));
         }
+        if !(self.parallel_probe_km > 0.0 && self.parallel_probe_km <= max_step_km) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_probe_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
+                self.parallel_probe_km
+            )));
+        }
         if !(self.parallel_memory_km > 0.0 && self.parallel_memory_km.is_finite()) {
-            return Err(format!("baselines.parallel_memory_km must be positive and finite, got {}", self.parallel_memory_km));
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_memory_km must be positive and finite, got {}",
+                self.parallel_memory_km
+            )));
         }
         if !(self.parallel_trust > 0.0 && self.parallel_trust.is_finite()) {
-            return Err(format!("baselines.parallel_trust must be positive and finite, got {}", self.parallel_trust));
+            return Err(ConfigError::Invalid(format!("baselines.parallel_trust must be positive and finite, got {}", self.parallel_trust)));
         }
         Ok(())
     }

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::ConfigError;
+
 /// `[distill]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -63,7 +65,7 @@ impl Default for DistillConfig {
 }
 
 impl DistillConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.max_rounds == 0
             || self.patience == 0
             || self.states_per_round == 0
@@ -71,22 +73,22 @@ impl DistillConfig {
             || self.updates_per_round == 0
             || self.validation_tasks == 0
         {
-            return Err(
+            return Err(ConfigError::Invalid(
                 "distill.max_rounds, patience, states_per_round, batch_size, updates_per_round and validation_tasks must be positive"
                     .into(),
-            );
-        }
-        if self.dataset_capacity < self.states_per_round {
-            return Err(format!(
-                "distill.dataset_capacity ({}) must hold at least one round's states ({})",
-                self.dataset_capacity, self.states_per_round
             ));
         }
+        if self.dataset_capacity < self.states_per_round {
+            return Err(ConfigError::Invalid(format!(
+                "distill.dataset_capacity ({}) must hold at least one round's states ({})",
+                self.dataset_capacity, self.states_per_round
+            )));
+        }
         if !(self.learning_rate > 0.0 && self.learning_rate < 1.0) {
-            return Err(format!("distill.learning_rate must be within 0..1, got {}", self.learning_rate));
+            return Err(ConfigError::Invalid(format!("distill.learning_rate must be within 0..1, got {}", self.learning_rate)));
         }
         if !(0.0..=1.0).contains(&self.dagger_beta) || !(0.0..=1.0).contains(&self.dagger_decay) {
-            return Err("distill.dagger_beta and distill.dagger_decay must be within 0..=1".into());
+            return Err(ConfigError::Invalid("distill.dagger_beta and distill.dagger_decay must be within 0..=1".into()));
         }
         Ok(())
     }

@@ -639,15 +639,15 @@ impl Config {
         self.validate_train()?;
         self.validate_observation()?;
         let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
-        self.system.validate(&regions).map_err(ConfigError::Invalid)?;
+        self.system.validate(&regions)?;
         let a = &self.system.ablations;
         if a.contains(&self.reward.mode) || (1..a.len()).any(|i| a[..i].contains(&a[i])) {
             return bad(format!("system.ablations {a:?} must not repeat a reward or contain reward.mode ({:?})", self.reward.mode));
         }
-        self.transport.validate().map_err(ConfigError::Invalid)?;
-        self.baselines.validate(self.motion.max_step_km).map_err(ConfigError::Invalid)?;
-        self.distill.validate().map_err(ConfigError::Invalid)?;
-        self.report.validate().map_err(ConfigError::Invalid)?;
+        self.transport.validate()?;
+        self.baselines.validate(self.motion.max_step_km)?;
+        self.distill.validate()?;
+        self.report.validate()?;
         Ok(())
     }
 
@@ -659,8 +659,8 @@ impl Config {
             return bad(format!("grid.cell_deg must be within 0.001..=1 degrees, got {}", g.cell_deg));
         }
         let m = &self.map;
-        m.bounds.validate("map.bounds").map_err(ConfigError::Invalid)?;
-        m.atlantic.validate("map.atlantic").map_err(ConfigError::Invalid)?;
+        m.bounds.validate("map.bounds")?;
+        m.atlantic.validate("map.atlantic")?;
         if m.regions.is_empty() {
             return bad("map.regions must name at least one training region".into());
         }
@@ -671,7 +671,7 @@ impl Config {
             if RESERVED_SUITES.contains(&name.as_str()) {
                 return bad(format!("map.regions: {name:?} is reserved for a built-in suite"));
             }
-            b.validate(&format!("map.regions.{name}")).map_err(ConfigError::Invalid)?;
+            b.validate(&format!("map.regions.{name}"))?;
             if !m.bounds.encloses(b) {
                 return bad(format!("map.regions.{name} must lie inside map.bounds"));
             }

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::ConfigError;
+
 /// `[system]`: who runs, and the rate limit between actors and learners.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -94,12 +96,12 @@ pub enum Backend {
 }
 
 impl std::str::FromStr for Backend {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
         match s {
             "ipc" => Ok(Backend::Ipc),
             "zenoh" => Ok(Backend::Zenoh),
-            other => Err(format!("unknown transport {other:?}: expected ipc or zenoh")),
+            other => Err(ConfigError::Invalid(format!("unknown transport {other:?}: expected ipc or zenoh"))),
         }
     }
 }
@@ -177,18 +179,20 @@ impl ZenohSecurity {
         if self.tls { "tls" } else { "tcp" }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.tls && (self.root_ca.is_empty() || self.certificates.is_empty()) {
-            return Err("transport.zenoh.security.tls needs root_ca and certificates (make a test set with `geonav credentials`)".into());
+            return Err(ConfigError::Invalid(
+                "transport.zenoh.security.tls needs root_ca and certificates (make a test set with `geonav credentials`)".into(),
+            ));
         }
         if self.mtls && !self.tls {
-            return Err("transport.zenoh.security.mtls needs tls = true".into());
+            return Err(ConfigError::Invalid("transport.zenoh.security.mtls needs tls = true".into()));
         }
         if self.access_control && self.users_file.is_empty() && !self.mtls {
-            return Err(
+            return Err(ConfigError::Invalid(
                 "transport.zenoh.security.access_control needs users_file or mtls: the rules name processes by their user or certificate"
                     .into(),
-            );
+            ));
         }
         Ok(())
     }
@@ -214,58 +218,62 @@ impl SystemConfig {
         if self.credits_per_actor == 0 { self.batch_transitions as u64 } else { self.credits_per_actor }
     }
 
-    pub fn validate(&self, regions: &[&str]) -> Result<(), String> {
+    pub fn validate(&self, regions: &[&str]) -> Result<(), ConfigError> {
         if self.regions.is_empty() {
-            return Err("system.regions must name at least one region".into());
+            return Err(ConfigError::Invalid("system.regions must name at least one region".into()));
         }
         for r in &self.regions {
             if !regions.contains(&r.as_str()) {
-                return Err(format!("system.regions: {r:?} is not in map.regions ({})", regions.join(", ")));
+                return Err(ConfigError::Invalid(format!("system.regions: {r:?} is not in map.regions ({})", regions.join(", "))));
             }
         }
         if self.actors_per_region == 0 || self.actors_per_region > 64 {
-            return Err(format!("system.actors_per_region must be 1..=64, got {}", self.actors_per_region));
+            return Err(ConfigError::Invalid(format!("system.actors_per_region must be 1..=64, got {}", self.actors_per_region)));
         }
         if self.envs_per_actor == 0 || self.envs_per_actor > 1024 {
-            return Err(format!("system.envs_per_actor must be 1..=1024, got {}", self.envs_per_actor));
+            return Err(ConfigError::Invalid(format!("system.envs_per_actor must be 1..=1024, got {}", self.envs_per_actor)));
         }
         if self.batch_transitions == 0 || self.batch_transitions > 256 {
-            return Err(format!("system.batch_transitions must be 1..=256, got {}", self.batch_transitions));
+            return Err(ConfigError::Invalid(format!("system.batch_transitions must be 1..=256, got {}", self.batch_transitions)));
         }
         if self.publish_every == 0 || self.status_every_ms == 0 || self.stats_every_ms == 0 || self.peer_timeout_ms == 0 {
-            return Err("system.publish_every, status_every_ms, stats_every_ms and peer_timeout_ms must be positive".into());
+            return Err(ConfigError::Invalid(
+                "system.publish_every, status_every_ms, stats_every_ms and peer_timeout_ms must be positive".into(),
+            ));
         }
         if self.restart_backoff_ms == 0 || self.restart_backoff_max_ms < self.restart_backoff_ms {
-            return Err("system.restart_backoff_ms must be positive and at most system.restart_backoff_max_ms".into());
+            return Err(ConfigError::Invalid(
+                "system.restart_backoff_ms must be positive and at most system.restart_backoff_max_ms".into(),
+            ));
         }
         Ok(())
     }
 }
 
 impl TransportConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.send_timeout_ms == 0 {
-            return Err("transport.send_timeout_ms must be positive".into());
+            return Err(ConfigError::Invalid("transport.send_timeout_ms must be positive".into()));
         }
         if self.buffer == 0 || self.buffer > 4096 {
-            return Err(format!("transport.buffer must be 1..=4096, got {}", self.buffer));
+            return Err(ConfigError::Invalid(format!("transport.buffer must be 1..=4096, got {}", self.buffer)));
         }
         let z = &self.zenoh;
         if !["peer", "client", "router"].contains(&z.mode.as_str()) {
-            return Err(format!("transport.zenoh.mode must be peer, client or router, got {:?}", z.mode));
+            return Err(ConfigError::Invalid(format!("transport.zenoh.mode must be peer, client or router, got {:?}", z.mode)));
         }
         z.security.validate()?;
         let scheme = z.security.scheme();
         for e in z.listen.iter().chain(&z.connect) {
             if !e.starts_with(&format!("{scheme}/")) {
-                return Err(format!(
+                return Err(ConfigError::Invalid(format!(
                     "transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {})",
                     z.security.tls
-                ));
+                )));
             }
         }
         if z.max_message_bytes < (1 << 20) {
-            return Err("transport.zenoh.max_message_bytes must be at least 1 MiB (a policy is about 0.5 MB)".into());
+            return Err(ConfigError::Invalid("transport.zenoh.max_message_bytes must be at least 1 MiB (a policy is about 0.5 MB)".into()));
         }
         Ok(())
     }
@@ -290,12 +298,12 @@ impl Default for ReportConfig {
 }
 
 impl ReportConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.tasks == 0 || self.trajectories > 9 {
-            return Err(format!(
+            return Err(ConfigError::Invalid(format!(
                 "report.tasks must be positive and report.trajectories at most 9, got {} and {}",
                 self.tasks, self.trajectories
-            ));
+            )));
         }
         Ok(())
     }
