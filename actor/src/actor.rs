@@ -75,12 +75,13 @@ pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> any
     while !stop.load(Ordering::Relaxed) && !actor.summary.stopped_by_learner {
         actor.read_control()?;
         actor.read_policy()?;
-        if actor.starving()? {
+        let pending = actor.net.experience.block()?.len() as u64;
+        if actor.starving(pending) {
             actor.starve()?;
             continue;
         }
         actor.fed();
-        actor.step()?;
+        actor.step(pending)?;
         actor.send_if_full()?;
         actor.flush_stats_if_due()?;
     }
@@ -222,11 +223,11 @@ impl<'a> Actor<'a> {
         Ok(())
     }
 
-    /// No credit left for another step, or a policy step due with no policy yet.
-    fn starving(&mut self) -> anyhow::Result<bool> {
-        let pending = self.net.experience.block()?.len() as u64;
+    /// With `pending` transitions in the block: no credit left for another step, or a
+    /// policy step due with no policy yet.
+    fn starving(&self, pending: u64) -> bool {
         let need_policy = !self.credits.is_random(pending) && self.policy.version().is_none();
-        Ok(self.credits.available() <= pending || need_policy)
+        self.credits.available() <= pending || need_policy
     }
 
     /// Asks for credits and weights (every [`JOIN_EVERY`]), resends what the learner has not
@@ -263,9 +264,9 @@ impl<'a> Actor<'a> {
         self.starving_since = None;
     }
 
-    /// One step of the next env, with a warm-up action or the noisy policy, into the block.
-    fn step(&mut self) -> anyhow::Result<()> {
-        let pending = self.net.experience.block()?.len() as u64;
+    /// One step of the next env (the block holding `pending` transitions), with a warm-up
+    /// action or the noisy policy, into the block.
+    fn step(&mut self, pending: u64) -> anyhow::Result<()> {
         let n_slots = self.slots.len();
         let slot = &mut self.slots[self.turn];
         self.turn = (self.turn + 1) % n_slots;

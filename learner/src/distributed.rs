@@ -105,6 +105,25 @@ impl LagMean {
     }
 }
 
+/// The policy lag over the three spans it is reported for.
+#[derive(Clone, Copy, Default)]
+struct Lags {
+    /// Since the last `progress.csv` row.
+    log: LagMean,
+    /// Since the last `status.json`.
+    status: LagMean,
+    /// The whole run (the summary).
+    run: LagMean,
+}
+
+impl Lags {
+    fn add(&mut self, lag: f64) {
+        for m in [&mut self.log, &mut self.status, &mut self.run] {
+            m.add(lag);
+        }
+    }
+}
+
 /// A point a rate is measured from.
 #[derive(Clone, Copy)]
 struct Mark {
@@ -185,7 +204,7 @@ struct Learner<'a> {
     net: Endpoints,
     ledgers: Ledgers,
     window: Window,
-    lag: [LagMean; 3],
+    lags: Lags,
     send_failures: u64,
     last_liveliness: Option<Instant>,
     published_at: Option<u64>,
@@ -200,11 +219,6 @@ struct Learner<'a> {
     episodes_csv: File,
 }
 
-/// Which span each of [`Learner::lag`]'s means covers.
-const LAG_LOG: usize = 0;
-const LAG_STATUS: usize = 1;
-const LAG_RUN: usize = 2;
-
 impl<'a> Learner<'a> {
     /// Sets up the run directory, starts fresh or resumes, and connects.
     fn open(config: &'a Config, opts: &'a LearnerOptions) -> anyhow::Result<Self> {
@@ -217,8 +231,7 @@ impl<'a> Learner<'a> {
         let resume = opts.resume && !checkpoint::list(&ckpt_dir).is_empty();
         let s = start(config, obs_dim, act_dim, &ckpt_dir, resume)?;
         let learning_starts = config.td3.learning_starts;
-        let mut limiter = limiter_for(config, s.env_steps, s.td3.updates, s.warmup_until, learning_starts);
-        limiter.updates = s.td3.updates;
+        let limiter = limiter_for(config, s.env_steps, s.td3.updates, s.warmup_until, learning_starts);
         let evaluator = Evaluator::new(&world, &opts.region, config, &opts.out_dir, resume)?;
         let progress_columns = [&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat();
         let progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &progress_columns, resume)?;
@@ -252,7 +265,7 @@ impl<'a> Learner<'a> {
             net,
             ledgers: Ledgers::default(),
             window: Window::default(),
-            lag: [LagMean::default(); 3],
+            lags: Lags::default(),
             send_failures: 0,
             last_liveliness: None,
             published_at: None,
@@ -288,7 +301,7 @@ impl<'a> Learner<'a> {
     /// Fresh experience into the replay (duplicates dropped by the ledgers).
     fn ingest(&mut self) -> anyhow::Result<bool> {
         let before = self.limiter.inserted;
-        let (ledgers, replay, limiter, lag) = (&mut self.ledgers, &mut self.replay, &mut self.limiter, &mut self.lag);
+        let (ledgers, replay, limiter, lags) = (&mut self.ledgers, &mut self.replay, &mut self.limiter, &mut self.lags);
         self.net.experience.drain(64, &mut |h, v| {
             let n = v.len() as u64;
             if ledgers.arrive(h.sender.index, h.incarnation, h.seq, n) == Arrival::Duplicate {
@@ -298,7 +311,7 @@ impl<'a> Learner<'a> {
             limiter.inserted += n;
             if h.policy_version != NO_POLICY {
                 let behind = limiter.updates.saturating_sub(h.policy_version) as f64;
-                lag.iter_mut().for_each(|m| m.add(behind));
+                lags.add(behind);
             }
         })?;
         let ingested = self.limiter.inserted != before;
@@ -419,12 +432,12 @@ impl<'a> Learner<'a> {
         let row = self.window.row(limiter.inserted, limiter.updates, self.tracker.episodes, self.tracker.recent_rate(), sps);
         let l = &self.ledgers;
         let (rejected, actors, failures) = (self.net.rejected(), l.actors.len(), self.send_failures);
-        let lag = self.lag[LAG_LOG].mean();
+        let lag = self.lags.log.mean();
         writeln!(self.progress_csv, "{row},{ups:.1},{lag:.1},{},{},{rejected},{failures},{actors}", l.duplicates, l.gaps)?;
         self.progress_csv.flush()?;
         self.episodes_csv.flush()?;
         self.window = Window::default();
-        self.lag[LAG_LOG] = LagMean::default();
+        self.lags.log = LagMean::default();
         self.log_mark = Mark::now(&self.limiter);
         Ok(())
     }
@@ -445,7 +458,7 @@ impl<'a> Learner<'a> {
             env_steps_per_s,
             updates_per_s,
             recent_success_rate: self.tracker.recent_rate(),
-            policy_lag: self.lag[LAG_STATUS].mean(),
+            policy_lag: self.lags.status.mean(),
             actors_alive: self.ledgers.actors.len(),
             batches: self.ledgers.batches,
             duplicates: self.ledgers.duplicates,
@@ -454,7 +467,7 @@ impl<'a> Learner<'a> {
             done,
         };
         status.write(&self.opts.out_dir)?;
-        self.lag[LAG_STATUS] = LagMean::default();
+        self.lags.status = LagMean::default();
         self.status_mark = Mark::now(&self.limiter);
         Ok(())
     }
@@ -505,7 +518,7 @@ impl<'a> Learner<'a> {
             env_steps_per_s,
             updates_per_s,
             env_steps_per_s_training,
-            mean_policy_lag: self.lag[LAG_RUN].mean(),
+            mean_policy_lag: self.lags.run.mean(),
             batches: self.ledgers.batches,
             duplicates: self.ledgers.duplicates,
             gaps: self.ledgers.gaps,

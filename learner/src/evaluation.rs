@@ -123,7 +123,7 @@ impl Evaluator {
         }
         let sets = validation_regions(region, train)
             .iter()
-            .map(|r| validation_tasks(world, r, train).with_context(|| format!("train.eval_regions: region {r:?}")))
+            .map(|r| validation_tasks(world, r, train).with_context(|| format!("the validation set of region {r:?} (train.eval_regions)")))
             .collect::<anyhow::Result<Vec<_>>>()?;
         let best_json = out_dir.join(BEST_JSON);
         let best = if resume && best_json.is_file() && out_dir.join(BEST_POLICY_FILE).is_file() {

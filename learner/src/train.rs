@@ -80,7 +80,7 @@ pub fn train_with<E: TrainEnv>(
     fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
     fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
     let begin = start(config, env.obs_dim(), env.act_dim(), &checkpoint_dir(&opts.out_dir), opts.resume)?;
-    let mut run = SerialRun::new(config, opts, begin, env.obs_dim())?;
+    let mut run = SerialRun::new(config, opts, begin)?;
     let first_episode = SeedStreams::new(config.train.seed).training_episode(run.tracker.episodes);
     env.reset(Some(first_episode), &mut run.obs)?;
     while run.env_steps < config.train.total_timesteps {
@@ -123,8 +123,8 @@ struct SerialRun<'a> {
 }
 
 impl<'a> SerialRun<'a> {
-    fn new(config: &'a Config, opts: &'a TrainOptions, s: Start, obs_dim: usize) -> anyhow::Result<Self> {
-        let t = &config.train;
+    fn new(config: &'a Config, opts: &'a TrainOptions, s: Start) -> anyhow::Result<Self> {
+        let (t, obs_dim) = (&config.train, s.td3.shape.obs_dim);
         let progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &PROGRESS_COLUMNS, s.resumed)?;
         let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, s.resumed)?;
         let bar = if opts.progress { ProgressBar::new(t.total_timesteps) } else { ProgressBar::hidden() };

@@ -630,7 +630,6 @@ impl Config {
 
     /// Checks every value that serde's types cannot.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         self.field.model()?;
         self.validate_map()?;
         self.validate_task_and_motion()?;
@@ -653,7 +652,6 @@ impl Config {
 
     /// `[grid]` and `[map]`: the cell size, the bounds, the regions' names and extents.
     fn validate_map(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         let g = &self.grid;
         if !(g.cell_deg.is_finite() && g.cell_deg >= 0.001 && g.cell_deg <= 1.0) {
             return bad(format!("grid.cell_deg must be within 0.001..=1 degrees, got {}", g.cell_deg));
@@ -681,7 +679,6 @@ impl Config {
 
     /// `[task]` and `[motion]`.
     fn validate_task_and_motion(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         let t = &self.task;
         if !(t.min_km > 0.0 && t.min_km <= t.max_km && t.max_km <= 5000.0) {
             return bad(format!("task: need 0 < min_km <= max_km <= 5000, got {} and {}", t.min_km, t.max_km));
@@ -710,7 +707,6 @@ impl Config {
 
     /// `[reward]`: finite terms, zeta within F's range.
     fn validate_reward(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         let r = &self.reward;
         for (name, v) in [
             ("r_goal", r.r_goal),
@@ -732,7 +728,6 @@ impl Config {
 
     /// `[td3]`: rates, noises, sizes.
     fn validate_td3(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         let t = &self.td3;
         for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", t.actor_lr()), ("gamma", t.gamma), ("tau", t.tau)] {
             if !(v > 0.0 && v <= 1.0) {
@@ -761,7 +756,6 @@ impl Config {
 
     /// `[train]`: schedules, evaluation, selection.
     fn validate_train(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         let tr = &self.train;
         if tr.log_every == 0 || tr.checkpoint_every == 0 || tr.keep_checkpoints == 0 || tr.success_window == 0 {
             return bad("train.log_every, train.checkpoint_every, train.keep_checkpoints and train.success_window must be positive".into());
@@ -786,7 +780,6 @@ impl Config {
 
     /// `[observation]`, and the motion references that need the gradient estimate.
     fn validate_observation(&self) -> Result<(), ConfigError> {
-        let bad = |m: String| Err(ConfigError::Invalid(m));
         let o = &self.observation;
         if o.scale.iter().chain(o.gap_scale.iter()).any(|s| !(s.is_finite() && *s > 0.0)) {
             return bad("observation.scale and observation.gap_scale must be positive".into());
@@ -830,6 +823,11 @@ impl Config {
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise config: {e}\n"))
     }
+}
+
+/// A validation failure with its message.
+fn bad(message: String) -> Result<(), ConfigError> {
+    Err(ConfigError::Invalid(message))
 }
 
 /// Suite names that are not training regions.
