@@ -25,6 +25,7 @@
 //!   navigation env's implementation with the lost-vehicle guard.
 //! - [`exploration`]: warm-up random actions and Gaussian exploration noise.
 //! - [`wire`]: the messages between processes and their checked codec.
+//! - [`tensorboard`]: TensorBoard event files of scalars (the CSV logs' twins).
 //! - [`runtime`]: process start-up: compute threads, allocator, denormal flushing.
 //! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
 //!   with its backward pass, Adam, and fused kernels (Candle, CPU).
@@ -51,6 +52,7 @@ pub mod reward;
 pub mod runtime;
 pub mod seed_streams;
 pub mod task;
+pub mod tensorboard;
 pub mod train_env;
 pub mod wire;
 pub mod world;

@@ -84,6 +84,29 @@ pub enum Command {
     /// Evaluate every method of a run on the same tasks and write report.md, results.json and
     /// the figures (the last stage of `geonav run`).
     Report(ReportArgs),
+    /// Write a policy in another framework's layout (`--format torch`: PyTorch's `nn.Linear`
+    /// names and `[out, in]` weights, with the observation and motion settings of --config).
+    Export(ExportArgs),
+}
+
+/// Formats `geonav export` writes.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportFormat {
+    /// safetensors in PyTorch's layout (docs/python.md#exported-policies).
+    Torch,
+}
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// The policy: a checkpoint, a run or checkpoint directory (its newest usable checkpoint),
+    /// or a policy file.
+    #[arg(long)]
+    pub policy: PathBuf,
+    #[arg(long, value_enum, default_value = "torch")]
+    pub format: ExportFormat,
+    /// The file to write.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Args, Debug)]

@@ -11,6 +11,7 @@ mod cli;
 mod credentials;
 mod distill;
 mod eval;
+mod export;
 mod field;
 mod observe;
 mod plot;
@@ -47,6 +48,7 @@ fn main() -> ExitCode {
         cli::Command::Learner(a) => roles::learner(&args.global, a),
         cli::Command::Distill(a) => distill::run(&args.global, a),
         cli::Command::Report(a) => report::run(&args.global, a),
+        cli::Command::Export(a) => export::run(&args.global, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,7 +4,9 @@
 //! (or SPL, `distill.select`) has not improved for `distill.patience` rounds (or after
 //! `distill.max_rounds`). The best student is `policy.safetensors`.
 //!
-//! Outputs in `out_dir`: `policy.safetensors` (the best student so far), `distill.csv` (per
+//! Outputs in `out_dir`: `policy.safetensors` (the best student so far), a TensorBoard event
+//! file (`train.tensorboard`: `distill/<region>/train_loss`, `validation_sr`, `validation_spl`,
+//! `distill/validation`, `distill/dagger_beta` by round), `distill.csv` (per
 //! round and region: dataset size, training loss, validation SR and SPL), `checkpoints/`
 //! (student, Adam, datasets and counters after every round, atomic, the newest usable one is
 //! resumed), `summary.json`.
@@ -29,6 +31,7 @@ use geonav_common::nn::network_file::{
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
 use geonav_common::seed_streams::SeedStreams;
 use geonav_common::task::Task;
+use geonav_common::tensorboard::EventWriter;
 use geonav_common::{Config, World};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -122,6 +125,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
         validation.push((region.clone(), spec, tasks));
     }
     let mut log = open_log(&opts.out_dir.join("distill.csv"), opts.resume, state.round)?;
+    let mut events = if config.train.tensorboard { Some(EventWriter::create(&opts.out_dir)?) } else { None };
     let start = Instant::now();
     let mut interrupted = false;
     while state.round < c.max_rounds && state.since_best < c.patience {
@@ -140,10 +144,19 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
             StudentSelection::Sr => mean_over(&scores, |s| s.sr_permille),
             StudentSelection::Spl => mean_over(&scores, |s| s.spl_permille),
         };
+        let mut scalars = vec![("distill/validation".to_string(), score as f32), ("distill/dagger_beta".to_string(), beta as f32)];
         for ((s, loss), dataset) in scores.iter().zip(&losses).zip(&datasets) {
             writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, dataset.len(), s.sr_permille, s.spl_permille)?;
+            for (name, v) in [("train_loss", *loss), ("validation_sr", s.sr_permille), ("validation_spl", s.spl_permille)] {
+                scalars.push((format!("distill/{}/{name}", s.region), v as f32));
+            }
         }
         log.flush()?;
+        if let Some(events) = &mut events {
+            let tagged: Vec<(&str, f32)> = scalars.iter().filter(|(_, v)| v.is_finite()).map(|(t, v)| (t.as_str(), *v)).collect();
+            events.scalars(state.round as i64, &tagged)?;
+            events.flush()?;
+        }
         tracing::info!(round = state.round, select = ?c.select, validation = score, "distillation round done");
         if score > state.best_score {
             (state.best_score, state.best_round, state.since_best, state.best_validation) = (score, state.round, 0, scores);

@@ -33,7 +33,7 @@ use crate::rate_limiter::RateLimiter;
 use crate::replay::ReplayBuffer;
 use crate::start::start;
 use crate::status::LearnerStatus;
-use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, SYSTEM_COLUMNS, Window, open_csv};
+use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, ProgressLog, SYSTEM_COLUMNS, Window, open_csv};
 
 /// Which learner this process is.
 #[derive(Clone, Debug)]
@@ -215,7 +215,7 @@ struct Learner<'a> {
     log_mark: Mark,
     status_mark: Mark,
     checkpointed_at: u64,
-    progress_csv: File,
+    progress: ProgressLog,
     episodes_csv: File,
 }
 
@@ -234,7 +234,7 @@ impl<'a> Learner<'a> {
         let limiter = limiter_for(config, s.env_steps, s.td3.updates, s.warmup_until, learning_starts);
         let evaluator = Evaluator::new(&world, &opts.region, config, &opts.out_dir, resume)?;
         let progress_columns = [&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat();
-        let progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &progress_columns, resume)?;
+        let progress = ProgressLog::open(&opts.out_dir, &progress_columns, resume, config.train.tensorboard)?;
         let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resume)?;
 
         let identity = Identity::new(&opts.run, Role::Learner, &teacher, 0)?;
@@ -276,7 +276,7 @@ impl<'a> Learner<'a> {
             log_mark: Mark::now(&limiter),
             status_mark: Mark::now(&limiter),
             checkpointed_at: limiter.inserted,
-            progress_csv,
+            progress,
             episodes_csv,
             limiter,
         })
@@ -433,8 +433,7 @@ impl<'a> Learner<'a> {
         let l = &self.ledgers;
         let (rejected, actors, failures) = (self.net.rejected(), l.actors.len(), self.send_failures);
         let lag = self.lags.log.mean();
-        writeln!(self.progress_csv, "{row},{ups:.1},{lag:.1},{},{},{rejected},{failures},{actors}", l.duplicates, l.gaps)?;
-        self.progress_csv.flush()?;
+        self.progress.write_row(&format!("{row},{ups:.1},{lag:.1},{},{},{rejected},{failures},{actors}", l.duplicates, l.gaps))?;
         self.episodes_csv.flush()?;
         self.window = Window::default();
         self.lags.log = LagMean::default();
@@ -528,7 +527,6 @@ impl<'a> Learner<'a> {
             checkpoint: Some(path),
             best: self.evaluator.as_ref().and_then(Evaluator::best),
         };
-        self.progress_csv.flush()?;
         self.episodes_csv.flush()?;
         let json = serde_json::to_string_pretty(&summary)?;
         geonav_common::atomic_file::write_atomic(&self.opts.out_dir.join("summary.json"), &[json.as_bytes()])?;

@@ -32,7 +32,7 @@ use crate::evaluation::{Evaluation, Evaluator};
 use crate::replay::ReplayBuffer;
 use crate::start::{Start, start};
 use crate::td3::Td3;
-use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, Window, open_csv};
+use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, ProgressLog, Window, open_csv};
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -114,7 +114,7 @@ struct SerialRun<'a> {
     episode: (f64, u64),
     recent_returns: VecDeque<f64>,
     window: Window,
-    progress_csv: File,
+    progress: ProgressLog,
     episodes_csv: File,
     bar: ProgressBar,
     started: Instant,
@@ -125,7 +125,7 @@ struct SerialRun<'a> {
 impl<'a> SerialRun<'a> {
     fn new(config: &'a Config, opts: &'a TrainOptions, s: Start) -> anyhow::Result<Self> {
         let (t, obs_dim) = (&config.train, s.td3.shape.obs_dim);
-        let progress_csv = open_csv(&opts.out_dir.join("progress.csv"), &PROGRESS_COLUMNS, s.resumed)?;
+        let progress = ProgressLog::open(&opts.out_dir, &PROGRESS_COLUMNS, s.resumed, config.train.tensorboard)?;
         let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, s.resumed)?;
         let bar = if opts.progress { ProgressBar::new(t.total_timesteps) } else { ProgressBar::hidden() };
         bar.set_style(
@@ -150,7 +150,7 @@ impl<'a> SerialRun<'a> {
             episode: (0.0, 0),
             recent_returns: VecDeque::with_capacity(t.success_window),
             window: Window::default(),
-            progress_csv,
+            progress,
             episodes_csv,
             bar,
             started: Instant::now(),
@@ -222,8 +222,7 @@ impl<'a> SerialRun<'a> {
         let (log_t, log_step) = self.last_log;
         let sps = (self.env_steps - log_step) as f64 / log_t.elapsed().as_secs_f64().max(1e-9);
         let row = self.window.row(self.env_steps, self.td3.updates, self.tracker.episodes, self.tracker.recent_rate(), sps);
-        writeln!(self.progress_csv, "{row}")?;
-        self.progress_csv.flush()?;
+        self.progress.write_row(&row)?;
         self.episodes_csv.flush()?;
         self.window = Window::default();
         self.last_log = (Instant::now(), self.env_steps);

@@ -1,11 +1,13 @@
 //! The CSV logs every training loop writes (serial and distributed): `progress.csv` with
-//! cleanrl's metric names, and `episodes.csv`, one row per episode.
+//! cleanrl's metric names (and, with `train.tensorboard`, the same rows as TensorBoard
+//! scalars in an event file beside it), and `episodes.csv`, one row per episode.
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
+use geonav_common::tensorboard::{EventWriter, row_scalars};
 
 use crate::evaluation::Evaluation;
 use crate::td3::UpdateStats;
@@ -107,4 +109,39 @@ pub fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<Fi
         writeln!(f, "{}", header.join(","))?;
     }
     Ok(f)
+}
+
+/// `progress.csv`, and its rows again as TensorBoard scalars (tags the column names, step the
+/// first column) when an event writer is attached.
+pub struct ProgressLog {
+    csv: File,
+    header: Vec<String>,
+    events: Option<EventWriter>,
+}
+
+impl ProgressLog {
+    /// Opens `dir/progress.csv` (appending on resume) and, with `tensorboard`, a new event
+    /// file in `dir`.
+    pub fn open(dir: &Path, header: &[&str], append: bool, tensorboard: bool) -> anyhow::Result<Self> {
+        let csv = open_csv(&dir.join("progress.csv"), header, append)?;
+        let events = if tensorboard {
+            Some(EventWriter::create(dir).with_context(|| format!("creating an event file in {}", dir.display()))?)
+        } else {
+            None
+        };
+        Ok(Self { csv, header: header.iter().map(|h| h.to_string()).collect(), events })
+    }
+
+    /// Appends one row (comma-separated, in the header's order) and flushes both files.
+    pub fn write_row(&mut self, row: &str) -> anyhow::Result<()> {
+        writeln!(self.csv, "{row}")?;
+        self.csv.flush()?;
+        if let Some(events) = &mut self.events
+            && let Some((step, values)) = row_scalars(&self.header, row)
+        {
+            events.scalars(step, &values)?;
+            events.flush()?;
+        }
+        Ok(())
+    }
 }

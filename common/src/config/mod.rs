@@ -208,6 +208,9 @@ pub struct TrainConfig {
     /// random-walk episodes from filling the buffer with returns of -10^5. 0 disables (the
     /// paper). Evaluation never uses it.
     pub lost_f: f64,
+    /// Also write every `progress.csv` (and `distill.csv`) row as TensorBoard scalars, with
+    /// the CSV's column names as tags, into an event file beside it.
+    pub tensorboard: bool,
 }
 
 impl Default for TrainConfig {
@@ -229,6 +232,7 @@ impl Default for TrainConfig {
             selection_margin: 0.0,
             teacher: TeacherChoice::Best,
             lost_f: 0.0,
+            tensorboard: true,
         }
     }
 }

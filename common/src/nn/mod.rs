@@ -8,6 +8,8 @@
 //!   processes run and the distiller distils; its parameter names.
 //! - [`network_file`]: networks in safetensors files: checked reading, atomic writing, policy
 //!   files and the policy out of a checkpoint.
+//! - [`torch_layout`]: policies in PyTorch's layout (`[out, in]` weights) with their
+//!   observation and motion settings, for `geonav export` and the Python package.
 //! - [`adam`]: Adam (no weight decay) applied in place over the raw buffers.
 //! - [`kernels`]: fused CPU kernels as Candle custom ops (ReLU backward, Adam step, Polyak
 //!   averaging).
@@ -17,6 +19,7 @@ pub mod kernels;
 pub mod mlp;
 pub mod network_file;
 pub mod policy;
+pub mod torch_layout;
 
 /// Errors from the networks.
 #[derive(Debug, thiserror::Error)]

@@ -169,7 +169,8 @@ pub fn save_policy_file(path: &Path, net: &PolicyNet) -> Result<(), CheckpointEr
     write_atomic(path, &bytes)
 }
 
-/// Loads only the policy (the actor) of a checkpoint file, of a policy file, or of a directory:
+/// Loads only the policy (the actor) of a checkpoint file, of a policy file (geonav's or an
+/// exported one in PyTorch's layout, [`super::torch_layout`]), or of a directory:
 /// the newest checkpoint of a run directory or checkpoint directory whose actor reads (older
 /// ones are tried when newer ones fail, with a warning saying why), or the
 /// `policy.safetensors` of a distillation's directory. For evaluation and actor processes.
@@ -177,6 +178,9 @@ pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError>
     if !path.is_dir() {
         if !path.exists() {
             return Err(invalid(path, "no such file or directory"));
+        }
+        if super::torch_layout::is_torch_policy(path) {
+            return super::torch_layout::read_torch_policy(path).map(|(net, _)| (net, path.to_path_buf()));
         }
         return read_policy(path).map(|net| (net, path.to_path_buf()));
     }

@@ -13,8 +13,8 @@
 //! | `fc3.weight` | `[1, h2, act_dim]` |
 //! | `fc3.bias` | `[1, 1, act_dim]` |
 //!
-//! (weights are `[in, out]`, the transpose of PyTorch's `[out, in]`), optionally under a prefix such
-//! as `actor.`. [`PolicySnapshot`] runs one observation at a time in plain Rust, without
+//! (weights are `[in, out]`, the transpose of PyTorch's `[out, in]`; `geonav export --format torch`
+//! writes PyTorch's layout, [`super::torch_layout`]), optionally under a prefix such as `actor.`. [`PolicySnapshot`] runs one observation at a time in plain Rust, without
 //! Candle's per-op overhead or allocation, for actors and evaluation.
 
 use std::collections::HashMap;

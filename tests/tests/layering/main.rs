@@ -1,7 +1,9 @@
 //! The workspace's dependency rule, checked on `cargo metadata`: a role crate (actor, learner,
 //! distiller, baselines, report) depends only on `geonav-common`, `geonav-transport` and
 //! external crates; a role meets another role only through messages and files. `deploy`
-//! (the `geonav` binary) is the only crate that knows every role.
+//! (the `geonav` binary) is the only crate that knows every role. The Python binding
+//! (`geonav-python`) wraps `geonav-common` alone: what Python gets is the env, the field,
+//! evaluation and policy files, never a role's internals.
 
 use std::collections::BTreeMap;
 use std::process::Command;
@@ -52,6 +54,8 @@ fn no_role_crate_depends_on_another_and_deploy_knows_every_role() {
         let deps = &graph[base];
         assert!(deps.iter().all(|d| d == "geonav-common"), "{base} depends on {deps:?}");
     }
+    let python = graph.get("geonav-python").expect("geonav-python is in the workspace");
+    assert_eq!(python, &vec!["geonav-common".to_string()], "the Python binding depends on {python:?}");
     let deploy = &graph["geonav"];
     for role in ROLES {
         assert!(deploy.iter().any(|d| d == role), "deploy does not depend on {role}: {deploy:?}");

@@ -1,0 +1,28 @@
+//! `geonav export`: a policy in PyTorch's layout, with the settings needed to use it.
+
+use anyhow::Context;
+use geonav_common::nn::network_file::load_policy;
+use geonav_common::nn::torch_layout::{TorchPolicyMeta, write_torch_policy};
+
+use crate::cli::{ExportArgs, ExportFormat, GlobalArgs};
+
+pub fn run(global: &GlobalArgs, args: ExportArgs) -> anyhow::Result<()> {
+    let config = global.config()?;
+    let (net, from) = load_policy(&args.policy)?;
+    let want = geonav_common::observation::ObservationEncoder::new(&config.observation, config.motion.max_step_km).dim();
+    if net.shape.obs_dim != want {
+        anyhow::bail!(
+            "policy {} observes {} values, the configured observation has {want}: pass the --config it was trained with",
+            from.display(),
+            net.shape.obs_dim
+        );
+    }
+    match args.format {
+        ExportFormat::Torch => {
+            let meta = TorchPolicyMeta::new(net.shape, &config.observation, &config.motion);
+            write_torch_policy(&args.out, &net, &meta).with_context(|| format!("exporting {}", from.display()))?;
+        }
+    }
+    println!("wrote {} (from {}, format {:?})", args.out.display(), from.display(), args.format);
+    Ok(())
+}

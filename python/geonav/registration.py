@@ -1,0 +1,19 @@
+"""Registers ``GeoNav-v0`` with Gymnasium (single and vector entry points)."""
+
+import gymnasium as gym
+
+ENV_ID = "GeoNav-v0"
+
+
+def register_envs():
+    """Registers ``GeoNav-v0``; called on ``import geonav`` and by Gymnasium's plugin entry point."""
+    if ENV_ID in gym.registry:
+        return
+    gym.register(
+        id=ENV_ID,
+        entry_point="geonav.env:NavEnv",
+        vector_entry_point="geonav.vector:NavVectorEnv",
+        # The env truncates at task.max_steps itself.
+        max_episode_steps=None,
+        disable_env_checker=False,
+    )
