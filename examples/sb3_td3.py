@@ -1,6 +1,6 @@
 """Train Stable-Baselines3's TD3 on GeoNav-v0 and score it on geonav's own suite.
 
-    python examples/sb3_td3.py [--steps 3000]
+    python examples/sb3_td3.py [--steps 2000]
 
 The hyperparameters are geonav's tuned setting where SB3 has them (docs/python.md); a few
 thousand steps only show the loop working, not a navigator (geonav's teachers train 40k+).
@@ -17,7 +17,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 import geonav  # registers GeoNav-v0
 
 parser = argparse.ArgumentParser()
-parser.add_argument("--steps", type=int, default=3000)
+parser.add_argument("--steps", type=int, default=2000)
 parser.add_argument("--seed", type=int, default=1)
 args = parser.parse_args()
 

@@ -121,9 +121,9 @@ impl Grid {
     }
 
     /// A grid of given cells (tests: synthetic fields).
-    pub fn from_cells(spec: GridSpec, cells: Vec<Cell>) -> Result<Grid, String> {
+    pub fn from_cells(spec: GridSpec, cells: Vec<Cell>) -> Result<Grid, CellCountError> {
         if cells.len() != spec.nx() * spec.ny() {
-            return Err(format!("expected {} cells, got {}", spec.nx() * spec.ny(), cells.len()));
+            return Err(CellCountError { expected: spec.nx() * spec.ny(), got: cells.len() });
         }
         Ok(Self::from_storage(spec, Storage::Owned(cells)))
     }
@@ -253,4 +253,12 @@ mod tests {
         assert_eq!(grid.locate(LonLat::new(100.5, -18.9)), None);
         assert_eq!(grid.locate_clamped(LonLat::new(99.0, -18.0)), CellIndex { ix: 0, iy: 20 });
     }
+}
+
+/// [`Grid::from_cells`] got the wrong number of cells for its spec.
+#[derive(Debug, thiserror::Error)]
+#[error("expected {expected} cells, got {got}")]
+pub struct CellCountError {
+    pub expected: usize,
+    pub got: usize,
 }

@@ -37,6 +37,31 @@ pub enum GridCacheError {
     Io { path: PathBuf, source: std::io::Error },
 }
 
+/// Why a cached grid file cannot be used (it is then rebuilt).
+#[derive(Debug, thiserror::Error)]
+pub enum UnusableGrid {
+    #[error("cannot open {path}: {source}")]
+    Open { path: PathBuf, source: std::io::Error },
+    #[error("cannot map {path}: {source}")]
+    Map { path: PathBuf, source: std::io::Error },
+    #[error("file is {0} bytes, shorter than its header")]
+    ShorterThanHeader(usize),
+    #[error("not a geonav grid (bad magic)")]
+    BadMagic,
+    #[error("format version {found}, this build reads {VERSION}")]
+    Version { found: u32 },
+    #[error("key mismatch (model, date, altitude, bounds or cell size differ)")]
+    KeyMismatch,
+    #[error("dimension mismatch")]
+    DimensionMismatch,
+    #[error("file is {found} bytes, expected {expected} (truncated?)")]
+    Length { found: usize, expected: usize },
+    #[error("checksum mismatch (stored {stored:08x}, data {actual:08x}): corrupt")]
+    Checksum { stored: u32, actual: u32 },
+    #[error("cell data is misaligned")]
+    Misaligned,
+}
+
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> GridCacheError + '_ {
     move |source| GridCacheError::Io { path: path.to_path_buf(), source }
 }
@@ -82,7 +107,7 @@ pub fn load_or_build(dir: &Path, spec: &GridSpec, model: &FieldModel) -> Result<
         Ok(grid) => {
             return Ok((grid.shared(), GridOrigin { path, rebuilt_because: None, seconds: start.elapsed().as_secs_f64() }));
         }
-        Err(reason) => reason,
+        Err(reason) => reason.to_string(),
     };
     tracing::info!(path = %path.display(), %reason, "building the field grid ({} x {} cells)", spec.nx(), spec.ny());
     let grid = Grid::build(spec.clone(), model);
@@ -95,39 +120,39 @@ pub fn load_or_build(dir: &Path, spec: &GridSpec, model: &FieldModel) -> Result<
 }
 
 /// Loads and checks a cached grid; the error says why it cannot be used.
-pub fn load(path: &Path, spec: &GridSpec) -> Result<Grid, String> {
-    let file = File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+pub fn load(path: &Path, spec: &GridSpec) -> Result<Grid, UnusableGrid> {
+    let file = File::open(path).map_err(|source| UnusableGrid::Open { path: path.to_path_buf(), source })?;
     // SAFETY: the cache file is only ever replaced by rename, never written in place, so the
     // mapped bytes do not change under us.
-    let map = unsafe { Mmap::map(&file) }.map_err(|e| format!("cannot map {}: {e}", path.display()))?;
+    let map = unsafe { Mmap::map(&file) }.map_err(|source| UnusableGrid::Map { path: path.to_path_buf(), source })?;
     let want = encode_header(spec, 0);
     if map.len() < HEADER_LEN {
-        return Err(format!("file is {} bytes, shorter than its header", map.len()));
+        return Err(UnusableGrid::ShorterThanHeader(map.len()));
     }
     let h = &map[..HEADER_LEN];
     if &h[0..8] != MAGIC {
-        return Err("not a geonav grid (bad magic)".into());
+        return Err(UnusableGrid::BadMagic);
     }
-    let version = u32::from_le_bytes(h[8..12].try_into().expect("4 bytes"));
-    if version != VERSION {
-        return Err(format!("format version {version}, this build reads {VERSION}"));
+    let found = u32::from_le_bytes(h[8..12].try_into().expect("4 bytes"));
+    if found != VERSION {
+        return Err(UnusableGrid::Version { found });
     }
     if h[12..96] != want[12..96] {
-        return Err("key mismatch (model, date, altitude, bounds or cell size differ)".into());
+        return Err(UnusableGrid::KeyMismatch);
     }
     if h[96..108] != want[96..108] {
-        return Err("dimension mismatch".into());
+        return Err(UnusableGrid::DimensionMismatch);
     }
     if map.len() != HEADER_LEN + spec.data_bytes() {
-        return Err(format!("file is {} bytes, expected {} (truncated?)", map.len(), HEADER_LEN + spec.data_bytes()));
+        return Err(UnusableGrid::Length { found: map.len(), expected: HEADER_LEN + spec.data_bytes() });
     }
     let stored = u32::from_le_bytes(h[108..112].try_into().expect("4 bytes"));
     let actual = crc32fast::hash(&map[HEADER_LEN..]);
     if stored != actual {
-        return Err(format!("checksum mismatch (stored {stored:08x}, data {actual:08x}): corrupt"));
+        return Err(UnusableGrid::Checksum { stored, actual });
     }
     if bytemuck::try_cast_slice::<u8, Cell>(&map[HEADER_LEN..]).is_err() {
-        return Err("cell data is misaligned".into());
+        return Err(UnusableGrid::Misaligned);
     }
     Ok(Grid::from_mmap(spec.clone(), map))
 }
@@ -195,24 +220,24 @@ mod tests {
         let mut flipped = pristine.clone();
         flipped[HEADER_LEN + 1000] ^= 0x40;
         fs::write(&path, &flipped).unwrap();
-        let reason = load(&path, &spec).err().unwrap();
+        let reason = load(&path, &spec).err().unwrap().to_string();
         assert!(reason.contains("checksum"), "{reason}");
         let (rebuilt, origin) = load_or_build(dir.path(), &spec, &model).unwrap();
         assert!(origin.rebuilt_because.unwrap().contains("checksum"));
         assert!(rebuilt.cells() == good.as_slice(), "rebuilt grid differs");
 
         fs::write(&path, &pristine[..pristine.len() - 16]).unwrap();
-        assert!(load(&path, &spec).err().unwrap().contains("truncated"));
+        assert!(matches!(load(&path, &spec), Err(UnusableGrid::Length { .. })));
 
         let mut other = pristine.clone();
         other[0] = b'X';
         fs::write(&path, &other).unwrap();
-        assert!(load(&path, &spec).err().unwrap().contains("magic"));
+        assert!(matches!(load(&path, &spec), Err(UnusableGrid::BadMagic)));
 
         fs::write(&path, &pristine).unwrap();
         let mut moved = spec.clone();
         moved.altitude_km = 1.0;
-        assert!(load(&path, &moved).err().unwrap().contains("key mismatch"));
+        assert!(matches!(load(&path, &moved), Err(UnusableGrid::KeyMismatch)));
         load(&path, &spec).unwrap();
     }
 }

@@ -15,6 +15,7 @@ use crate::cli::{BenchArgs, BenchCommand, GlobalArgs};
 pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
         BenchCommand::Env { steps, suite, no_build, json } => bench_env(global, steps, &suite, no_build, json),
+        BenchCommand::Python { python, steps, num_envs, suite, json } => bench_python(&python, steps, num_envs, &suite, json),
         BenchCommand::Td3 { threads, updates, from, json } => bench_td3(global, threads, updates, from.as_deref(), json),
         BenchCommand::Pendulum { steps, seed, out, json } => bench_pendulum(steps, seed, out, json),
         BenchCommand::Transport { backend, batches, batch, secured, json } => {
@@ -29,6 +30,33 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
             crate::bench_system::run(global, actors, teachers, updates, steps, &backend, json)
         }
     }
+}
+
+/// `geonav bench python`: the Python package's own benchmark, run by the given interpreter.
+fn bench_python(python: &std::path::Path, steps: u64, num_envs: usize, suite: &str, json: bool) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let out = std::process::Command::new(python)
+        .args(["-m", "geonav.bench", "--region", suite, "--steps", &steps.to_string(), "--num-envs", &num_envs.to_string()])
+        .output()
+        .with_context(|| format!("running {}", python.display()))?;
+    if !out.status.success() {
+        anyhow::bail!(
+            "{} -m geonav.bench failed (is the geonav package installed? pip install ./python): {}",
+            python.display(),
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let result: serde_json::Value = serde_json::from_str(text.trim()).context("geonav.bench printed no JSON")?;
+    if json {
+        println!("{result}");
+    } else {
+        println!(
+            "Python, suite {suite}: NavEnv {} steps/s (one step call per step); NavVectorEnv of {} envs {} steps/s",
+            result["single_steps_per_s"], result["vector_num_envs"], result["vector_steps_per_s"]
+        );
+    }
+    Ok(())
 }
 
 #[derive(Serialize)]

@@ -457,6 +457,26 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Env steps per second from Python (`geonav.NavEnv`, one call per step, and
+    /// `geonav.NavVectorEnv`, one call per N steps): runs `python -m geonav.bench` with an
+    /// interpreter that has the geonav package installed (docs/python.md).
+    Python {
+        /// The Python interpreter (a venv's `bin/python` with `pip install ./python`).
+        #[arg(long, default_value = "python3")]
+        python: std::path::PathBuf,
+        /// Steps to time for each env (best of three repeats).
+        #[arg(long, default_value_t = 200_000)]
+        steps: u64,
+        /// Envs of the vector env.
+        #[arg(long, default_value_t = 64)]
+        num_envs: usize,
+        /// Suite the envs draw tasks from.
+        #[arg(long, default_value = "A")]
+        suite: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// TD3 updates per second with the paper's sizes on a filled replay buffer.
     Td3 {
         /// Candle compute threads.

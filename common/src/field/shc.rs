@@ -35,20 +35,41 @@ pub fn igrf14() -> &'static CoefficientTable {
     TABLE.get_or_init(|| parse(IGRF14_SHC).expect("the IGRF-14 coefficient file compiled into geonav is well formed"))
 }
 
+/// What is wrong with an `.shc` file.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ShcError {
+    #[error("missing {0} line")]
+    MissingLine(&'static str),
+    #[error("header line needs n_min n_max n_times")]
+    ShortHeader,
+    #[error("degree {0} exceeds {MAX_DEGREE}")]
+    DegreeTooHigh(usize),
+    #[error("expected {expected} increasing epochs, got {got}")]
+    Epochs { expected: usize, got: usize },
+    #[error("row {row:?} has {got} values, expected {expected}")]
+    RowLength { row: String, got: usize, expected: usize },
+    #[error("row with n={n} m={m} is out of range")]
+    RowOutOfRange { n: i64, m: i64 },
+    #[error("expected {expected} coefficient rows, got {got}")]
+    RowCount { expected: usize, got: usize },
+    #[error("not a number: {0:?}")]
+    NotANumber(String),
+}
+
 /// Parses an `.shc` file.
-pub fn parse(text: &str) -> Result<CoefficientTable, String> {
+pub fn parse(text: &str) -> Result<CoefficientTable, ShcError> {
     let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#'));
-    let header: Vec<f64> = numbers(lines.next().ok_or("missing header line")?)?;
+    let header: Vec<f64> = numbers(lines.next().ok_or(ShcError::MissingLine("header"))?)?;
     if header.len() < 3 {
-        return Err("header line needs n_min n_max n_times".into());
+        return Err(ShcError::ShortHeader);
     }
     let (n_max, n_times) = (header[1] as usize, header[2] as usize);
     if n_max > MAX_DEGREE {
-        return Err(format!("degree {n_max} exceeds {MAX_DEGREE}"));
+        return Err(ShcError::DegreeTooHigh(n_max));
     }
-    let epochs = numbers(lines.next().ok_or("missing epoch line")?)?;
+    let epochs = numbers(lines.next().ok_or(ShcError::MissingLine("epoch"))?)?;
     if epochs.len() != n_times || epochs.windows(2).any(|w| w[0] >= w[1]) {
-        return Err(format!("expected {n_times} increasing epochs, got {}", epochs.len()));
+        return Err(ShcError::Epochs { expected: n_times, got: epochs.len() });
     }
     let zero = Gauss { g: [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1], h: [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1] };
     let mut at_epoch = vec![zero; n_times];
@@ -56,12 +77,12 @@ pub fn parse(text: &str) -> Result<CoefficientTable, String> {
     for line in lines {
         let v = numbers(line)?;
         if v.len() != n_times + 2 {
-            return Err(format!("row {line:?} has {} values, expected {}", v.len(), n_times + 2));
+            return Err(ShcError::RowLength { row: line.to_string(), got: v.len(), expected: n_times + 2 });
         }
         let (n, m) = (v[0] as i64, v[1] as i64);
         let am = m.unsigned_abs() as usize;
         if n < 1 || n as usize > n_max || am > n as usize {
-            return Err(format!("row with n={n} m={m} is out of range"));
+            return Err(ShcError::RowOutOfRange { n, m });
         }
         for (t, value) in v[2..].iter().enumerate() {
             let slot = if m >= 0 { &mut at_epoch[t].g } else { &mut at_epoch[t].h };
@@ -71,13 +92,13 @@ pub fn parse(text: &str) -> Result<CoefficientTable, String> {
     }
     let expected = (1..=n_max).map(|n| 2 * n + 1).sum::<usize>();
     if rows != expected {
-        return Err(format!("expected {expected} coefficient rows, got {rows}"));
+        return Err(ShcError::RowCount { expected, got: rows });
     }
     Ok(CoefficientTable { epochs, at_epoch })
 }
 
-fn numbers(line: &str) -> Result<Vec<f64>, String> {
-    line.split_whitespace().map(|t| t.parse::<f64>().map_err(|_| format!("not a number: {t:?}"))).collect()
+fn numbers(line: &str) -> Result<Vec<f64>, ShcError> {
+    line.split_whitespace().map(|t| t.parse::<f64>().map_err(|_| ShcError::NotANumber(t.to_string()))).collect()
 }
 
 impl CoefficientTable {
@@ -124,6 +145,6 @@ mod tests {
     #[test]
     fn malformed_files_are_refused() {
         assert!(parse("").is_err());
-        assert!(parse("1 1 2 2 1\n2020.0 2025.0\n1 0 1.0\n").unwrap_err().contains("values"));
+        assert!(matches!(parse("1 1 2 2 1\n2020.0 2025.0\n1 0 1.0\n"), Err(ShcError::RowLength { got: 3, expected: 4, .. })));
     }
 }

@@ -1,0 +1,34 @@
+//! One actor against one learner, from Rust, over iceoryx2 shared memory: the learner trains
+//! TD3 on region A from the actor's experience and stops it after 3000 env steps.
+//!
+//!     cargo run --release -p geonav --example one_actor
+use std::sync::atomic::AtomicBool;
+
+use geonav_actor::{ActorOptions, run_actor};
+use geonav_common::Config;
+use geonav_learner::distributed::{LearnerOptions, run_learner};
+
+fn main() -> anyhow::Result<()> {
+    let sets = ["train.total_timesteps=3000", "td3.learning_starts=1000", "train.eval_every=0"].map(String::from);
+    let config = Config::load(None, &sets)?;
+    let (run, out) = (format!("example-{}", std::process::id()), tempfile::tempdir()?);
+    let stop = AtomicBool::new(false);
+    let learner = LearnerOptions {
+        run: run.clone(),
+        region: "A".into(),
+        out_dir: out.path().into(),
+        resume: false,
+        expected_actors: 1,
+        reward: None,
+    };
+    let actor = ActorOptions { run, region: "A".into(), index: 0, reward: None };
+    let (learned, acted) = std::thread::scope(|s| {
+        let learning = s.spawn(|| run_learner(&config, &learner, &stop));
+        let acted = run_actor(&config, &actor, &stop);
+        (learning.join().expect("the learner thread does not panic"), acted)
+    });
+    let (learned, acted) = (learned?, acted?);
+    println!("learner: {} env steps, {} updates; actor: {} batches sent", learned.env_steps, learned.updates, acted.batches);
+    anyhow::ensure!(learned.env_steps >= 3000 && acted.stopped_by_learner, "the run did not finish");
+    Ok(())
+}
