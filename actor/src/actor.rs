@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use geonav_common::exploration;
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::seed_streams::SeedStreams;
-use geonav_common::train_env::{NavTrainEnv, TrainEnv};
+use geonav_common::train_env::{TeacherEnv, TrainEnv};
 use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
@@ -50,7 +50,7 @@ pub struct ActorSummary {
 
 /// One env of the actor and its episode in progress.
 struct Slot {
-    env: NavTrainEnv,
+    env: TeacherEnv,
     obs: Vec<f32>,
     ret: f64,
     len: u32,
@@ -139,7 +139,7 @@ impl<'a> Actor<'a> {
         let seeds = SeedStreams::new(config.train.seed).actor(&teacher, opts.index);
         let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
         for e in 0..sys.envs_per_actor as u64 {
-            let mut env = NavTrainEnv::new(world.env(&opts.region, seeds.env(e))?, config);
+            let mut env = TeacherEnv::new(&world, &opts.region, seeds.env(e))?;
             let mut obs = vec![0.0; env.obs_dim()];
             env.reset(Some(seeds.first_episode(e)), &mut obs)?;
             slots.push(Slot { env, obs, ret: 0.0, len: 0 });

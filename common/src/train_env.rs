@@ -1,7 +1,10 @@
 //! What the training loop needs from an environment, without allocation per step, implemented
-//! for the navigation env and for Pendulum-v1.
+//! for the navigation env and for Pendulum-v1; a teacher's training env, whose episodes may
+//! come from several regions in turn (`train.task_regions`).
 
 use crate::env::NavEnv;
+use crate::seed_streams::SeedStreams;
+use crate::world::{World, WorldError};
 
 /// The outcome of one step.
 #[derive(Clone, Copy, Debug)]
@@ -62,6 +65,64 @@ impl TrainEnv for NavTrainEnv {
             s = EnvStep { reward: self.lost_reward, terminated: true, truncated: false, success: false };
         }
         s
+    }
+}
+
+/// A teacher's training env: one env per region of `train.task_regions` (or of its own region
+/// alone), each episode from the next region in turn.
+pub struct TeacherEnv {
+    envs: Vec<NavTrainEnv>,
+    current: usize,
+}
+
+impl TeacherEnv {
+    /// The env of teacher `region` seeded by `seed`: with `train.task_regions` empty, the
+    /// region's env with `seed` itself; otherwise one env per listed region, each seeded from
+    /// `seed` by a stream named after the region (so the order of the list does not change
+    /// any region's tasks).
+    pub fn new(world: &World, region: &str, seed: u64) -> Result<Self, WorldError> {
+        let config = world.config();
+        let regions = &config.train.task_regions;
+        let envs = if regions.is_empty() {
+            vec![NavTrainEnv::new(world.env(region, seed)?, config)]
+        } else {
+            let streams = SeedStreams::new(seed);
+            regions
+                .iter()
+                .map(|r| Ok(NavTrainEnv::new(world.env(r, streams.named(&format!("task-region-{r}")))?, config)))
+                .collect::<Result<_, WorldError>>()?
+        };
+        // The first reset moves to the first region.
+        Ok(Self { current: envs.len() - 1, envs })
+    }
+
+    /// The region index of the episode in progress.
+    pub fn current(&self) -> usize {
+        self.current
+    }
+
+    /// The navigation env of the episode in progress.
+    pub fn nav_env(&self) -> &NavEnv {
+        &self.envs[self.current].env
+    }
+}
+
+impl TrainEnv for TeacherEnv {
+    fn obs_dim(&self) -> usize {
+        self.envs[0].obs_dim()
+    }
+
+    fn act_dim(&self) -> usize {
+        2
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()> {
+        self.current = (self.current + 1) % self.envs.len();
+        self.envs[self.current].reset(seed, obs)
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> EnvStep {
+        self.envs[self.current].step(action, obs)
     }
 }
 

@@ -10,7 +10,7 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -90,24 +90,7 @@ pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -
     }
     let scheme = if secured { "tls" } else { "tcp" };
     let endpoint = (backend == Backend::Zenoh).then(|| free_port().map(|p| format!("{scheme}/127.0.0.1:{p}"))).transpose()?;
-    let mut cmd = Command::new(crate::run::this_executable()?);
-    cmd.args([
-        "bench",
-        "transport-peer",
-        "--backend",
-        if backend == Backend::Ipc { "ipc" } else { "zenoh" },
-        "--run",
-        &run,
-        "--batches",
-        &batches.to_string(),
-    ]);
-    if let Some(e) = &endpoint {
-        cmd.args(["--endpoint", e]);
-    }
-    if let Some(dir) = &credentials {
-        cmd.arg("--credentials").arg(dir.path());
-    }
-    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::inherit()).spawn().context("starting the receiving peer")?;
+    let mut child = spawn_peer(backend, &run, batches, endpoint.as_deref(), credentials.as_ref().map(|d| d.path()))?;
 
     let identity = Identity::new(&run, Role::Actor, REGION, 0)?;
     let incarnation = identity.incarnation;
@@ -128,18 +111,7 @@ pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -
             }
         })?;
     }
-    // One batch of synthetic transitions, written into every block in place in bulk (an
-    // actor writes its block a transition per env step; here the block is the point).
-    let n = batch as usize;
-    let template = geonav_common::wire::message::ExperienceBatch {
-        obs_dim: OBS_DIM as u16,
-        act_dim: ACT_DIM as u16,
-        obs: (0..n * OBS_DIM).map(|i| (i % 97) as f32 * 0.01).collect(),
-        actions: (0..n * ACT_DIM).map(|i| if i % 2 == 0 { 0.5 } else { -0.5 }).collect(),
-        rewards: (0..n).map(|i| i as f32).collect(),
-        next_obs: (0..n * OBS_DIM).map(|i| (i % 89) as f32 * 0.01).collect(),
-        terminated: vec![0; n],
-    };
+    let template = synthetic_batch(batch as usize);
     for _ in 0..batches {
         exp.block()?.extend_from(&template.view());
         exp.send(0)?;
@@ -153,8 +125,48 @@ pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -
     let status = child.wait()?;
     anyhow::ensure!(status.success(), "the receiving peer failed ({status})");
     let r: TransportBench = serde_json::from_str(&out).with_context(|| format!("reading the peer's result {out:?}"))?;
+    print_result(&r, json)
+}
+
+/// The receiving peer: `geonav bench transport-peer` as a child process, its stdout piped.
+fn spawn_peer(backend: Backend, run: &str, batches: u64, endpoint: Option<&str>, credentials: Option<&Path>) -> anyhow::Result<Child> {
+    let mut cmd = Command::new(crate::run::this_executable()?);
+    cmd.args([
+        "bench",
+        "transport-peer",
+        "--backend",
+        if backend == Backend::Ipc { "ipc" } else { "zenoh" },
+        "--run",
+        run,
+        "--batches",
+        &batches.to_string(),
+    ]);
+    if let Some(e) = endpoint {
+        cmd.args(["--endpoint", e]);
+    }
+    if let Some(dir) = credentials {
+        cmd.arg("--credentials").arg(dir);
+    }
+    cmd.stdout(Stdio::piped()).stderr(Stdio::inherit()).spawn().context("starting the receiving peer")
+}
+
+/// One batch of `n` synthetic transitions, written into every block in place in bulk (an
+/// actor writes its block a transition per env step; here the block is the point).
+fn synthetic_batch(n: usize) -> geonav_common::wire::message::ExperienceBatch {
+    geonav_common::wire::message::ExperienceBatch {
+        obs_dim: OBS_DIM as u16,
+        act_dim: ACT_DIM as u16,
+        obs: (0..n * OBS_DIM).map(|i| (i % 97) as f32 * 0.01).collect(),
+        actions: (0..n * ACT_DIM).map(|i| if i % 2 == 0 { 0.5 } else { -0.5 }).collect(),
+        rewards: (0..n).map(|i| i as f32).collect(),
+        next_obs: (0..n * OBS_DIM).map(|i| (i % 89) as f32 * 0.01).collect(),
+        terminated: vec![0; n],
+    }
+}
+
+fn print_result(r: &TransportBench, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string(&r)?);
+        println!("{}", serde_json::to_string(r)?);
     } else {
         println!(
             "transport {:?}{}: {:.2} M transitions/s ({:.0} batches/s of {}, {:.0} MB/s); latency at rest p50 {:.1} us, p99 {:.1} us; under full load p50 {:.1} us, p99 {:.1} us; {} gaps, {} rejected",

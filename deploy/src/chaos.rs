@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -115,72 +115,28 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
             tracing::info!("no process left: the run is over");
             break;
         }
-        let pick = |prefix: &str, rng: &mut rand_pcg::Pcg64Mcg| {
-            let names: Vec<&String> = procs.keys().filter(|n| n.starts_with(prefix)).collect();
-            (!names.is_empty()).then(|| names[rng.random_range(0..names.len())].clone())
-        };
         let fault = Fault::draw(&mut rng);
-        let Some(name) = pick(fault.target(), &mut rng) else { continue };
+        let names: Vec<&String> = procs.keys().filter(|n| n.starts_with(fault.target())).collect();
+        if names.is_empty() {
+            continue;
+        }
+        let name = names[rng.random_range(0..names.len())].clone();
         let pid = procs[&name];
         if !belongs_to(pid, &run) {
             std::thread::sleep(Duration::from_millis(100));
             continue;
         }
-        if fault != Fault::PauseLearner {
-            if !send(pid, libc::SIGKILL) {
-                continue;
-            }
-            tracing::info!(process = %name, pid, "kill -9");
-            if fault == Fault::KillActor {
-                account.actor_kills += 1
-            } else {
-                account.learner_kills += 1
-            }
-            let t = Instant::now();
-            loop {
-                let now = processes(&run_dir);
-                if now.get(&name).is_some_and(|p| *p != pid) {
-                    account.max_restart_ms = account.max_restart_ms.max(t.elapsed().as_millis() as u64);
-                    break;
-                }
-                if now.is_empty() {
-                    break;
-                }
-                if t.elapsed() > Duration::from_secs(30) {
-                    account.restarts_missing += 1;
-                    tracing::warn!(process = %name, "not restarted within 30 s");
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        } else {
-            let pause = Duration::from_millis(rng.random_range(1000..=10_000));
-            if !send(pid, libc::SIGSTOP) {
-                continue;
-            }
-            tracing::info!(process = %name, pid, pause_ms = pause.as_millis() as u64, "SIGSTOP");
-            account.learner_pauses += 1;
-            let t = Instant::now();
-            while t.elapsed() < pause && !stop.load(Ordering::Relaxed) {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            send(pid, libc::SIGCONT);
+        let injected = match fault {
+            Fault::PauseLearner => pause(&name, pid, Duration::from_millis(rng.random_range(1000..=10_000)), &stop, &mut account),
+            Fault::KillActor | Fault::KillLearner => kill_and_await_restart(&run_dir, &name, pid, fault, &mut account),
+        };
+        if !injected {
+            continue;
         }
         account.faults_injected += 1;
-        let gap = Duration::from_secs_f64(args.every_s * rng.random_range(0.5..1.5));
-        let t = Instant::now();
-        while t.elapsed() < gap && !stop.load(Ordering::Relaxed) {
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        sleep_unless_stopped(Duration::from_secs_f64(args.every_s * rng.random_range(0.5..1.5)), &stop);
     }
-    for entry in std::fs::read_dir(&run_dir)?.flatten() {
-        if let Some(s) = LearnerStatus::read(&entry.path()) {
-            account.batches_ingested += s.batches;
-            account.batches_lost += s.gaps;
-            account.duplicates_dropped += s.duplicates;
-        }
-    }
-    account.batches_produced = account.batches_ingested + account.batches_lost;
+    count_batches(&run_dir, &mut account)?;
     if args.json {
         println!("{}", serde_json::to_string(&account)?);
     } else {
@@ -190,5 +146,69 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
             account.actor_kills, account.learner_kills, account.learner_pauses, account.restarts_missing
         );
     }
+    Ok(())
+}
+
+/// kill -9 of `name` and the wait (up to 30 s) for the supervisor to restart it under a new
+/// pid; false when the signal could not be sent.
+fn kill_and_await_restart(run_dir: &Path, name: &str, pid: u32, fault: Fault, account: &mut Account) -> bool {
+    if !send(pid, libc::SIGKILL) {
+        return false;
+    }
+    tracing::info!(process = %name, pid, "kill -9");
+    if fault == Fault::KillActor {
+        account.actor_kills += 1
+    } else {
+        account.learner_kills += 1
+    }
+    let t = Instant::now();
+    loop {
+        let now = processes(run_dir);
+        if now.get(name).is_some_and(|p| *p != pid) {
+            account.max_restart_ms = account.max_restart_ms.max(t.elapsed().as_millis() as u64);
+            return true;
+        }
+        if now.is_empty() {
+            return true;
+        }
+        if t.elapsed() > Duration::from_secs(30) {
+            account.restarts_missing += 1;
+            tracing::warn!(process = %name, "not restarted within 30 s");
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// SIGSTOP of `name` for `pause` (shorter if stopped), then SIGCONT; false when the signal
+/// could not be sent.
+fn pause(name: &str, pid: u32, pause: Duration, stop: &AtomicBool, account: &mut Account) -> bool {
+    if !send(pid, libc::SIGSTOP) {
+        return false;
+    }
+    tracing::info!(process = %name, pid, pause_ms = pause.as_millis() as u64, "SIGSTOP");
+    account.learner_pauses += 1;
+    sleep_unless_stopped(pause, stop);
+    send(pid, libc::SIGCONT);
+    true
+}
+
+fn sleep_unless_stopped(span: Duration, stop: &AtomicBool) {
+    let t = Instant::now();
+    while t.elapsed() < span && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The learners' batch counters (from their `status.json`) into the account.
+fn count_batches(run_dir: &Path, account: &mut Account) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(run_dir)?.flatten() {
+        if let Some(s) = LearnerStatus::read(&entry.path()) {
+            account.batches_ingested += s.batches;
+            account.batches_lost += s.gaps;
+            account.duplicates_dropped += s.duplicates;
+        }
+    }
+    account.batches_produced = account.batches_ingested + account.batches_lost;
     Ok(())
 }

@@ -8,7 +8,7 @@ use anyhow::Context;
 use geonav_common::config::RewardMode;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
-use geonav_common::train_env::NavTrainEnv;
+use geonav_common::train_env::TeacherEnv;
 use geonav_learner::evaluation::{Evaluator, teacher_policy};
 use geonav_learner::train::{TrainOptions, train_with};
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
@@ -44,7 +44,7 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let mode_name = serde_json::to_value(mode)?.as_str().unwrap_or("reward").to_string();
     let out_dir =
         args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
-    let mut env = NavTrainEnv::new(world.env(&args.region, config.train.seed)?, &config);
+    let mut env = TeacherEnv::new(&world, &args.region, config.train.seed)?;
     let mut evaluator = Evaluator::new(&world, &args.region, &config, &out_dir, args.resume)?;
     let opts = TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json };
     let summary = train_with(&mut env, &config, &opts, evaluator.as_mut())?;

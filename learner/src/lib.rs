@@ -10,7 +10,8 @@
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
 //! - [`train_log`]: the CSV logs both loops write.
-//! - [`distributed`]: the learner process of the actor-learner system.
+//! - [`distributed`]: the learner process of the actor-learner system (feature `distributed`,
+//!   on by default: the only module that needs `geonav-transport`).
 //! - [`rate_limiter`]: samples per insert, Reverb style: which updates and inserts may run.
 //! - [`ledger`]: per actor incarnation: sequence numbers (dedup, gaps), credits.
 //! - [`status`]: the live `status.json` the supervisor displays.
@@ -20,6 +21,7 @@
 
 pub mod bench;
 pub mod checkpoint;
+#[cfg(feature = "distributed")]
 pub mod distributed;
 pub mod evaluation;
 pub mod ledger;

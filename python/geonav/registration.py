@@ -6,7 +6,8 @@ ENV_ID = "GeoNav-v0"
 
 
 def register_envs():
-    """Registers ``GeoNav-v0``; called on ``import geonav`` and by Gymnasium's plugin entry point."""
+    """Registers ``GeoNav-v0``; called on ``import geonav`` (``gym.make("geonav:GeoNav-v0")``
+    imports it first)."""
     if ENV_ID in gym.registry:
         return
     gym.register(

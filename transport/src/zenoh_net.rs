@@ -22,7 +22,7 @@
 
 use std::collections::BTreeSet;
 
-use geonav_common::config::{Backend, TransportConfig};
+use geonav_common::config::{Backend, TransportConfig, ZenohMode};
 use geonav_common::wire::codec::{self, Expectation, MAX_EPISODES_PER_REPORT, RejectCounters};
 use geonav_common::wire::keys::{Channel, KeySpace};
 use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
@@ -61,7 +61,7 @@ pub fn zenoh_config(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<z
     let mut set = |key: &str, value: String| {
         c.insert_json5(key, &value).map_err(|e| TransportError::setup(format!("zenoh config {key} = {value}"), e))
     };
-    set("mode", format!("\"{}\"", z.mode))?;
+    set("mode", format!("\"{}\"", z.mode.name()))?;
     set("listen/endpoints", json_list(&z.listen))?;
     set("connect/endpoints", json_list(&z.connect))?;
     set("scouting/multicast/enabled", z.multicast_scouting.to_string())?;
@@ -429,7 +429,7 @@ pub fn serve_router(
     teachers: &[String],
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<(), TransportError> {
-    if cfg.zenoh.mode != "router" || cfg.zenoh.listen.is_empty() {
+    if cfg.zenoh.mode != ZenohMode::Router || cfg.zenoh.listen.is_empty() {
         return Err(TransportError::Name(format!(
             "a router needs transport.zenoh.mode = \"router\" and listen endpoints (got mode {:?}, listen {:?})",
             cfg.zenoh.mode, cfg.zenoh.listen

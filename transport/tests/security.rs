@@ -16,7 +16,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use geonav_common::config::{Backend, TransportConfig, ZenohSecurity};
+use geonav_common::config::{Backend, TransportConfig, ZenohMode, ZenohSecurity};
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::wire::codec::{Expectation, encode};
 use geonav_common::wire::keys::Channel;
@@ -35,9 +35,9 @@ fn credentials(dir: &Path) -> CredentialSet {
     make_test_credentials(dir, &users_of_run(&["A".into(), "B".into()]), &[]).unwrap()
 }
 
-fn zenoh_cfg(security: &ZenohSecurity, mode: &str, listen: &[String], connect: &[String]) -> TransportConfig {
+fn zenoh_cfg(security: &ZenohSecurity, mode: ZenohMode, listen: &[String], connect: &[String]) -> TransportConfig {
     let mut cfg = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
-    cfg.zenoh.mode = mode.into();
+    cfg.zenoh.mode = mode;
     cfg.zenoh.listen = listen.to_vec();
     cfg.zenoh.connect = connect.to_vec();
     cfg.zenoh.security = security.clone();
@@ -139,7 +139,7 @@ fn a_peer_without_credentials_gets_no_session() {
     let run = format!("sec-auth-{}", std::process::id());
     let port = free_port();
     let endpoint = format!("tls/127.0.0.1:{port}");
-    let learner_cfg = zenoh_cfg(&set.security(), "peer", std::slice::from_ref(&endpoint), &[]);
+    let learner_cfg = zenoh_cfg(&set.security(), ZenohMode::Peer, std::slice::from_ref(&endpoint), &[]);
     let _learner = connect(&learner_cfg, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
 
     let q = |p: &Path| format!("{:?}", p.display().to_string());
@@ -279,10 +279,10 @@ fn a_credentialed_actor_cannot_publish_into_another_region_through_the_router() 
     let run = format!("sec-router-{}", std::process::id());
     let endpoint = format!("tls/127.0.0.1:{}", free_port());
     let stop = Arc::new(AtomicBool::new(false));
-    let router_cfg = zenoh_cfg(&security, "router", std::slice::from_ref(&endpoint), &[]);
+    let router_cfg = zenoh_cfg(&security, ZenohMode::Router, std::slice::from_ref(&endpoint), &[]);
     let (r, s) = (run.clone(), stop.clone());
     let router = std::thread::spawn(move || serve_router(&router_cfg, &r, &["A".into(), "B".into()], &s));
-    let client = zenoh_cfg(&security, "client", &[], std::slice::from_ref(&endpoint));
+    let client = zenoh_cfg(&security, ZenohMode::Client, &[], std::slice::from_ref(&endpoint));
     let open = |role: Role, region: &str, index: u32| {
         let deadline = Instant::now() + Duration::from_secs(30);
         loop {
@@ -308,17 +308,22 @@ fn a_credentialed_actor_dialling_another_regions_learner_is_denied_everything() 
     let security = set.security();
     let run = format!("sec-peer-{}", std::process::id());
     let (ea, eb) = (format!("tls/127.0.0.1:{}", free_port()), format!("tls/127.0.0.1:{}", free_port()));
-    let learner_a =
-        connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&ea), &[]), Identity::new(&run, Role::Learner, "A", 0).unwrap())
-            .unwrap();
-    let learner_b =
-        connect(&zenoh_cfg(&security, "peer", std::slice::from_ref(&eb), &[]), Identity::new(&run, Role::Learner, "B", 0).unwrap())
-            .unwrap();
+    let learner_a = connect(
+        &zenoh_cfg(&security, ZenohMode::Peer, std::slice::from_ref(&ea), &[]),
+        Identity::new(&run, Role::Learner, "A", 0).unwrap(),
+    )
+    .unwrap();
+    let learner_b = connect(
+        &zenoh_cfg(&security, ZenohMode::Peer, std::slice::from_ref(&eb), &[]),
+        Identity::new(&run, Role::Learner, "B", 0).unwrap(),
+    )
+    .unwrap();
     let actor_a =
-        connect(&zenoh_cfg(&security, "peer", &[], std::slice::from_ref(&ea)), Identity::new(&run, Role::Actor, "A", 1).unwrap()).unwrap();
+        connect(&zenoh_cfg(&security, ZenohMode::Peer, &[], std::slice::from_ref(&ea)), Identity::new(&run, Role::Actor, "A", 1).unwrap())
+            .unwrap();
     // An actor of A that dials both learners: B's learner authenticates it, and its rules give
     // actor-A nothing.
-    let intruder = intruder(&zenoh_cfg(&security, "peer", &[], &[ea.clone(), eb.clone()]), &run);
+    let intruder = intruder(&zenoh_cfg(&security, ZenohMode::Peer, &[], &[ea.clone(), eb.clone()]), &run);
     forgeries_are_refused(&run, Observers { learner_a, learner_b, actor_a }, &intruder);
 }
 

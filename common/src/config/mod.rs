@@ -16,7 +16,7 @@ pub mod distill;
 pub mod system;
 pub use baselines::{BaselinesConfig, Sensing, TrialFitness};
 pub use distill::{DistillConfig, StudentSelection};
-pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohSecurity};
+pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity};
 
 /// Errors from reading or checking a configuration.
 #[derive(Debug, thiserror::Error)]
@@ -196,6 +196,9 @@ pub struct TrainConfig {
     /// Regions whose validation sets (`eval_tasks` tasks each) are pooled into one; empty: the
     /// teacher's own region.
     pub eval_regions: Vec<String>,
+    /// Regions the training episodes are drawn from, in turn episode by episode (each env of
+    /// `geonav train` and of every actor); empty: the teacher's own region (the paper).
+    pub task_regions: Vec<String>,
     /// A candidate replaces the best policy only if its SPL leads by more than this many
     /// standard errors of the paired per-task differences on the same validation tasks (0: any
     /// lead, the plain rule).
@@ -229,6 +232,7 @@ impl Default for TrainConfig {
             eval_tasks: 200,
             eval_seed: 7,
             eval_regions: Vec::new(),
+            task_regions: Vec::new(),
             selection_margin: 0.0,
             teacher: TeacherChoice::Best,
             lost_f: 0.0,
@@ -773,6 +777,9 @@ impl Config {
         if let Some(r) = tr.eval_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
             return bad(format!("train.eval_regions: {r:?} is not a region of map.regions"));
         }
+        if let Some(r) = tr.task_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
+            return bad(format!("train.task_regions: {r:?} is not a region of map.regions"));
+        }
         if !(tr.selection_margin.is_finite() && (0.0..=10.0).contains(&tr.selection_margin)) {
             return bad(format!("train.selection_margin must be within [0, 10] standard errors, got {}", tr.selection_margin));
         }
@@ -939,6 +946,8 @@ mod tests {
         assert!(err.contains("system.regions"), "{err}");
         let err = Config::load(None, &["train.eval_regions=[\"A\", \"unknown\"]".into()]).unwrap_err().to_string();
         assert!(err.contains("train.eval_regions") && err.contains("unknown"), "{err}");
+        let err = Config::load(None, &["train.task_regions=[\"B\", \"Q\"]".into()]).unwrap_err().to_string();
+        assert!(err.contains("train.task_regions") && err.contains("\"Q\""), "{err}");
         let err = Config::load(None, &["train.selection_margin=-1".into()]).unwrap_err().to_string();
         assert!(err.contains("train.selection_margin"), "{err}");
         let err = Config::load(None, &["transport.backend=shm".into()]).unwrap_err().to_string();

@@ -126,12 +126,35 @@ impl Default for TransportConfig {
     }
 }
 
+/// What a zenoh session is (`transport.zenoh.mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZenohMode {
+    /// Talks directly to the peers it listens for or dials.
+    Peer,
+    /// Talks only through a router it dials.
+    Client,
+    /// Routes between clients (`geonav router`).
+    Router,
+}
+
+impl ZenohMode {
+    /// The name zenoh's own config uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            ZenohMode::Peer => "peer",
+            ZenohMode::Client => "client",
+            ZenohMode::Router => "router",
+        }
+    }
+}
+
 /// `[transport.zenoh]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ZenohConfig {
     /// `peer` or `client` (or `router`).
-    pub mode: String,
+    pub mode: ZenohMode,
     /// Endpoints this process listens on (`tcp/127.0.0.1:7447`). `geonav run` fills these.
     pub listen: Vec<String>,
     /// Endpoints this process dials. Only one side of a pair dials (zenoh issue 2806).
@@ -201,7 +224,7 @@ impl ZenohSecurity {
 impl Default for ZenohConfig {
     fn default() -> Self {
         Self {
-            mode: "peer".into(),
+            mode: ZenohMode::Peer,
             listen: Vec::new(),
             connect: Vec::new(),
             multicast_scouting: false,
@@ -259,9 +282,6 @@ impl TransportConfig {
             return Err(ConfigError::Invalid(format!("transport.buffer must be 1..=4096, got {}", self.buffer)));
         }
         let z = &self.zenoh;
-        if !["peer", "client", "router"].contains(&z.mode.as_str()) {
-            return Err(ConfigError::Invalid(format!("transport.zenoh.mode must be peer, client or router, got {:?}", z.mode)));
-        }
         z.security.validate()?;
         let scheme = z.security.scheme();
         for e in z.listen.iter().chain(&z.connect) {

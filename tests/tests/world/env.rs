@@ -142,3 +142,32 @@ fn the_shaped_reward_is_largest_when_heading_along_lambda_prime() {
     }
     assert!(wrap_angle(best.1 - lp).abs() < 1e-9, "best heading {} vs lambda' {}", best.1, lp);
 }
+
+/// `train.task_regions`: a teacher's training episodes come from each listed region in turn,
+/// and without the key the teacher env is its own region's env, seeded as before.
+#[test]
+fn a_teacher_env_takes_its_episodes_from_the_task_regions_in_turn() {
+    use geonav_common::train_env::{TeacherEnv, TrainEnv};
+    let mut config = Config::default();
+    config.train.task_regions = vec!["C".into(), "A".into()];
+    let world = World::new(config).unwrap();
+    let mut env = TeacherEnv::new(&world, "B", 4).unwrap();
+    let mut obs = vec![0.0; env.obs_dim()];
+    let (c, a) = (world.env_spec("C").unwrap().sampler.area.clone(), world.env_spec("A").unwrap().sampler.area.clone());
+    for episode in 0..6 {
+        env.reset(None, &mut obs).unwrap();
+        assert_eq!(env.current(), episode % 2);
+        let start = env.nav_env().state().task.start;
+        let area = if episode % 2 == 0 { &c } else { &a };
+        assert!(area.contains(start), "episode {episode} starts at {start:?}, outside its region");
+    }
+
+    let own = default_world();
+    let mut teacher = TeacherEnv::new(own, "B", 4).unwrap();
+    let mut plain = own.env("B", 4).unwrap();
+    let mut obs = vec![0.0; teacher.obs_dim()];
+    for _ in 0..3 {
+        teacher.reset(None, &mut obs).unwrap();
+        assert_eq!(obs, plain.reset(None).unwrap().as_slice());
+    }
+}
