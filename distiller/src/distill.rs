@@ -144,19 +144,8 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
             StudentSelection::Sr => mean_over(&scores, |s| s.sr_permille),
             StudentSelection::Spl => mean_over(&scores, |s| s.spl_permille),
         };
-        let mut scalars = vec![("distill/validation".to_string(), score as f32), ("distill/dagger_beta".to_string(), beta as f32)];
-        for ((s, loss), dataset) in scores.iter().zip(&losses).zip(&datasets) {
-            writeln!(log, "{},{},{},{loss},{},{},{beta}", state.round, s.region, dataset.len(), s.sr_permille, s.spl_permille)?;
-            for (name, v) in [("train_loss", *loss), ("validation_sr", s.sr_permille), ("validation_spl", s.spl_permille)] {
-                scalars.push((format!("distill/{}/{name}", s.region), v as f32));
-            }
-        }
-        log.flush()?;
-        if let Some(events) = &mut events {
-            let tagged: Vec<(&str, f32)> = scalars.iter().filter(|(_, v)| v.is_finite()).map(|(t, v)| (t.as_str(), *v)).collect();
-            events.scalars(state.round as i64, &tagged)?;
-            events.flush()?;
-        }
+        let round = Round { index: state.round, scores: &scores, losses: &losses, datasets: &datasets, score, beta };
+        log_round(&mut log, events.as_mut(), &round)?;
         tracing::info!(round = state.round, select = ?c.select, validation = score, "distillation round done");
         if score > state.best_score {
             (state.best_score, state.best_round, state.since_best, state.best_validation) = (score, state.round, 0, scores);
@@ -231,6 +220,37 @@ fn fresh(config: &Config, shape: PolicyShape, regions: &[String]) -> anyhow::Res
         best_validation: Vec::new(),
     };
     Ok((student, datasets, state))
+}
+
+/// What one round logs.
+struct Round<'a> {
+    index: u32,
+    scores: &'a [RegionScore],
+    losses: &'a [f64],
+    datasets: &'a [Dataset],
+    /// The selection score (mean validation SR or SPL).
+    score: f64,
+    beta: f64,
+}
+
+/// A round's rows of `distill.csv` (one per region) and, with `train.tensorboard`, its
+/// scalars: `distill/<region>/train_loss`, `validation_sr`, `validation_spl`,
+/// `distill/validation` and `distill/dagger_beta` at step `round`.
+fn log_round(log: &mut std::fs::File, events: Option<&mut EventWriter>, r: &Round) -> anyhow::Result<()> {
+    let mut scalars = vec![("distill/validation".to_string(), r.score as f32), ("distill/dagger_beta".to_string(), r.beta as f32)];
+    for ((s, loss), dataset) in r.scores.iter().zip(r.losses).zip(r.datasets) {
+        writeln!(log, "{},{},{},{loss},{},{},{}", r.index, s.region, dataset.len(), s.sr_permille, s.spl_permille, r.beta)?;
+        for (name, v) in [("train_loss", *loss), ("validation_sr", s.sr_permille), ("validation_spl", s.spl_permille)] {
+            scalars.push((format!("distill/{}/{name}", s.region), v as f32));
+        }
+    }
+    log.flush()?;
+    if let Some(events) = events {
+        let tagged: Vec<(&str, f32)> = scalars.iter().filter(|(_, v)| v.is_finite()).map(|(t, v)| (t.as_str(), *v)).collect();
+        events.scalars(r.index as i64, &tagged)?;
+        events.flush()?;
+    }
+    Ok(())
 }
 
 /// `distill.csv` for appending: with its header when new, without the rows of rounds a

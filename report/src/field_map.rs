@@ -25,18 +25,8 @@ pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledR
     root.fill(&WHITE).map_err(&err)?;
     let (main, bar) = root.split_horizontally(1060);
 
-    // Sample the grid on a raster a few pixels per cell, and find the colour range.
-    let (cols, rows) = (450usize, 250usize);
-    let (dlon, dlat) = ((map.lon[1] - map.lon[0]) / cols as f64, (map.lat[1] - map.lat[0]) / rows as f64);
-    let mut raster = Vec::with_capacity(cols * rows);
-    for r in 0..rows {
-        for c in 0..cols {
-            let p = LonLat::new(map.lon[0] + (c as f64 + 0.5) * dlon, map.lat[0] + (r as f64 + 0.5) * dlat);
-            raster.push(grid.cell(grid.locate_clamped(p)).f_nt as f64);
-        }
-    }
-    let lo = raster.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = raster.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let raster = Raster::sample(grid, map, 450, 250);
+    let (cols, dlon, dlat, lo, hi) = (raster.cols, raster.dlon, raster.dlat, raster.lo, raster.hi);
     let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
 
     let mut chart = ChartBuilder::on(&main)
@@ -56,7 +46,7 @@ pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledR
         .draw()
         .map_err(&err)?;
     chart
-        .draw_series(raster.iter().enumerate().map(|(k, v)| {
+        .draw_series(raster.values.iter().enumerate().map(|(k, v)| {
             let (r, c) = (k / cols, k % cols);
             let x0 = map.lon[0] + c as f64 * dlon;
             let y0 = map.lat[0] + r as f64 * dlat;
@@ -76,8 +66,43 @@ pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledR
         chart.draw_series(std::iter::once(Text::new(region.name.to_string(), centre, style))).map_err(&err)?;
     }
 
-    // Colour bar.
-    let mut cb = ChartBuilder::on(&bar)
+    draw_colour_bar(&bar, lo, hi, out)?;
+    root.present().map_err(&err)?;
+    Ok(())
+}
+
+/// F sampled on a raster of `cols` x `rows` points over the map (a few pixels per cell), with
+/// its range.
+struct Raster {
+    values: Vec<f64>,
+    cols: usize,
+    dlon: f64,
+    dlat: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Raster {
+    fn sample(grid: &Grid, map: Bounds, cols: usize, rows: usize) -> Self {
+        let (dlon, dlat) = ((map.lon[1] - map.lon[0]) / cols as f64, (map.lat[1] - map.lat[0]) / rows as f64);
+        let mut values = Vec::with_capacity(cols * rows);
+        for r in 0..rows {
+            for c in 0..cols {
+                let p = LonLat::new(map.lon[0] + (c as f64 + 0.5) * dlon, map.lat[0] + (r as f64 + 0.5) * dlat);
+                values.push(grid.cell(grid.locate_clamped(p)).f_nt as f64);
+            }
+        }
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Self { values, cols, dlon, dlat, lo, hi }
+    }
+}
+
+/// The colour bar of F from `lo` to `hi` nT, in viridis.
+fn draw_colour_bar(bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, lo: f64, hi: f64, out: &Path) -> Result<(), FigureError> {
+    let err = draw_err(out);
+    let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
+    let mut cb = ChartBuilder::on(bar)
         .margin_top(50)
         .margin_bottom(62)
         .margin_right(8)
@@ -100,6 +125,5 @@ pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledR
         Rectangle::new([(0.0, a), (1.0, b)], colour((a + b) / 2.0).filled())
     }))
     .map_err(&err)?;
-    root.present().map_err(&err)?;
     Ok(())
 }
