@@ -21,8 +21,9 @@
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
-//! - [`train_env`]: what a training loop needs from an env (no allocation per step), and the
-//!   navigation env's implementation with the lost-vehicle guard.
+//! - [`train_env`]: what a training loop needs from an env (no allocation per step), the
+//!   navigation env's implementation with the lost-vehicle guard, and a teacher's env whose
+//!   episodes may come from several regions in turn (`train.task_regions`).
 //! - [`exploration`]: warm-up random actions and Gaussian exploration noise.
 //! - [`wire`]: the messages between processes and their checked codec.
 //! - [`tensorboard`]: TensorBoard event files of scalars (the CSV logs' twins).

@@ -4,8 +4,8 @@
 //! supervisor, shows one progress display, and writes `results/<run>/run_summary.json` and
 //! the teachers' reward curves.
 //!
-//! `results/<run>/`: `config.toml`, `topology.toml`, `<region>/` (a learner's `progress.csv`,
-//! `episodes.csv`, `checkpoints/`, `status.json`, `summary.json`), `logs/<process>.log`,
+//! `results/<run>/`: `config.toml`, `topology.toml`, `<region>/` (a learner's `progress.csv`
+//! and its TensorBoard twin `events.out.tfevents.*`, `episodes.csv`, `checkpoints/`, `status.json`, `summary.json`), `logs/<process>.log`,
 //! `figures/reward_curves.png`, `run_summary.json`.
 
 use std::path::{Path, PathBuf};
