@@ -5,19 +5,33 @@ use rayon::prelude::*;
 use crate::env::{EnvSpec, NavEnv};
 use crate::geo::LonLat;
 use crate::metrics::{EpisodeMetrics, EpisodeRecorder};
+use crate::observation::Observation;
 use crate::policy::Policy;
 use crate::task::Task;
 
+use std::convert::Infallible;
 use std::sync::Arc;
 
 /// Runs one episode of `task`; with `trace`, also returns the visited positions.
 pub fn run_episode<P: Policy + ?Sized>(env: &mut NavEnv, policy: &mut P, task: Task, trace: bool) -> (EpisodeMetrics, Vec<LonLat>) {
-    let mut obs = env.reset_to(task);
     policy.reset();
+    let Ok(episode) = run_episode_with(env, task, trace, |obs, env| Ok::<_, Infallible>(policy.act(obs, env)));
+    episode
+}
+
+/// [`run_episode`] for a policy that can fail (one in another language, say): `act` gives
+/// each step's action, and its first error ends the episode and is returned.
+pub fn run_episode_with<E>(
+    env: &mut NavEnv,
+    task: Task,
+    trace: bool,
+    mut act: impl FnMut(&Observation, &NavEnv) -> Result<[f32; 2], E>,
+) -> Result<(EpisodeMetrics, Vec<LonLat>), E> {
+    let mut obs = env.reset_to(task);
     let mut recorder = EpisodeRecorder::new(env.state().distance_km);
     let mut path = if trace { vec![task.start] } else { Vec::new() };
     loop {
-        let action = policy.act(&obs, env);
+        let action = act(&obs, env)?;
         let step = env.step(action);
         recorder.record(&step.info, step.reward);
         if trace {
@@ -25,7 +39,7 @@ pub fn run_episode<P: Policy + ?Sized>(env: &mut NavEnv, policy: &mut P, task: T
         }
         obs = step.obs;
         if step.terminated || step.truncated {
-            return (recorder.finish(), path);
+            return Ok((recorder.finish(), path));
         }
     }
 }

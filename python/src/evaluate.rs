@@ -5,7 +5,8 @@
 use std::path::PathBuf;
 
 use geonav_common::env::NavEnv;
-use geonav_common::metrics::{EpisodeRecorder, SuiteSummary};
+use geonav_common::evaluate::run_episode_with;
+use geonav_common::metrics::SuiteSummary;
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -40,21 +41,14 @@ pub fn evaluate(
     let mut env = NavEnv::new(spec, 0).map_err(value_error)?;
     let mut episodes = Vec::with_capacity(tasks);
     for task in suite_tasks {
-        let mut obs = env.reset_to(task);
         if let Some(reset) = reset {
             reset.call0()?;
         }
-        let mut recorder = EpisodeRecorder::new(env.state().distance_km);
-        loop {
+        let (episode, _) = run_episode_with(&mut env, task, false, |obs, env| {
             let action = act.call1((PyArray1::from_slice(py, obs.as_slice()), info_dict(py, env.state())?))?;
-            let step = env.step(one_action(&action)?);
-            recorder.record(&step.info, step.reward);
-            obs = step.obs;
-            if step.terminated || step.truncated {
-                break;
-            }
-        }
-        episodes.push(recorder.finish());
+            one_action(&action)
+        })?;
+        episodes.push(episode);
     }
     serde_json::to_string(&SuiteSummary::new(suite, name, &episodes)).map_err(value_error)
 }
