@@ -4,9 +4,9 @@
 
 use std::path::PathBuf;
 
-use geonav_common::nn::network_file::load_policy;
+use geonav_common::nn::network_file::{load_policy, read_policy_file};
 use geonav_common::nn::policy::PolicySnapshot;
-use geonav_common::nn::torch_layout::{is_torch_policy, read_torch_policy, torch_tensors};
+use geonav_common::nn::torch_layout::torch_tensors;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -73,17 +73,15 @@ impl Policy {
 }
 
 /// `(weights, meta)`: the policy's tensors as float32 arrays in PyTorch's layout (`fc1.weight`
-/// `[h1, obs_dim]`, ...), and the exported file's metadata as JSON text (`None` for geonav's
-/// own files, which keep only the shape: then `meta` is `{"shape": ...}`).
+/// `[h1, obs_dim]`, ...), and metadata as JSON text: an exported file's whole metadata, or for
+/// geonav's own files, which keep only the shape, `{"shape": ...}`.
 #[pyfunction]
 pub fn policy_weights<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Bound<'py, PyDict>, String)> {
-    let (net, meta) = if is_torch_policy(&path) {
-        let (net, meta) = read_torch_policy(&path).map_err(value_error)?;
-        (net, serde_json::to_string(&meta).map_err(value_error)?)
-    } else {
-        let (net, _) = load_policy(&path).map_err(value_error)?;
-        let meta = serde_json::json!({ "shape": net.shape }).to_string();
-        (net, meta)
+    let (net, exported) =
+        if path.is_file() { read_policy_file(&path).map_err(value_error)? } else { (load_policy(&path).map_err(value_error)?.0, None) };
+    let meta = match exported {
+        Some(meta) => serde_json::to_string(&meta).map_err(value_error)?,
+        None => serde_json::json!({ "shape": net.shape }).to_string(),
     };
     let weights = PyDict::new(py);
     for (name, t) in torch_tensors(&net).map_err(value_error)? {

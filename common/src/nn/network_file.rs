@@ -16,6 +16,7 @@ use super::NnError;
 use super::adam::Adam;
 use super::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
 use super::policy::{PolicyNet, PolicyShape, check_tensor};
+use super::torch_layout::{self, TorchPolicyMeta};
 
 /// Bumped when the layout changes; older files are refused by name.
 pub const FORMAT_VERSION: u32 = 1;
@@ -179,9 +180,6 @@ pub fn load_policy(path: &Path) -> Result<(PolicyNet, PathBuf), CheckpointError>
         if !path.exists() {
             return Err(invalid(path, "no such file or directory"));
         }
-        if super::torch_layout::is_torch_policy(path) {
-            return super::torch_layout::read_torch_policy(path).map(|(net, _)| (net, path.to_path_buf()));
-        }
         return read_policy(path).map(|net| (net, path.to_path_buf()));
     }
     if path.join(POLICY_FILE).is_file() {
@@ -217,11 +215,20 @@ pub fn newest_usable<T>(dir: &Path, load: impl Fn(&Path) -> Result<T, Checkpoint
 
 /// The `actor.` network of one policy or checkpoint file, every tensor checked.
 fn read_policy(file: &Path) -> Result<PolicyNet, CheckpointError> {
+    read_policy_file(file).map(|(net, _)| net)
+}
+
+/// A policy file's network, read once: geonav's own layout (a bare policy file or a
+/// checkpoint's actor), or an exported one in PyTorch's layout, whose metadata comes with it.
+pub fn read_policy_file(file: &Path) -> Result<(PolicyNet, Option<TorchPolicyMeta>), CheckpointError> {
     let (tensors, meta) = read(file)?;
+    if let Some(exported) = torch_layout::exported_meta(&meta) {
+        return torch_layout::from_tensors(tensors, exported, file).map(|(net, meta)| (net, Some(meta)));
+    }
     let meta: PolicyMeta = serde_json::from_str(&meta).map_err(|e| invalid(file, format!("bad metadata: {e}")))?;
     if let Some(version) = meta.format_version.filter(|&v| v != FORMAT_VERSION) {
         return Err(invalid(file, format!("format version {version}, this build reads {FORMAT_VERSION}")));
     }
     let mlp = read_mlp(&tensors, file, "actor.", Head::Tanh, meta.shape.mlp())?;
-    Ok(PolicyNet { shape: meta.shape, mlp })
+    Ok((PolicyNet { shape: meta.shape, mlp }, None))
 }

@@ -85,10 +85,9 @@ pub fn write_torch_policy(path: &Path, net: &PolicyNet, meta: &TorchPolicyMeta) 
     write_atomic(path, &bytes)
 }
 
-/// Whether `path` is a policy file in PyTorch's layout (its metadata names [`TORCH_FORMAT`]).
-/// Files that cannot be read at all are not.
-pub fn is_torch_policy(path: &Path) -> bool {
-    path.is_file() && read(path).is_ok_and(|(_, meta)| serde_json::from_str::<TorchPolicyMeta>(&meta).is_ok())
+/// The metadata of an exported policy, if `json` (a file's `geonav` metadata) is one's.
+pub fn exported_meta(json: &str) -> Option<TorchPolicyMeta> {
+    serde_json::from_str(json).ok()
 }
 
 /// Reads a file written by [`write_torch_policy`], checking every tensor (names, dtypes,
@@ -97,6 +96,15 @@ pub fn read_torch_policy(path: &Path) -> Result<(PolicyNet, TorchPolicyMeta), Ch
     let (tensors, json) = read(path)?;
     let meta: TorchPolicyMeta =
         serde_json::from_str(&json).map_err(|e| invalid(path, format!("metadata is not an exported policy's: {e}")))?;
+    from_tensors(tensors, meta, path)
+}
+
+/// The network of an exported file's `tensors` under its `meta` (`path` names it in errors).
+pub fn from_tensors(
+    tensors: HashMap<String, Tensor>,
+    meta: TorchPolicyMeta,
+    path: &Path,
+) -> Result<(PolicyNet, TorchPolicyMeta), CheckpointError> {
     if meta.format != TORCH_FORMAT {
         return Err(invalid(path, format!("format {:?}, this build reads {TORCH_FORMAT:?}", meta.format)));
     }
@@ -140,8 +148,8 @@ mod tests {
         let ours = net.mlp.params[0].squeeze(0).unwrap().to_vec2::<f32>().unwrap();
         let theirs = tensors["fc1.weight"].to_vec2::<f32>().unwrap();
         assert_eq!(ours[3][5], theirs[5][3]);
-        assert!(is_torch_policy(&path));
         let (back, meta) = read_torch_policy(&path).unwrap();
+        assert_eq!(super::super::network_file::read_policy_file(&path).unwrap().1.as_ref(), Some(&meta));
         assert_eq!(meta.shape, net.shape);
         assert_eq!(meta.observation, c.observation);
         let obs: Vec<f32> = (0..9).map(|i| i as f32 * 0.3 - 1.0).collect();
@@ -153,7 +161,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("policy.safetensors");
         super::super::network_file::save_policy_file(&path, &net()).unwrap();
-        assert!(!is_torch_policy(&path));
+        assert!(super::super::network_file::read_policy_file(&path).unwrap().1.is_none());
         let err = read_torch_policy(&path).unwrap_err().to_string();
         assert!(err.contains("not an exported policy"), "{err}");
     }
