@@ -17,6 +17,9 @@ use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
 use crate::credits::Credits;
+use crate::error::ActorError;
+
+type Result<T> = std::result::Result<T, ActorError>;
 use crate::newest_policy::NewestPolicy;
 
 /// Which actor this process is.
@@ -69,7 +72,7 @@ const IDLE_FIRST: Duration = Duration::from_micros(250);
 const IDLE_LONGEST: Duration = Duration::from_millis(4);
 
 /// Runs actor `opts` until the learner says stop or `stop` is raised.
-pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> anyhow::Result<ActorSummary> {
+pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> Result<ActorSummary> {
     let config = &config.for_teacher(opts.reward);
     let mut actor = Actor::open(config, opts)?;
     while !stop.load(Ordering::Relaxed) && !actor.summary.stopped_by_learner {
@@ -131,11 +134,13 @@ struct Actor<'a> {
 
 impl<'a> Actor<'a> {
     /// Its envs (seeded from the actor's own stream) and its endpoints.
-    fn open(config: &'a Config, opts: &ActorOptions) -> anyhow::Result<Self> {
+    fn open(config: &'a Config, opts: &ActorOptions) -> Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         let sys = &config.system;
         let world = World::new(config.clone())?;
-        anyhow::ensure!(sys.regions.contains(&opts.region), "region {:?} is not in system.regions", opts.region);
+        if !sys.regions.contains(&opts.region) {
+            return Err(ActorError::UnknownRegion(opts.region.clone()));
+        }
         let seeds = SeedStreams::new(config.train.seed).actor(&teacher, opts.index);
         let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
         for e in 0..sys.envs_per_actor as u64 {
@@ -186,7 +191,7 @@ impl<'a> Actor<'a> {
     }
 
     /// Grants addressed to this incarnation, and stop.
-    fn read_control(&mut self) -> anyhow::Result<()> {
+    fn read_control(&mut self) -> Result<()> {
         let (index, incarnation) = (self.index, self.incarnation);
         let (credits, experience, starving_since, last_grant, summary) =
             (&mut self.credits, &mut self.net.experience, &mut self.starving_since, &mut self.last_grant, &mut self.summary);
@@ -213,7 +218,7 @@ impl<'a> Actor<'a> {
     }
 
     /// The newest weights of the current learner.
-    fn read_policy(&mut self) -> anyhow::Result<()> {
+    fn read_policy(&mut self) -> Result<()> {
         let (policy, shape) = (&mut self.policy, self.shape);
         self.net.policy.drain(usize::MAX, &mut |m| {
             if let Body::Policy(w) = m.body {
@@ -232,7 +237,7 @@ impl<'a> Actor<'a> {
 
     /// Asks for credits and weights (every [`JOIN_EVERY`]), resends what the learner has not
     /// acknowledged after [`RESEND_AFTER`] without progress, flushes statistics, and sleeps.
-    fn starve(&mut self) -> anyhow::Result<()> {
+    fn starve(&mut self) -> Result<()> {
         if self.last_join.is_none_or(|t| t.elapsed() >= JOIN_EVERY) {
             // A paused or gone learner does not read its joins: a failed one is repeated.
             if let Err(e) = self.net.control_out.send(Body::Control(Control::Join), self.policy.version().unwrap_or(NO_POLICY)) {
@@ -266,7 +271,7 @@ impl<'a> Actor<'a> {
 
     /// One step of the next env (the block holding `pending` transitions), with a warm-up
     /// action or the noisy policy, into the block.
-    fn step(&mut self, pending: u64) -> anyhow::Result<()> {
+    fn step(&mut self, pending: u64) -> Result<()> {
         let n_slots = self.slots.len();
         let slot = &mut self.slots[self.turn];
         self.turn = (self.turn + 1) % n_slots;
@@ -275,7 +280,7 @@ impl<'a> Actor<'a> {
         } else {
             let version = self.policy.version();
             let (Some(snapshot), Some(version)) = (self.policy.snapshot(), version) else {
-                anyhow::bail!("a policy step without a policy (starving() lets none through)");
+                return Err(ActorError::NoPolicy);
             };
             snapshot.act_into(&slot.obs, &mut self.action);
             exploration::add_noise(&mut self.action, self.config.td3.exploration_noise, &mut self.rng);
@@ -298,7 +303,7 @@ impl<'a> Actor<'a> {
     }
 
     /// Sends the block once it holds `system.batch_transitions`, is full, or uses up the credits.
-    fn send_if_full(&mut self) -> anyhow::Result<()> {
+    fn send_if_full(&mut self) -> Result<()> {
         let block = self.net.experience.block()?;
         let n = block.len() as u64;
         if !(n >= self.config.system.batch_transitions as u64 || block.is_full() || n >= self.credits.available()) {
@@ -320,7 +325,7 @@ impl<'a> Actor<'a> {
         Ok(())
     }
 
-    fn flush_stats_if_due(&mut self) -> anyhow::Result<()> {
+    fn flush_stats_if_due(&mut self) -> Result<()> {
         let every = Duration::from_millis(self.config.system.stats_every_ms);
         if self.last_stats.elapsed() >= every || self.pending_stats.len() >= MAX_EPISODES_PER_REPORT {
             self.flush_stats()?;
@@ -329,7 +334,7 @@ impl<'a> Actor<'a> {
     }
 
     /// The finished episodes' statistics to the learner.
-    fn flush_stats(&mut self) -> anyhow::Result<()> {
+    fn flush_stats(&mut self) -> Result<()> {
         if !self.pending_stats.is_empty() {
             let episodes = std::mem::take(&mut self.pending_stats);
             if let Err(e) = self.net.stats.send(Body::Stats(EpisodeStats { episodes }), NO_POLICY) {
@@ -340,7 +345,7 @@ impl<'a> Actor<'a> {
         Ok(())
     }
 
-    fn finish(mut self) -> anyhow::Result<ActorSummary> {
+    fn finish(mut self) -> Result<ActorSummary> {
         self.flush_stats()?;
         self.summary.policies_received = self.policy.replaced;
         self.summary.rejected_messages = self.net.policy.rejects().total() + self.net.control_in.rejects().total();

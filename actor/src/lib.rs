@@ -5,11 +5,13 @@
 //!
 //! # Layout
 //! - [`actor`]: the process's loop and its summary.
+//! - [`error`]: what can go wrong, by name ([`error::ActorError`]).
 //! - [`credits`]: the actor's side of the rate limit (grants per learner incarnation).
 //! - [`newest_policy`]: the weights in use, replaced as newer ones arrive.
 
 pub mod actor;
 pub mod credits;
+pub mod error;
 pub mod newest_policy;
 
 pub use actor::{ActorOptions, ActorSummary, run_actor};

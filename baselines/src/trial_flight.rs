@@ -1,10 +1,13 @@
 //! A bionic method without a map (`baselines.sensing = "map_free"`, the default): the vehicle
 //! senses F only where it is, so every fitness evaluation of a candidate heading is a real
-//! move. The candidate is flown for `baselines.step_km`, F is measured on arrival, and the
-//! method is told the candidate's fitness: by default the relative change of F over its
-//! flight, `ln(F after / F before)` (`baselines.trial_fitness = "change"`, so a heading is
-//! judged by its own descent wherever it was tried), or F on arrival (`"value"`). The next
-//! candidate it asks for is the next step. The population lives for the whole episode, so a
+//! move. The candidate is flown (for `baselines.step_km`, or with `baselines.trial_step =
+//! "by_f"` for `step_km * sqrt(F / F at the start)`, which falls like the remaining distance),
+//! F is measured on arrival, and the method is told the candidate's fitness: by default the
+//! relative change of F per km of its flight, `ln(F after / F before) / length`
+//! (`baselines.trial_fitness = "change"`, so a heading is judged by its own descent wherever it
+//! was tried), or F on arrival (`"value"`). The next candidate it asks for is the next step. A
+//! population lives until F has fallen to `baselines.trial_renew` of F where its search began
+//! (then a new search starts, its memories forgotten: they were earned elsewhere), so a
 //! generation of PSO, DE or GA spans as many steps as it has members, and AFSA's prey, swarm
 //! and follow behaviours act on the headings tried so far. The episode's step limit is the
 //! budget, and every trial's path counts in SPL.
@@ -25,7 +28,7 @@ use std::sync::Mutex;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 
-use geonav_common::config::{BaselinesConfig, TrialFitness};
+use geonav_common::config::{BaselinesConfig, TrialFitness, TrialStep};
 use geonav_common::env::NavEnv;
 use geonav_common::geo::wrap_angle;
 use geonav_common::observation::Observation;
@@ -42,8 +45,13 @@ pub struct TrialFlight {
     /// The running search of the current episode (a `Mutex` only so that the policy is `Sync`
     /// like every other; one thread uses it).
     search: Mutex<Option<SearchThread>>,
-    /// F where the last candidate's flight started.
-    f_before: f64,
+    /// The flight under way.
+    leg: Option<Leg>,
+    /// F where the episode started, and where the running search started.
+    f_start: f64,
+    f_search_start: f64,
+    /// Searches started afresh in this episode.
+    renewals: u64,
 }
 
 /// The policy's ends of a running search.
@@ -56,10 +64,11 @@ struct SearchThread {
 }
 
 impl SearchThread {
-    /// The search of one episode of `task`, seeded by the method's seed mixed with the task, so
-    /// a trajectory depends on nothing else.
-    fn start(method: Method, cfg: &BaselinesConfig, task: &Task) -> Self {
-        let seed = derive_seed(task_seed(cfg.seed, task), method as u64);
+    /// Search `renewal` of an episode of `task`, seeded by the method's seed mixed with the
+    /// task and the renewal, so a trajectory depends on nothing else.
+    fn start(method: Method, cfg: &BaselinesConfig, task: &Task, renewal: u64) -> Self {
+        let first = derive_seed(task_seed(cfg.seed, task), method as u64);
+        let seed = if renewal == 0 { first } else { derive_seed(first, renewal) };
         let (ask_tx, asks) = channel();
         let (tells, tell_rx) = channel();
         let (population, afsa) = (cfg.population, AfsaParams::from_config(cfg));
@@ -104,7 +113,16 @@ impl SearchProblem for RemoteFlights {
 
 impl TrialFlight {
     pub fn new(method: Method, cfg: &BaselinesConfig) -> Self {
-        Self { method, cfg: cfg.clone(), search: Mutex::new(None), f_before: f64::NAN }
+        Self { method, cfg: cfg.clone(), search: Mutex::new(None), leg: None, f_start: f64::NAN, f_search_start: f64::NAN, renewals: 0 }
+    }
+
+    /// The length of the next flight at F = `f`.
+    fn step_km(&self, f: f64) -> f64 {
+        let max = self.cfg.step_km;
+        match self.cfg.trial_step {
+            TrialStep::Fixed => max,
+            TrialStep::ByF => (max * (f / self.f_start).sqrt()).clamp(self.cfg.trial_min_step_km, max),
+        }
     }
 
     fn stop_search(&mut self) {
@@ -139,26 +157,85 @@ impl Policy for TrialFlight {
 
     fn act(&mut self, _obs: &Observation, env: &NavEnv) -> [f32; 2] {
         let m = env.measurement();
+        let f = m.objective.value(m.values);
         if m.steps == 0 {
             self.stop_search();
+            (self.f_start, self.renewals, self.leg) = (f, 0, None);
         }
-        let f = m.objective.value(m.values);
-        let fitness = match self.cfg.trial_fitness {
-            TrialFitness::Change => (f / self.f_before).ln(),
-            TrialFitness::Value => f,
-        };
-        self.f_before = f;
+        self.finish_leg(f);
+        if self.leg.is_none() {
+            let heading = self.ask(env, f);
+            self.leg = Some(Leg { kind: LegKind::Trial { f_origin: f }, heading, km: self.step_km(f), flown: false });
+        }
+        let Some(leg) = self.leg.as_mut() else { return env.action_for(0.0, 0.0) };
+        // Turn in place until the leg's heading is within the yaw limit, then fly it.
+        let max_yaw = env.spec().max_yaw;
+        let turn = wrap_angle(leg.heading - m.heading);
+        if turn.abs() > max_yaw + 1e-9 {
+            return env.action_for(turn.signum() * max_yaw, 0.0);
+        }
+        leg.flown = true;
+        env.action_for(turn.clamp(-max_yaw, max_yaw), leg.km)
+    }
+}
+
+/// A flight between evaluations.
+#[derive(Clone, Copy, Debug)]
+struct Leg {
+    kind: LegKind,
+    /// Absolute heading, radians, and length, km.
+    heading: f64,
+    km: f64,
+    /// Flown (the turns in place before it do not count).
+    flown: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum LegKind {
+    /// A candidate's flight, from a place where F was `f_origin`.
+    Trial { f_origin: f64 },
+    /// Back to where the last candidate's flight began (`baselines.trial_return`).
+    Return,
+}
+
+impl TrialFlight {
+    /// After a flown leg, at F = `f`: a trial's fitness goes to the search, and a trial that
+    /// raised F is flown back (with `trial_return`).
+    fn finish_leg(&mut self, f: f64) {
+        let Some(leg) = self.leg.filter(|l| l.flown) else { return };
+        self.leg = None;
+        if let LegKind::Trial { f_origin } = leg.kind {
+            let fitness = match self.cfg.trial_fitness {
+                TrialFitness::Change => (f / f_origin).ln() / leg.km,
+                TrialFitness::Value => f,
+            };
+            if let Some(s) = self.search.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner()) {
+                let _ = s.tells.send(fitness);
+            }
+            if self.cfg.trial_return && f > f_origin {
+                let back = wrap_angle(leg.heading + std::f64::consts::PI);
+                self.leg = Some(Leg { kind: LegKind::Return, heading: back, km: leg.km, flown: false });
+            }
+        }
+    }
+
+    /// The next candidate heading of the running search, or of a new one (the first of the
+    /// episode, or once F has fallen to `trial_renew` of F where the running one began).
+    fn ask(&mut self, env: &NavEnv, f: f64) -> f64 {
+        if self.cfg.trial_renew > 0.0 && f < self.f_search_start * self.cfg.trial_renew {
+            self.stop_search();
+            self.renewals += 1;
+        }
+        let (method, renewal) = (self.method, self.renewals);
         let slot = self.search.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner());
         let search = match slot {
-            Some(s) => {
-                // The previous step flew the last candidate: this is its fitness.
-                let _ = s.tells.send(fitness);
-                s
+            Some(s) => s,
+            None => {
+                self.f_search_start = f;
+                slot.insert(SearchThread::start(method, &self.cfg, &env.state().task, renewal))
             }
-            None => slot.insert(SearchThread::start(self.method, &self.cfg, &env.state().task)),
         };
         // A search only ends when told to; should its thread have gone, fly straight on.
-        let heading = search.asks.recv().map_or(m.heading, |x| x.clamp(-1.0, 1.0) * std::f64::consts::PI);
-        env.action_for(wrap_angle(heading - m.heading), self.cfg.step_km)
+        search.asks.recv().map_or(env.measurement().heading, |x| x.clamp(-1.0, 1.0) * std::f64::consts::PI)
     }
 }

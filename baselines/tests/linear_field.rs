@@ -19,6 +19,11 @@ use geonav_common::region::{Area, Bounds};
 use geonav_common::task::TaskSampler;
 
 fn linear_spec() -> (Config, Arc<EnvSpec>) {
+    linear_spec_with_cells(0.02)
+}
+
+/// The linear field on a grid of `cell_deg` cells (the real grid's are 0.01 degrees).
+fn linear_spec_with_cells(cell_deg: f64) -> (Config, Arc<EnvSpec>) {
     let config = Config::default();
     let bounds = Bounds { lon: [100.0, 110.0], lat: [-30.0, -20.0] };
     let spec = GridSpec {
@@ -26,13 +31,13 @@ fn linear_spec() -> (Config, Arc<EnvSpec>) {
         date: geonav_common::field::parse_date("2025-01-01").unwrap(),
         altitude_km: 0.0,
         bounds,
-        cell_deg: 0.02,
+        cell_deg,
     };
     let (nx, ny) = (spec.nx(), spec.ny());
     let mut cells = Vec::with_capacity(nx * ny);
     for iy in 0..ny {
         for ix in 0..nx {
-            let (x, y) = (ix as f64 * 0.02 - 5.0, iy as f64 * 0.02 - 5.0);
+            let (x, y) = (ix as f64 * cell_deg - 5.0, iy as f64 * cell_deg - 5.0);
             let (d, i, bh) = (1.0 + 0.5 * x + 0.1 * y, -50.0 - 0.2 * x + 1.0 * y, 25_000.0 + 400.0 * x - 300.0 * y);
             cells.push(Cell { d_deg: d as f32, i_deg: i as f32, bh_nt: bh as f32, f_nt: 50_000.0 });
         }
@@ -247,22 +252,48 @@ fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_
 }
 
 #[test]
-fn without_a_map_every_evaluation_is_one_flown_step_and_the_same_seed_flies_the_same_path() {
+fn without_a_map_every_method_reaches_most_goals_every_evaluation_is_one_flown_step_and_the_same_seed_flies_the_same_path() {
     use geonav_baselines::TrialFlight;
-    let (config, spec) = linear_spec();
+    use geonav_common::config::TrialStep;
+    // The real grid's cells (0.01 degrees), for which the shortest flight is chosen.
+    let (config, spec) = linear_spec_with_cells(0.01);
     let tasks = spec.sampler.suite(&spec.grid, 6, 100).unwrap();
     let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    let by_f = BaselinesConfig { trial_step: TrialStep::ByF, ..config.baselines.clone() };
     for m in Method::ALL {
+        // The default, the paper's fixed 5 km flights: the goal's neighbourhood on every task,
+        // landing within the arrival radius on some.
         let s = SuiteSummary::new("linear", m.name(), &evaluate(&spec, &tasks, || TrialFlight::new(m, &config.baselines)));
         eprintln!("{} without a map: SR {} SPL {:.0} TNT {:.1} NE {:.1}", m.name(), s.sr_permille, s.spl_permille, s.tnt_steps, s.ne_km);
-        // Every step flies the fixed step (a candidate beyond the yaw limit at the limit).
-        let mut p = TrialFlight::new(m, &config.baselines);
+        assert!(s.sr_permille >= 250.0 && s.ne_km < 5.0, "{} without a map: SR {} NE {} km", m.name(), s.sr_permille, s.ne_km);
+        // Trial and error: far from a straight path.
+        assert!(s.spl_permille < 700.0, "{}: SPL {}", m.name(), s.spl_permille);
+        // Flights that shorten with sqrt(F): most goals within the 250 steps; AFSA fewer (410
+        // per mille): its prey behaviour flies up to `afsa_try_number` tries per fish and
+        // iteration (docs/baselines.md).
+        let s = SuiteSummary::new("linear", m.name(), &evaluate(&spec, &tasks, || TrialFlight::new(m, &by_f)));
+        eprintln!(
+            "{} without a map, by_f: SR {} SPL {:.0} TNT {:.1} NE {:.1}",
+            m.name(),
+            s.sr_permille,
+            s.spl_permille,
+            s.tnt_steps,
+            s.ne_km
+        );
+        let most = if m == Method::Afsa { 350.0 } else { 500.0 };
+        assert!(s.sr_permille >= most, "{} without a map (by_f) reached {} per mille of the goals", m.name(), s.sr_permille);
+
+        // With the fixed step every flight is that long; the other steps turn in place (to a
+        // heading beyond the yaw limit).
+        let fixed = &config.baselines;
+        let mut p = TrialFlight::new(m, fixed);
         let mut obs = env.reset_to(tasks[0]);
         p.reset();
         let mut headings = Vec::new();
         loop {
             let step = env.step(p.act(&obs, &env));
-            assert!((step.info.step_km - config.baselines.step_km).abs() < 1e-4, "{}: a step of {} km", m.name(), step.info.step_km);
+            let km = step.info.step_km;
+            assert!((km - fixed.step_km).abs() < 1e-4 || km == 0.0, "{}: a step of {km} km", m.name());
             headings.push(step.info.heading);
             obs = step.obs;
             if step.terminated || step.truncated {

@@ -16,6 +16,7 @@
 //! - [`reward`]: the sparse, extrinsic and shaped rewards.
 //! - [`observation`]: what the agent observes, normalised by global constants.
 //! - [`env`]: the navigation MDP (`reset`, `step`).
+//! - [`error_context`]: I/O and JSON errors that name the path or record they concern.
 //! - [`world`]: config + shared grids + suites: where envs come from.
 //! - [`excess_path`]: where a path's length beyond the straight line goes (heading, overshoot).
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
@@ -34,6 +35,7 @@
 pub mod atomic_file;
 pub mod config;
 pub mod env;
+pub mod error_context;
 pub mod evaluate;
 pub mod excess_path;
 pub mod exploration;

@@ -4,6 +4,7 @@
 
 use crate::env::NavEnv;
 use crate::seed_streams::SeedStreams;
+use crate::task::TaskError;
 use crate::world::{World, WorldError};
 
 /// The outcome of one step.
@@ -24,7 +25,7 @@ pub trait TrainEnv {
     fn act_dim(&self) -> usize;
     /// Starts an episode (`Some(seed)` restarts the env's random stream) and writes its first
     /// observation.
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()>;
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), TaskError>;
     /// Applies `action` and writes the next observation.
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> EnvStep;
 }
@@ -55,7 +56,7 @@ impl TrainEnv for NavTrainEnv {
         2
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()> {
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), TaskError> {
         TrainEnv::reset(&mut self.env, seed, obs)
     }
 
@@ -116,7 +117,7 @@ impl TrainEnv for TeacherEnv {
         2
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()> {
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), TaskError> {
         self.current = (self.current + 1) % self.envs.len();
         self.envs[self.current].reset(seed, obs)
     }
@@ -135,7 +136,7 @@ impl TrainEnv for NavEnv {
         2
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()> {
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), TaskError> {
         let o = NavEnv::reset(self, seed)?;
         obs.copy_from_slice(o.as_slice());
         Ok(())

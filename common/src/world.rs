@@ -54,7 +54,7 @@ impl World {
     /// Every suite name, training regions first.
     pub fn suite_names(&self) -> Vec<String> {
         let mut names: Vec<String> = self.config.map.regions.keys().cloned().collect();
-        names.extend(["unknown", "long", "atlantic"].map(String::from));
+        names.extend(["unknown", "long", "atlantic", "atlantic_unknown"].map(String::from));
         names
     }
 
@@ -79,19 +79,29 @@ impl World {
         match suite {
             "unknown" | "long" => Ok((m.bounds, Area::MapExcept { map: m.bounds, excluded: m.regions.values().copied().collect() })),
             "atlantic" => Ok((m.atlantic, Area::Inside(m.atlantic))),
+            "atlantic_unknown" => Ok((m.atlantic_unknown, Area::Inside(m.atlantic_unknown))),
             _ => Err(WorldError::UnknownSuite { name: suite.to_string(), known: self.suite_names().join(", ") }),
         }
     }
 
     /// The env spec of a suite, ready to create envs from.
     pub fn env_spec(&self, suite: &str) -> Result<Arc<EnvSpec>, WorldError> {
+        self.env_spec_for(suite, false)
+    }
+
+    /// The env spec of a suite, on the same grid and tasks, with `physical` actions that name
+    /// the motion itself ([`Config::with_physical_motion`]): what a method that decides a
+    /// heading and a step length (the oracle, the baselines) is evaluated in.
+    pub fn env_spec_for(&self, suite: &str, physical: bool) -> Result<Arc<EnvSpec>, WorldError> {
         let (map, area) = self.suite_area(suite)?;
         let (grid, _) = self.grid(map)?;
         let t = &self.config.task;
         let (min_km, max_km) = if suite == "long" { (t.long_min_km, t.long_max_km) } else { (t.min_km, t.max_km) };
         let sampler =
             TaskSampler { area, min_km, max_km, min_gap_ratio: t.min_gap_ratio, earth_radius_km: self.config.motion.earth_radius_km };
-        Ok(Arc::new(EnvSpec::new(&self.config, suite, grid, map, sampler)))
+        let config =
+            if physical { std::borrow::Cow::Owned(self.config.with_physical_motion()) } else { std::borrow::Cow::Borrowed(&self.config) };
+        Ok(Arc::new(EnvSpec::new(&config, suite, grid, map, sampler)))
     }
 
     /// A training env of a suite.

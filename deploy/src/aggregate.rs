@@ -264,6 +264,7 @@ mod tests {
             evaluations: vec![],
             figures: vec![],
             headline_episodes: vec![EpisodeScores { method: "TD3-STEPD".into(), suite: "unknown".into(), success, spl }],
+            dqn_study: None,
         }
     }
 

@@ -9,6 +9,7 @@
 //!   full load.
 
 use geonav_common::Config;
+use geonav_common::config::override_arg;
 use geonav_learner::distributed::LearnerSummary;
 use serde::Serialize;
 
@@ -69,11 +70,11 @@ fn supervised(config: &Config, label: &str, regions: &[&str]) -> anyhow::Result<
 fn budget_overrides(global: &GlobalArgs, backend: &str, total: u64) -> Vec<String> {
     let mut overrides = global.overrides.clone();
     overrides.extend([
-        format!("transport.backend=\"{backend}\""),
-        "td3.learning_starts=1000".into(),
-        format!("train.total_timesteps={total}"),
-        "train.log_every=1000".into(),
-        format!("train.checkpoint_every={}", total + 1),
+        override_arg("transport.backend", &backend),
+        override_arg("td3.learning_starts", &1000),
+        override_arg("train.total_timesteps", &total),
+        override_arg("train.log_every", &1000),
+        override_arg("train.checkpoint_every", &(total + 1)),
     ]);
     overrides
 }
@@ -81,9 +82,9 @@ fn budget_overrides(global: &GlobalArgs, backend: &str, total: u64) -> Vec<Strin
 fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: u64) -> anyhow::Result<Phase> {
     let mut overrides = budget_overrides(global, backend, total);
     overrides.extend([
-        "system.regions=[\"A\"]".to_string(),
-        format!("system.actors_per_region={actors}"),
-        format!("system.updates={updates}"),
+        override_arg("system.regions", &["A"]),
+        override_arg("system.actors_per_region", &actors),
+        override_arg("system.updates", &updates),
     ]);
     let config = Config::load(global.config.as_deref(), &overrides)?;
     let s = supervised(&config, if updates { "on" } else { "off" }, &["A"])?.remove(0);
@@ -97,7 +98,7 @@ fn phase(global: &GlobalArgs, actors: u32, backend: &str, updates: bool, total: 
 fn teachers(global: &GlobalArgs, teachers: usize, updates: u64, backend: &str) -> anyhow::Result<TeachersBench> {
     let regions = &REGIONS[..teachers];
     let mut overrides = budget_overrides(global, backend, 1000 + updates);
-    overrides.push(format!("system.regions={}", serde_json::to_string(regions)?));
+    overrides.push(override_arg("system.regions", regions));
     let (preset_name, preset_text) = crate::presets::preset(Preset::Quick);
     let config = Config::load_layered(Some((preset_name, preset_text)), global.config.as_deref(), &overrides)?;
     let learner_updates_per_s: Vec<f64> = supervised(&config, "teachers", regions)?.iter().map(|s| s.updates_per_s).collect();

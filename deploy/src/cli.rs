@@ -49,7 +49,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// What a policy sees at the start of a suite's tasks: quantiles of every observation value.
     Observe(ObserveArgs),
-    /// Train one TD3 agent in one region, in this process (the paper's serial loop).
+    /// Train one agent in one region, in this process: TD3 (the paper's serial loop), or DQN
+    /// (`--algo dqn`, the paper's §2.3 study, evaluated trained and untrained).
     Train(TrainArgs),
     /// Figures from logs.
     Plot(PlotArgs),
@@ -307,9 +308,12 @@ pub struct LearnerArgs {
 
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// Training region (a suite name: A, B, C, D, or any other suite).
+    /// Training region (a suite name: A, B, C, D, or any other suite, e.g. `atlantic`).
     #[arg(long)]
     pub region: String,
+    /// The algorithm: td3 (the paper's, `[td3]`) or dqn (the §2.3 study, `[dqn]`).
+    #[arg(long, value_enum, default_value_t = Algo::Td3)]
+    pub algo: Algo,
     /// Reward design: sparse (TD3-SR), extrinsic (TD3-ER), shaped (TD3-ST). Default: reward.mode.
     #[arg(long)]
     pub reward: Option<String>,
@@ -325,12 +329,20 @@ pub struct TrainArgs {
     /// Continue from the newest usable checkpoint in --out.
     #[arg(long)]
     pub resume: bool,
-    /// Tasks of the region's suite to evaluate the final policy on (0: skip).
-    #[arg(long, default_value_t = 1000)]
-    pub eval_tasks: usize,
+    /// Tasks of the region's suite to evaluate the final policy on (0: skip; default 1000;
+    /// with --algo dqn, per suite of the study, default dqn.eval_tasks).
+    #[arg(long)]
+    pub eval_tasks: Option<usize>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The learning algorithm of `geonav train`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Algo {
+    Td3,
+    Dqn,
 }
 
 #[derive(Args, Debug)]

@@ -22,6 +22,7 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
         bail!("--tasks must be at least 1");
     }
     let prototype = policy_by_name(&args.policy, spec.obs_dim(), &world.config().baselines)?;
+    let spec = if prototype.decides_motions() { world.env_spec_for(&args.suite, true)? } else { spec };
     let tasks = world.tasks(&spec, args.seed, args.tasks)?;
     if args.excess {
         return eval_with_excess(&args, &spec, &tasks, &prototype);
@@ -78,6 +79,14 @@ pub enum NamedPolicy {
     TrialFlight(TrialFlight),
     Parallel(ParallelApproach),
     Network(NetworkPolicy),
+}
+
+impl NamedPolicy {
+    /// A method that decides a heading and a step length (everything but a network): it is
+    /// evaluated with actions that name the motion itself ([`geonav_common::World::env_spec_for`]).
+    pub fn decides_motions(&self) -> bool {
+        !matches!(self, NamedPolicy::Network(_))
+    }
 }
 
 impl Policy for NamedPolicy {

@@ -10,6 +10,7 @@ mod chaos;
 mod cli;
 mod credentials;
 mod distill;
+mod dqn_study;
 mod eval;
 mod export;
 mod field;

@@ -70,6 +70,9 @@ pub struct ReportResults {
     pub figures: Vec<PathBuf>,
     #[serde(default)]
     pub headline_episodes: Vec<EpisodeScores>,
+    /// The §2.3 DQN study (`dqn.study`), in `<run>/dqn/`.
+    #[serde(default)]
+    pub dqn_study: Option<crate::dqn_study::DqnStudy>,
 }
 
 pub fn run(global: &GlobalArgs, args: ReportArgs) -> anyhow::Result<()> {
@@ -150,8 +153,10 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(M
 /// A suite's summary and its episodes in task order.
 type Scored = (SuiteSummary, Vec<EpisodeMetrics>);
 
+/// A method that decides a heading and a length (`NamedPolicy::decides_motions`) is scored
+/// with actions that name that motion, a network with the run's own (`World::env_spec_for`).
 fn score(world: &World, suite: &str, label: &str, policy: &NamedPolicy, n: usize, seed: u64) -> anyhow::Result<Scored> {
-    let spec = world.env_spec(suite)?;
+    let spec = world.env_spec_for(suite, policy.decides_motions())?;
     let tasks = world.tasks(&spec, seed, n)?;
     let episodes = evaluate(&spec, &tasks, || policy.clone());
     let mut s = SuiteSummary::new(suite, label, &episodes);
@@ -180,6 +185,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let all: Methods = teachers.into_iter().chain(others).collect();
     let figures = figures(&world, run_dir, config, &regions, &all, &tables.unknown)?;
     let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
+    let dqn_study = if config.dqn.study { Some(crate::dqn_study::run_or_read(config, "atlantic", &run_dir.join("dqn"))?) } else { None };
     let r = ReportResults {
         run,
         tasks_per_suite: rc.tasks,
@@ -190,6 +196,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         evaluations: tables.evaluations,
         figures,
         headline_episodes: tables.headline_episodes,
+        dqn_study,
     };
     for (name, text) in [("results.json", serde_json::to_string_pretty(&r)?), ("report.md", markdown(&r, config, run_dir))] {
         let path = run_dir.join(name);
@@ -301,13 +308,15 @@ fn figures(
     if rc.trajectories > 0 {
         let spec = world.env_spec("unknown")?;
         let tasks = world.tasks(&spec, rc.seed, rc.trajectories)?;
-        let mut env = NavEnv::new(spec.clone(), 0)?;
+        let mut learned = NavEnv::new(spec.clone(), 0)?;
+        let mut physical = NavEnv::new(world.env_spec_for("unknown", true)?, 0)?;
         let mut panels = Vec::new();
         for t in &tasks {
             let mut paths = Vec::new();
             for (label, p) in methods {
                 let mut p = p.clone();
-                paths.push((label.clone(), run_episode(&mut env, &mut p, *t, true).1));
+                let env = if p.decides_motions() { &mut physical } else { &mut learned };
+                paths.push((label.clone(), run_episode(env, &mut p, *t, true).1));
             }
             panels.push(TaskPaths { start: t.start, goal: t.goal, paths });
         }
@@ -391,7 +400,8 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     let _ = writeln!(
         s,
         "\nAFSA, DE, GA, PSO: the bionic baselines without a map (`baselines.*`): each candidate heading is flown for \
-         `baselines.step_km`, and the change of F over that flight is its fitness (`baselines.trial_fitness`). AFSA+map, ...: the same methods reading F from \
+         `baselines.step_km`, the change of F over that flight is its fitness (`baselines.trial_fitness`), and a flight that \
+         raised F is flown back (`baselines.trial_return`). AFSA+map, ...: the same methods reading F from \
          the field map one step ahead, `baselines.evaluations_per_step` candidates per step (an upper bound of what a \
          map buys). Parallel: the map-free parallel-approach controller, \
          which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). Oracle: straight \
@@ -401,6 +411,10 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     fig_5_2_table(&mut s, &r.evaluations);
     let _ = writeln!(s, "\n## Beyond the paper: long-distance tasks (200-500 km) in the unknown region\n");
     table(&mut s, &r.long_distance);
+    if let Some(study) = &r.dqn_study {
+        let _ = writeln!(s, "\n## §2.3: DQN in the Atlantic, trained and untrained, in and outside its region\n");
+        s.push_str(&crate::dqn_study::markdown(study, config));
+    }
     let _ = writeln!(s, "\n## Figures\n");
     for f in &r.figures {
         let rel = f.strip_prefix(run_dir).unwrap_or(f);

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use geonav_common::Config;
-use geonav_common::config::Backend;
+use geonav_common::config::{Backend, override_arg};
 use geonav_common::wire::message::Role;
 use geonav_learner::distributed::LearnerSummary;
 use geonav_learner::status::LearnerStatus;
@@ -141,7 +141,7 @@ pub fn run(global: &GlobalArgs, args: RunArgs) -> anyhow::Result<()> {
         } else {
             let resume = args.resume && dir.join("config.toml").exists();
             let hint = format!("`geonav run --seeds {seeds} --name {name} --resume` (with the same --preset, --config and --set)");
-            run_one(global, &args, &format!("{name}-s{seed}"), &dir, &[format!("train.seed={seed}")], resume, Some(hint))?;
+            run_one(global, &args, &format!("{name}-s{seed}"), &dir, &[override_arg("train.seed", &seed)], resume, Some(hint))?;
         }
         dirs.push(dir);
     }
@@ -164,7 +164,7 @@ fn resolve_config(global: &GlobalArgs, args: &RunArgs, resume_from: Option<&Path
     let mut overrides = global.overrides.clone();
     if let Some(t) = &args.transport {
         let backend: Backend = t.parse().map_err(anyhow::Error::msg)?;
-        overrides.push(format!("transport.backend=\"{}\"", if backend == Backend::Ipc { "ipc" } else { "zenoh" }));
+        overrides.push(override_arg("transport.backend", &backend));
     }
     overrides.extend_from_slice(extra);
     Ok(match resume_from {

@@ -40,7 +40,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use geonav_common::Config;
-use geonav_common::config::{Backend, RewardMode, ZenohSecurity, teacher_id};
+use geonav_common::config::{Backend, RewardMode, ZenohMode, ZenohSecurity, override_arg, teacher_id};
 use geonav_common::wire::message::run_id;
 use serde::{Deserialize, Serialize};
 
@@ -318,17 +318,16 @@ impl Topology {
         let scheme = z.security.scheme();
         let mut sets = Vec::new();
         if config.transport.backend == Backend::Zenoh && z.listen.is_empty() && z.connect.is_empty() {
-            let list = |e: &str| format!("[\"{e}\"]");
             match (&self.router, spec.role) {
                 (_, ProcessRole::Distiller) => {}
                 (Some(r), ProcessRole::Router) => {
-                    sets.push("transport.zenoh.mode=\"router\"".to_string());
-                    sets.push(format!("transport.zenoh.listen={}", list(&format!("{scheme}/{}:{}", self.address(&r.host), r.port))));
+                    sets.push(override_arg("transport.zenoh.mode", &ZenohMode::Router));
+                    sets.push(override_arg("transport.zenoh.listen", &[format!("{scheme}/{}:{}", self.address(&r.host), r.port)]));
                 }
                 (Some(r), _) => {
                     let address = if r.external { r.host.clone() } else { self.address(&r.host) };
-                    sets.push("transport.zenoh.mode=\"client\"".to_string());
-                    sets.push(format!("transport.zenoh.connect={}", list(&format!("{scheme}/{address}:{}", r.port))));
+                    sets.push(override_arg("transport.zenoh.mode", &ZenohMode::Client));
+                    sets.push(override_arg("transport.zenoh.connect", &[format!("{scheme}/{address}:{}", r.port)]));
                 }
                 (None, ProcessRole::Router) => {}
                 (None, role) => {
@@ -340,8 +339,8 @@ impl Topology {
                         .find(|g| g.role == ProcessRole::Learner && g.teacher() == spec.teacher())
                         .map_or("localhost", |g| g.host.as_str());
                     let endpoint = format!("{scheme}/{}:{}", self.address(learner_host), zenoh_port(config, run, i));
-                    let key = if role == ProcessRole::Learner { "listen" } else { "connect" };
-                    sets.push(format!("transport.zenoh.{key}={}", list(&endpoint)));
+                    let key = if role == ProcessRole::Learner { "transport.zenoh.listen" } else { "transport.zenoh.connect" };
+                    sets.push(override_arg(key, &[endpoint]));
                 }
             }
         }

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use geonav_common::config::RewardMode;
+use geonav_common::config::{RewardMode, override_arg};
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::train_env::TeacherEnv;
@@ -14,7 +14,7 @@ use geonav_learner::train::{TrainOptions, train_with};
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 use serde::Serialize;
 
-use crate::cli::{GlobalArgs, TrainArgs};
+use crate::cli::{Algo, GlobalArgs, TrainArgs};
 use crate::eval::{policy_by_name, print_table};
 
 #[derive(Serialize)]
@@ -27,15 +27,18 @@ struct Report {
 }
 
 pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
+    if args.algo == Algo::Dqn {
+        return run_dqn(global, args);
+    }
     let mut overrides = global.overrides.clone();
     if let Some(r) = &args.reward {
-        overrides.push(format!("reward.mode={r:?}"));
+        overrides.push(override_arg("reward.mode", r));
     }
     if let Some(s) = args.steps {
-        overrides.push(format!("train.total_timesteps={s}"));
+        overrides.push(override_arg("train.total_timesteps", &s));
     }
     if let Some(s) = args.seed {
-        overrides.push(format!("train.seed={s}"));
+        overrides.push(override_arg("train.seed", &s));
     }
     let config = geonav_common::Config::load(global.config.as_deref(), &overrides)?;
     geonav_common::runtime::configure(config.train.threads, config.train.flush_denormals);
@@ -53,11 +56,12 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let curve = Curve { label: format!("TD3 {mode_name}, region {}", args.region), points: episodes };
     draw_reward_curves(&out_dir.join("reward_curve.png"), &[curve], &format!("Region {}: reward curve", args.region), 100)?;
 
-    let eval = if args.eval_tasks > 0 {
+    let eval_tasks = args.eval_tasks.unwrap_or(1000);
+    let eval = if eval_tasks > 0 {
         let spec = world.env_spec(&args.region)?;
         let chosen = teacher_policy(&out_dir, config.train.teacher);
         let policy = policy_by_name(chosen.to_str().context("output path is not UTF-8")?, spec.obs_dim(), &config.baselines)?;
-        let tasks = world.tasks(&spec, 0, args.eval_tasks)?;
+        let tasks = world.tasks(&spec, 0, eval_tasks)?;
         Some(SuiteSummary::new(&args.region, &format!("TD3 {mode_name}"), &evaluate(&spec, &tasks, || policy.clone())))
     } else {
         None
@@ -83,6 +87,34 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
         if let Some(e) = &report.eval {
             print_table(e);
         }
+        println!("outputs in {}", out_dir.display());
+    }
+    Ok(())
+}
+
+/// `geonav train --algo dqn`: the §2.3 study (crate::dqn_study) on `--region`.
+fn run_dqn(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(!args.resume, "--resume: a DQN run (seconds long) has no checkpoints to resume from; run it again");
+    anyhow::ensure!(args.reward.is_none(), "--reward: DQN trains with reward.mode; set it with --set reward.mode=...");
+    let mut overrides = global.overrides.clone();
+    if let Some(s) = args.steps {
+        overrides.push(override_arg("dqn.total_timesteps", &s));
+    }
+    if let Some(s) = args.seed {
+        overrides.push(override_arg("train.seed", &s));
+    }
+    let mut config = geonav_common::Config::load(global.config.as_deref(), &overrides)?;
+    if let Some(n) = args.eval_tasks {
+        anyhow::ensure!(n > 0, "--eval-tasks 0: the DQN study is its evaluation; give at least 1");
+        config.dqn.eval_tasks = n;
+    }
+    geonav_common::runtime::configure(config.train.threads, config.train.flush_denormals);
+    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-dqn-s{}", args.region, config.train.seed)));
+    let study = crate::dqn_study::run(&config, &args.region, &out_dir)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&study)?);
+    } else {
+        print!("{}", crate::dqn_study::markdown(&study, &config));
         println!("outputs in {}", out_dir.display());
     }
     Ok(())

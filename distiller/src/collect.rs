@@ -16,7 +16,7 @@ pub struct RegionEnv {
 }
 
 impl RegionEnv {
-    pub fn new(mut env: NavEnv) -> anyhow::Result<Self> {
+    pub fn new(mut env: NavEnv) -> crate::error::Result<Self> {
         let obs = env.reset(None)?;
         Ok(Self { env, obs })
     }
@@ -32,7 +32,7 @@ pub fn collect<R: rand::Rng>(
     beta: f64,
     rng: &mut R,
     dataset: &mut Dataset,
-) -> anyhow::Result<u64> {
+) -> crate::error::Result<u64> {
     let mut episodes = 0;
     for _ in 0..states {
         let obs = region.obs.as_slice().to_vec();

@@ -18,10 +18,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::Context;
 use candle_core::{Device, Tensor};
 use geonav_common::config::StudentSelection;
 use geonav_common::env::EnvSpec;
+use geonav_common::error_context::Context;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::network_file::{
@@ -39,6 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::collect::{RegionEnv, collect};
 use crate::dataset::Dataset;
+use crate::error::{DistillError, Result};
 use crate::interleave::dataset_of;
 use crate::student::Student;
 
@@ -101,9 +102,9 @@ fn mean_over(scores: &[RegionScore], metric: fn(&RegionScore) -> f64) -> f64 {
 }
 
 /// Runs (or resumes) a distillation of `opts.teachers` into one student.
-pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> anyhow::Result<DistillSummary> {
+pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> Result<DistillSummary> {
     let c = &config.distill;
-    std::fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
+    std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
     let world = World::new(config.clone())?;
     let (mut teachers, shape) = load_teachers(&world, &opts.teachers)?;
     let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
@@ -125,7 +126,11 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
         validation.push((region.clone(), spec, tasks));
     }
     let mut log = open_log(&opts.out_dir.join("distill.csv"), opts.resume, state.round)?;
-    let mut events = if config.train.tensorboard { Some(EventWriter::create(&opts.out_dir)?) } else { None };
+    let mut events = if config.train.tensorboard {
+        Some(EventWriter::create(&opts.out_dir).context_of(|| format!("creating an event file in {}", opts.out_dir.display()))?)
+    } else {
+        None
+    };
     let start = Instant::now();
     let mut interrupted = false;
     while state.round < c.max_rounds && state.since_best < c.patience {
@@ -168,40 +173,44 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> any
         policy: opts.out_dir.join(POLICY_FILE),
         interrupted,
     };
-    geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[serde_json::to_string_pretty(&summary)?.as_bytes()])?;
+    let json = serde_json::to_string_pretty(&summary).context_of(|| "the distillation summary".into())?;
+    geonav_common::atomic_file::write_atomic(&opts.out_dir.join("summary.json"), &[json.as_bytes()])
+        .context_of(|| format!("writing {}/summary.json", opts.out_dir.display()))?;
     Ok(summary)
 }
 
 /// The teachers' policies, checked against their regions' observations and against each
 /// other (a student has one architecture), and that architecture.
-fn load_teachers(world: &World, teachers: &[(String, PathBuf)]) -> anyhow::Result<(Vec<PolicySnapshot>, PolicyShape)> {
+fn load_teachers(world: &World, teachers: &[(String, PathBuf)]) -> Result<(Vec<PolicySnapshot>, PolicyShape)> {
     let mut snapshots = Vec::new();
     let mut shape = None;
     for (region, path) in teachers {
-        let (net, file) = load_policy(path).with_context(|| format!("teacher of region {region}"))?;
+        let (net, file) = load_policy(path).map_err(|source| DistillError::Teacher { region: region.clone(), source })?;
         let obs_dim = world.env_spec(region)?.obs_dim();
-        anyhow::ensure!(
-            net.shape.obs_dim == obs_dim,
-            "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)",
-            file.display(),
-            net.shape.obs_dim
-        );
-        anyhow::ensure!(
-            shape.is_none_or(|s| s == net.shape),
-            "teacher {} has shape {:?}, the others {:?}: a student needs one architecture",
-            file.display(),
-            net.shape,
-            shape
-        );
+        if net.shape.obs_dim != obs_dim {
+            return Err(DistillError::Mismatch(format!(
+                "teacher {} observes {} values; region {region} has {obs_dim} (check observation.mode)",
+                file.display(),
+                net.shape.obs_dim
+            )));
+        }
+        if shape.is_some_and(|s| s != net.shape) {
+            return Err(DistillError::Mismatch(format!(
+                "teacher {} has shape {:?}, the others {:?}: a student needs one architecture",
+                file.display(),
+                net.shape,
+                shape
+            )));
+        }
         shape = Some(net.shape);
         snapshots.push(net.snapshot()?);
     }
-    let shape = shape.context("no teachers to distil")?;
+    let shape = shape.ok_or(DistillError::NoTeachers)?;
     Ok((snapshots, shape))
 }
 
 /// A new student, empty datasets, and round 0.
-fn fresh(config: &Config, shape: PolicyShape, regions: &[String]) -> anyhow::Result<(Student, Vec<Dataset>, DistillState)> {
+fn fresh(config: &Config, shape: PolicyShape, regions: &[String]) -> Result<(Student, Vec<Dataset>, DistillState)> {
     let c = &config.distill;
     let mut rng = Pcg64Mcg::seed_from_u64(c.seed);
     let student = Student::new(shape, c.learning_rate, &mut rng)?;
@@ -236,41 +245,42 @@ struct Round<'a> {
 /// A round's rows of `distill.csv` (one per region) and, with `train.tensorboard`, its
 /// scalars: `distill/<region>/train_loss`, `validation_sr`, `validation_spl`,
 /// `distill/validation` and `distill/dagger_beta` at step `round`.
-fn log_round(log: &mut std::fs::File, events: Option<&mut EventWriter>, r: &Round) -> anyhow::Result<()> {
+fn log_round(log: &mut std::fs::File, events: Option<&mut EventWriter>, r: &Round) -> Result<()> {
     let mut scalars = vec![("distill/validation".to_string(), r.score as f32), ("distill/dagger_beta".to_string(), r.beta as f32)];
     for ((s, loss), dataset) in r.scores.iter().zip(r.losses).zip(r.datasets) {
-        writeln!(log, "{},{},{},{loss},{},{},{}", r.index, s.region, dataset.len(), s.sr_permille, s.spl_permille, r.beta)?;
+        writeln!(log, "{},{},{},{loss},{},{},{}", r.index, s.region, dataset.len(), s.sr_permille, s.spl_permille, r.beta)
+            .context_of(|| "writing distill.csv".into())?;
         for (name, v) in [("train_loss", *loss), ("validation_sr", s.sr_permille), ("validation_spl", s.spl_permille)] {
             scalars.push((format!("distill/{}/{name}", s.region), v as f32));
         }
     }
-    log.flush()?;
+    log.flush().context_of(|| "writing distill.csv".into())?;
     if let Some(events) = events {
         let tagged: Vec<(&str, f32)> = scalars.iter().filter(|(_, v)| v.is_finite()).map(|(t, v)| (t.as_str(), *v)).collect();
-        events.scalars(r.index as i64, &tagged)?;
-        events.flush()?;
+        events.scalars(r.index as i64, &tagged).and_then(|()| events.flush()).context_of(|| "writing the distiller's event file".into())?;
     }
     Ok(())
 }
 
 /// `distill.csv` for appending: with its header when new, without the rows of rounds a
 /// resumed distillation runs again.
-fn open_log(log_path: &Path, resume: bool, round: u32) -> anyhow::Result<std::fs::File> {
+fn open_log(log_path: &Path, resume: bool, round: u32) -> Result<std::fs::File> {
     let exists = resume && log_path.exists();
     if exists {
         keep_rounds_before(log_path, round)?;
     }
     let mut log =
-        std::fs::OpenOptions::new().create(true).append(true).open(log_path).with_context(|| format!("opening {}", log_path.display()))?;
+        std::fs::OpenOptions::new().create(true).append(true).open(log_path).context_of(|| format!("opening {}", log_path.display()))?;
     if !exists {
-        writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")?;
+        writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")
+            .context_of(|| format!("writing {}", log_path.display()))?;
     }
     Ok(log)
 }
 
 /// `distill.updates_per_round` MSE steps, batches interleaved round robin over the regions'
 /// non-empty datasets; the mean loss per region (NaN for one that got no batch).
-fn train_round(student: &mut Student, datasets: &[Dataset], config: &Config, rng: &mut Pcg64Mcg) -> anyhow::Result<Vec<f64>> {
+fn train_round(student: &mut Student, datasets: &[Dataset], config: &Config, rng: &mut Pcg64Mcg) -> Result<Vec<f64>> {
     let c = &config.distill;
     let nonempty: Vec<usize> = (0..datasets.len()).filter(|&i| !datasets[i].is_empty()).collect();
     let mut losses = vec![(0.0f64, 0u64); datasets.len()];
@@ -284,7 +294,7 @@ fn train_round(student: &mut Student, datasets: &[Dataset], config: &Config, rng
 }
 
 /// The student on each region's validation tasks.
-fn validate(student: &Student, validation: &[(String, Arc<EnvSpec>, Vec<Task>)]) -> anyhow::Result<Vec<RegionScore>> {
+fn validate(student: &Student, validation: &[(String, Arc<EnvSpec>, Vec<Task>)]) -> Result<Vec<RegionScore>> {
     let snapshot = student.net.snapshot()?;
     let policy = NetworkPolicy { name: "student".into(), snapshot };
     Ok(validation
@@ -299,14 +309,14 @@ fn validate(student: &Student, validation: &[(String, Arc<EnvSpec>, Vec<Task>)])
 /// On resume: drops the rows of `distill.csv` from round `round` on. A round is logged before
 /// its checkpoint is written, so a process killed in between logged a round that the resumed
 /// one runs again; without this it would appear twice.
-fn keep_rounds_before(log_path: &Path, round: u32) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(log_path).with_context(|| format!("reading {}", log_path.display()))?;
+fn keep_rounds_before(log_path: &Path, round: u32) -> Result<()> {
+    let text = std::fs::read_to_string(log_path).context_of(|| format!("reading {}", log_path.display()))?;
     let mut lines = text.lines();
     let mut kept: Vec<&str> = lines.next().into_iter().collect();
     kept.extend(lines.filter(|l| l.split(',').next().and_then(|r| r.parse::<u32>().ok()).is_some_and(|r| r < round)));
     let mut out = kept.join("\n");
     out.push('\n');
-    geonav_common::atomic_file::write_atomic(log_path, &[out.as_bytes()]).with_context(|| format!("rewriting {}", log_path.display()))
+    Ok(geonav_common::atomic_file::write_atomic(log_path, &[out.as_bytes()]).context_of(|| format!("rewriting {}", log_path.display()))?)
 }
 
 fn tensor_err(path: &Path) -> impl Fn(candle_core::Error) -> CheckpointError + '_ {
@@ -315,8 +325,8 @@ fn tensor_err(path: &Path) -> impl Fn(candle_core::Error) -> CheckpointError + '
 
 /// Writes `checkpoints/step-<round>.safetensors`: the student, its Adam moments, every dataset
 /// and the counters, in one atomic file; keeps the newest two.
-fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillState) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)?;
+fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillState) -> Result<()> {
+    std::fs::create_dir_all(dir).context_of(|| format!("creating {}", dir.display()))?;
     let path = dir.join(format!("step-{:012}.safetensors", state.round));
     let mut tensors = named_mlp("actor.", &student.net.mlp);
     tensors.extend(named_adam("adam.", &student.opt, &student.net.mlp)?);
@@ -328,7 +338,7 @@ fn save(dir: &Path, student: &Student, datasets: &[Dataset], state: &DistillStat
             Tensor::from_slice(&d.actions, (n, d.act_dim), &Device::Cpu).map_err(tensor_err(&path))?,
         ));
     }
-    let meta = HashMap::from([("geonav".to_string(), serde_json::to_string(state)?)]);
+    let meta = HashMap::from([("geonav".to_string(), serde_json::to_string(state).context_of(|| "the distillation state".into())?)]);
     let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
     write_atomic(&path, &bytes)?;
     network_file::prune(dir, 2, &path);
@@ -339,7 +349,7 @@ type Restored = (Student, Vec<Dataset>, DistillState);
 
 /// The newest usable checkpoint (older ones are tried when newer ones fail; each failure is
 /// logged with its reason). `None`: there is none.
-fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> anyhow::Result<Option<Restored>> {
+fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> Result<Option<Restored>> {
     let files = network_file::list(dir);
     for path in &files {
         match load(path, config, shape, regions) {
@@ -347,7 +357,9 @@ fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[Strin
             Err(e) => tracing::warn!("skipping a distillation checkpoint: {e}"),
         }
     }
-    anyhow::ensure!(files.is_empty(), "no usable distillation checkpoint in {} (all {} refused)", dir.display(), files.len());
+    if !files.is_empty() {
+        return Err(DistillError::NoUsableCheckpoint { dir: dir.to_path_buf(), count: files.len() });
+    }
     Ok(None)
 }
 

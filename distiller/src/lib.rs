@@ -8,12 +8,14 @@
 //! - [`interleave`]: round-robin batches over the datasets.
 //! - [`collect`]: the student acting in a region (DAgger-mixed with the teacher early on),
 //!   each visited state labelled with the teacher's deterministic action.
+//! - [`error`]: what can go wrong, by name ([`error::DistillError`]).
 //! - [`distill`]: rounds of collect-then-train until the validation SR stops improving,
 //!   logs, atomic checkpoints of student and datasets, resume.
 
 pub mod collect;
 pub mod dataset;
 pub mod distill;
+pub mod error;
 pub mod interleave;
 pub mod student;
 

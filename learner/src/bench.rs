@@ -67,7 +67,7 @@ pub enum BenchState<'a> {
 }
 
 /// Times `updates` TD3 updates (after 20 untimed ones) from `state`.
-pub fn bench_td3(state: BenchState<'_>, updates: u64) -> anyhow::Result<Td3Bench> {
+pub fn bench_td3(state: BenchState<'_>, updates: u64) -> crate::error::Result<Td3Bench> {
     let (mut td3, replay, label) = match state {
         BenchState::Fresh(cfg) => (Td3::new(cfg, 8, 2, 7)?, None, "fresh".to_string()),
         BenchState::Checkpoint(path) => {
@@ -117,7 +117,7 @@ pub fn bench_td3(state: BenchState<'_>, updates: u64) -> anyhow::Result<Td3Bench
 }
 
 /// A checkpoint from a file, a run directory or a checkpoint directory (the newest usable one).
-fn load_any(path: &Path) -> anyhow::Result<Loaded> {
+fn load_any(path: &Path) -> crate::error::Result<Loaded> {
     if path.is_file() {
         return Ok(checkpoint::load(path)?);
     }
@@ -169,7 +169,7 @@ pub fn pendulum_config(steps: u64, seed: u64) -> Config {
 }
 
 /// Trains TD3 on Pendulum for `steps` and returns the mean return of 10 deterministic episodes.
-pub fn bench_pendulum(steps: u64, seed: u64, out_dir: &std::path::Path, progress: bool) -> anyhow::Result<PendulumBench> {
+pub fn bench_pendulum(steps: u64, seed: u64, out_dir: &std::path::Path, progress: bool) -> crate::error::Result<PendulumBench> {
     let config = pendulum_config(steps, seed);
     let mut env = Pendulum::new(seed);
     let start = Instant::now();

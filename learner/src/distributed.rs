@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
+use geonav_common::error_context::Context;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
@@ -163,7 +163,7 @@ impl Endpoints {
 }
 
 /// Runs the learner of `opts.region` until its budget is spent or `stop` is raised.
-pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) -> anyhow::Result<LearnerSummary> {
+pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) -> crate::error::Result<LearnerSummary> {
     let config = &config.for_teacher(opts.reward);
     let mut learner = Learner::open(config, opts)?;
     loop {
@@ -221,10 +221,11 @@ struct Learner<'a> {
 
 impl<'a> Learner<'a> {
     /// Sets up the run directory, starts fresh or resumes, and connects.
-    fn open(config: &'a Config, opts: &'a LearnerOptions) -> anyhow::Result<Self> {
+    fn open(config: &'a Config, opts: &'a LearnerOptions) -> crate::error::Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
-        std::fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
-        std::fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
+        std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
+        std::fs::write(opts.out_dir.join("config.toml"), config.to_toml())
+            .context_of(|| format!("writing {}/config.toml", opts.out_dir.display()))?;
         let world = World::new(config.clone())?;
         let (obs_dim, act_dim) = (world.env_spec(&opts.region)?.obs_dim(), 2);
         let ckpt_dir = checkpoint_dir(&opts.out_dir);
@@ -283,7 +284,7 @@ impl<'a> Learner<'a> {
     }
 
     /// One turn of the loop; whether it did any work.
-    fn tick(&mut self) -> anyhow::Result<bool> {
+    fn tick(&mut self) -> crate::error::Result<bool> {
         let ingested = self.ingest()?;
         self.read_stats()?;
         self.read_joins()?;
@@ -299,7 +300,7 @@ impl<'a> Learner<'a> {
     }
 
     /// Fresh experience into the replay (duplicates dropped by the ledgers).
-    fn ingest(&mut self) -> anyhow::Result<bool> {
+    fn ingest(&mut self) -> crate::error::Result<bool> {
         let before = self.limiter.inserted;
         let (ledgers, replay, limiter, lags) = (&mut self.ledgers, &mut self.replay, &mut self.limiter, &mut self.lags);
         self.net.experience.drain(64, &mut |h, v| {
@@ -322,7 +323,7 @@ impl<'a> Learner<'a> {
     }
 
     /// The actors' episode statistics: the success window, `episodes.csv`.
-    fn read_stats(&mut self) -> anyhow::Result<()> {
+    fn read_stats(&mut self) -> crate::error::Result<()> {
         let learning_starts = self.config.td3.learning_starts;
         let (ledgers, tracker, window, first, csv) =
             (&mut self.ledgers, &mut self.tracker, &mut self.window, &mut self.first_policy_success, &mut self.episodes_csv);
@@ -344,7 +345,7 @@ impl<'a> Learner<'a> {
     }
 
     /// Actors that join get the weights at once.
-    fn read_joins(&mut self) -> anyhow::Result<()> {
+    fn read_joins(&mut self) -> crate::error::Result<()> {
         let (ledgers, wants_policy) = (&mut self.ledgers, &mut self.wants_policy);
         self.net.control_in.drain(usize::MAX, &mut |m| {
             if let Body::Control(Control::Join) = m.body {
@@ -357,7 +358,7 @@ impl<'a> Learner<'a> {
 
     /// Drops the actors the transport no longer shows alive (or unheard for too long); their
     /// unused credits return to the pool.
-    fn retire_the_dead(&mut self) -> anyhow::Result<()> {
+    fn retire_the_dead(&mut self) -> crate::error::Result<()> {
         if self.last_liveliness.is_some_and(|t| t.elapsed() < LIVELINESS_EVERY) {
             return Ok(());
         }
@@ -374,7 +375,7 @@ impl<'a> Learner<'a> {
     }
 
     /// Weights to joiners, and every `system.publish_every` updates.
-    fn publish_if_due(&mut self) -> anyhow::Result<()> {
+    fn publish_if_due(&mut self) -> crate::error::Result<()> {
         let every = self.config.system.publish_every;
         if self.wants_policy || self.published_at.is_none_or(|v| self.limiter.updates >= v + every) {
             let td3 = &self.td3;
@@ -387,7 +388,7 @@ impl<'a> Learner<'a> {
     }
 
     /// Credits, once the expected actors joined or the join grace is over.
-    fn grant(&mut self) -> anyhow::Result<()> {
+    fn grant(&mut self) -> crate::error::Result<()> {
         let sys = &self.config.system;
         let assembled = self.ledgers.actors.len() >= self.opts.expected_actors as usize
             || self.started.elapsed() >= Duration::from_millis(sys.join_grace_ms);
@@ -400,7 +401,7 @@ impl<'a> Learner<'a> {
     }
 
     /// One update, when the rate limiter allows it.
-    fn update(&mut self) -> anyhow::Result<bool> {
+    fn update(&mut self) -> crate::error::Result<bool> {
         let batch_size = self.config.td3.batch_size;
         if self.limiter.updates_ready() == 0 || self.replay.len < batch_size {
             return Ok(false);
@@ -414,7 +415,7 @@ impl<'a> Learner<'a> {
     }
 
     /// Evaluation on the validation set (the best policy kept).
-    fn evaluate_if_due(&mut self) -> anyhow::Result<()> {
+    fn evaluate_if_due(&mut self) -> crate::error::Result<()> {
         if let Some(ev) = self.evaluator.as_mut().filter(|ev| ev.due(self.evaluated_at, self.limiter.inserted)) {
             self.window.record_eval(ev.evaluate(self.limiter.inserted, &self.td3.actor)?);
         }
@@ -423,7 +424,7 @@ impl<'a> Learner<'a> {
     }
 
     /// A `progress.csv` row every `train.log_every` env steps, and at the end of the budget.
-    fn log_if_due(&mut self) -> anyhow::Result<()> {
+    fn log_if_due(&mut self) -> crate::error::Result<()> {
         let (limiter, from) = (&self.limiter, self.log_mark.env_steps);
         if !(crossed(self.config.train.log_every, from, limiter.inserted) || (limiter.finished() && from < limiter.inserted)) {
             return Ok(());
@@ -434,7 +435,7 @@ impl<'a> Learner<'a> {
         let (rejected, actors, failures) = (self.net.rejected(), l.actors.len(), self.send_failures);
         let lag = self.lags.log.mean();
         self.progress.write_row(&format!("{row},{ups:.1},{lag:.1},{},{},{rejected},{failures},{actors}", l.duplicates, l.gaps))?;
-        self.episodes_csv.flush()?;
+        self.episodes_csv.flush().context_of(|| format!("writing {}/episodes.csv", self.opts.out_dir.display()))?;
         self.window = Window::default();
         self.lags.log = LagMean::default();
         self.log_mark = Mark::now(&self.limiter);
@@ -442,7 +443,7 @@ impl<'a> Learner<'a> {
     }
 
     /// `status.json` every `system.status_every_ms`, and at the end of the budget.
-    fn status_if_due(&mut self) -> anyhow::Result<()> {
+    fn status_if_due(&mut self) -> crate::error::Result<()> {
         let done = self.limiter.finished();
         if self.status_mark.at.elapsed() < Duration::from_millis(self.config.system.status_every_ms) && !done {
             return Ok(());
@@ -472,7 +473,7 @@ impl<'a> Learner<'a> {
     }
 
     /// A checkpoint every `train.checkpoint_every` env steps (the last one is [`Learner::finish`]'s).
-    fn checkpoint_if_due(&mut self) -> anyhow::Result<()> {
+    fn checkpoint_if_due(&mut self) -> crate::error::Result<()> {
         if crossed(self.config.train.checkpoint_every, self.checkpointed_at, self.limiter.inserted) && !self.limiter.finished() {
             self.save()?;
             self.checkpointed_at = self.limiter.inserted;
@@ -480,7 +481,7 @@ impl<'a> Learner<'a> {
         Ok(())
     }
 
-    fn save(&self) -> anyhow::Result<PathBuf> {
+    fn save(&self) -> crate::error::Result<PathBuf> {
         let (td3, config) = (&self.td3, self.config);
         let state = TrainState::capture(td3, self.limiter.inserted, &self.tracker, self.first_policy_success, &self.explore_rng, config);
         let t = &config.train;
@@ -490,7 +491,7 @@ impl<'a> Learner<'a> {
 
     /// The final checkpoint, the actors told to stop (when the budget is spent), and the
     /// summary, also written (atomically) as `summary.json`.
-    fn finish(mut self) -> anyhow::Result<LearnerSummary> {
+    fn finish(mut self) -> crate::error::Result<LearnerSummary> {
         // Rates end here: the final checkpoint and the stop messages are not training.
         let rate =
             |first: Option<(Instant, u64)>, now: u64| first.map_or(0.0, |(t, n)| (now - n) as f64 / t.elapsed().as_secs_f64().max(1e-9));
@@ -527,9 +528,10 @@ impl<'a> Learner<'a> {
             checkpoint: Some(path),
             best: self.evaluator.as_ref().and_then(Evaluator::best),
         };
-        self.episodes_csv.flush()?;
-        let json = serde_json::to_string_pretty(&summary)?;
-        geonav_common::atomic_file::write_atomic(&self.opts.out_dir.join("summary.json"), &[json.as_bytes()])?;
+        self.episodes_csv.flush().context_of(|| format!("writing {}/episodes.csv", self.opts.out_dir.display()))?;
+        let json = serde_json::to_string_pretty(&summary).context_of(|| "the learner summary".into())?;
+        geonav_common::atomic_file::write_atomic(&self.opts.out_dir.join("summary.json"), &[json.as_bytes()])
+            .context_of(|| format!("writing {}/summary.json", self.opts.out_dir.display()))?;
         tracing::info!(?summary, "learner stopping");
         Ok(summary)
     }

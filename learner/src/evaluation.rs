@@ -19,9 +19,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::Context;
 use geonav_common::config::{TeacherChoice, TrainConfig};
 use geonav_common::env::EnvSpec;
+use geonav_common::error_context::Context;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet};
@@ -46,7 +46,7 @@ pub fn validation_seed(eval_seed: u64) -> u64 {
 }
 
 /// The validation set of `region`: `train.eval_tasks` tasks of its suite.
-pub fn validation_tasks(world: &World, region: &str, train: &TrainConfig) -> anyhow::Result<(Arc<EnvSpec>, Vec<Task>)> {
+pub fn validation_tasks(world: &World, region: &str, train: &TrainConfig) -> crate::error::Result<(Arc<EnvSpec>, Vec<Task>)> {
     let spec = world.env_spec(region)?;
     let tasks = world.tasks(&spec, validation_seed(train.eval_seed), train.eval_tasks)?;
     Ok((spec, tasks))
@@ -116,19 +116,19 @@ pub struct Evaluator {
 impl Evaluator {
     /// The evaluator of a teacher of `region` writing into `out_dir`, or `None` when
     /// `train.eval_every` is 0. On `resume` it continues from the `best.json` it finds.
-    pub fn new(world: &World, region: &str, config: &Config, out_dir: &Path, resume: bool) -> anyhow::Result<Option<Self>> {
+    pub fn new(world: &World, region: &str, config: &Config, out_dir: &Path, resume: bool) -> crate::error::Result<Option<Self>> {
         let train = &config.train;
         if train.eval_every == 0 {
             return Ok(None);
         }
         let sets = validation_regions(region, train)
             .iter()
-            .map(|r| validation_tasks(world, r, train).with_context(|| format!("the validation set of region {r:?} (train.eval_regions)")))
-            .collect::<anyhow::Result<Vec<_>>>()?;
+            .map(|r| validation_tasks(world, r, train))
+            .collect::<crate::error::Result<Vec<_>>>()?;
         let best_json = out_dir.join(BEST_JSON);
         let best = if resume && best_json.is_file() && out_dir.join(BEST_POLICY_FILE).is_file() {
-            let text = std::fs::read(&best_json).with_context(|| format!("reading {}", best_json.display()))?;
-            Some(serde_json::from_slice(&text).with_context(|| format!("{} is not a best-policy record", best_json.display()))?)
+            let text = std::fs::read(&best_json).context_of(|| format!("reading {}", best_json.display()))?;
+            Some(serde_json::from_slice(&text).context_of(|| format!("{} is not a best-policy record", best_json.display()))?)
         } else {
             None
         };
@@ -153,7 +153,7 @@ impl Evaluator {
 
     /// Evaluates `actor` at `env_steps`; if it is the best so far, saves it as
     /// `best.safetensors` and its evaluation as `best.json` (both atomically).
-    pub fn evaluate(&mut self, env_steps: u64, actor: &PolicyNet) -> anyhow::Result<Evaluation> {
+    pub fn evaluate(&mut self, env_steps: u64, actor: &PolicyNet) -> crate::error::Result<Evaluation> {
         let policy = NetworkPolicy { name: "validation".into(), snapshot: actor.snapshot()? };
         let episodes: Vec<_> = self.sets.iter().flat_map(|(spec, tasks)| evaluate(spec, tasks, || policy.clone())).collect();
         let summary = SuiteSummary::new("validation", "validation", &episodes);
@@ -162,8 +162,11 @@ impl Evaluator {
         if self.best.as_ref().is_none_or(|b| replaces_best((&e, &task_spl), b, self.margin)) {
             let record = BestRecord { evaluation: e, task_spl };
             save_policy_file(&self.out_dir.join(BEST_POLICY_FILE), actor)?;
-            geonav_common::atomic_file::write_atomic(&self.out_dir.join(BEST_JSON), &[serde_json::to_string_pretty(&record)?.as_bytes()])
-                .with_context(|| format!("writing {}", self.out_dir.join(BEST_JSON).display()))?;
+            geonav_common::atomic_file::write_atomic(
+                &self.out_dir.join(BEST_JSON),
+                &[serde_json::to_string_pretty(&record).context_of(|| "the best-policy record".into())?.as_bytes()],
+            )
+            .context_of(|| format!("writing {}", self.out_dir.join(BEST_JSON).display()))?;
             tracing::info!(env_steps, sr = e.sr_permille, spl = e.spl_permille, "new best policy on the validation set");
             self.best = Some(record);
         }

@@ -7,6 +7,10 @@
 //! - [`train`]: the single-process training loop (the paper's serial TD3) and its logs.
 //! - [`start`]: a fresh start or the newest usable checkpoint, for both loops.
 //! - [`evaluation`]: evaluation on a validation set during training; the best policy kept.
+//! - [`dqn`]: DQN for the paper's §2.3 study (candle-nn layers, autograd, the shared Adam).
+//! - [`dqn_train`]: DQN's training loop (Stable-Baselines3's order of events).
+//! - [`dqn_policy`]: a Q-network as a navigation policy, and its file.
+//! - [`error`]: what can go wrong, by name ([`error::LearnerError`]).
 //! - [`pendulum`]: gymnasium's Pendulum-v1, ported, as an independent learning check.
 //! - [`bench`]: `geonav bench td3` and `geonav bench pendulum`.
 //! - [`train_log`]: the CSV logs both loops write.
@@ -23,6 +27,10 @@ pub mod bench;
 pub mod checkpoint;
 #[cfg(feature = "distributed")]
 pub mod distributed;
+pub mod dqn;
+pub mod dqn_policy;
+pub mod dqn_train;
+pub mod error;
 pub mod evaluation;
 pub mod ledger;
 pub mod pendulum;

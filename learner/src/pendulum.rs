@@ -71,7 +71,7 @@ impl TrainEnv for Pendulum {
         1
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> anyhow::Result<()> {
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), geonav_common::task::TaskError> {
         if let Some(seed) = seed {
             self.rng = Pcg64Mcg::seed_from_u64(seed);
         }

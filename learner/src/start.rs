@@ -7,7 +7,6 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use geonav_common::Config;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::seed_streams::SeedStreams;
@@ -15,6 +14,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use crate::checkpoint;
+use crate::error::LearnerError;
 use crate::replay::ReplayBuffer;
 use crate::td3::Td3;
 
@@ -37,7 +37,7 @@ pub struct Start {
 
 /// A fresh start, or with `resume` the newest usable checkpoint in `ckpt_dir` (an error if
 /// none is usable, or if it was trained for other observation or action sizes).
-pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, resume: bool) -> anyhow::Result<Start> {
+pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, resume: bool) -> crate::error::Result<Start> {
     let (c, t) = (&config.td3, &config.train);
     let seeds = SeedStreams::new(t.seed);
     let mut tracker = SuccessTracker::new(t.success_window);
@@ -53,15 +53,16 @@ pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, r
             resumed: false,
         });
     }
-    let loaded = checkpoint::load_latest(ckpt_dir).context("resuming")?;
+    let loaded = checkpoint::load_latest(ckpt_dir).map_err(LearnerError::Resume)?;
     let shape = loaded.state.shape;
-    anyhow::ensure!(
-        shape.obs_dim == obs_dim && shape.act_dim == act_dim,
-        "checkpoint {} was trained with obs_dim {} / act_dim {}, this env has {obs_dim} / {act_dim}",
-        loaded.path.display(),
-        shape.obs_dim,
-        shape.act_dim
-    );
+    if shape.obs_dim != obs_dim || shape.act_dim != act_dim {
+        return Err(LearnerError::Mismatch(format!(
+            "checkpoint {} was trained with obs_dim {} / act_dim {}, this env has {obs_dim} / {act_dim}",
+            loaded.path.display(),
+            shape.obs_dim,
+            shape.act_dim
+        )));
+    }
     tracing::info!(path = %loaded.path.display(), env_steps = loaded.state.env_steps, "resuming");
     let mut td3 = loaded.td3;
     td3.cfg = c.clone();

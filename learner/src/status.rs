@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use geonav_common::error_context::Context;
 use serde::{Deserialize, Serialize};
 
 /// One learner's status.
@@ -31,8 +32,10 @@ pub struct LearnerStatus {
 }
 
 impl LearnerStatus {
-    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
-        geonav_common::atomic_file::write_atomic(&dir.join("status.json"), &[serde_json::to_string_pretty(self)?.as_bytes()])?;
+    pub fn write(&self, dir: &Path) -> crate::error::Result<()> {
+        let json = serde_json::to_string_pretty(self).context_of(|| "the learner status".into())?;
+        geonav_common::atomic_file::write_atomic(&dir.join("status.json"), &[json.as_bytes()])
+            .context_of(|| format!("writing {}/status.json", dir.display()))?;
         Ok(())
     }
 

@@ -16,8 +16,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::Context;
 use geonav_common::Config;
+use geonav_common::error_context::Context;
 use geonav_common::exploration;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::policy::PolicySnapshot;
@@ -65,7 +65,7 @@ pub struct TrainSummary {
 }
 
 /// Trains TD3 on `env` with `config` (`[td3]`, `[train]`), writing into `opts.out_dir`.
-pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
+pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> crate::error::Result<TrainSummary> {
     train_with(env, config, opts, None)
 }
 
@@ -76,9 +76,10 @@ pub fn train_with<E: TrainEnv>(
     config: &Config,
     opts: &TrainOptions,
     mut evaluator: Option<&mut Evaluator>,
-) -> anyhow::Result<TrainSummary> {
-    fs::create_dir_all(&opts.out_dir).with_context(|| format!("creating {}", opts.out_dir.display()))?;
-    fs::write(opts.out_dir.join("config.toml"), config.to_toml())?;
+) -> crate::error::Result<TrainSummary> {
+    fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
+    fs::write(opts.out_dir.join("config.toml"), config.to_toml())
+        .context_of(|| format!("writing {}/config.toml", opts.out_dir.display()))?;
     let begin = start(config, env.obs_dim(), env.act_dim(), &checkpoint_dir(&opts.out_dir), opts.resume)?;
     let mut run = SerialRun::new(config, opts, begin)?;
     let first_episode = SeedStreams::new(config.train.seed).training_episode(run.tracker.episodes);
@@ -123,7 +124,7 @@ struct SerialRun<'a> {
 }
 
 impl<'a> SerialRun<'a> {
-    fn new(config: &'a Config, opts: &'a TrainOptions, s: Start) -> anyhow::Result<Self> {
+    fn new(config: &'a Config, opts: &'a TrainOptions, s: Start) -> crate::error::Result<Self> {
         let (t, obs_dim) = (&config.train, s.td3.shape.obs_dim);
         let progress = ProgressLog::open(&opts.out_dir, &PROGRESS_COLUMNS, s.resumed, config.train.tensorboard)?;
         let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, s.resumed)?;
@@ -161,7 +162,7 @@ impl<'a> SerialRun<'a> {
 
     /// One env step with the warm-up's random action or the noisy policy; the transition
     /// into the replay, and at an episode's end its statistics and a reset.
-    fn act<E: TrainEnv>(&mut self, env: &mut E) -> anyhow::Result<()> {
+    fn act<E: TrainEnv>(&mut self, env: &mut E) -> crate::error::Result<()> {
         let c = &self.config.td3;
         if self.env_steps < c.learning_starts {
             exploration::random_action(&mut self.action, &mut self.explore_rng);
@@ -182,7 +183,7 @@ impl<'a> SerialRun<'a> {
         Ok(())
     }
 
-    fn end_episode(&mut self, success: bool) -> anyhow::Result<()> {
+    fn end_episode(&mut self, success: bool) -> crate::error::Result<()> {
         let (ep_return, ep_len) = std::mem::take(&mut self.episode);
         self.tracker.record(success);
         if success && self.env_steps > self.config.td3.learning_starts && self.first_policy_success.is_none() {
@@ -193,12 +194,13 @@ impl<'a> SerialRun<'a> {
         }
         self.recent_returns.push_back(ep_return);
         self.window.record_return(ep_return);
-        writeln!(self.episodes_csv, "{},{},{},{},{}", self.tracker.episodes, self.env_steps, ep_return, ep_len, success as u8)?;
+        writeln!(self.episodes_csv, "{},{},{},{},{}", self.tracker.episodes, self.env_steps, ep_return, ep_len, success as u8)
+            .context_of(|| format!("writing {}/episodes.csv", self.opts.out_dir.display()))?;
         Ok(())
     }
 
     /// `td3.updates_per_step` updates once the warm-up is over.
-    fn update(&mut self) -> anyhow::Result<()> {
+    fn update(&mut self) -> crate::error::Result<()> {
         let c = &self.config.td3;
         if self.env_steps <= self.warmup_until || self.replay.len < c.batch_size {
             return Ok(());
@@ -214,7 +216,7 @@ impl<'a> SerialRun<'a> {
         Ok(())
     }
 
-    fn log_if_due(&mut self) -> anyhow::Result<()> {
+    fn log_if_due(&mut self) -> crate::error::Result<()> {
         let t = &self.config.train;
         if !(self.env_steps.is_multiple_of(t.log_every) || self.env_steps == t.total_timesteps) {
             return Ok(());
@@ -223,7 +225,7 @@ impl<'a> SerialRun<'a> {
         let sps = (self.env_steps - log_step) as f64 / log_t.elapsed().as_secs_f64().max(1e-9);
         let row = self.window.row(self.env_steps, self.td3.updates, self.tracker.episodes, self.tracker.recent_rate(), sps);
         self.progress.write_row(&row)?;
-        self.episodes_csv.flush()?;
+        self.episodes_csv.flush().context_of(|| format!("writing {}/episodes.csv", self.opts.out_dir.display()))?;
         self.window = Window::default();
         self.last_log = (Instant::now(), self.env_steps);
         self.bar.set_position(self.env_steps);
@@ -236,7 +238,7 @@ impl<'a> SerialRun<'a> {
         Ok(())
     }
 
-    fn checkpoint_if_due(&mut self) -> anyhow::Result<()> {
+    fn checkpoint_if_due(&mut self) -> crate::error::Result<()> {
         let t = &self.config.train;
         if self.env_steps.is_multiple_of(t.checkpoint_every) || self.env_steps == t.total_timesteps {
             let state =
@@ -249,7 +251,7 @@ impl<'a> SerialRun<'a> {
     }
 
     /// The summary, also written (atomically) as `summary.json`.
-    fn finish(self, best: Option<Evaluation>) -> anyhow::Result<TrainSummary> {
+    fn finish(self, best: Option<Evaluation>) -> crate::error::Result<TrainSummary> {
         self.bar.finish_and_clear();
         let wall_s = self.started.elapsed().as_secs_f64();
         let returns = &self.recent_returns;
@@ -267,8 +269,11 @@ impl<'a> SerialRun<'a> {
             best,
         };
         let path = self.opts.out_dir.join("summary.json");
-        geonav_common::atomic_file::write_atomic(&path, &[serde_json::to_string_pretty(&summary)?.as_bytes()])
-            .with_context(|| format!("writing {}", path.display()))?;
+        geonav_common::atomic_file::write_atomic(
+            &path,
+            &[serde_json::to_string_pretty(&summary).context_of(|| "the training summary".into())?.as_bytes()],
+        )
+        .context_of(|| format!("writing {}", path.display()))?;
         Ok(summary)
     }
 }

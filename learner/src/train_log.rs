@@ -6,7 +6,7 @@ use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::Context;
+use geonav_common::error_context::Context;
 use geonav_common::tensorboard::{EventWriter, row_scalars};
 
 use crate::evaluation::Evaluation;
@@ -96,7 +96,7 @@ impl Window {
 }
 
 /// Opens a CSV log, writing `header` unless appending to an existing file.
-pub fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<File> {
+pub fn open_csv(path: &Path, header: &[&str], append: bool) -> crate::error::Result<File> {
     let exists = append && path.exists();
     let mut f = OpenOptions::new()
         .create(true)
@@ -104,9 +104,9 @@ pub fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<Fi
         .write(true)
         .truncate(!append)
         .open(path)
-        .with_context(|| format!("opening {}", path.display()))?;
+        .context_of(|| format!("opening {}", path.display()))?;
     if !exists {
-        writeln!(f, "{}", header.join(","))?;
+        writeln!(f, "{}", header.join(",")).context_of(|| format!("writing {}", path.display()))?;
     }
     Ok(f)
 }
@@ -115,6 +115,7 @@ pub fn open_csv(path: &Path, header: &[&str], append: bool) -> anyhow::Result<Fi
 /// first column) when an event writer is attached.
 pub struct ProgressLog {
     csv: File,
+    path: std::path::PathBuf,
     header: Vec<String>,
     events: Option<EventWriter>,
 }
@@ -122,25 +123,27 @@ pub struct ProgressLog {
 impl ProgressLog {
     /// Opens `dir/progress.csv` (appending on resume) and, with `tensorboard`, a new event
     /// file in `dir`.
-    pub fn open(dir: &Path, header: &[&str], append: bool, tensorboard: bool) -> anyhow::Result<Self> {
-        let csv = open_csv(&dir.join("progress.csv"), header, append)?;
+    pub fn open(dir: &Path, header: &[&str], append: bool, tensorboard: bool) -> crate::error::Result<Self> {
+        let path = dir.join("progress.csv");
+        let csv = open_csv(&path, header, append)?;
         let events = if tensorboard {
-            Some(EventWriter::create(dir).with_context(|| format!("creating an event file in {}", dir.display()))?)
+            Some(EventWriter::create(dir).context_of(|| format!("creating an event file in {}", dir.display()))?)
         } else {
             None
         };
-        Ok(Self { csv, header: header.iter().map(|h| h.to_string()).collect(), events })
+        Ok(Self { csv, path, header: header.iter().map(|h| h.to_string()).collect(), events })
     }
 
     /// Appends one row (comma-separated, in the header's order) and flushes both files.
-    pub fn write_row(&mut self, row: &str) -> anyhow::Result<()> {
-        writeln!(self.csv, "{row}")?;
-        self.csv.flush()?;
+    pub fn write_row(&mut self, row: &str) -> crate::error::Result<()> {
+        writeln!(self.csv, "{row}").and_then(|()| self.csv.flush()).context_of(|| format!("writing {}", self.path.display()))?;
         if let Some(events) = &mut self.events
             && let Some((step, values)) = row_scalars(&self.header, row)
         {
-            events.scalars(step, &values)?;
-            events.flush()?;
+            events
+                .scalars(step, &values)
+                .and_then(|()| events.flush())
+                .context_of(|| format!("writing the event file beside {}", self.path.display()))?;
         }
         Ok(())
     }

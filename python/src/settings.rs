@@ -49,7 +49,7 @@ fn override_strings(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Strin
 pub fn load_config(config: Option<PathBuf>, reward: Option<&str>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Config> {
     let mut sets = Vec::new();
     if let Some(mode) = reward {
-        sets.push(format!("reward.mode={}", toml::Value::String(mode.to_string())));
+        sets.push(geonav_common::config::override_arg("reward.mode", mode));
     }
     sets.extend(override_strings(overrides)?);
     Config::load(config.as_deref(), &sets).map_err(config_error)

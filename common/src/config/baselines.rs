@@ -17,7 +17,26 @@ pub struct BaselinesConfig {
     /// flight)`: how far, relatively, that heading descended, wherever it was tried) or
     /// `"value"` (F on arrival).
     pub trial_fitness: TrialFitness,
-    /// The fixed step length every method moves per step, km.
+    /// Map-free only: the length of a flown candidate, `"fixed"` (`step_km` always, as the
+    /// paper describes its baselines) or `"by_f"` (`step_km * sqrt(F / F at the start)`, within
+    /// `step_km / 50 ..= step_km`: F is quadratic in the parameters' gaps, so its square root
+    /// falls like the remaining distance, and the steps with it).
+    pub trial_step: TrialStep,
+    /// Map-free, `trial_step = "by_f"`: the shortest flight, km. About a grid cell (0.01
+    /// degrees, 1.1 km): a shorter one often stays in its cell and sees no change of F.
+    pub trial_min_step_km: f64,
+    /// Map-free only: the search starts afresh (a new population, memories forgotten) once F
+    /// has fallen to this fraction of F where the running search started (0: never). A heading's
+    /// remembered fitness was earned where it was tried; on a quadratic bowl 0.25 means the
+    /// remaining distance has halved since then.
+    pub trial_renew: f64,
+    /// Map-free only: a candidate whose flight raised F is flown back (after turning in place
+    /// as far as the yaw limit needs), so the next starts where it did and the vehicle keeps
+    /// only the moves that descended. `false`: every candidate is flown on from where the last
+    /// one ended.
+    pub trial_return: bool,
+    /// The step length every method moves per step, km (with `trial_step = "by_f"`, the
+    /// longest).
     pub step_km: f64,
     /// F evaluations per step, the same for every method (`map_lookahead` only: map-free, every
     /// evaluation is a step).
@@ -49,6 +68,10 @@ impl Default for BaselinesConfig {
         Self {
             sensing: Sensing::MapFree,
             trial_fitness: TrialFitness::Change,
+            trial_step: TrialStep::Fixed,
+            trial_min_step_km: 1.0,
+            trial_renew: 0.25,
+            trial_return: true,
             step_km: 5.0,
             evaluations_per_step: 200,
             population: 20,
@@ -84,6 +107,17 @@ pub enum TrialFitness {
     Change,
     /// F after the flight.
     Value,
+}
+
+/// A flown candidate's length (`baselines.trial_step`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrialStep {
+    /// `step_km`.
+    #[default]
+    Fixed,
+    /// `step_km * sqrt(F / F at the start)`, within `trial_min_step_km ..= step_km`.
+    ByF,
 }
 
 impl BaselinesConfig {
@@ -122,6 +156,15 @@ impl BaselinesConfig {
                 "baselines.parallel_memory_km must be positive and finite, got {}",
                 self.parallel_memory_km
             )));
+        }
+        if !(self.trial_min_step_km > 0.0 && self.trial_min_step_km <= self.step_km) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.trial_min_step_km must be within 0..=baselines.step_km ({}), got {}",
+                self.step_km, self.trial_min_step_km
+            )));
+        }
+        if !(0.0..1.0).contains(&self.trial_renew) {
+            return Err(ConfigError::Invalid(format!("baselines.trial_renew must be within 0..1 (0: never), got {}", self.trial_renew)));
         }
         if !(self.parallel_trust > 0.0 && self.parallel_trust.is_finite()) {
             return Err(ConfigError::Invalid(format!("baselines.parallel_trust must be positive and finite, got {}", self.parallel_trust)));

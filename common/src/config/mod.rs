@@ -13,9 +13,11 @@ use crate::region::Bounds;
 
 pub mod baselines;
 pub mod distill;
+pub mod dqn;
 pub mod system;
-pub use baselines::{BaselinesConfig, Sensing, TrialFitness};
+pub use baselines::{BaselinesConfig, Sensing, TrialFitness, TrialStep};
 pub use distill::{DistillConfig, StudentSelection};
+pub use dqn::DqnConfig;
 pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity};
 
 /// Errors from reading or checking a configuration.
@@ -65,6 +67,8 @@ pub struct Config {
     pub distill: DistillConfig,
     /// The evaluation and report of a run.
     pub report: ReportConfig,
+    /// The paper's §2.3 study: DQN in the Atlantic.
+    pub dqn: DqnConfig,
 }
 
 /// `[td3]`: TD3 (Fujimoto et al. 2018) with cleanrl's names and the paper's values.
@@ -324,6 +328,9 @@ pub struct MapConfig {
     pub regions: BTreeMap<String, Bounds>,
     /// The paper's preliminary study region in the Atlantic (its own map): lon -43..-33, lat 10..20.
     pub atlantic: Bounds,
+    /// The study's unknown area (its own map; the paper does not say which it used): by default
+    /// the 10 x 10 degree square east of `atlantic`, lon -33..-23, lat 10..20.
+    pub atlantic_unknown: Bounds,
 }
 
 impl Default for MapConfig {
@@ -338,6 +345,7 @@ impl Default for MapConfig {
             bounds: Bounds::new([90.0, 135.0], [-35.0, -10.0]),
             regions: regions.into_iter().map(|(n, b)| (n.to_string(), b)).collect(),
             atlantic: Bounds::new([-43.0, -33.0], [10.0, 20.0]),
+            atlantic_unknown: Bounds::new([-33.0, -23.0], [10.0, 20.0]),
         }
     }
 }
@@ -636,6 +644,18 @@ impl Config {
         Ok(config)
     }
 
+    /// The same config with actions that name the motion itself (`motion.yaw_reference =
+    /// "heading"`, `motion.step_reference = "absolute"`). A method that decides a heading and a
+    /// step length (the oracle, the bionic methods, the parallel-approach controller) is
+    /// evaluated under it: relative to the controller or the advice not every length can be
+    /// expressed (`"controller"` reaches only 25 km either side of the controller's step).
+    pub fn with_physical_motion(&self) -> Config {
+        let mut c = self.clone();
+        c.motion.yaw_reference = YawReference::Heading;
+        c.motion.step_reference = StepReference::Absolute;
+        c
+    }
+
     /// Checks every value that serde's types cannot.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.field.model()?;
@@ -655,6 +675,7 @@ impl Config {
         self.baselines.validate(self.motion.max_step_km)?;
         self.distill.validate()?;
         self.report.validate()?;
+        self.dqn.validate()?;
         Ok(())
     }
 
@@ -667,6 +688,7 @@ impl Config {
         let m = &self.map;
         m.bounds.validate("map.bounds")?;
         m.atlantic.validate("map.atlantic")?;
+        m.atlantic_unknown.validate("map.atlantic_unknown")?;
         if m.regions.is_empty() {
             return bad("map.regions must name at least one training region".into());
         }
@@ -841,8 +863,20 @@ fn bad(message: String) -> Result<(), ConfigError> {
     Err(ConfigError::Invalid(message))
 }
 
+/// A `--set` override, `key=value`, with `value` written as TOML by serde: a string quoted and
+/// escaped, an enum by its name in the config, a list as an array. What a process hands on to
+/// another is built here, never by formatting TOML by hand.
+pub fn override_arg<T: Serialize + ?Sized>(key: &str, value: &T) -> String {
+    match toml::Value::try_from(value) {
+        Ok(v) => format!("{key}={v}"),
+        // Only a value TOML has no form for (a unit, a map with non-string keys) lands here,
+        // and then the override names the key with an empty value, which loading refuses.
+        Err(_) => format!("{key}="),
+    }
+}
+
 /// Suite names that are not training regions.
-pub const RESERVED_SUITES: [&str; 3] = ["unknown", "atlantic", "long"];
+pub const RESERVED_SUITES: [&str; 4] = ["unknown", "atlantic", "atlantic_unknown", "long"];
 
 /// Deep-merges `top` into `base`: tables merge key by key, anything else is replaced.
 fn merge(base: &mut toml::Table, top: toml::Table) {
@@ -884,6 +918,26 @@ fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn typed_overrides_load_back_to_their_values() {
+        let sets = [
+            override_arg("transport.zenoh.mode", &ZenohMode::Router),
+            override_arg("transport.zenoh.connect", &["tcp/10.0.0.1:7451"]),
+            override_arg("reward.mode", &RewardMode::Sparse),
+            override_arg("system.regions", &["A", "B"]),
+            override_arg("train.seed", &7u64),
+            override_arg("grid.cache_dir", "a \"quoted\" dir"),
+        ];
+        assert_eq!(sets[0], "transport.zenoh.mode=\"router\"");
+        let c = Config::load(None, &sets).unwrap();
+        assert_eq!(c.transport.zenoh.mode, ZenohMode::Router);
+        assert_eq!(c.transport.zenoh.connect, ["tcp/10.0.0.1:7451"]);
+        assert_eq!(c.reward.mode, RewardMode::Sparse);
+        assert_eq!(c.system.regions, ["A", "B"]);
+        assert_eq!(c.train.seed, 7);
+        assert_eq!(c.grid.cache_dir, "a \"quoted\" dir");
+    }
 
     #[test]
     fn defaults_are_valid_and_round_trip() {
