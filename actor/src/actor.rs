@@ -11,7 +11,7 @@ use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
 use geonav_common::{Config, World};
-use geonav_transport::{ExperiencePublisher, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
+use geonav_transport::{Delivery, ExperiencePublisher, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -38,7 +38,8 @@ pub struct ActorSummary {
     pub env_steps: u64,
     pub episodes: u64,
     pub batches: u64,
-    /// Batches no receiver got (no learner subscribed at that moment).
+    /// Batches no receiver got (no learner subscribed at that moment); they are kept and sent
+    /// again.
     pub unreceived_batches: u64,
     /// Sends that failed (a receiver full for longer than the send timeout, or gone).
     pub send_failures: u64,
@@ -46,7 +47,8 @@ pub struct ActorSummary {
     pub rejected_messages: u64,
     /// Joins that could not be delivered (a paused learner's buffer was full); they repeat.
     pub unsent_joins: u64,
-    /// Batches sent again because the learner had not acknowledged them (after a broken link).
+    /// Batches sent again because the learner had not acknowledged them (after a broken link,
+    /// a failed send, or a send no receiver got).
     pub resent_batches: u64,
     pub stopped_by_learner: bool,
 }
@@ -310,8 +312,9 @@ impl<'a> Actor<'a> {
             return Ok(());
         }
         match self.net.experience.send(self.block_version) {
-            Ok(0) => self.summary.unreceived_batches += 1,
-            Ok(_) => {}
+            Ok(None) => return Ok(()),
+            Ok(Some(Delivery::NoReceiver)) => self.summary.unreceived_batches += 1,
+            Ok(Some(Delivery::Reached)) => {}
             Err(e) => {
                 if self.summary.send_failures == 0 {
                     tracing::warn!("experience batch lost: {e} (further failures are only counted)");

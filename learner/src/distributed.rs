@@ -556,7 +556,7 @@ fn limiter_for(config: &Config, inserted: u64, updates: u64, warmup_until: u64, 
     }
 }
 
-fn count_failure(r: Result<usize, geonav_transport::TransportError>, failures: &mut u64, what: &str) {
+fn count_failure(r: Result<geonav_transport::Delivery, geonav_transport::TransportError>, failures: &mut u64, what: &str) {
     if let Err(e) = r {
         if *failures == 0 {
             tracing::warn!("sending {what} failed: {e} (further failures are only counted)");

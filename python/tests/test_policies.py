@@ -19,6 +19,9 @@ def observations(n, seed=0):
     return np.concatenate(out)[:n]
 
 
+FLOAT32 = {"rtol": 1.3e-6, "atol": 1e-5}
+
+
 def test_an_exported_policy_acts_in_pytorch_as_in_geonav(trained_run, run_geonav, tmp_path):
     out = tmp_path / "policy.torch.safetensors"
     run_geonav("export", "--policy", trained_run, "--format", "torch", "--out", out)
@@ -30,7 +33,9 @@ def test_an_exported_policy_acts_in_pytorch_as_in_geonav(trained_run, run_geonav
     obs = observations(1000)
     with torch.no_grad():
         theirs = module(torch.from_numpy(obs)).numpy()
-    np.testing.assert_allclose(theirs, ours(obs), rtol=0, atol=1e-6)
+    # Two float32 implementations of 400 x 300 layers sum in different orders; this is
+    # torch.testing's float32 tolerance (differences seen: up to about 1e-6).
+    np.testing.assert_allclose(theirs, ours(obs), **FLOAT32)
 
 
 def test_load_policy_reads_run_dirs_checkpoints_and_the_numpy_backend(trained_run):
@@ -38,9 +43,9 @@ def test_load_policy_reads_run_dirs_checkpoints_and_the_numpy_backend(trained_ru
     obs = observations(50, seed=1)
     reference = geonav.Policy(trained_run)(obs)
     for path in (trained_run, trained_run / "checkpoints", checkpoint):
-        np.testing.assert_allclose(geonav.load_policy(path, backend="numpy")(obs), reference, atol=1e-6)
+        np.testing.assert_allclose(geonav.load_policy(path, backend="numpy")(obs), reference, **FLOAT32)
         with torch.no_grad():
-            np.testing.assert_allclose(geonav.load_policy(path)(torch.from_numpy(obs)).numpy(), reference, atol=1e-6)
+            np.testing.assert_allclose(geonav.load_policy(path)(torch.from_numpy(obs)).numpy(), reference, **FLOAT32)
     single = geonav.Policy(trained_run)(obs[0])
     assert single.shape == (2,)
 

@@ -17,7 +17,7 @@ pub mod trajectories;
 #[derive(Debug, thiserror::Error)]
 pub enum FigureError {
     #[error("no usable font: {0}")]
-    Font(String),
+    Font(#[from] font::FontError),
     #[error("cannot draw {path}: {message}")]
     Draw { path: String, message: String },
 }

@@ -2,7 +2,8 @@
 //!
 //! - Experience: a service of [`ExperienceBlock`]s per region (`geonav/<run>/exp/<region>/*`);
 //!   actors loan a block, write transitions into it in place and send it; the learner reads it
-//!   in place. No serialisation, no copy.
+//!   in place. No serialisation, no copy on the way (the actor copies a block's rows aside
+//!   before it sends, and keeps them only if nobody got the block: [`crate::resend`]).
 //! - Everything else (weights, statistics, control): a `[u8]` slice service per channel and
 //!   region carrying the bincode encoding, with slices that grow by powers of two.
 //! - Experience and statistics are never dropped silently: safe overflow is off, so a full
@@ -28,6 +29,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample_mut::SampleMut;
 
 use crate::block::{BlockDefect, ExperienceBlock};
+use crate::resend::{BlockChannel, Delivery, ReliableExperience};
 use crate::{ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError, accept};
 
 /// Publishers one service admits (actors of a region, plus learner, supervisor, distiller).
@@ -72,7 +74,7 @@ impl IpcTransport {
             .name(&name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<Service>()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 node {alive}"), format!("{e:?}")))?;
+            .map_err(|e| TransportError::setup(format!("iceoryx2 node {alive}"), e))?;
         Ok(Self { node, identity, buffer: cfg.buffer, send_timeout: Duration::from_millis(cfg.send_timeout_ms) })
     }
 
@@ -91,10 +93,8 @@ impl IpcTransport {
     fn experience_service(&self, region: &str) -> Result<(String, PortFactory<ExperienceBlock>), TransportError> {
         let name = self.identity.meeting_point(Channel::Exp, region)?;
         let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<ExperienceBlock>();
-        let service = self
-            .shared_settings(builder)
-            .open_or_create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+        let service =
+            self.shared_settings(builder).open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), e))?;
         Ok((name, service))
     }
 
@@ -108,7 +108,7 @@ impl IpcTransport {
         let builder = self.node.service_builder(&service_name(&name)?).publish_subscribe::<[u8]>();
         let overwrites = matches!(channel, Channel::Ctl | Channel::Policy | Channel::Teacher);
         let builder = self.shared_settings(builder).enable_safe_overflow(overwrites).subscriber_max_buffer_size(self.buffer_of(channel));
-        let service = builder.open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), format!("{e:?}")))?;
+        let service = builder.open_or_create().map_err(|e| TransportError::setup(format!("iceoryx2 service {name}"), e))?;
         Ok((name, service))
     }
 
@@ -137,15 +137,9 @@ impl Transport for IpcTransport {
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
             .set_backpressure_handler(retry_until(self.send_timeout))
             .create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 publisher on {name}"), format!("{e:?}")))?;
-        Ok(Box::new(IpcExperiencePublisher {
-            name,
-            publisher,
-            loaned: None,
-            identity: self.identity.clone(),
-            seq: 0,
-            dims: (obs_dim, act_dim),
-        }))
+            .map_err(|e| TransportError::setup(format!("iceoryx2 publisher on {name}"), e))?;
+        let blocks = IpcBlocks { name, publisher, loaned: None, dims: (obs_dim, act_dim) };
+        Ok(Box::new(ReliableExperience::new(blocks, self.identity.clone())))
     }
 
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
@@ -155,7 +149,7 @@ impl Transport for IpcTransport {
             .subscriber_builder()
             .buffer_size(self.buffer)
             .create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 subscriber on {name}"), format!("{e:?}")))?;
+            .map_err(|e| TransportError::setup(format!("iceoryx2 subscriber on {name}"), e))?;
         Ok(Box::new(IpcExperienceSubscriber { name, subscriber, expect, rejects: RejectCounters::default() }))
     }
 
@@ -169,7 +163,7 @@ impl Transport for IpcTransport {
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
             .set_backpressure_handler(retry_until(self.send_timeout))
             .create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 publisher on {name}"), format!("{e:?}")))?;
+            .map_err(|e| TransportError::setup(format!("iceoryx2 publisher on {name}"), e))?;
         Ok(Box::new(IpcMessagePublisher { name, publisher, identity: self.identity.clone(), seq: 0 }))
     }
 
@@ -180,7 +174,7 @@ impl Transport for IpcTransport {
             .subscriber_builder()
             .buffer_size(self.buffer_of(channel))
             .create()
-            .map_err(|e| TransportError::setup(format!("iceoryx2 subscriber on {name}"), format!("{e:?}")))?;
+            .map_err(|e| TransportError::setup(format!("iceoryx2 subscriber on {name}"), e))?;
         Ok(Box::new(IpcMessageSubscriber { name, channel, subscriber, expect, rejects: RejectCounters::default() }))
     }
 
@@ -200,7 +194,7 @@ impl Transport for IpcTransport {
             }
             CallbackProgression::Continue
         })
-        .map_err(|e| TransportError::receive("iceoryx2 node list", format!("{e:?}")))?;
+        .map_err(|e| TransportError::receive("iceoryx2 node list", e))?;
         for view in dead {
             let name = view.details().as_ref().map(|d| d.name().as_str().to_string()).unwrap_or_default();
             match view.try_remove_stale_resources() {
@@ -212,43 +206,64 @@ impl Transport for IpcTransport {
     }
 }
 
-struct IpcExperiencePublisher {
+/// Experience blocks in shared memory: filled in place in a loaned sample and sent without a
+/// copy. A batch in a live subscriber's queue is lost only with that subscriber, so handover is
+/// delivery ([`crate::resend`] keeps only what reached nobody or failed).
+struct IpcBlocks {
     name: String,
     publisher: iceoryx2::port::publisher::Publisher<Service, ExperienceBlock, ()>,
     loaned: Option<SampleMut<Service, ExperienceBlock, ()>>,
-    identity: Identity,
-    seq: u64,
     dims: (usize, usize),
 }
 
-impl ExperiencePublisher for IpcExperiencePublisher {
+impl IpcBlocks {
+    /// A fresh, empty sample (the publisher allows two on loan: one being filled, one resent).
+    fn loan(&self) -> Result<SampleMut<Service, ExperienceBlock, ()>, TransportError> {
+        let uninit = self.publisher.loan_uninit().map_err(|e| TransportError::send(format!("{} (loan)", self.name), e))?;
+        // SAFETY: every field of ExperienceBlock is a plain integer or float (array), for
+        // which any bit pattern is a valid value, and the sample lies in shared memory that
+        // mmap zero-filled when the segment was created (and earlier blocks overwrote
+        // since): its bytes are initialised memory. The header and `len` are reset below
+        // before anything reads them; rows past `len` are never read.
+        let mut sample = unsafe { uninit.assume_init() };
+        let (o, a) = self.dims;
+        sample.payload_mut().reset(o, a);
+        Ok(sample)
+    }
+
+    fn send_sample(&self, sample: SampleMut<Service, ExperienceBlock, ()>) -> Result<Delivery, TransportError> {
+        let receivers =
+            sample.send().map_err(|e| TransportError::send(format!("{} (receiver full past the send timeout, or gone)", self.name), e))?;
+        Ok(Delivery::from_receivers(receivers))
+    }
+}
+
+impl BlockChannel for IpcBlocks {
+    const HANDOVER_IS_DELIVERY: bool = true;
+
     fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
         if self.loaned.is_none() {
-            let uninit = self.publisher.loan_uninit().map_err(|e| TransportError::send(&self.name, format!("loan: {e:?}")))?;
-            // SAFETY: every field of ExperienceBlock is a plain integer or float (array), for
-            // which any bit pattern is a valid value, and the sample lies in shared memory that
-            // mmap zero-filled when the segment was created (and earlier blocks overwrote
-            // since): its bytes are initialised memory. The header and `len` are reset below
-            // before anything reads them; rows past `len` are never read.
-            let mut sample = unsafe { uninit.assume_init() };
-            let (o, a) = self.dims;
-            sample.payload_mut().reset(o, a);
-            self.loaned = Some(sample);
+            self.loaned = Some(self.loan()?);
         }
         let sample = self.loaned.as_mut().expect("loaned above");
         Ok(sample.payload_mut())
     }
 
-    fn send(&mut self, policy_version: u64) -> Result<usize, TransportError> {
-        let Some(mut sample) = self.loaned.take() else {
-            return Ok(0);
+    fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
+        let mut sample = self.loaned.take().ok_or_else(|| TransportError::send(&self.name, "no block is being filled"))?;
+        sample.payload_mut().stamp(&msg.header);
+        self.send_sample(sample)
+    }
+
+    fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
+        let Body::Experience(batch) = &msg.body else {
+            return Err(TransportError::send(&self.name, format!("a {} message is not experience", msg.body.kind())));
         };
+        let mut sample = self.loan()?;
         let block = sample.payload_mut();
-        block.stamp(&self.identity.header(self.seq, policy_version));
-        self.seq += 1;
-        sample
-            .send()
-            .map_err(|e| TransportError::send(&self.name, format!("{e:?} (receiver full for longer than the send timeout, or gone)")))
+        block.extend_from(&batch.view());
+        block.stamp(&msg.header);
+        self.send_sample(sample)
     }
 }
 
@@ -278,7 +293,7 @@ impl ExperienceSubscriber for IpcExperienceSubscriber {
     fn drain(&mut self, max: usize, f: &mut dyn FnMut(&Header, &ExperienceView<'_>)) -> Result<usize, TransportError> {
         let mut n = 0;
         while n < max {
-            let Some(sample) = self.subscriber.receive().map_err(|e| TransportError::receive(&self.name, format!("{e:?}")))? else {
+            let Some(sample) = self.subscriber.receive().map_err(|e| TransportError::receive(&self.name, e))? else {
                 break;
             };
             match read_block(sample.payload(), &self.expect) {
@@ -305,18 +320,18 @@ struct IpcMessagePublisher {
 }
 
 impl MessagePublisher for IpcMessagePublisher {
-    fn send(&mut self, body: Body, policy_version: u64) -> Result<usize, TransportError> {
+    fn send(&mut self, body: Body, policy_version: u64) -> Result<Delivery, TransportError> {
         let msg = Message { header: self.identity.header(self.seq, policy_version), body };
-        let bytes = codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?;
+        let bytes = codec::encode(&msg).map_err(|e| TransportError::encode(&msg, e))?;
         self.seq += 1;
         let sample = self
             .publisher
             .loan_slice_uninit(bytes.len())
-            .map_err(|e| TransportError::send(&self.name, format!("loan of {} bytes: {e:?}", bytes.len())))?;
+            .map_err(|e| TransportError::send(format!("{} (loan of {} bytes)", self.name, bytes.len()), e))?;
         let sample = sample.write_from_slice(&bytes);
-        sample
-            .send()
-            .map_err(|e| TransportError::send(&self.name, format!("{e:?} (receiver full for longer than the send timeout, or gone)")))
+        let receivers =
+            sample.send().map_err(|e| TransportError::send(format!("{} (receiver full past the send timeout, or gone)", self.name), e))?;
+        Ok(Delivery::from_receivers(receivers))
     }
 }
 
@@ -332,7 +347,7 @@ impl MessageSubscriber for IpcMessageSubscriber {
     fn drain(&mut self, max: usize, f: &mut dyn FnMut(Message)) -> Result<usize, TransportError> {
         let mut n = 0;
         while n < max {
-            let Some(sample) = self.subscriber.receive().map_err(|e| TransportError::receive(&self.name, format!("{e:?}")))? else {
+            let Some(sample) = self.subscriber.receive().map_err(|e| TransportError::receive(&self.name, e))? else {
                 break;
             };
             if let Some(m) = accept(sample.payload(), self.channel, &self.expect, &mut self.rejects) {

@@ -8,6 +8,8 @@
 //! - [`block`]: the `#[repr(C)]` experience block actors fill in place.
 //! - [`ipc`]: iceoryx2 publish-subscribe in shared memory (one host, zero-copy experience).
 //! - [`zenoh_net`]: zenoh pub/sub over TCP or TLS (any host).
+//! - [`resend`]: the one reliability protocol of experience (sequence numbers, acknowledgement,
+//!   sending again), which both backends use.
 //! - [`security`]: zenoh TLS, user/password authentication and the run's access rules.
 //! - [`credentials`]: a test CA, certificates and passwords for local use.
 //! - [`error`]: what can go wrong, by name.
@@ -22,6 +24,7 @@ pub mod credentials;
 pub mod error;
 pub mod identity;
 pub mod ipc;
+pub mod resend;
 pub mod security;
 pub mod zenoh_net;
 
@@ -35,25 +38,26 @@ use geonav_common::wire::message::{Body, ExperienceView, Header, Message};
 pub use block::{BLOCK_CAPACITY, ExperienceBlock};
 pub use error::TransportError;
 pub use identity::Identity;
+pub use resend::Delivery;
 
-/// Sends this process's experience, written in place into a block.
+/// Sends this process's experience, written in place into a block, and keeps what may still
+/// be lost until the learner acknowledges it ([`resend`]: one protocol, both backends).
 pub trait ExperiencePublisher {
     /// The block being filled: a loaned shared-memory sample (ipc) or a reused heap block
     /// (zenoh). Empty after every send.
     fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError>;
-    /// Stamps the block (sequence number, incarnation, `policy_version`, send time) and sends
-    /// it. Returns how many receivers got it.
-    fn send(&mut self, policy_version: u64) -> Result<usize, TransportError>;
+    /// Stamps the block (the next sequence number, incarnation, `policy_version`, send time)
+    /// and sends it; `None` when it was empty (nothing sent, no sequence number used).
+    fn send(&mut self, policy_version: u64) -> Result<Option<Delivery>, TransportError>;
     /// The learner has every batch with a sequence number below `seq`: forget them.
-    fn acknowledge(&mut self, _seq: u64) {}
-    /// Sends again, in order, every batch not acknowledged yet (a broken link drops what was
-    /// queued on it; the learner drops what it already has). Returns how many. Shared memory
-    /// loses nothing while the receiver lives, so `ipc` keeps no copies and sends nothing.
-    fn resend_unacknowledged(&mut self) -> Result<usize, TransportError> {
-        Ok(0)
-    }
+    fn acknowledge(&mut self, seq: u64);
+    /// Sends again, in order, every batch kept and not acknowledged yet (the learner drops
+    /// what it already has). Returns how many.
+    fn resend_unacknowledged(&mut self) -> Result<usize, TransportError>;
     /// Forgets every unacknowledged batch (a new learner incarnation wants none of them).
-    fn forget_unacknowledged(&mut self) {}
+    fn forget_unacknowledged(&mut self);
+    /// Batches kept for sending again.
+    fn unacknowledged(&self) -> usize;
 }
 
 /// Receives the experience of every actor of one region.
@@ -66,8 +70,8 @@ pub trait ExperienceSubscriber {
 
 /// Sends this process's messages on one channel.
 pub trait MessagePublisher {
-    /// Wraps `body` in this process's header and sends it; returns how many receivers got it.
-    fn send(&mut self, body: Body, policy_version: u64) -> Result<usize, TransportError>;
+    /// Wraps `body` in this process's header and sends it; says whether any receiver was there.
+    fn send(&mut self, body: Body, policy_version: u64) -> Result<Delivery, TransportError>;
 }
 
 /// Receives messages of one channel and region from every sender.

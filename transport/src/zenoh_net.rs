@@ -7,10 +7,11 @@
 //!   are superseded or repeated, use `Drop` so a learner never waits on a dead link. A broken
 //!   link (a partition longer than the lease, or a send blocked longer than
 //!   `wait_before_close`) closes the session and drops what was queued on it, so actors keep
-//!   unacknowledged batches and send them again (`resend_unacknowledged`). TCP links are
-//!   reliable (zenoh's
-//!   `Reliability` is only a routing marker, and unstable, so it is left at its default,
-//!   reliable). Subscribers use a bounded FIFO (`transport.buffer` x 64 messages) that makes
+//!   every batch until it is acknowledged and send it again ([`crate::resend`]). TCP links
+//!   are reliable (zenoh's `Reliability` is only a routing marker, and unstable, so it is
+//!   left at its default, reliable).
+//! - A send says whether any subscriber matched its key ([`crate::Delivery`]), as an iceoryx2
+//!   send says whether any subscriber got it. Subscribers use a bounded FIFO (`transport.buffer` x 64 messages) that makes
 //!   zenoh wait rather than drop when it is full.
 //! - Liveliness: every process declares a token on its `alive` key; [`ZenohTransport::alive`]
 //!   follows the tokens of a region through a liveliness subscriber with history.
@@ -25,7 +26,7 @@ use std::collections::BTreeSet;
 use geonav_common::config::{Backend, TransportConfig, ZenohMode};
 use geonav_common::wire::codec::{self, Expectation, MAX_EPISODES_PER_REPORT, RejectCounters};
 use geonav_common::wire::keys::{Channel, KeySpace};
-use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
+use geonav_common::wire::message::{Body, ExperienceView, Header, Message};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -34,6 +35,7 @@ use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
 use crate::block::{ExperienceBlock, check_dims};
+use crate::resend::{BlockChannel, Delivery, ReliableExperience};
 use crate::security::{ROUTER_USER, SessionOwner, secure, user_of};
 use crate::{ExperiencePublisher, ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, TransportError, accept};
 
@@ -175,14 +177,7 @@ impl Transport for ZenohTransport {
         let publisher = self.raw_publisher(key.clone(), Channel::Exp)?;
         let mut block: Box<ExperienceBlock> = bytemuck::zeroed_box();
         block.reset(obs_dim, act_dim);
-        Ok(Box::new(ZenohExperiencePublisher {
-            key,
-            publisher,
-            block,
-            identity: self.identity.clone(),
-            seq: 0,
-            unacked: std::collections::VecDeque::new(),
-        }))
+        Ok(Box::new(ReliableExperience::new(ZenohBlocks { key, publisher, block }, self.identity.clone())))
     }
 
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
@@ -244,60 +239,44 @@ impl Transport for ZenohTransport {
     }
 }
 
-/// Unacknowledged batches an actor keeps for sending again (about 4 MB at most; older ones
-/// are forgotten, and missing at the learner if they were lost).
-const MAX_UNACKED: usize = 1024;
-
-struct ZenohExperiencePublisher {
+/// Experience blocks over zenoh: filled on the heap, encoded, put. A put only hands a batch to
+/// the session, so every batch is kept until acknowledged ([`crate::resend`]).
+struct ZenohBlocks {
     key: String,
     publisher: Publisher<'static>,
     block: Box<ExperienceBlock>,
-    identity: Identity,
-    seq: u64,
-    /// Sent and not acknowledged, oldest first: (sequence number, encoded message).
-    unacked: std::collections::VecDeque<(u64, zenoh::bytes::ZBytes)>,
 }
 
-impl ExperiencePublisher for ZenohExperiencePublisher {
+impl ZenohBlocks {
+    fn put(&self, msg: &Message) -> Result<Delivery, TransportError> {
+        put_message(&self.publisher, &self.key, msg)
+    }
+}
+
+impl BlockChannel for ZenohBlocks {
+    const HANDOVER_IS_DELIVERY: bool = false;
+
     fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
         Ok(&mut self.block)
     }
 
-    fn send(&mut self, policy_version: u64) -> Result<usize, TransportError> {
-        if self.block.is_empty() {
-            return Ok(0);
-        }
-        let header = self.identity.header(self.seq, policy_version);
-        let view = self.block.view().map_err(|e| TransportError::send(&self.key, format!("{e:?}")))?;
-        let msg = Message { header, body: Body::Experience(ExperienceBatch::from_view(&view)) };
-        let bytes = zenoh::bytes::ZBytes::from(codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?);
-        if self.unacked.len() == MAX_UNACKED {
-            self.unacked.pop_front();
-        }
-        self.unacked.push_back((self.seq, bytes.clone()));
-        self.seq += 1;
+    fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
         let (o, a) = (self.block.obs_dim as usize, self.block.act_dim as usize);
         self.block.reset(o, a);
-        self.publisher.put(bytes).wait().map_err(|e| TransportError::send(&self.key, e))?;
-        Ok(1)
+        self.put(msg)
     }
 
-    fn acknowledge(&mut self, seq: u64) {
-        while self.unacked.front().is_some_and(|(s, _)| *s < seq) {
-            self.unacked.pop_front();
-        }
+    fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
+        self.put(msg)
     }
+}
 
-    fn resend_unacknowledged(&mut self) -> Result<usize, TransportError> {
-        for (_, bytes) in &self.unacked {
-            self.publisher.put(bytes.clone()).wait().map_err(|e| TransportError::send(&self.key, e))?;
-        }
-        Ok(self.unacked.len())
-    }
-
-    fn forget_unacknowledged(&mut self) {
-        self.unacked.clear();
-    }
+/// Encodes and puts `msg`; whether a subscriber matched the key says what it reached.
+fn put_message(publisher: &Publisher<'static>, key: &str, msg: &Message) -> Result<Delivery, TransportError> {
+    let bytes = codec::encode(msg).map_err(|e| TransportError::encode(msg, e))?;
+    publisher.put(bytes).wait().map_err(|e| TransportError::send(key, e))?;
+    let matching = publisher.matching_status().wait().map_err(|e| TransportError::send(key, e))?;
+    Ok(if matching.matching() { Delivery::Reached } else { Delivery::NoReceiver })
 }
 
 struct ZenohExperienceSubscriber {
@@ -338,12 +317,10 @@ struct ZenohMessagePublisher {
 }
 
 impl MessagePublisher for ZenohMessagePublisher {
-    fn send(&mut self, body: Body, policy_version: u64) -> Result<usize, TransportError> {
+    fn send(&mut self, body: Body, policy_version: u64) -> Result<Delivery, TransportError> {
         let msg = Message { header: self.identity.header(self.seq, policy_version), body };
-        let bytes = codec::encode(&msg).map_err(|e| TransportError::Encode { len: 0, message: e.to_string() })?;
         self.seq += 1;
-        self.publisher.put(bytes).wait().map_err(|e| TransportError::send(&self.key, e))?;
-        Ok(1)
+        put_message(&self.publisher, &self.key, &msg)
     }
 }
 
@@ -448,7 +425,7 @@ pub fn serve_router(
 #[cfg(test)]
 mod tests {
     use geonav_common::observation::MAX_OBS_DIM;
-    use geonav_common::wire::message::{Control, EpisodeStat, EpisodeStats, Header, MAGIC, Role, Sender, WIRE_VERSION};
+    use geonav_common::wire::message::{Control, EpisodeStat, EpisodeStats, ExperienceBatch, Header, MAGIC, Role, Sender, WIRE_VERSION};
 
     use super::*;
     use crate::block::{BLOCK_CAPACITY, MAX_ACT_DIM};

@@ -1,0 +1,111 @@
+//! The reliability protocol on the real backends: what `send` returns means the same over
+//! iceoryx2 and zenoh (a subscriber was there, or nobody), and a batch nobody got is kept and
+//! sent again with its own sequence number once a learner listens.
+
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+use geonav_common::config::{Backend, TransportConfig};
+use geonav_common::nn::policy::PolicyShape;
+use geonav_common::wire::codec::Expectation;
+use geonav_common::wire::keys::Channel;
+use geonav_common::wire::message::{Body, Control, Role, run_id};
+use geonav_transport::{Delivery, ExperiencePublisher, ExperienceSubscriber, Identity, Transport, connect};
+
+fn expect(run: &str) -> Expectation {
+    Expectation {
+        run_id: run_id(run),
+        region: Some("A".into()),
+        obs_dim: 3,
+        act_dim: 2,
+        policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] },
+    }
+}
+
+/// One transition per batch, its reward the batch's number.
+fn send_batch(exp: &mut dyn ExperiencePublisher, n: u64) -> Delivery {
+    exp.block().unwrap().push(&[0.1, 0.2, 0.3], &[0.5, -0.5], n as f32, &[0.1, 0.2, 0.4], false);
+    exp.send(0).unwrap().expect("a batch of one transition is sent")
+}
+
+/// The batches received until `want` distinct ones have come (or 10 s): sequence number -> copies.
+fn received(sub: &mut dyn ExperienceSubscriber, want: usize) -> BTreeMap<u64, usize> {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut got = BTreeMap::new();
+    while got.len() < want && Instant::now() < deadline {
+        sub.drain(usize::MAX, &mut |h, v| {
+            assert_eq!(v.rewards, [h.seq as f32], "batch {} carries its own rows", h.seq);
+            *got.entry(h.seq).or_insert(0) += 1;
+        })
+        .unwrap();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    got
+}
+
+/// Sends until a subscriber is seen (zenoh declares it to the other session asynchronously);
+/// returns the next batch number, and the numbers of those that reached nobody.
+fn send_until_reached(exp: &mut dyn ExperiencePublisher, first: u64, unreached: &mut Vec<u64>) -> u64 {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut n = first;
+    loop {
+        let d = send_batch(exp, n);
+        n += 1;
+        if d == Delivery::Reached {
+            return n;
+        }
+        unreached.push(n - 1);
+        assert!(Instant::now() < deadline, "no subscriber seen in 20 s");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// The protocol on one backend: `learner` and `actor` transports of the same run.
+fn kept_until_a_learner_listens(learner: Box<dyn Transport>, actor: Box<dyn Transport>, run: &str, every_batch_kept: bool) {
+    let mut exp = actor.experience_publisher(3, 2).unwrap();
+    let mut ctl = actor.publisher(Channel::Ctl, "A").unwrap();
+    assert_eq!(send_batch(&mut *exp, 0), Delivery::NoReceiver, "nobody listens yet");
+    assert_eq!(ctl.send(Body::Control(Control::Join), 0).unwrap(), Delivery::NoReceiver);
+    assert_eq!(exp.unacknowledged(), 1, "a batch nobody got is kept");
+
+    let mut sub = learner.experience_subscriber(expect(run)).unwrap();
+    let _ctl_sub = learner.subscriber(Channel::Ctl, expect(run)).unwrap();
+    let mut unreached = vec![0];
+    let sent = send_until_reached(&mut *exp, 1, &mut unreached);
+    let first = received(&mut *sub, 1);
+    assert!(first.contains_key(&(sent - 1)), "the batch that reached the learner arrived: {first:?}");
+    let kept: Vec<u64> = if every_batch_kept { (0..sent).collect() } else { unreached };
+    assert_eq!(exp.unacknowledged(), kept.len(), "kept: zenoh every batch, iceoryx2 those nobody got");
+    assert_eq!(ctl.send(Body::Control(Control::Join), 0).unwrap(), Delivery::Reached);
+
+    // The learner, silent so far, is heard from: what it has not acknowledged goes again.
+    assert_eq!(exp.resend_unacknowledged().unwrap(), kept.len());
+    let again = received(&mut *sub, kept.len());
+    assert!(kept.iter().all(|s| again.contains_key(s)), "every kept batch arrived again under its own sequence number: {again:?}");
+    exp.acknowledge(sent);
+    assert_eq!((exp.unacknowledged(), exp.resend_unacknowledged().unwrap()), (0, 0), "acknowledged: nothing left to send");
+    println!("{:?}: sent {sent}, kept {}, all arrived", actor.backend(), kept.len());
+}
+
+#[test]
+fn over_iceoryx2_a_batch_nobody_got_is_sent_again_when_a_learner_listens() {
+    let run = format!("delivery-ipc-{}", std::process::id());
+    let cfg = TransportConfig { backend: Backend::Ipc, ..TransportConfig::default() };
+    let learner = connect(&cfg, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
+    let actor = connect(&cfg, Identity::new(&run, Role::Actor, "A", 0).unwrap()).unwrap();
+    kept_until_a_learner_listens(learner, actor, &run, false);
+}
+
+#[test]
+fn over_zenoh_every_batch_is_kept_until_acknowledged_and_sends_say_what_they_reached() {
+    let run = format!("delivery-zenoh-{}", std::process::id());
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut listen = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
+    listen.zenoh.listen = vec![endpoint.clone()];
+    let learner = connect(&listen, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
+    let mut dial = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
+    dial.zenoh.connect = vec![endpoint];
+    let actor = connect(&dial, Identity::new(&run, Role::Actor, "A", 0).unwrap()).unwrap();
+    kept_until_a_learner_listens(learner, actor, &run, true);
+}
