@@ -2,8 +2,7 @@
 //!
 //! - Experience: a service of [`ExperienceBlock`]s per region (`geonav/<run>/exp/<region>/*`);
 //!   actors loan a block, write transitions into it in place and send it; the learner reads it
-//!   in place. No serialisation, no copy on the way (the actor copies a block's rows aside
-//!   before it sends, and keeps them only if nobody got the block: [`crate::resend`]).
+//!   in place. No serialisation, no copy.
 //! - Everything else (weights, statistics, control): a `[u8]` slice service per channel and
 //!   region carrying the bincode encoding, with slices that grow by powers of two.
 //! - Experience and statistics are never dropped silently: safe overflow is off, so a full
@@ -17,6 +16,7 @@
 //!   lists the nodes of a region, and removes the stale resources of dead ones.
 
 use std::collections::BTreeSet;
+use std::convert::Infallible;
 use std::time::Duration;
 
 use geonav_common::config::{Backend, TransportConfig};
@@ -207,8 +207,7 @@ impl Transport for IpcTransport {
 }
 
 /// Experience blocks in shared memory: filled in place in a loaned sample and sent without a
-/// copy. A batch in a live subscriber's queue is lost only with that subscriber, so handover is
-/// delivery ([`crate::resend`] keeps only what reached nobody or failed).
+/// copy. Nothing is kept for sending again ([`crate::resend`] says why).
 struct IpcBlocks {
     name: String,
     publisher: iceoryx2::port::publisher::Publisher<Service, ExperienceBlock, ()>,
@@ -217,21 +216,9 @@ struct IpcBlocks {
 }
 
 impl IpcBlocks {
-    /// A fresh, empty sample (the publisher allows two on loan: one being filled, one resent).
-    fn loan(&self) -> Result<SampleMut<Service, ExperienceBlock, ()>, TransportError> {
-        let uninit = self.publisher.loan_uninit().map_err(|e| TransportError::send(format!("{} (loan)", self.name), e))?;
-        // SAFETY: every field of ExperienceBlock is a plain integer or float (array), for
-        // which any bit pattern is a valid value, and the sample lies in shared memory that
-        // mmap zero-filled when the segment was created (and earlier blocks overwrote
-        // since): its bytes are initialised memory. The header and `len` are reset below
-        // before anything reads them; rows past `len` are never read.
-        let mut sample = unsafe { uninit.assume_init() };
-        let (o, a) = self.dims;
-        sample.payload_mut().reset(o, a);
-        Ok(sample)
-    }
-
-    fn send_sample(&self, sample: SampleMut<Service, ExperienceBlock, ()>) -> Result<Delivery, TransportError> {
+    fn send(&mut self, header: &Header) -> Result<Delivery, TransportError> {
+        let mut sample = self.loaned.take().ok_or_else(|| TransportError::send(&self.name, "no block is being filled"))?;
+        sample.payload_mut().stamp(header);
         let receivers =
             sample.send().map_err(|e| TransportError::send(format!("{} (receiver full past the send timeout, or gone)", self.name), e))?;
         Ok(Delivery::from_receivers(receivers))
@@ -239,31 +226,32 @@ impl IpcBlocks {
 }
 
 impl BlockChannel for IpcBlocks {
-    const HANDOVER_IS_DELIVERY: bool = true;
+    /// Nothing is kept (see [`crate::resend`]).
+    type Kept = Infallible;
 
     fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
         if self.loaned.is_none() {
-            self.loaned = Some(self.loan()?);
+            let uninit = self.publisher.loan_uninit().map_err(|e| TransportError::send(format!("{} (loan)", self.name), e))?;
+            // SAFETY: every field of ExperienceBlock is a plain integer or float (array), for
+            // which any bit pattern is a valid value, and the sample lies in shared memory that
+            // mmap zero-filled when the segment was created (and earlier blocks overwrote
+            // since): its bytes are initialised memory. The header and `len` are reset below
+            // before anything reads them; rows past `len` are never read.
+            let mut sample = unsafe { uninit.assume_init() };
+            let (o, a) = self.dims;
+            sample.payload_mut().reset(o, a);
+            self.loaned = Some(sample);
         }
         let sample = self.loaned.as_mut().expect("loaned above");
         Ok(sample.payload_mut())
     }
 
-    fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-        let mut sample = self.loaned.take().ok_or_else(|| TransportError::send(&self.name, "no block is being filled"))?;
-        sample.payload_mut().stamp(&msg.header);
-        self.send_sample(sample)
+    fn send_block(&mut self, header: Header) -> (Result<Delivery, TransportError>, Option<Infallible>) {
+        (self.send(&header), None)
     }
 
-    fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-        let Body::Experience(batch) = &msg.body else {
-            return Err(TransportError::send(&self.name, format!("a {} message is not experience", msg.body.kind())));
-        };
-        let mut sample = self.loan()?;
-        let block = sample.payload_mut();
-        block.extend_from(&batch.view());
-        block.stamp(&msg.header);
-        self.send_sample(sample)
+    fn send_again(&mut self, kept: &Infallible) -> Result<Delivery, TransportError> {
+        match *kept {}
     }
 }
 

@@ -8,17 +8,18 @@
 //! them ([`ExperiencePublisher::forget_unacknowledged`]). At most [`MAX_UNACKNOWLEDGED`] are
 //! kept; older ones are forgotten, and counted missing by the learner if they were lost.
 //!
-//! What a backend supplies is a [`BlockChannel`]: how a block is filled, sent and sent again,
-//! and whether handing a batch over is delivery.
+//! What a backend supplies is a [`BlockChannel`]: how a block is filled and sent, what copy of
+//! it to keep, and how a kept copy is sent again.
 //! - zenoh: a put only hands the batch to a session; a link that breaks drops what was queued
-//!   on it, so every batch is kept until acknowledged.
-//! - iceoryx2: a batch handed over lies in the live subscriber's shared-memory queue and is lost
-//!   only with that subscriber (whose successor wants none of it), so only the batches that
-//!   reached nobody, or whose send failed (a queue full past the send deadline), are kept.
+//!   on it, so every batch is kept (as its encoded message) until acknowledged.
+//! - iceoryx2 keeps nothing, and its blocks go out without a copy. A batch in a live learner's
+//!   shared-memory queue is lost only with that learner, and a send reaches nobody, or fails
+//!   at its deadline, only when the learner is gone (flow control keeps a live learner's queue
+//!   from filling): its successor is a new incarnation, which wants none of the old batches.
 
 use std::collections::VecDeque;
 
-use geonav_common::wire::message::{Body, ExperienceBatch, Message};
+use geonav_common::wire::message::Header;
 
 use crate::{ExperienceBlock, ExperiencePublisher, Identity, TransportError};
 
@@ -45,15 +46,17 @@ impl Delivery {
 
 /// A backend's way of moving experience blocks.
 pub(crate) trait BlockChannel {
-    /// Whether a batch that [`Delivery::Reached`] its receiver can no longer be lost (then it
-    /// need not be kept).
-    const HANDOVER_IS_DELIVERY: bool;
+    /// What is kept of a sent batch to send it again (zenoh: its encoded bytes; iceoryx2,
+    /// which keeps nothing: a type with no values).
+    type Kept;
     /// The block being filled.
     fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError>;
-    /// Sends the block being filled, whose header and rows are `msg`, and starts an empty one.
-    fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError>;
-    /// Sends `msg` (sent before) again; the block being filled is left alone.
-    fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError>;
+    /// Sends the block being filled under `header` and starts an empty one. Returns what the
+    /// send reached, and the copy to keep until acknowledged where a handed-over batch may
+    /// still be lost (`None` where it cannot).
+    fn send_block(&mut self, header: Header) -> (Result<Delivery, TransportError>, Option<Self::Kept>);
+    /// Sends a kept copy again; the block being filled is left alone.
+    fn send_again(&mut self, kept: &Self::Kept) -> Result<Delivery, TransportError>;
 }
 
 /// An experience publisher that keeps what may still be lost: [`BlockChannel`] plus the
@@ -62,8 +65,8 @@ pub(crate) struct ReliableExperience<C: BlockChannel> {
     channel: C,
     identity: Identity,
     next_seq: u64,
-    /// Sent and not acknowledged, oldest first.
-    unacknowledged: VecDeque<Message>,
+    /// Sent and not acknowledged, oldest first, by sequence number.
+    unacknowledged: VecDeque<(u64, C::Kept)>,
 }
 
 impl<C: BlockChannel> ReliableExperience<C> {
@@ -71,16 +74,11 @@ impl<C: BlockChannel> ReliableExperience<C> {
         Self { channel, identity, next_seq: 0, unacknowledged: VecDeque::new() }
     }
 
-    fn keep(&mut self, msg: Message) {
+    fn keep(&mut self, seq: u64, kept: C::Kept) {
         if self.unacknowledged.len() == MAX_UNACKNOWLEDGED {
             self.unacknowledged.pop_front();
         }
-        self.unacknowledged.push_back(msg);
-    }
-
-    /// Whether a send that returned `outcome` (`None`: it failed) can no longer be lost.
-    fn delivered(outcome: Option<Delivery>) -> bool {
-        C::HANDOVER_IS_DELIVERY && outcome == Some(Delivery::Reached)
+        self.unacknowledged.push_back((seq, kept));
     }
 }
 
@@ -90,40 +88,29 @@ impl<C: BlockChannel> ExperiencePublisher for ReliableExperience<C> {
     }
 
     fn send(&mut self, policy_version: u64) -> Result<Option<Delivery>, TransportError> {
-        let block = self.channel.block()?;
-        if block.is_empty() {
+        if self.channel.block()?.is_empty() {
             return Ok(None);
         }
-        let view = block.view().map_err(|e| TransportError::send("experience block", format!("{e:?}")))?;
-        let rows = ExperienceBatch::from_view(&view);
-        let msg = Message { header: self.identity.header(self.next_seq, policy_version), body: Body::Experience(rows) };
+        let seq = self.next_seq;
         self.next_seq += 1;
-        let outcome = self.channel.send_block(&msg);
-        if !Self::delivered(outcome.as_ref().ok().copied()) {
-            self.keep(msg);
+        let (outcome, kept) = self.channel.send_block(self.identity.header(seq, policy_version));
+        if let Some(kept) = kept {
+            self.keep(seq, kept);
         }
         outcome.map(Some)
     }
 
     fn acknowledge(&mut self, seq: u64) {
-        while self.unacknowledged.front().is_some_and(|m| m.header.seq < seq) {
+        while self.unacknowledged.front().is_some_and(|(kept_seq, _)| *kept_seq < seq) {
             self.unacknowledged.pop_front();
         }
     }
 
     fn resend_unacknowledged(&mut self) -> Result<usize, TransportError> {
-        let mut resent = 0;
-        let mut i = 0;
-        while i < self.unacknowledged.len() {
-            let outcome = self.channel.send_again(&self.unacknowledged[i])?;
-            resent += 1;
-            if Self::delivered(Some(outcome)) {
-                self.unacknowledged.remove(i);
-            } else {
-                i += 1;
-            }
+        for (_, kept) in &self.unacknowledged {
+            self.channel.send_again(kept)?;
         }
-        Ok(resent)
+        Ok(self.unacknowledged.len())
     }
 
     fn forget_unacknowledged(&mut self) {
@@ -141,59 +128,40 @@ mod tests {
 
     use super::*;
 
-    /// A channel that records what it sent and answers with a scripted outcome.
+    /// A channel that records what it sent, answers with a scripted outcome, and keeps a copy
+    /// (here its sequence number) of every batch when `keeps` (as zenoh does) or none (as
+    /// iceoryx2).
     struct Recording {
         block: Box<ExperienceBlock>,
+        keeps: bool,
         sent: Vec<(u64, bool)>,
         outcome: fn() -> Result<Delivery, TransportError>,
     }
 
     impl BlockChannel for Recording {
-        const HANDOVER_IS_DELIVERY: bool = false;
+        type Kept = u64;
 
         fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
             Ok(&mut self.block)
         }
 
-        fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-            self.sent.push((msg.header.seq, false));
+        fn send_block(&mut self, header: Header) -> (Result<Delivery, TransportError>, Option<u64>) {
+            self.sent.push((header.seq, false));
             self.block.reset(3, 2);
-            (self.outcome)()
+            ((self.outcome)(), self.keeps.then_some(header.seq))
         }
 
-        fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-            self.sent.push((msg.header.seq, true));
+        fn send_again(&mut self, seq: &u64) -> Result<Delivery, TransportError> {
+            self.sent.push((*seq, true));
             (self.outcome)()
         }
     }
 
-    /// The same channel, for which a batch that reached its receiver is delivered.
-    struct Delivering(Recording);
-
-    impl BlockChannel for Delivering {
-        const HANDOVER_IS_DELIVERY: bool = true;
-
-        fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
-            self.0.block()
-        }
-
-        fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-            self.0.send_block(msg)
-        }
-
-        fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-            self.0.send_again(msg)
-        }
-    }
-
-    fn recording(outcome: fn() -> Result<Delivery, TransportError>) -> Recording {
+    fn recording(keeps: bool, outcome: fn() -> Result<Delivery, TransportError>) -> ReliableExperience<Recording> {
         let mut block: Box<ExperienceBlock> = bytemuck::zeroed_box();
         block.reset(3, 2);
-        Recording { block, sent: Vec::new(), outcome }
-    }
-
-    fn identity() -> Identity {
-        Identity::new("resend-test", Role::Actor, "A", 0).unwrap()
+        let identity = Identity::new("resend-test", Role::Actor, "A", 0).unwrap();
+        ReliableExperience::new(Recording { block, keeps, sent: Vec::new(), outcome }, identity)
     }
 
     fn fill_and_send(p: &mut dyn ExperiencePublisher, rows: usize) -> Result<Option<Delivery>, TransportError> {
@@ -205,22 +173,30 @@ mod tests {
 
     #[test]
     fn kept_batches_are_sent_again_in_order_until_acknowledged() {
-        let mut p = ReliableExperience::new(recording(|| Ok(Delivery::Reached)), identity());
+        let mut p = recording(true, || Ok(Delivery::Reached));
         for _ in 0..3 {
             assert_eq!(fill_and_send(&mut p, 2).unwrap(), Some(Delivery::Reached));
         }
-        assert_eq!(p.unacknowledged(), 3, "a handover is not delivery here: all kept");
+        assert_eq!(p.unacknowledged(), 3);
         p.acknowledge(1);
         assert_eq!(p.resend_unacknowledged().unwrap(), 2);
         p.acknowledge(3);
         assert_eq!(p.resend_unacknowledged().unwrap(), 0);
-        let sent = &p.channel.sent;
-        assert_eq!(sent, &[(0, false), (1, false), (2, false), (1, true), (2, true)]);
+        assert_eq!(p.channel.sent, [(0, false), (1, false), (2, false), (1, true), (2, true)]);
+    }
+
+    #[test]
+    fn a_failed_send_is_kept_and_sent_again() {
+        let mut p = recording(true, || Err(TransportError::send("test", "link down")));
+        assert!(fill_and_send(&mut p, 1).is_err());
+        p.channel.outcome = || Ok(Delivery::Reached);
+        assert_eq!(p.resend_unacknowledged().unwrap(), 1);
+        assert_eq!(p.channel.sent, [(0, false), (0, true)]);
     }
 
     #[test]
     fn an_empty_block_is_not_sent_and_uses_no_sequence_number() {
-        let mut p = ReliableExperience::new(recording(|| Ok(Delivery::Reached)), identity());
+        let mut p = recording(true, || Ok(Delivery::Reached));
         assert_eq!(p.send(0).unwrap(), None);
         fill_and_send(&mut p, 1).unwrap();
         assert_eq!(p.channel.sent, [(0, false)]);
@@ -228,7 +204,7 @@ mod tests {
 
     #[test]
     fn a_new_learner_incarnation_gets_none_of_the_old_batches() {
-        let mut p = ReliableExperience::new(recording(|| Ok(Delivery::NoReceiver)), identity());
+        let mut p = recording(true, || Ok(Delivery::NoReceiver));
         fill_and_send(&mut p, 1).unwrap();
         p.forget_unacknowledged();
         assert_eq!(p.resend_unacknowledged().unwrap(), 0);
@@ -236,28 +212,19 @@ mod tests {
 
     #[test]
     fn at_most_the_window_is_kept_and_the_oldest_go_first() {
-        let mut p = ReliableExperience::new(recording(|| Ok(Delivery::Reached)), identity());
+        let mut p = recording(true, || Ok(Delivery::Reached));
         for _ in 0..MAX_UNACKNOWLEDGED + 5 {
             fill_and_send(&mut p, 1).unwrap();
         }
         assert_eq!(p.unacknowledged(), MAX_UNACKNOWLEDGED);
-        assert_eq!(p.unacknowledged.front().map(|m| m.header.seq), Some(5));
+        assert_eq!(p.unacknowledged.front().map(|(seq, _)| *seq), Some(5));
     }
 
     #[test]
-    fn where_handover_is_delivery_only_what_reached_nobody_or_failed_is_kept() {
-        let mut p = ReliableExperience::new(Delivering(recording(|| Ok(Delivery::Reached))), identity());
-        fill_and_send(&mut p, 1).unwrap();
-        assert_eq!(p.unacknowledged(), 0);
-        p.channel.0.outcome = || Ok(Delivery::NoReceiver);
-        fill_and_send(&mut p, 1).unwrap();
-        p.channel.0.outcome = || Err(TransportError::send("test", "queue full past the deadline"));
-        assert!(fill_and_send(&mut p, 1).is_err());
-        assert_eq!(p.unacknowledged(), 2);
-        // The receiver is back: both go again, reach it, and are no longer kept.
-        p.channel.0.outcome = || Ok(Delivery::Reached);
-        assert_eq!(p.resend_unacknowledged().unwrap(), 2);
-        assert_eq!(p.unacknowledged(), 0);
-        assert_eq!(p.channel.0.sent, [(0, false), (1, false), (2, false), (1, true), (2, true)]);
+    fn a_channel_that_keeps_no_copies_has_nothing_to_send_again() {
+        let mut p = recording(false, || Ok(Delivery::NoReceiver));
+        assert_eq!(fill_and_send(&mut p, 1).unwrap(), Some(Delivery::NoReceiver));
+        assert_eq!((p.unacknowledged(), p.resend_unacknowledged().unwrap()), (0, 0));
+        assert_eq!(p.channel.sent, [(0, false)]);
     }
 }

@@ -22,11 +22,14 @@
 //!   number of them ([`fifo_len`]). `geonav bench hostile` measures it.
 
 use std::collections::BTreeSet;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use geonav_common::config::{Backend, TransportConfig, ZenohMode};
 use geonav_common::wire::codec::{self, Expectation, MAX_EPISODES_PER_REPORT, RejectCounters};
 use geonav_common::wire::keys::{Channel, KeySpace};
-use geonav_common::wire::message::{Body, ExperienceView, Header, Message};
+use geonav_common::wire::message::{Body, ExperienceBatch, ExperienceView, Header, Message};
+use zenoh::bytes::ZBytes;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -141,16 +144,18 @@ impl ZenohTransport {
     /// Experience and episode statistics wait for a full link (`Block`: nothing dropped);
     /// weights, credits and joins, which are superseded or repeated anyway, are dropped when a
     /// link is full (`Drop`), so a learner never stalls on one partitioned actor.
-    fn raw_publisher(&self, key: String, channel: Channel) -> Result<Publisher<'static>, TransportError> {
+    fn raw_publisher(&self, key: String, channel: Channel) -> Result<MatchedPublisher, TransportError> {
         let congestion = match channel {
             Channel::Exp | Channel::Stats => CongestionControl::Block,
             _ => CongestionControl::Drop,
         };
-        self.session
+        let publisher = self
+            .session
             .declare_publisher(key.clone())
             .congestion_control(congestion)
             .wait()
-            .map_err(|e| TransportError::setup(format!("zenoh publisher {key}"), e))
+            .map_err(|e| TransportError::setup(format!("zenoh publisher {key}"), e))?;
+        MatchedPublisher::new(key, publisher)
     }
 
     fn raw_subscriber(&self, key: String, channel: Channel) -> Result<Subscriber<FifoChannelHandler<Sample>>, TransportError> {
@@ -174,10 +179,10 @@ impl Transport for ZenohTransport {
     fn experience_publisher(&self, obs_dim: usize, act_dim: usize) -> Result<Box<dyn ExperiencePublisher>, TransportError> {
         check_dims(obs_dim, act_dim)?;
         let key = self.identity.key(Channel::Exp, &self.identity.sender.region)?.to_string();
-        let publisher = self.raw_publisher(key.clone(), Channel::Exp)?;
+        let publisher = self.raw_publisher(key, Channel::Exp)?;
         let mut block: Box<ExperienceBlock> = bytemuck::zeroed_box();
         block.reset(obs_dim, act_dim);
-        Ok(Box::new(ReliableExperience::new(ZenohBlocks { key, publisher, block }, self.identity.clone())))
+        Ok(Box::new(ReliableExperience::new(ZenohBlocks { publisher, block }, self.identity.clone())))
     }
 
     fn experience_subscriber(&self, expect: Expectation) -> Result<Box<dyn ExperienceSubscriber>, TransportError> {
@@ -195,8 +200,8 @@ impl Transport for ZenohTransport {
 
     fn publisher(&self, channel: Channel, region: &str) -> Result<Box<dyn MessagePublisher>, TransportError> {
         let key = self.identity.key(channel, region)?.to_string();
-        let publisher = self.raw_publisher(key.clone(), channel)?;
-        Ok(Box::new(ZenohMessagePublisher { key, publisher, identity: self.identity.clone(), seq: 0 }))
+        let publisher = self.raw_publisher(key, channel)?;
+        Ok(Box::new(ZenohMessagePublisher { publisher, identity: self.identity.clone(), seq: 0 }))
     }
 
     fn subscriber(&self, channel: Channel, expect: Expectation) -> Result<Box<dyn MessageSubscriber>, TransportError> {
@@ -242,41 +247,68 @@ impl Transport for ZenohTransport {
 /// Experience blocks over zenoh: filled on the heap, encoded, put. A put only hands a batch to
 /// the session, so every batch is kept until acknowledged ([`crate::resend`]).
 struct ZenohBlocks {
-    key: String,
-    publisher: Publisher<'static>,
+    publisher: MatchedPublisher,
     block: Box<ExperienceBlock>,
 }
 
-impl ZenohBlocks {
-    fn put(&self, msg: &Message) -> Result<Delivery, TransportError> {
-        put_message(&self.publisher, &self.key, msg)
-    }
-}
-
 impl BlockChannel for ZenohBlocks {
-    const HANDOVER_IS_DELIVERY: bool = false;
+    /// The encoded batch (shared with the put, not copied).
+    type Kept = ZBytes;
 
     fn block(&mut self) -> Result<&mut ExperienceBlock, TransportError> {
         Ok(&mut self.block)
     }
 
-    fn send_block(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
+    fn send_block(&mut self, header: Header) -> (Result<Delivery, TransportError>, Option<ZBytes>) {
+        let encoded = self.block.view().map_err(|e| TransportError::send(&self.publisher.key, format!("{e:?}"))).and_then(|view| {
+            let msg = Message { header, body: Body::Experience(ExperienceBatch::from_view(&view)) };
+            codec::encode(&msg).map(ZBytes::from).map_err(|e| TransportError::encode(&msg, e))
+        });
         let (o, a) = (self.block.obs_dim as usize, self.block.act_dim as usize);
         self.block.reset(o, a);
-        self.put(msg)
+        match encoded {
+            Ok(bytes) => (self.publisher.put_bytes(bytes.clone()), Some(bytes)),
+            Err(e) => (Err(e), None),
+        }
     }
 
-    fn send_again(&mut self, msg: &Message) -> Result<Delivery, TransportError> {
-        self.put(msg)
+    fn send_again(&mut self, kept: &ZBytes) -> Result<Delivery, TransportError> {
+        self.publisher.put_bytes(kept.clone())
     }
 }
 
-/// Encodes and puts `msg`; whether a subscriber matched the key says what it reached.
-fn put_message(publisher: &Publisher<'static>, key: &str, msg: &Message) -> Result<Delivery, TransportError> {
-    let bytes = codec::encode(msg).map_err(|e| TransportError::encode(msg, e))?;
-    publisher.put(bytes).wait().map_err(|e| TransportError::send(key, e))?;
-    let matching = publisher.matching_status().wait().map_err(|e| TransportError::send(key, e))?;
-    Ok(if matching.matching() { Delivery::Reached } else { Delivery::NoReceiver })
+/// A publisher on one key that knows whether any subscriber matches it: a background
+/// matching listener (which zenoh calls at once with the current status, then on every
+/// change) keeps a flag, so a put does not query the routing tables.
+struct MatchedPublisher {
+    key: String,
+    publisher: Publisher<'static>,
+    matching: Arc<AtomicBool>,
+}
+
+impl MatchedPublisher {
+    fn new(key: String, publisher: Publisher<'static>) -> Result<Self, TransportError> {
+        let matching = Arc::new(AtomicBool::new(false));
+        let flag = matching.clone();
+        publisher
+            .matching_listener()
+            .callback(move |status| flag.store(status.matching(), Ordering::Release))
+            .background()
+            .wait()
+            .map_err(|e| TransportError::setup(format!("zenoh matching listener {key}"), e))?;
+        Ok(Self { key, publisher, matching })
+    }
+
+    /// Encodes and puts `msg`.
+    fn put(&self, msg: &Message) -> Result<Delivery, TransportError> {
+        self.put_bytes(codec::encode(msg).map_err(|e| TransportError::encode(msg, e))?.into())
+    }
+
+    /// Puts an encoded message; whether a subscriber matched the key says what it reached.
+    fn put_bytes(&self, bytes: ZBytes) -> Result<Delivery, TransportError> {
+        self.publisher.put(bytes).wait().map_err(|e| TransportError::send(&self.key, e))?;
+        Ok(if self.matching.load(Ordering::Acquire) { Delivery::Reached } else { Delivery::NoReceiver })
+    }
 }
 
 struct ZenohExperienceSubscriber {
@@ -310,8 +342,7 @@ impl ExperienceSubscriber for ZenohExperienceSubscriber {
 }
 
 struct ZenohMessagePublisher {
-    key: String,
-    publisher: Publisher<'static>,
+    publisher: MatchedPublisher,
     identity: Identity,
     seq: u64,
 }
@@ -320,7 +351,7 @@ impl MessagePublisher for ZenohMessagePublisher {
     fn send(&mut self, body: Body, policy_version: u64) -> Result<Delivery, TransportError> {
         let msg = Message { header: self.identity.header(self.seq, policy_version), body };
         self.seq += 1;
-        put_message(&self.publisher, &self.key, &msg)
+        self.publisher.put(&msg)
     }
 }
 

@@ -1,6 +1,8 @@
 //! The reliability protocol on the real backends: what `send` returns means the same over
-//! iceoryx2 and zenoh (a subscriber was there, or nobody), and a batch nobody got is kept and
-//! sent again with its own sequence number once a learner listens.
+//! iceoryx2 and zenoh (a subscriber was there, or nobody); over zenoh every batch is kept until
+//! acknowledged and sent again under its own sequence number, over iceoryx2 none is (a batch
+//! handed over is in the learner's queue; one that reached nobody belongs to a learner that is
+//! gone, whose successor wants none of it).
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -28,9 +30,10 @@ fn send_batch(exp: &mut dyn ExperiencePublisher, n: u64) -> Delivery {
     exp.send(0).unwrap().expect("a batch of one transition is sent")
 }
 
-/// The batches received until `want` distinct ones have come (or 10 s): sequence number -> copies.
-fn received(sub: &mut dyn ExperienceSubscriber, want: usize) -> BTreeMap<u64, usize> {
-    let deadline = Instant::now() + Duration::from_secs(10);
+/// The batches received until `want` distinct ones have come (or `wait`): sequence number ->
+/// copies.
+fn received(sub: &mut dyn ExperienceSubscriber, want: usize, wait: Duration) -> BTreeMap<u64, usize> {
+    let deadline = Instant::now() + wait;
     let mut got = BTreeMap::new();
     while got.len() < want && Instant::now() < deadline {
         sub.drain(usize::MAX, &mut |h, v| {
@@ -44,8 +47,8 @@ fn received(sub: &mut dyn ExperienceSubscriber, want: usize) -> BTreeMap<u64, us
 }
 
 /// Sends until a subscriber is seen (zenoh declares it to the other session asynchronously);
-/// returns the next batch number, and the numbers of those that reached nobody.
-fn send_until_reached(exp: &mut dyn ExperiencePublisher, first: u64, unreached: &mut Vec<u64>) -> u64 {
+/// returns the next batch number.
+fn send_until_reached(exp: &mut dyn ExperiencePublisher, first: u64) -> u64 {
     let deadline = Instant::now() + Duration::from_secs(20);
     let mut n = first;
     loop {
@@ -54,7 +57,6 @@ fn send_until_reached(exp: &mut dyn ExperiencePublisher, first: u64, unreached: 
         if d == Delivery::Reached {
             return n;
         }
-        unreached.push(n - 1);
         assert!(Instant::now() < deadline, "no subscriber seen in 20 s");
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -66,29 +68,32 @@ fn kept_until_a_learner_listens(learner: Box<dyn Transport>, actor: Box<dyn Tran
     let mut ctl = actor.publisher(Channel::Ctl, "A").unwrap();
     assert_eq!(send_batch(&mut *exp, 0), Delivery::NoReceiver, "nobody listens yet");
     assert_eq!(ctl.send(Body::Control(Control::Join), 0).unwrap(), Delivery::NoReceiver);
-    assert_eq!(exp.unacknowledged(), 1, "a batch nobody got is kept");
+    assert_eq!(exp.unacknowledged(), usize::from(every_batch_kept), "zenoh keeps it, iceoryx2 does not");
 
     let mut sub = learner.experience_subscriber(expect(run)).unwrap();
     let _ctl_sub = learner.subscriber(Channel::Ctl, expect(run)).unwrap();
-    let mut unreached = vec![0];
-    let sent = send_until_reached(&mut *exp, 1, &mut unreached);
-    let first = received(&mut *sub, 1);
+    let sent = send_until_reached(&mut *exp, 1);
+    let first = received(&mut *sub, 1, Duration::from_secs(10));
     assert!(first.contains_key(&(sent - 1)), "the batch that reached the learner arrived: {first:?}");
-    let kept: Vec<u64> = if every_batch_kept { (0..sent).collect() } else { unreached };
-    assert_eq!(exp.unacknowledged(), kept.len(), "kept: zenoh every batch, iceoryx2 those nobody got");
+    let kept: Vec<u64> = if every_batch_kept { (0..sent).collect() } else { Vec::new() };
+    assert_eq!(exp.unacknowledged(), kept.len(), "kept: zenoh every batch, iceoryx2 none");
     assert_eq!(ctl.send(Body::Control(Control::Join), 0).unwrap(), Delivery::Reached);
 
     // The learner, silent so far, is heard from: what it has not acknowledged goes again.
     assert_eq!(exp.resend_unacknowledged().unwrap(), kept.len());
-    let again = received(&mut *sub, kept.len());
+    // (Where nothing was kept, half a second shows that nothing comes.)
+    let again = received(&mut *sub, kept.len().max(1), Duration::from_millis(if kept.is_empty() { 500 } else { 10_000 }));
     assert!(kept.iter().all(|s| again.contains_key(s)), "every kept batch arrived again under its own sequence number: {again:?}");
+    if !every_batch_kept {
+        assert!(again.is_empty(), "nothing was sent again: {again:?}");
+    }
     exp.acknowledge(sent);
     assert_eq!((exp.unacknowledged(), exp.resend_unacknowledged().unwrap()), (0, 0), "acknowledged: nothing left to send");
     println!("{:?}: sent {sent}, kept {}, all arrived", actor.backend(), kept.len());
 }
 
 #[test]
-fn over_iceoryx2_a_batch_nobody_got_is_sent_again_when_a_learner_listens() {
+fn over_iceoryx2_sends_say_what_they_reached_and_nothing_is_kept() {
     let run = format!("delivery-ipc-{}", std::process::id());
     let cfg = TransportConfig { backend: Backend::Ipc, ..TransportConfig::default() };
     let learner = connect(&cfg, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
