@@ -9,6 +9,7 @@
 //!   full load.
 
 use geonav_common::Config;
+use geonav_common::atomic_file::replace_file;
 use geonav_common::config::override_arg;
 use geonav_learner::distributed::LearnerSummary;
 use serde::Serialize;
@@ -59,7 +60,7 @@ fn supervised(config: &Config, label: &str, regions: &[&str]) -> anyhow::Result<
     let name = format!("bench-system-{}-{label}", std::process::id());
     let run_dir = dir.path().join(&name);
     std::fs::create_dir_all(&run_dir)?;
-    std::fs::write(run_dir.join("config.toml"), config.to_toml())?;
+    replace_file(&run_dir.join("config.toml"), config.to_toml().as_bytes())?;
     let topology = Topology::from_config(config);
     let (ending, _) = supervise_run(config, &name, &run_dir, &topology, "localhost", false, false)?;
     anyhow::ensure!(ending == Ending::Finished, "the benchmark run did not finish ({ending:?})");

@@ -13,6 +13,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use geonav_common::Config;
+use geonav_common::atomic_file::replace_file;
 use geonav_common::config::{Backend, override_arg};
 use geonav_common::wire::message::Role;
 use geonav_learner::distributed::LearnerSummary;
@@ -206,8 +207,8 @@ fn run_one(
     std::fs::create_dir_all(run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let run_dir = run_dir.canonicalize()?;
     let config_path = run_dir.join("config.toml");
-    std::fs::write(&config_path, config.to_toml())?;
-    std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
+    replace_file(&config_path, config.to_toml().as_bytes())?;
+    replace_file(&run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?.as_bytes())?;
     let host = HostRun {
         config: &config,
         name,

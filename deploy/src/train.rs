@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use geonav_common::atomic_file::replace_file;
 use geonav_common::config::{RewardMode, override_arg};
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
@@ -67,7 +68,7 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
         None
     };
     let report = Report { out_dir: out_dir.clone(), region: args.region.clone(), reward: mode, train: summary, eval };
-    std::fs::write(out_dir.join("train_report.json"), serde_json::to_string_pretty(&report)?)?;
+    replace_file(&out_dir.join("train_report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {

@@ -6,6 +6,7 @@
 
 use anyhow::Context;
 use geonav_common::Config;
+use geonav_common::atomic_file::replace_file;
 
 use crate::cli::{GlobalArgs, UpArgs};
 use crate::presets::preset;
@@ -52,8 +53,8 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
             config_path.display()
         );
     }
-    std::fs::write(&config_path, text)?;
-    std::fs::write(run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?)?;
+    replace_file(&config_path, text.as_bytes())?;
+    replace_file(&run_dir.join("topology.toml"), toml::to_string_pretty(&topology)?.as_bytes())?;
     let distil = topology.distiller_host().as_deref() == Some(args.host.as_str());
     HostRun {
         config: &config,

@@ -105,7 +105,17 @@ fn three_host_run(
     };
     let children: Vec<(Child, &str)> = ["h1", "h2", "h3"].into_iter().map(|h| (up(&lab, dir.path(), &topo, h, total), h)).collect();
     let run_dir = dir.path().join("h1/three-hosts");
-    wait_for(Duration::from_secs(120), "training under way", || env_steps(&run_dir) >= 1000);
+    let t = Instant::now();
+    while env_steps(&run_dir) < 1000 {
+        assert!(
+            t.elapsed() < Duration::from_secs(120),
+            "timed out waiting for training under way (env steps {}); status {:?}\n{}",
+            env_steps(&run_dir),
+            geonav_learner_status(&run_dir),
+            logs(dir.path())
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
     let injected = faults(&lab, &run_dir);
     let summaries: Vec<Value> = children.into_iter().map(|(c, h)| finish(c, h)).collect();
     assert_eq!(summaries[0]["ending"], "Finished", "{}", summaries[0]);

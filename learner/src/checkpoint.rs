@@ -115,8 +115,13 @@ pub fn save(dir: &Path, td3: &Td3, state: &TrainState, replay: Option<&ReplayBuf
     if let Some(rb) = replay {
         save_replay(&replay_path(&path), rb)?;
     }
-    let bytes = safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string()))?;
-    write_atomic(&path, &bytes)?;
+    let written =
+        safetensors::serialize(tensors, Some(meta)).map_err(|e| invalid(&path, e.to_string())).and_then(|b| write_atomic(&path, &b));
+    if let Err(e) = written {
+        // No replay is left beside a checkpoint that was not written (a full disk, say).
+        let _ = fs::remove_file(replay_path(&path));
+        return Err(e);
+    }
     prune(dir, keep, &path);
     Ok(path)
 }

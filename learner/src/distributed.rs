@@ -15,6 +15,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use geonav_common::atomic_file::replace_file;
 use geonav_common::error_context::Context;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::wire::codec::Expectation;
@@ -224,8 +225,7 @@ impl<'a> Learner<'a> {
     fn open(config: &'a Config, opts: &'a LearnerOptions) -> crate::error::Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
-        std::fs::write(opts.out_dir.join("config.toml"), config.to_toml())
-            .context_of(|| format!("writing {}/config.toml", opts.out_dir.display()))?;
+        replace_file(&opts.out_dir.join("config.toml"), config.to_toml().as_bytes())?;
         let world = World::new(config.clone())?;
         let (obs_dim, act_dim) = (world.env_spec(&opts.region)?.obs_dim(), 2);
         let ckpt_dir = checkpoint_dir(&opts.out_dir);
@@ -235,8 +235,9 @@ impl<'a> Learner<'a> {
         let limiter = limiter_for(config, s.env_steps, s.td3.updates, s.warmup_until, learning_starts);
         let evaluator = Evaluator::new(&world, &opts.region, config, &opts.out_dir, resume)?;
         let progress_columns = [&PROGRESS_COLUMNS[..], &SYSTEM_COLUMNS[..]].concat();
-        let progress = ProgressLog::open(&opts.out_dir, &progress_columns, resume, config.train.tensorboard)?;
-        let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resume)?;
+        let resumed_at = s.resumed.then_some(s.env_steps);
+        let progress = ProgressLog::open(&opts.out_dir, &progress_columns, resumed_at, config.train.tensorboard)?;
+        let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resumed_at)?;
 
         let identity = Identity::new(&opts.run, Role::Learner, &teacher, 0)?;
         let (run_id, incarnation) = (identity.run_id, identity.incarnation);

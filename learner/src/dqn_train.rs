@@ -120,7 +120,7 @@ struct EpisodeLog {
 impl EpisodeLog {
     fn open(dir: &Path) -> crate::error::Result<Self> {
         let path = dir.join("episodes.csv");
-        let csv = open_csv(&path, &["episode", "env_step", "return", "length", "success"], false)?;
+        let csv = open_csv(&path, &["episode", "env_step", "return", "length", "success"], None)?;
         Ok(Self { csv, path, count: 0, episode_return: 0.0, length: 0, first_success: None, recent: VecDeque::with_capacity(RECENT) })
     }
 
@@ -177,7 +177,7 @@ pub fn train_dqn<E: DiscreteEnv>(
     let mut replay = ReplayBuffer::new(env.obs_dim(), 1, cfg.buffer_size, streams.replay(0));
     let mut rng = Pcg64Mcg::seed_from_u64(streams.exploration());
     let mut episodes = EpisodeLog::open(out_dir)?;
-    let mut progress = ProgressLog::open(out_dir, &DQN_PROGRESS_COLUMNS, false, tensorboard)?;
+    let mut progress = ProgressLog::open(out_dir, &DQN_PROGRESS_COLUMNS, None, tensorboard)?;
     let (mut obs, mut next_obs) = (vec![0.0f32; env.obs_dim()], vec![0.0f32; env.obs_dim()]);
     env.reset(&mut obs)?;
     let start = Instant::now();

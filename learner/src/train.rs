@@ -17,6 +17,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use geonav_common::Config;
+use geonav_common::atomic_file::replace_file;
 use geonav_common::error_context::Context;
 use geonav_common::exploration;
 use geonav_common::metrics::SuccessTracker;
@@ -78,8 +79,7 @@ pub fn train_with<E: TrainEnv>(
     mut evaluator: Option<&mut Evaluator>,
 ) -> crate::error::Result<TrainSummary> {
     fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
-    fs::write(opts.out_dir.join("config.toml"), config.to_toml())
-        .context_of(|| format!("writing {}/config.toml", opts.out_dir.display()))?;
+    replace_file(&opts.out_dir.join("config.toml"), config.to_toml().as_bytes())?;
     let begin = start(config, env.obs_dim(), env.act_dim(), &checkpoint_dir(&opts.out_dir), opts.resume)?;
     let mut run = SerialRun::new(config, opts, begin)?;
     let first_episode = SeedStreams::new(config.train.seed).training_episode(run.tracker.episodes);
@@ -126,8 +126,9 @@ struct SerialRun<'a> {
 impl<'a> SerialRun<'a> {
     fn new(config: &'a Config, opts: &'a TrainOptions, s: Start) -> crate::error::Result<Self> {
         let (t, obs_dim) = (&config.train, s.td3.shape.obs_dim);
-        let progress = ProgressLog::open(&opts.out_dir, &PROGRESS_COLUMNS, s.resumed, config.train.tensorboard)?;
-        let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, s.resumed)?;
+        let resumed_at = s.resumed.then_some(s.env_steps);
+        let progress = ProgressLog::open(&opts.out_dir, &PROGRESS_COLUMNS, resumed_at, config.train.tensorboard)?;
+        let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resumed_at)?;
         let bar = if opts.progress { ProgressBar::new(t.total_timesteps) } else { ProgressBar::hidden() };
         bar.set_style(
             ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} steps {per_sec} {msg}")

@@ -2,10 +2,11 @@
 //! cleanrl's metric names (and, with `train.tensorboard`, the same rows as TensorBoard
 //! scalars in an event file beside it), and `episodes.csv`, one row per episode.
 
-use std::fs::{File, OpenOptions};
+use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 
+use geonav_common::atomic_file::replace_file;
 use geonav_common::error_context::Context;
 use geonav_common::tensorboard::{EventWriter, row_scalars};
 
@@ -95,20 +96,44 @@ impl Window {
     }
 }
 
-/// Opens a CSV log, writing `header` unless appending to an existing file.
-pub fn open_csv(path: &Path, header: &[&str], append: bool) -> crate::error::Result<File> {
-    let exists = append && path.exists();
-    let mut f = OpenOptions::new()
-        .create(true)
-        .append(append)
-        .write(true)
-        .truncate(!append)
-        .open(path)
-        .context_of(|| format!("opening {}", path.display()))?;
-    if !exists {
-        writeln!(f, "{}", header.join(",")).context_of(|| format!("writing {}", path.display()))?;
+/// Opens a CSV log: a new one with `header`, or, for a run resumed from a checkpoint at env
+/// step `resumed_at`, the existing one cut back to what it held at that checkpoint (see
+/// [`rows_up_to`]), to be appended to.
+pub fn open_csv(path: &Path, header: &[&str], resumed_at: Option<u64>) -> crate::error::Result<File> {
+    if let Some(step) = resumed_at
+        && path.exists()
+    {
+        let text = fs::read_to_string(path).context_of(|| format!("reading {}", path.display()))?;
+        let kept = rows_up_to(&text, step);
+        if kept.len() != text.len() {
+            tracing::info!(path = %path.display(), dropped_bytes = text.len() - kept.len(), "log cut back to its checkpoint");
+            replace_file(path, kept.as_bytes())?;
+        }
+        if !kept.is_empty() {
+            return Ok(OpenOptions::new().append(true).open(path).context_of(|| format!("opening {}", path.display()))?);
+        }
     }
+    let mut f = File::create(path).context_of(|| format!("creating {}", path.display()))?;
+    writeln!(f, "{}", header.join(",")).context_of(|| format!("writing {}", path.display()))?;
     Ok(f)
+}
+
+/// What a log held when its run was checkpointed at env step `step`: the header and every
+/// complete row whose `global_step` is at most `step`. A torn last line (a crash or a full
+/// disk mid-write) goes, and so do the rows logged after the checkpoint, which the resumed run
+/// logs again. Empty when not even the header is complete.
+pub fn rows_up_to(text: &str, step: u64) -> String {
+    let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));
+    let Some(header) = lines.next() else { return String::new() };
+    let step_column = header.trim_end().split(',').position(|c| c == "global_step");
+    let mut kept = header.to_string();
+    for line in lines {
+        let row_step = step_column.and_then(|i| line.trim_end().split(',').nth(i)).and_then(|v| v.parse::<u64>().ok());
+        if row_step.is_some_and(|s| s <= step) || step_column.is_none() {
+            kept.push_str(line);
+        }
+    }
+    kept
 }
 
 /// `progress.csv`, and its rows again as TensorBoard scalars (tags the column names, step the
@@ -121,11 +146,11 @@ pub struct ProgressLog {
 }
 
 impl ProgressLog {
-    /// Opens `dir/progress.csv` (appending on resume) and, with `tensorboard`, a new event
-    /// file in `dir`.
-    pub fn open(dir: &Path, header: &[&str], append: bool, tensorboard: bool) -> crate::error::Result<Self> {
+    /// Opens `dir/progress.csv` (on resume, cut back to its checkpoint at `resumed_at` and
+    /// appended to) and, with `tensorboard`, a new event file in `dir`.
+    pub fn open(dir: &Path, header: &[&str], resumed_at: Option<u64>, tensorboard: bool) -> crate::error::Result<Self> {
         let path = dir.join("progress.csv");
-        let csv = open_csv(&path, header, append)?;
+        let csv = open_csv(&path, header, resumed_at)?;
         let events = if tensorboard {
             Some(EventWriter::create(dir).context_of(|| format!("creating an event file in {}", dir.display()))?)
         } else {
@@ -146,5 +171,34 @@ impl ProgressLog {
                 .context_of(|| format!("writing the event file beside {}", self.path.display()))?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resumed_log_keeps_the_rows_up_to_its_checkpoint_and_drops_a_torn_line() {
+        let text = "global_step,updates\n100,0\n200,100\n300,200\n40";
+        assert_eq!(rows_up_to(text, 200), "global_step,updates\n100,0\n200,100\n");
+        assert_eq!(rows_up_to(text, 1000), "global_step,updates\n100,0\n200,100\n300,200\n");
+        // The step may be any column (episodes.csv has it second).
+        assert_eq!(rows_up_to("episode,global_step\n1,50\n2,150\n", 100), "episode,global_step\n1,50\n");
+        // A torn header is no log at all.
+        assert_eq!(rows_up_to("global_st", 100), "");
+    }
+
+    #[test]
+    fn open_csv_cuts_a_resumed_log_back_and_appends_after_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("progress.csv");
+        std::fs::write(&path, "global_step,updates\n100,0\n200,100\n30").unwrap();
+        let mut f = open_csv(&path, &["global_step", "updates"], Some(100)).unwrap();
+        writeln!(f, "200,50").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "global_step,updates\n100,0\n200,50\n");
+        // A fresh run starts the log again.
+        drop(open_csv(&path, &["global_step", "updates"], None).unwrap());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "global_step,updates\n");
     }
 }

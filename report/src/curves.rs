@@ -6,6 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::font::{FAMILY, ensure_font};
+use crate::png_file::draw_png;
 use crate::{FigureError, draw_err};
 
 /// One run's curve: a label and `(episode, return)` points.
@@ -48,11 +49,11 @@ pub fn moving_average(points: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
 /// Draws the curves to a PNG.
 pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usize) -> Result<(), FigureError> {
     ensure_font()?;
-    let root = BitMapBackend::new(out, (1000, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(out))?;
-    draw_panel(&root, out, curves, title, window, 24)?;
-    root.present().map_err(draw_err(out))?;
-    Ok(())
+    draw_png(out, (1000, 620), |root| {
+        root.fill(&WHITE).map_err(draw_err(out))?;
+        draw_panel(&root, out, curves, title, window, 24)?;
+        Ok(())
+    })
 }
 
 /// The paper's Fig. 5.1: one panel per region (`(title, curves)`, up to four, 2 x 2), each with
@@ -60,15 +61,15 @@ pub fn draw_reward_curves(out: &Path, curves: &[Curve], title: &str, window: usi
 pub fn draw_reward_curve_panels(out: &Path, panels: &[(String, Vec<Curve>)], title: &str, window: usize) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
-    let root = BitMapBackend::new(out, (1600, 1100)).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let (top, body) = root.split_vertically(44);
-    top.draw(&Text::new(title.to_string(), (14, 10), (FAMILY, 24).into_font())).map_err(&err)?;
-    for (area, (panel_title, curves)) in body.split_evenly((2, 2)).iter().zip(panels) {
-        draw_panel(area, out, curves, panel_title, window, 19)?;
-    }
-    root.present().map_err(&err)?;
-    Ok(())
+    draw_png(out, (1600, 1100), |root| {
+        root.fill(&WHITE).map_err(&err)?;
+        let (top, body) = root.split_vertically(44);
+        top.draw(&Text::new(title.to_string(), (14, 10), (FAMILY, 24).into_font())).map_err(&err)?;
+        for (area, (panel_title, curves)) in body.split_evenly((2, 2)).iter().zip(panels) {
+            draw_panel(area, out, curves, panel_title, window, 19)?;
+        }
+        Ok(())
+    })
 }
 
 fn draw_panel<DB: DrawingBackend>(

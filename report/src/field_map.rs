@@ -9,6 +9,7 @@ use geonav_common::region::Bounds;
 use plotters::prelude::*;
 
 use crate::font::{FAMILY, ensure_font};
+use crate::png_file::draw_png;
 use crate::{FigureError, draw_err};
 
 /// A labelled rectangle to draw on the map.
@@ -21,54 +22,54 @@ pub struct LabelledRegion<'a> {
 pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledRegion<'_>], title: &str) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
-    let root = BitMapBackend::new(out, (1200, 720)).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let (main, bar) = root.split_horizontally(1060);
+    draw_png(out, (1200, 720), |root| {
+        root.fill(&WHITE).map_err(&err)?;
+        let (main, bar) = root.split_horizontally(1060);
 
-    let raster = Raster::sample(grid, map, 450, 250);
-    let (cols, dlon, dlat, lo, hi) = (raster.cols, raster.dlon, raster.dlat, raster.lo, raster.hi);
-    let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
+        let raster = Raster::sample(grid, map, 450, 250);
+        let (cols, dlon, dlat, lo, hi) = (raster.cols, raster.dlon, raster.dlat, raster.lo, raster.hi);
+        let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
 
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, (FAMILY, 26))
-        .margin(12)
-        .x_label_area_size(50)
-        .y_label_area_size(64)
-        .build_cartesian_2d(map.lon[0]..map.lon[1], map.lat[0]..map.lat[1])
-        .map_err(&err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("Longitude (degrees east)")
-        .y_desc("Latitude (degrees north)")
-        .label_style((FAMILY, 16))
-        .axis_desc_style((FAMILY, 18))
-        .draw()
-        .map_err(&err)?;
-    chart
-        .draw_series(raster.values.iter().enumerate().map(|(k, v)| {
-            let (r, c) = (k / cols, k % cols);
-            let x0 = map.lon[0] + c as f64 * dlon;
-            let y0 = map.lat[0] + r as f64 * dlat;
-            Rectangle::new([(x0, y0), (x0 + dlon, y0 + dlat)], colour(*v).filled())
-        }))
-        .map_err(&err)?;
-    for region in regions {
-        let b = region.bounds;
-        chart
-            .draw_series(std::iter::once(Rectangle::new([(b.lon[0], b.lat[0]), (b.lon[1], b.lat[1])], RED.stroke_width(3))))
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, (FAMILY, 26))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(64)
+            .build_cartesian_2d(map.lon[0]..map.lon[1], map.lat[0]..map.lat[1])
             .map_err(&err)?;
-        let centre = ((b.lon[0] + b.lon[1]) / 2.0, (b.lat[0] + b.lat[1]) / 2.0);
-        let style = TextStyle::from((FAMILY, 30).into_font()).color(&WHITE).pos(plotters::style::text_anchor::Pos::new(
-            plotters::style::text_anchor::HPos::Center,
-            plotters::style::text_anchor::VPos::Center,
-        ));
-        chart.draw_series(std::iter::once(Text::new(region.name.to_string(), centre, style))).map_err(&err)?;
-    }
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("Longitude (degrees east)")
+            .y_desc("Latitude (degrees north)")
+            .label_style((FAMILY, 16))
+            .axis_desc_style((FAMILY, 18))
+            .draw()
+            .map_err(&err)?;
+        chart
+            .draw_series(raster.values.iter().enumerate().map(|(k, v)| {
+                let (r, c) = (k / cols, k % cols);
+                let x0 = map.lon[0] + c as f64 * dlon;
+                let y0 = map.lat[0] + r as f64 * dlat;
+                Rectangle::new([(x0, y0), (x0 + dlon, y0 + dlat)], colour(*v).filled())
+            }))
+            .map_err(&err)?;
+        for region in regions {
+            let b = region.bounds;
+            chart
+                .draw_series(std::iter::once(Rectangle::new([(b.lon[0], b.lat[0]), (b.lon[1], b.lat[1])], RED.stroke_width(3))))
+                .map_err(&err)?;
+            let centre = ((b.lon[0] + b.lon[1]) / 2.0, (b.lat[0] + b.lat[1]) / 2.0);
+            let style = TextStyle::from((FAMILY, 30).into_font()).color(&WHITE).pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+            chart.draw_series(std::iter::once(Text::new(region.name.to_string(), centre, style))).map_err(&err)?;
+        }
 
-    draw_colour_bar(&bar, lo, hi, out)?;
-    root.present().map_err(&err)?;
-    Ok(())
+        draw_colour_bar(&bar, lo, hi, out)?;
+        Ok(())
+    })
 }
 
 /// F sampled on a raster of `cols` x `rows` points over the map (a few pixels per cell), with

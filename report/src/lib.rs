@@ -6,11 +6,13 @@
 //! - [`curves`]: reward curves (the paper's Fig. 5.1 panels) from training logs.
 //! - [`box_plots`]: the paper's Fig. 5.2, box plots of heading MAE/RMSE, NE and TNT per method.
 //! - [`trajectories`]: the paper's Fig. 5.3, trajectories of several tasks for every method.
+//! - `png_file`: every figure is drawn beside its name and renamed into place (never torn).
 
 pub mod box_plots;
 pub mod curves;
 pub mod field_map;
 pub mod font;
+mod png_file;
 pub mod trajectories;
 
 /// Errors from drawing a figure.
@@ -20,6 +22,12 @@ pub enum FigureError {
     Font(#[from] font::FontError),
     #[error("cannot draw {path}: {message}")]
     Draw { path: String, message: String },
+    #[error("writing {path}: {source}")]
+    Write {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 pub(crate) fn draw_err<E: std::fmt::Display>(path: &std::path::Path) -> impl Fn(E) -> FigureError + '_ {

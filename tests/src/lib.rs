@@ -5,8 +5,12 @@
 //!   or loaded once and shared).
 //! - [`netns`]: test hosts as network namespaces on a bridge, with links to cut, delay and
 //!   make lossy (the multi-host and partition tests of `deploy/tests/hosts.rs`).
+//! - [`small_disk`]: a small tmpfs that a test fills up (the disk-full tests).
+//! - [`root`]: tests that need root skip with one line when not root, and fail under `CI=true`.
 
 pub mod netns;
+pub mod root;
+pub mod small_disk;
 
 pub mod world {
     use std::sync::OnceLock;

@@ -83,19 +83,10 @@ impl Lab {
     /// cannot run fails rather than pass silently.
     /// The test is named by its thread, as the test harness names it.
     pub fn for_test(names: &[&str]) -> Option<Self> {
-        let thread = std::thread::current();
-        let test = thread.name().unwrap_or("this test");
-        // SAFETY: geteuid has no preconditions and cannot fail.
-        let root = unsafe { libc::geteuid() } == 0;
-        if !root {
-            assert!(
-                std::env::var("CI").as_deref() != Ok("true"),
-                "{test} needs root for its network namespaces, and CI=true does not skip it"
-            );
-            eprintln!("skipped {test}: it needs root for its network namespaces (run as root; CI=true makes this a failure)");
+        if !crate::root::may_run("its network namespaces") {
             return None;
         }
-        Some(Self::new(names).unwrap_or_else(|e| panic!("{test}: making the test hosts failed (root, iproute2 and nftables needed): {e}")))
+        Some(Self::new(names).unwrap_or_else(|e| panic!("making the test hosts failed (root, iproute2 and nftables needed): {e}")))
     }
 
     /// Makes one host per name. Fails (with what `ip` said) when not root or without iproute2.

@@ -8,21 +8,12 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use geonav_common::config::{Backend, TransportConfig};
-use geonav_common::nn::policy::PolicyShape;
-use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
-use geonav_common::wire::message::{Body, Control, Role, run_id};
+use geonav_common::wire::message::{Body, Control, Role};
 use geonav_transport::{Delivery, ExperiencePublisher, ExperienceSubscriber, Identity, Transport, connect};
 
-fn expect(run: &str) -> Expectation {
-    Expectation {
-        run_id: run_id(run),
-        region: Some("A".into()),
-        obs_dim: 3,
-        act_dim: 2,
-        policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] },
-    }
-}
+mod common;
+use common::expect;
 
 /// One transition per batch, its reward the batch's number.
 fn send_batch(exp: &mut dyn ExperiencePublisher, n: u64) -> Delivery {
@@ -104,13 +95,8 @@ fn over_iceoryx2_sends_say_what_they_reached_and_nothing_is_kept() {
 #[test]
 fn over_zenoh_every_batch_is_kept_until_acknowledged_and_sends_say_what_they_reached() {
     let run = format!("delivery-zenoh-{}", std::process::id());
-    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut listen = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
-    listen.zenoh.listen = vec![endpoint.clone()];
+    let (listen, dial) = common::zenoh_listen_and_dial();
     let learner = connect(&listen, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
-    let mut dial = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
-    dial.zenoh.connect = vec![endpoint];
     let actor = connect(&dial, Identity::new(&run, Role::Actor, "A", 0).unwrap()).unwrap();
     kept_until_a_learner_listens(learner, actor, &run, true);
 }

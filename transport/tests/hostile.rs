@@ -5,23 +5,15 @@
 use std::time::{Duration, Instant};
 
 use geonav_common::config::{Backend, TransportConfig};
-use geonav_common::nn::policy::PolicyShape;
-use geonav_common::wire::codec::{Expectation, encode};
+use geonav_common::wire::codec::encode;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::*;
 use geonav_transport::{ExperienceBlock, Identity, connect};
 use iceoryx2::prelude::*;
 use zenoh::Wait;
 
-fn expect(run: &str) -> Expectation {
-    Expectation {
-        run_id: run_id(run),
-        region: Some("A".into()),
-        obs_dim: 3,
-        act_dim: 2,
-        policy: PolicyShape { obs_dim: 3, act_dim: 2, hidden: [4, 4] },
-    }
-}
+mod common;
+use common::expect;
 
 fn stats_message(run: &str, region: &str, version: u16, ret: f32) -> Vec<u8> {
     let header = Header {
@@ -146,16 +138,11 @@ fn hostile_samples_over_iceoryx2_are_counted_and_dropped() {
 #[test]
 fn hostile_puts_over_zenoh_are_counted_and_dropped() {
     let run = format!("hostile-zenoh-{}", std::process::id());
-    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut cfg = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
-    cfg.zenoh.listen = vec![endpoint.clone()];
+    let (cfg, peer) = common::zenoh_listen_and_dial();
     let learner = connect(&cfg, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
     let mut stats = learner.subscriber(Channel::Stats, expect(&run)).unwrap();
     let mut ctl = learner.subscriber(Channel::Ctl, expect(&run)).unwrap();
 
-    let mut peer = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
-    peer.zenoh.connect = vec![endpoint];
     let owner = geonav_transport::security::SessionOwner { user: "actor-A", run: &run, guards: &[], listens: false };
     let session = zenoh::open(geonav_transport::zenoh_net::zenoh_config(&peer, &owner).unwrap()).wait().unwrap();
     std::thread::sleep(Duration::from_millis(500));
