@@ -216,6 +216,13 @@ fn smoke_config() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
 }
 
+/// The newest checkpoint in `dir` that was written whole (its name; temp files and replays
+/// are not checkpoints).
+fn newest_complete_checkpoint(dir: &Path) -> Option<String> {
+    let names = std::fs::read_dir(dir).ok()?.flatten().map(|e| e.file_name().to_string_lossy().into_owned());
+    names.filter(|n| n.starts_with("step-") && n.ends_with(".safetensors") && !n.contains(".replay.") && !n.contains(".tmp.")).max()
+}
+
 fn eval_newest(out: &Path) -> Output {
     geonav()
         .args([
@@ -243,14 +250,17 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     let train = |resume: bool| {
         let mut c = geonav();
         c.args(["--config", smoke_config().to_str().unwrap(), "--set", "train.checkpoint_every=100", "--set", "train.keep_checkpoints=3"]);
+        c.args(["--set", "train.save_replay=true"]);
         c.args(["train", "--region", "A", "--steps", "1000000", "--eval-tasks", "0", "--json", "--out", out.to_str().unwrap()]);
         if resume {
             c.arg("--resume");
         }
         c.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
     };
-    let kills = 20;
+    // GEONAV_CHECKPOINT_KILLS=200 for the long version (docs/system.md).
+    let kills: u32 = std::env::var("GEONAV_CHECKPOINT_KILLS").ok().and_then(|v| v.parse().ok()).unwrap_or(30);
     for k in 0..kills {
+        let newest_before = newest_complete_checkpoint(&out.join("checkpoints"));
         let mut child = train(k > 0);
         // Kill at a random moment once the first checkpoint exists: checkpoints are written
         // every 100 steps, so many kills land inside a write.
@@ -258,20 +268,19 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
         std::thread::sleep(Duration::from_millis(rng.random_range(50..1500)));
         signal(child.id() as u64, libc::SIGKILL);
         child.wait().unwrap();
+        if let Some(newest) = newest_before {
+            let mut err = String::new();
+            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+            let resumed = err.lines().find(|l| l.contains("resuming")).unwrap_or_else(|| panic!("kill {k}: no resume logged:\n{err}"));
+            assert!(resumed.contains(&newest), "kill {k}: not resumed from the newest complete checkpoint {newest}: {resumed}");
+        }
         let e = eval_newest(&out);
         assert!(e.status.success(), "after kill {k} no checkpoint loads: {}", String::from_utf8_lossy(&e.stderr));
     }
     // A corrupt newest checkpoint and a hostile one (a header length of 2^64-1) are refused by
     // name, and the previous one is used.
     let ckpts = out.join("checkpoints");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&ckpts)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "safetensors"))
-        .collect();
-    files.sort();
-    let newest = files.last().unwrap().clone();
+    let newest = ckpts.join(newest_complete_checkpoint(&ckpts).expect("checkpoints were written"));
     let bytes = std::fs::read(&newest).unwrap();
     std::fs::write(&newest, &bytes[..bytes.len() / 2]).unwrap();
     let mut hostile = u64::MAX.to_le_bytes().to_vec();
