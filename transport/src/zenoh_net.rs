@@ -59,6 +59,10 @@ fn json_list(items: &[String]) -> String {
     format!("[{}]", quoted.join(","))
 }
 
+/// How long a client's session waits for its router at start before it fails (then the
+/// supervisor restarts the process).
+pub const CLIENT_WAITS_FOR_ROUTER_MS: u64 = 60_000;
+
 /// The zenoh configuration of one process (`owner`: who it is, for its security settings).
 pub fn zenoh_config(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<zenoh::Config, TransportError> {
     let z = &cfg.zenoh;
@@ -74,6 +78,12 @@ pub fn zenoh_config(cfg: &TransportConfig, owner: &SessionOwner<'_>) -> Result<z
     // Dial again soon when a peer is not (or no longer) there: processes start in any order and
     // restart within a second (zenoh's default starts at 1 s and backs off to 4 s).
     set("connect/retry", "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}".into())?;
+    // A client waits for its router at start, dialling on the schedule above, for up to
+    // CLIENT_WAITS_FOR_ROUTER_MS; zenoh's default for a client is not to wait at all, so a
+    // process started a moment before its router (every host of a run starts at once) failed,
+    // and its restarts, backing off, could outlast a router that was slow to come up. A peer
+    // does not wait (it dials in the background).
+    set("connect/timeout_ms", format!("{{router: -1, peer: -1, client: {CLIENT_WAITS_FOR_ROUTER_MS}}}"))?;
     set("transport/link/rx/max_message_size", z.max_message_bytes.to_string())?;
     set("low_pass_filter", low_pass_filter(owner.run).to_string())?;
     secure(&mut c, &z.security, owner)?;

@@ -1,0 +1,36 @@
+//! Processes of a run start in any order: a zenoh client whose router is not up yet waits for
+//! it (dialling again on its retry schedule) instead of failing at once, zenoh's default for
+//! a client.
+
+use std::time::Duration;
+
+use geonav_common::config::{Backend, TransportConfig, ZenohMode};
+use geonav_common::wire::message::Role;
+use geonav_transport::{Identity, connect};
+
+#[test]
+fn a_client_started_before_its_router_waits_for_it_and_connects() {
+    let run = format!("start-order-{}", std::process::id());
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut router = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
+    router.zenoh.mode = ZenohMode::Router;
+    router.zenoh.listen = vec![endpoint.clone()];
+    let mut client = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
+    client.zenoh.mode = ZenohMode::Client;
+    client.zenoh.connect = vec![endpoint];
+
+    let r = run.clone();
+    let (stop, stopped) = std::sync::mpsc::channel::<()>();
+    let late_router = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(1500));
+        let router = connect(&router, Identity::new(&r, Role::Learner, "A", 0).unwrap()).expect("the router opens");
+        let _ = stopped.recv();
+        drop(router);
+    });
+    // Opened before the router listens: it must wait, not fail.
+    let actor = connect(&client, Identity::new(&run, Role::Actor, "A", 0).unwrap());
+    drop(stop);
+    late_router.join().unwrap();
+    assert!(actor.is_ok(), "a client started before its router failed: {:?}", actor.err());
+}
