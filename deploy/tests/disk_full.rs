@@ -1,7 +1,8 @@
 //! A full disk (a small tmpfs the test mounts and fills; needs root): `geonav train` stops
 //! with an error naming the file and ENOSPC, leaves nothing half-written under a final name
 //! and its previous checkpoint loadable, and `--resume` finishes the run once space is freed,
-//! its logs holding every step once. A figure written onto a full disk is refused the same way.
+//! its logs holding every step once. `geonav distill` likewise, every round logged once; a
+//! figure written onto a full disk is refused the same way.
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -119,4 +120,75 @@ fn a_figure_onto_a_full_disk_is_refused_by_name_and_leaves_no_file() {
     disk.free();
     ok(geonav().args(["plot", "curves"]).arg(&log).arg("--out").arg(&png).output().unwrap());
     assert!(size(&png) > 10_000);
+}
+
+fn smoke_config() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
+}
+
+fn distill(teachers: &Path, student: &Path, rounds: u32, resume: bool) -> Output {
+    let mut c = geonav();
+    c.arg("--config").arg(smoke_config());
+    for set in [format!("distill.max_rounds={rounds}"), format!("distill.patience={rounds}")] {
+        c.args(["--set", &set]);
+    }
+    c.args(["distill", "--regions", "A,B", "--json", "--teachers"]).arg(teachers).arg("--out").arg(student);
+    if resume {
+        c.arg("--resume");
+    }
+    c.output().expect("geonav runs")
+}
+
+#[test]
+fn a_full_disk_stops_distillation_cleanly_and_resume_finishes_it() {
+    let Some(disk) = SmallDisk::for_test(256 << 20) else { return };
+    let teachers = tempfile::tempdir().unwrap();
+    for region in ["A", "B"] {
+        let out = teachers.path().join(region);
+        let mut c = geonav();
+        c.arg("--config").arg(smoke_config()).args([
+            "train",
+            "--region",
+            region,
+            "--steps",
+            "1500",
+            "--eval-tasks",
+            "0",
+            "--json",
+            "--out",
+        ]);
+        ok(c.arg(&out).output().unwrap());
+    }
+    let student = disk.path().join("student");
+    ok(distill(teachers.path(), &student, 1, false));
+    let checkpoints = student.join("checkpoints");
+    let before = files(&checkpoints);
+    let newest = before.iter().max().expect("a distillation checkpoint").clone();
+
+    // Room for less than the next checkpoint (its datasets only grow).
+    disk.fill(size(&newest) / 2);
+    let o = distill(teachers.path(), &student, 3, true);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "distillation went on with a full disk:\n{err}");
+    assert_eq!(err.matches("No space left on device").count(), 1, "the error does not say ENOSPC, once:\n{err}");
+    assert!(err.contains(&checkpoints.display().to_string()), "the error does not name the file:\n{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    println!("a full disk stopped distillation with: {}", err.trim_end().lines().last().unwrap_or(""));
+    let left = files(&student);
+    assert!(!left.iter().any(|p| p.to_string_lossy().contains(".tmp.")), "a temp file was left: {left:?}");
+    assert_eq!(files(&checkpoints), before, "the checkpoints are what they were");
+
+    disk.free();
+    ok(distill(teachers.path(), &student, 3, true));
+    let text = std::fs::read_to_string(student.join("distill.csv")).unwrap();
+    let rows: Vec<(u32, String)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut f = l.split(',');
+            (f.next().unwrap().parse().unwrap(), f.next().unwrap().to_string())
+        })
+        .collect();
+    let want: Vec<(u32, String)> = (0..3).flat_map(|r| ["A", "B"].map(|g| (r, g.to_string()))).collect();
+    assert_eq!(rows, want, "every round of every region logged once:\n{text}");
 }

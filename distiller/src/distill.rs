@@ -311,7 +311,8 @@ fn validate(student: &Student, validation: &[(String, Arc<EnvSpec>, Vec<Task>)])
 /// one runs again; without this it would appear twice.
 fn keep_rounds_before(log_path: &Path, round: u32) -> Result<()> {
     let text = std::fs::read_to_string(log_path).context_of(|| format!("reading {}", log_path.display()))?;
-    let mut lines = text.lines();
+    // Complete lines only: a torn last one (a crash or a full disk mid-write) goes.
+    let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n')).map(|l| l.trim_end_matches('\n'));
     let mut kept: Vec<&str> = lines.next().into_iter().collect();
     kept.extend(lines.filter(|l| l.split(',').next().and_then(|r| r.parse::<u32>().ok()).is_some_and(|r| r < round)));
     let mut out = kept.join("\n");
@@ -412,5 +413,9 @@ mod log_tests {
         std::fs::write(&log, "round,region\n0,A\n0,B\n1,A\n1,B\n2,A\n").unwrap();
         keep_rounds_before(&log, 1).unwrap();
         assert_eq!(std::fs::read_to_string(&log).unwrap(), "round,region\n0,A\n0,B\n");
+        // A torn last line goes, even of a round before the checkpoint.
+        std::fs::write(&log, "round,region\n0,A\n0,B\n1,A\n1").unwrap();
+        keep_rounds_before(&log, 2).unwrap();
+        assert_eq!(std::fs::read_to_string(&log).unwrap(), "round,region\n0,A\n0,B\n1,A\n");
     }
 }
