@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 mod common;
-use common::{geonav, ok};
+use common::{geonav, ok, smoke_config};
 use geonav_tests::small_disk::SmallDisk;
 
 const TRAIN: [&str; 14] = [
@@ -122,10 +122,6 @@ fn a_figure_onto_a_full_disk_is_refused_by_name_and_leaves_no_file() {
     assert!(size(&png) > 10_000);
 }
 
-fn smoke_config() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
-}
-
 fn distill(teachers: &Path, student: &Path, rounds: u32, resume: bool) -> Output {
     let mut c = geonav();
     c.arg("--config").arg(smoke_config());
@@ -143,22 +139,7 @@ fn distill(teachers: &Path, student: &Path, rounds: u32, resume: bool) -> Output
 fn a_full_disk_stops_distillation_cleanly_and_resume_finishes_it() {
     let Some(disk) = SmallDisk::for_test(256 << 20) else { return };
     let teachers = tempfile::tempdir().unwrap();
-    for region in ["A", "B"] {
-        let out = teachers.path().join(region);
-        let mut c = geonav();
-        c.arg("--config").arg(smoke_config()).args([
-            "train",
-            "--region",
-            region,
-            "--steps",
-            "1500",
-            "--eval-tasks",
-            "0",
-            "--json",
-            "--out",
-        ]);
-        ok(c.arg(&out).output().unwrap());
-    }
+    common::train_smoke_teachers(teachers.path(), &["A", "B"]);
     let student = disk.path().join("student");
     ok(distill(teachers.path(), &student, 1, false));
     let checkpoints = student.join("checkpoints");

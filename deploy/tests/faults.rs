@@ -14,7 +14,7 @@ use std::time::Duration;
 use rand::{RngExt, SeedableRng};
 
 mod common;
-use common::{geonav, json, last_json_line, ok, pid_of, restart_ms, try_json, wait_for};
+use common::{geonav, json, last_json_line, ok, pid_of, restart_ms, smoke_config, try_json, wait_for};
 use serde_json::Value;
 
 /// One test at a time: they count the machine's iceoryx2 resources and share its two cores.
@@ -212,10 +212,6 @@ fn a_stopped_actor_never_stalls_its_learner() {
 }
 
 /// The smoke preset as a config file (the tests run in `deploy/`).
-fn smoke_config() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
-}
-
 /// The newest checkpoint in `dir` that was written whole (its name; temp files and replays
 /// are not checkpoints).
 fn newest_complete_checkpoint(dir: &Path) -> Option<String> {
@@ -324,25 +320,7 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
     let _serial = serial();
     let dir = common::RunDir::new();
     let config = smoke_config();
-    for region in ["A", "B"] {
-        ok(geonav()
-            .args([
-                "--config",
-                config.to_str().unwrap(),
-                "train",
-                "--region",
-                region,
-                "--steps",
-                "1500",
-                "--eval-tasks",
-                "0",
-                "--json",
-                "--out",
-            ])
-            .arg(dir.path().join(region))
-            .output()
-            .unwrap());
-    }
+    common::train_smoke_teachers(dir.path(), &["A", "B"]);
     // Enough rounds to kill it in the middle; patience high so it does not stop early.
     let sets = ["--set", "distill.max_rounds=12", "--set", "distill.patience=12", "--set", "distill.updates_per_round=400"];
     let distill = |resume: bool| {

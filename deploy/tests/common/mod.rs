@@ -84,3 +84,28 @@ pub fn restart_ms(run_dir: &Path, process: &str, old: u64) -> u64 {
     });
     t.elapsed().as_millis() as u64
 }
+
+/// The smoke preset's config file.
+pub fn smoke_config() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
+}
+
+/// Trains a smoke-preset teacher of each region into `dir/<region>` (1500 env steps each), as
+/// a distillation needs them.
+pub fn train_smoke_teachers(dir: &Path, regions: &[&str]) {
+    for region in regions {
+        let mut c = geonav();
+        c.arg("--config").arg(smoke_config()).args([
+            "train",
+            "--region",
+            region,
+            "--steps",
+            "1500",
+            "--eval-tasks",
+            "0",
+            "--json",
+            "--out",
+        ]);
+        ok(c.arg(dir.join(region)).output().unwrap());
+    }
+}
