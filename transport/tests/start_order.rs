@@ -4,21 +4,18 @@
 
 use std::time::Duration;
 
-use geonav_common::config::{Backend, TransportConfig, ZenohMode};
+use geonav_common::config::ZenohMode;
 use geonav_common::wire::message::Role;
 use geonav_transport::{Identity, connect};
+
+mod common;
 
 #[test]
 fn a_client_started_before_its_router_waits_for_it_and_connects() {
     let run = format!("start-order-{}", std::process::id());
-    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut router = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
+    let (mut router, mut client) = common::zenoh_listen_and_dial();
     router.zenoh.mode = ZenohMode::Router;
-    router.zenoh.listen = vec![endpoint.clone()];
-    let mut client = TransportConfig { backend: Backend::Zenoh, ..TransportConfig::default() };
     client.zenoh.mode = ZenohMode::Client;
-    client.zenoh.connect = vec![endpoint];
 
     let r = run.clone();
     let (stop, stopped) = std::sync::mpsc::channel::<()>();
