@@ -24,6 +24,10 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::TransportPeer { backend, run, batches, endpoint, credentials } => {
             crate::bench_transport::peer(&backend, &run, batches, endpoint, credentials)
         }
+        BenchCommand::Leaks { minutes, every_s, warmup_minutes, backend, buffer, out, json } => crate::bench_leaks::run(
+            global,
+            crate::bench_leaks::LeaksArgs { minutes, every_s, warmup_minutes, backend: &backend, buffer, out: &out, json },
+        ),
         BenchCommand::Hostile { seconds, json } => crate::bench_hostile::run(seconds, json),
         BenchCommand::HostilePeer { run, endpoint, seconds } => crate::bench_hostile::peer(&run, &endpoint, seconds),
         BenchCommand::System { actors, teachers, updates, steps, backend, json } => {

@@ -1,16 +1,35 @@
-//! `geonav chaos --run results/<run>`: a seeded random mix of faults against a running run
-//! (`geonav run` or this host's `geonav up`), then one account line. The faults: kill -9 an
-//! actor, kill -9 a learner, pause a learner (SIGSTOP, 1-10 s, then SIGCONT). After a kill it
-//! waits for the supervisor to start the process again (a new pid in `processes.json`) and
-//! records how long that took. Only processes whose command line names the run are touched; a
-//! paused process is always resumed, also on Ctrl-C.
+//! `geonav chaos --run results/<run>`: faults against a running run (`geonav run` or this
+//! host's `geonav up`), then one account. The faults: kill -9 an actor, kill -9 a learner,
+//! pause a learner (SIGSTOP, 1-10 s, then SIGCONT), kill -9 the distiller.
+//!
+//! Without a plan it draws a seeded random mix (half actor kills, a quarter learner kills, a
+//! quarter pauses; the distiller is left alone). With a plan (`--actor-kills N` and the like)
+//! it injects exactly the planned faults, each drawn in seeded order with a weight of what is
+//! left of its kind, among the processes that run at that moment. The teacher stage's faults
+//! (actor and learner kills, pauses) are paced by the learners' progress: the share of them
+//! injected never runs ahead of the learners' mean share of env steps done, so they spread over
+//! the whole stage. `--until-done` keeps it going through every stage of the run, and checks
+//! each teacher's budget at the end.
+//!
+//! After a kill it waits for the supervisor to start the process again (a new pid in
+//! `processes.json`) and records how long that took. A fault only hits a process that has run
+//! for `system.healthy_after_ms`: a fault on a healthy process, not a crash loop (which the
+//! supervisor answers with a growing backoff, by design). Only processes whose command line
+//! names the run (or its directory) are touched; a paused process is always resumed, also on
+//! Ctrl-C.
+//!
+//! The batch counters are the learners' (`status.json`). A learner counts since its process
+//! started, so the counters of a learner read just before chaos kills it are kept and added to
+//! those of its later processes.
 
-use std::collections::BTreeMap;
-use std::path::Path;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use geonav_common::Config;
+use geonav_learner::distributed::LearnerSummary;
 use geonav_learner::status::LearnerStatus;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
@@ -25,22 +44,48 @@ pub struct Account {
     pub actor_kills: u64,
     pub learner_kills: u64,
     pub learner_pauses: u64,
+    pub distiller_kills: u64,
+    /// Planned faults never injected (the stage they need was over first).
+    pub planned_not_injected: u64,
     /// Batches the learners know were sent: ingested + lost.
     pub batches_produced: u64,
+    /// Fresh batches taken in, over every learner process.
     pub batches_ingested: u64,
-    /// Batches missing at the learners (skipped and never sent again).
+    /// Batches missing at the learners still running at the end (skipped and never sent
+    /// again).
     pub batches_lost: u64,
+    /// Batches a learner was still waiting for when chaos killed it: they went with it (its
+    /// next process resumes from its checkpoint, and its actors step afresh for it).
+    pub gaps_at_learner_kills: u64,
     /// Copies that arrived twice and were dropped (never counted twice).
     pub duplicates_dropped: u64,
-    /// Longest time from a kill to the supervisor's restart, ms.
+    /// Time from a kill to the supervisor's restart, ms: median, 99th percentile, longest.
+    pub restart_ms_p50: u64,
+    pub restart_ms_p99: u64,
     pub max_restart_ms: u64,
     /// Restarts that did not happen within 30 s.
     pub restarts_missing: u64,
+    /// Each teacher's budget at the end (with `--until-done`).
+    pub teachers: Vec<TeacherBudget>,
+}
+
+/// A teacher's counters at the end of the run, against its budget.
+#[derive(Debug, Serialize)]
+pub struct TeacherBudget {
+    pub teacher: String,
+    pub finished: bool,
+    pub env_steps: u64,
+    pub total_timesteps: u64,
+    pub updates: u64,
+    /// `(total_timesteps - td3.learning_starts) * td3.updates_per_step`: what a learner that
+    /// always resumes with its replay (`train.save_replay`) does; without the replay each
+    /// restart adds a warm-up without updates.
+    pub updates_expected: u64,
 }
 
 impl std::fmt::Display for Account {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
+        writeln!(
             f,
             "faults injected {}, batches produced {}, ingested {}, lost {}, duplicates {}, max restart ms {}",
             self.faults_injected,
@@ -49,20 +94,49 @@ impl std::fmt::Display for Account {
             self.batches_lost,
             self.duplicates_dropped,
             self.max_restart_ms
-        )
+        )?;
+        write!(
+            f,
+            "({} actor kills, {} learner kills, {} learner pauses, {} distiller kills, {} planned not injected; \
+             restart ms p50 {} p99 {}, restarts missing {}; gaps at learner kills {})",
+            self.actor_kills,
+            self.learner_kills,
+            self.learner_pauses,
+            self.distiller_kills,
+            self.planned_not_injected,
+            self.restart_ms_p50,
+            self.restart_ms_p99,
+            self.restarts_missing,
+            self.gaps_at_learner_kills
+        )?;
+        for t in &self.teachers {
+            write!(
+                f,
+                "\nteacher {}: {}, env steps {}/{}, updates {}/{}",
+                t.teacher,
+                if t.finished { "finished" } else { "NOT finished" },
+                t.env_steps,
+                t.total_timesteps,
+                t.updates,
+                t.updates_expected
+            )?;
+        }
+        Ok(())
     }
 }
 
 /// One kind of fault.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 enum Fault {
     KillActor,
     KillLearner,
     PauseLearner,
+    KillDistiller,
 }
 
 impl Fault {
-    /// Half the faults kill an actor, a quarter kill a learner, a quarter pause one.
+    /// The random mix: half the faults kill an actor, a quarter kill a learner, a quarter pause
+    /// one.
     fn draw(rng: &mut rand_pcg::Pcg64Mcg) -> Self {
         let roll: f64 = rng.random();
         if roll < 0.5 {
@@ -74,25 +148,260 @@ impl Fault {
         }
     }
 
-    /// The prefix of the process names it picks from.
-    fn target(self) -> &'static str {
-        if self == Fault::KillActor { "actor-" } else { "learner-" }
+    /// Whether it hits the process called `name`.
+    fn hits(self, name: &str) -> bool {
+        match self {
+            Fault::KillActor => name.starts_with("actor-"),
+            Fault::KillLearner | Fault::PauseLearner => name.starts_with("learner-"),
+            Fault::KillDistiller => name == "distiller",
+        }
     }
+}
+
+/// The planned faults still to inject, or none (the random mix).
+fn plan_of(args: &ChaosArgs) -> Option<BTreeMap<Fault, u64>> {
+    let kinds = [
+        (Fault::KillActor, args.actor_kills),
+        (Fault::KillLearner, args.learner_kills),
+        (Fault::PauseLearner, args.learner_pauses),
+        (Fault::KillDistiller, args.distiller_kills),
+    ];
+    kinds.iter().any(|(_, n)| n.is_some()).then(|| kinds.iter().map(|&(f, n)| (f, n.unwrap_or(0))).collect())
 }
 
 fn processes(run_dir: &Path) -> BTreeMap<String, u32> {
     std::fs::read(run_dir.join("processes.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
 }
 
-/// Whether `pid` runs geonav for this run (its command line names the run): pids in
-/// `processes.json` may be stale, and a reused pid must never be signalled.
+/// Whether `pid` runs geonav for this run (an argument is the run's name, or a path ending in
+/// it): pids in `processes.json` may be stale, and a reused pid must never be signalled.
 fn belongs_to(pid: u32, run: &str) -> bool {
-    std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| c.split(|b| *b == 0).any(|arg| arg == run.as_bytes()))
+    std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| {
+        c.split(|b| *b == 0).filter_map(|arg| std::str::from_utf8(arg).ok()).any(|arg| arg == run || Path::new(arg).ends_with(run))
+    })
 }
 
 fn send(pid: u32, signal: libc::c_int) -> bool {
     // SAFETY: kill(2) on a pid checked by `belongs_to` just before.
     unsafe { libc::kill(pid as libc::pid_t, signal) == 0 }
+}
+
+/// A chaos session against one run directory.
+struct Chaos {
+    run_dir: PathBuf,
+    run: String,
+    rng: rand_pcg::Pcg64Mcg,
+    stop: std::sync::Arc<AtomicBool>,
+    plan: Option<BTreeMap<Fault, u64>>,
+    /// When each (process, pid) was first seen running.
+    first_seen: HashMap<(String, u32), Instant>,
+    healthy_after: Duration,
+    distiller_every: Duration,
+    last_distiller_kill: Option<Instant>,
+    restart_ms: Vec<u64>,
+    /// Where the learners' `status.json` files that pace the plan are.
+    progress_dir: PathBuf,
+    /// Teacher-stage faults of the plan at the start.
+    teacher_faults_planned: u64,
+    /// The counters of killed learner processes, as last written.
+    retired: LearnerStatus,
+    account: Account,
+}
+
+impl Chaos {
+    /// The next fault and its target (name, pid), if any process may be hit now.
+    fn next_fault(&mut self) -> Option<(Fault, String, u32)> {
+        let procs = processes(&self.run_dir);
+        let now = Instant::now();
+        for (name, pid) in &procs {
+            self.first_seen.entry((name.clone(), *pid)).or_insert(now);
+        }
+        let healthy: Vec<(&String, u32)> = procs
+            .iter()
+            .filter(|(name, pid)| now.duration_since(self.first_seen[&((*name).clone(), **pid)]) >= self.healthy_after)
+            .map(|(n, p)| (n, *p))
+            .collect();
+        let distiller_rested = self.last_distiller_kill.is_none_or(|t| t.elapsed() >= self.distiller_every);
+        let teacher_stage_due = self.teacher_stage_due();
+        let possible = |f: Fault| {
+            healthy.iter().any(|(n, _)| f.hits(n)) && if f == Fault::KillDistiller { distiller_rested } else { teacher_stage_due }
+        };
+        let fault = match &self.plan {
+            None => Some(Fault::draw(&mut self.rng)).filter(|f| possible(*f))?,
+            Some(plan) => {
+                let open: Vec<(Fault, u64)> = plan.iter().filter(|(f, n)| **n > 0 && possible(**f)).map(|(f, n)| (*f, *n)).collect();
+                let mut roll = self.rng.random_range(0..open.iter().map(|(_, n)| n).sum::<u64>().max(1));
+                open.iter()
+                    .find(|(_, n)| {
+                        let hit = roll < *n;
+                        roll = roll.saturating_sub(*n);
+                        hit
+                    })?
+                    .0
+            }
+        };
+        let targets: Vec<&(&String, u32)> = healthy.iter().filter(|(n, _)| fault.hits(n)).collect();
+        let (name, pid) = targets[self.rng.random_range(0..targets.len())];
+        belongs_to(*pid, &self.run).then(|| (fault, (*name).clone(), *pid))
+    }
+
+    /// Whether a teacher-stage fault of the plan is due: the share of them injected is not
+    /// ahead of the learners' mean share of their budget done (always, without a plan or
+    /// without learner status).
+    fn teacher_stage_due(&self) -> bool {
+        let Some(plan) = &self.plan else { return true };
+        if self.teacher_faults_planned == 0 {
+            return true;
+        }
+        let left: u64 = plan.iter().filter(|(f, _)| **f != Fault::KillDistiller).map(|(_, n)| n).sum();
+        let injected = (self.teacher_faults_planned - left) as f64;
+        let statuses: Vec<LearnerStatus> = std::fs::read_dir(&self.progress_dir)
+            .map(|d| d.flatten().filter_map(|e| LearnerStatus::read(&e.path())).collect())
+            .unwrap_or_default();
+        if statuses.is_empty() {
+            return true;
+        }
+        let done = statuses.iter().map(|s| s.env_steps as f64 / s.total_timesteps.max(1) as f64).sum::<f64>() / statuses.len() as f64;
+        injected < done * self.teacher_faults_planned as f64
+    }
+
+    fn plan_spent(&self) -> bool {
+        self.plan.as_ref().is_some_and(|p| p.values().all(|n| *n == 0))
+    }
+
+    /// Injects `fault` into `name`; false when the signal could not be sent.
+    fn inject(&mut self, fault: Fault, name: &str, pid: u32) -> bool {
+        let injected = match fault {
+            Fault::PauseLearner => {
+                let pause = Duration::from_millis(self.rng.random_range(1000..=10_000));
+                self.pause(name, pid, pause)
+            }
+            Fault::KillActor | Fault::KillLearner | Fault::KillDistiller => self.kill_and_await_restart(name, pid, fault),
+        };
+        if injected {
+            let a = &mut self.account;
+            a.faults_injected += 1;
+            *match fault {
+                Fault::KillActor => &mut a.actor_kills,
+                Fault::KillLearner => &mut a.learner_kills,
+                Fault::PauseLearner => &mut a.learner_pauses,
+                Fault::KillDistiller => &mut a.distiller_kills,
+            } += 1;
+            if let Some(n) = self.plan.as_mut().and_then(|p| p.get_mut(&fault)) {
+                *n -= 1;
+            }
+        }
+        injected
+    }
+
+    /// kill -9 of `name` and the wait (up to 30 s) for the supervisor to restart it under a
+    /// new pid; false when the signal could not be sent.
+    fn kill_and_await_restart(&mut self, name: &str, pid: u32, fault: Fault) -> bool {
+        let status_dir = name.strip_prefix("learner-").map(|teacher| self.run_dir.join(teacher));
+        let last_status = status_dir.as_deref().and_then(LearnerStatus::read);
+        if !send(pid, libc::SIGKILL) {
+            return false;
+        }
+        tracing::info!(process = %name, pid, "kill -9");
+        if fault == Fault::KillDistiller {
+            self.last_distiller_kill = Some(Instant::now());
+        }
+        if let Some(s) = last_status {
+            self.retired.batches += s.batches;
+            self.retired.duplicates += s.duplicates;
+            self.account.gaps_at_learner_kills += s.gaps;
+        }
+        let t = Instant::now();
+        loop {
+            let now = processes(&self.run_dir);
+            if now.get(name).is_some_and(|p| *p != pid) {
+                self.restart_ms.push(t.elapsed().as_millis() as u64);
+                return true;
+            }
+            if now.is_empty() || self.run_over() {
+                return true;
+            }
+            if t.elapsed() > Duration::from_secs(30) {
+                self.account.restarts_missing += 1;
+                tracing::warn!(process = %name, "not restarted within 30 s");
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// SIGSTOP of `name` for `pause` (shorter if stopped), then SIGCONT; false when the signal
+    /// could not be sent.
+    fn pause(&mut self, name: &str, pid: u32, pause: Duration) -> bool {
+        if !send(pid, libc::SIGSTOP) {
+            return false;
+        }
+        tracing::info!(process = %name, pid, pause_ms = pause.as_millis() as u64, "SIGSTOP");
+        self.sleep(pause);
+        send(pid, libc::SIGCONT);
+        true
+    }
+
+    fn sleep(&self, span: Duration) {
+        let t = Instant::now();
+        while t.elapsed() < span && !self.stopped() {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+
+    /// The run has written its summary: every stage on this host is over.
+    fn run_over(&self) -> bool {
+        self.run_dir.join("run_summary.json").exists()
+    }
+
+    /// The account: the learners' counters and, once the run is over, each teacher's budget.
+    fn finish(mut self, config: &Config) -> anyhow::Result<Account> {
+        let mut a = std::mem::take(&mut self.account);
+        a.batches_ingested = self.retired.batches;
+        a.duplicates_dropped = self.retired.duplicates;
+        for entry in std::fs::read_dir(&self.run_dir)?.flatten() {
+            let Some(s) = LearnerStatus::read(&entry.path()) else { continue };
+            a.batches_ingested += s.batches;
+            a.batches_lost += s.gaps;
+            a.duplicates_dropped += s.duplicates;
+            if self.run_over()
+                && let Ok(bytes) = std::fs::read(entry.path().join("summary.json"))
+            {
+                let l: LearnerSummary =
+                    serde_json::from_slice(&bytes).with_context(|| format!("reading {}", entry.path().join("summary.json").display()))?;
+                let t = &config.td3;
+                a.teachers.push(TeacherBudget {
+                    teacher: entry.file_name().to_string_lossy().into_owned(),
+                    finished: l.finished,
+                    env_steps: l.env_steps,
+                    total_timesteps: s.total_timesteps,
+                    updates: l.updates,
+                    updates_expected: s.total_timesteps.saturating_sub(t.learning_starts) * t.updates_per_step,
+                });
+            }
+        }
+        a.teachers.sort_by(|x, y| x.teacher.cmp(&y.teacher));
+        a.batches_produced = a.batches_ingested + a.batches_lost;
+        a.planned_not_injected = self.plan.as_ref().map_or(0, |p| p.values().sum());
+        self.restart_ms.sort_unstable();
+        a.restart_ms_p50 = nearest_rank(&self.restart_ms, 0.50);
+        a.restart_ms_p99 = nearest_rank(&self.restart_ms, 0.99);
+        a.max_restart_ms = self.restart_ms.last().copied().unwrap_or(0);
+        Ok(a)
+    }
+}
+
+/// The `q` quantile of sorted `xs` by the nearest-rank method (0 for none).
+fn nearest_rank(xs: &[u64], q: f64) -> u64 {
+    if xs.is_empty() {
+        return 0;
+    }
+    let rank = (q * xs.len() as f64).ceil() as usize;
+    xs[rank.clamp(1, xs.len()) - 1]
 }
 
 pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
@@ -102,113 +411,86 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
         "{}: no processes.json (is `geonav run` or `geonav up` running there?)",
         run_dir.display()
     );
-    anyhow::ensure!(args.minutes > 0.0 && args.minutes.is_finite(), "--minutes must be positive, got {}", args.minutes);
-    anyhow::ensure!(args.every_s > 0.0 && args.every_s.is_finite(), "--every-s must be positive, got {}", args.every_s);
+    for (flag, v) in [("--minutes", args.minutes), ("--every-s", args.every_s), ("--distiller-every-s", args.distiller_every_s)] {
+        anyhow::ensure!(v > 0.0 && v.is_finite(), "{flag} must be positive, got {v}");
+    }
+    let config_path = run_dir.join("config.toml");
+    let config = Config::load(Some(&config_path), &[]).with_context(|| format!("reading {}", config_path.display()))?;
     let run = run_dir.file_name().and_then(|n| n.to_str()).context("the run directory has no name")?.to_string();
-    let stop = stop_flag()?;
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(args.seed);
+    let plan = plan_of(&args);
+    let teacher_faults_planned = plan.as_ref().map_or(0, |p| p.iter().filter(|(f, _)| **f != Fault::KillDistiller).map(|(_, n)| n).sum());
+    let progress_dir = match &args.progress_from {
+        Some(d) => d.canonicalize().with_context(|| format!("--progress-from {}", d.display()))?,
+        None => run_dir.clone(),
+    };
+    let mut chaos = Chaos {
+        run_dir,
+        run,
+        progress_dir,
+        teacher_faults_planned,
+        rng: rand_pcg::Pcg64Mcg::seed_from_u64(args.seed),
+        stop: stop_flag()?,
+        plan,
+        first_seen: HashMap::new(),
+        healthy_after: Duration::from_millis(config.system.healthy_after_ms + 500),
+        distiller_every: Duration::from_secs_f64(args.distiller_every_s),
+        last_distiller_kill: None,
+        restart_ms: Vec::new(),
+        retired: LearnerStatus::default(),
+        account: Account::default(),
+    };
     let deadline = Instant::now() + Duration::from_secs_f64(args.minutes * 60.0);
-    let mut account = Account::default();
-    while Instant::now() < deadline && !stop.load(Ordering::Relaxed) {
-        let procs = processes(&run_dir);
-        if procs.is_empty() || run_dir.join("run_summary.json").exists() {
-            tracing::info!("no process left: the run is over");
+    while !chaos.stopped() && !chaos.run_over() && (args.until_done || Instant::now() < deadline) {
+        if !args.until_done && (processes(&chaos.run_dir).is_empty() || chaos.plan_spent()) {
+            tracing::info!("no process left or nothing left to inject");
             break;
         }
-        let fault = Fault::draw(&mut rng);
-        let names: Vec<&String> = procs.keys().filter(|n| n.starts_with(fault.target())).collect();
-        if names.is_empty() {
-            continue;
+        match chaos.next_fault() {
+            Some((fault, name, pid)) if !chaos.plan_spent() && chaos.inject(fault, &name, pid) => {
+                let gap = args.every_s * chaos.rng.random_range(0.5..1.5);
+                chaos.sleep(Duration::from_secs_f64(gap));
+            }
+            _ => chaos.sleep(Duration::from_millis(100)),
         }
-        let name = names[rng.random_range(0..names.len())].clone();
-        let pid = procs[&name];
-        if !belongs_to(pid, &run) {
-            std::thread::sleep(Duration::from_millis(100));
-            continue;
-        }
-        let injected = match fault {
-            Fault::PauseLearner => pause(&name, pid, Duration::from_millis(rng.random_range(1000..=10_000)), &stop, &mut account),
-            Fault::KillActor | Fault::KillLearner => kill_and_await_restart(&run_dir, &name, pid, fault, &mut account),
-        };
-        if !injected {
-            continue;
-        }
-        account.faults_injected += 1;
-        sleep_unless_stopped(Duration::from_secs_f64(args.every_s * rng.random_range(0.5..1.5)), &stop);
     }
-    count_batches(&run_dir, &mut account)?;
+    let account = chaos.finish(&config)?;
     if args.json {
         println!("{}", serde_json::to_string(&account)?);
     } else {
         println!("{account}");
-        println!(
-            "({} actor kills, {} learner kills, {} learner pauses; restarts missing: {}; the learners' counters cover their current processes)",
-            account.actor_kills, account.learner_kills, account.learner_pauses, account.restarts_missing
-        );
     }
     Ok(())
 }
 
-/// kill -9 of `name` and the wait (up to 30 s) for the supervisor to restart it under a new
-/// pid; false when the signal could not be sent.
-fn kill_and_await_restart(run_dir: &Path, name: &str, pid: u32, fault: Fault, account: &mut Account) -> bool {
-    if !send(pid, libc::SIGKILL) {
-        return false;
-    }
-    tracing::info!(process = %name, pid, "kill -9");
-    if fault == Fault::KillActor {
-        account.actor_kills += 1
-    } else {
-        account.learner_kills += 1
-    }
-    let t = Instant::now();
-    loop {
-        let now = processes(run_dir);
-        if now.get(name).is_some_and(|p| *p != pid) {
-            account.max_restart_ms = account.max_restart_ms.max(t.elapsed().as_millis() as u64);
-            return true;
-        }
-        if now.is_empty() {
-            return true;
-        }
-        if t.elapsed() > Duration::from_secs(30) {
-            account.restarts_missing += 1;
-            tracing::warn!(process = %name, "not restarted within 30 s");
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// SIGSTOP of `name` for `pause` (shorter if stopped), then SIGCONT; false when the signal
-/// could not be sent.
-fn pause(name: &str, pid: u32, pause: Duration, stop: &AtomicBool, account: &mut Account) -> bool {
-    if !send(pid, libc::SIGSTOP) {
-        return false;
+    #[test]
+    fn nearest_rank_quantiles() {
+        let xs: Vec<u64> = (1..=100).collect();
+        assert_eq!((nearest_rank(&xs, 0.5), nearest_rank(&xs, 0.99), nearest_rank(&xs, 1.0)), (50, 99, 100));
+        assert_eq!((nearest_rank(&[7], 0.99), nearest_rank(&[], 0.5)), (7, 0));
     }
-    tracing::info!(process = %name, pid, pause_ms = pause.as_millis() as u64, "SIGSTOP");
-    account.learner_pauses += 1;
-    sleep_unless_stopped(pause, stop);
-    send(pid, libc::SIGCONT);
-    true
-}
 
-fn sleep_unless_stopped(span: Duration, stop: &AtomicBool) {
-    let t = Instant::now();
-    while t.elapsed() < span && !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(20));
+    #[test]
+    fn a_plan_names_only_its_kinds() {
+        use clap::Parser;
+        let cli = crate::cli::Cli::parse_from(["geonav", "chaos", "--run", "r", "--actor-kills", "3", "--distiller-kills", "1"]);
+        let crate::cli::Command::Chaos(args) = cli.command else { panic!("not chaos") };
+        let plan = plan_of(&args).unwrap();
+        assert_eq!(plan.values().copied().collect::<Vec<_>>(), vec![3, 0, 0, 1]);
+        let cli = crate::cli::Cli::parse_from(["geonav", "chaos", "--run", "r"]);
+        let crate::cli::Command::Chaos(args) = cli.command else { panic!("not chaos") };
+        assert!(plan_of(&args).is_none());
     }
-}
 
-/// The learners' batch counters (from their `status.json`) into the account.
-fn count_batches(run_dir: &Path, account: &mut Account) -> anyhow::Result<()> {
-    for entry in std::fs::read_dir(run_dir)?.flatten() {
-        if let Some(s) = LearnerStatus::read(&entry.path()) {
-            account.batches_ingested += s.batches;
-            account.batches_lost += s.gaps;
-            account.duplicates_dropped += s.duplicates;
-        }
+    #[test]
+    fn a_process_belongs_to_a_run_named_in_its_arguments() {
+        let me = std::process::id();
+        let argv: Vec<String> = std::env::args().collect();
+        let own = Path::new(&argv[0]).file_name().unwrap().to_str().unwrap().to_string();
+        assert!(belongs_to(me, &own));
+        assert!(!belongs_to(me, "no-such-run-name-anywhere"));
     }
-    account.batches_produced = account.batches_ingested + account.batches_lost;
-    Ok(())
 }

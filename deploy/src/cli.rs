@@ -209,6 +209,33 @@ pub struct ChaosArgs {
     /// Mean seconds between faults.
     #[arg(long, default_value_t = 5.0)]
     pub every_s: f64,
+    /// Keep going until the run ends (its `run_summary.json`), through every stage, instead of
+    /// stopping after --minutes; then check each teacher's budget.
+    #[arg(long)]
+    pub until_done: bool,
+    /// A fault plan instead of the random mix: this many kill -9 of actors (with the other
+    /// plan options; kinds not named are not injected).
+    #[arg(long, value_name = "N")]
+    pub actor_kills: Option<u64>,
+    /// Planned kill -9 of learners.
+    #[arg(long, value_name = "N")]
+    pub learner_kills: Option<u64>,
+    /// Planned SIGSTOP of learners (1-10 s each, then SIGCONT).
+    #[arg(long, value_name = "N")]
+    pub learner_pauses: Option<u64>,
+    /// Planned kill -9 of the distiller (during distillation; only the random mix leaves it
+    /// alone).
+    #[arg(long, value_name = "N")]
+    pub distiller_kills: Option<u64>,
+    /// Least seconds between two distiller kills (so that it checkpoints in between).
+    #[arg(long, default_value_t = 15.0)]
+    pub distiller_every_s: f64,
+    /// The run directory whose learners' progress paces a plan (default: --run): the teacher
+    /// stage's faults are spread over its budget, never ahead of the learners' mean share of
+    /// env steps done. A rollout host of a multi-host run names the learners' host's directory
+    /// (or a copy of it); without any learner status the plan is not paced.
+    #[arg(long, value_name = "RUN_DIR")]
+    pub progress_from: Option<PathBuf>,
     /// Print the account as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -578,6 +605,32 @@ pub enum BenchCommand {
         /// ipc or zenoh.
         #[arg(long, default_value = "ipc")]
         backend: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A learner and an actor for an hour (by default), sampled every minute: resident memory,
+    /// file descriptors, sockets and iceoryx2 files must stay flat after the warm-up; writes
+    /// `leaks.csv` and `rss.png` into --out (docs/performance.md#memory-over-an-hour).
+    Leaks {
+        /// How long the learner and the actor run.
+        #[arg(long, default_value_t = 60.0)]
+        minutes: f64,
+        /// Seconds between samples.
+        #[arg(long, default_value_t = 60.0)]
+        every_s: f64,
+        /// Minutes before growth counts (the grid, the networks and the replay are allocated).
+        #[arg(long, default_value_t = 10.0)]
+        warmup_minutes: f64,
+        /// ipc or zenoh.
+        #[arg(long, default_value = "ipc")]
+        backend: String,
+        /// Replay buffer size, small so that it is full within the warm-up.
+        #[arg(long, default_value_t = 20_000)]
+        buffer: u64,
+        /// Where the run, `leaks.csv` and `rss.png` go.
+        #[arg(long, default_value = "results/bench-leaks")]
+        out: PathBuf,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,

@@ -6,7 +6,7 @@ use geonav_distiller::{DistillOptions, distill};
 use geonav_learner::evaluation::teacher_policy;
 
 use crate::cli::{DistillArgs, GlobalArgs};
-use crate::signals::stop_flag;
+use crate::signals::{Interrupted, stop_flag};
 
 pub fn run(global: &GlobalArgs, args: DistillArgs) -> anyhow::Result<()> {
     let run_config = args.teachers.join("config.toml");
@@ -34,6 +34,8 @@ pub fn run(global: &GlobalArgs, args: DistillArgs) -> anyhow::Result<()> {
         }
         println!("student: {} (geonav eval --policy {} --suite unknown)", s.policy.display(), out_dir.display());
     }
-    anyhow::ensure!(!s.interrupted, "interrupted; continue with --resume");
+    if s.interrupted {
+        return Err(Interrupted("the distillation was stopped by a signal; continue with --resume".into()).into());
+    }
     Ok(())
 }

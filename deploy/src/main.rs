@@ -4,6 +4,7 @@
 mod aggregate;
 mod bench;
 mod bench_hostile;
+mod bench_leaks;
 mod bench_system;
 mod bench_transport;
 mod chaos;
@@ -53,6 +54,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<signals::Interrupted>().is_some() => {
+            eprintln!("{}", one_line(&e));
+            ExitCode::from(signals::EXIT_INTERRUPTED)
+        }
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(2)

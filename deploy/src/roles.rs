@@ -9,7 +9,7 @@ fn reward(name: Option<&str>) -> anyhow::Result<Option<RewardMode>> {
     name.map(|n| RewardMode::from_name(n).ok_or_else(|| anyhow::anyhow!("--reward {n:?}: expected sparse, extrinsic or shaped")))
         .transpose()
 }
-use crate::signals::stop_flag;
+use crate::signals::{Interrupted, stop_flag};
 
 /// Start-up of a role process: Candle threads `train.threads`, or 1 (processes share the
 /// cores), and denormal flushing as `train.flush_denormals` says.
@@ -25,6 +25,9 @@ pub fn actor(global: &GlobalArgs, args: ActorArgs) -> anyhow::Result<()> {
         geonav_actor::ActorOptions { run: args.run, region: args.region, index: args.index, reward: reward(args.reward.as_deref())? };
     let summary = geonav_actor::run_actor(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
+    if !summary.stopped_by_learner {
+        return Err(Interrupted("the actor was stopped by a signal before its learner stopped it".into()).into());
+    }
     Ok(())
 }
 
@@ -42,6 +45,10 @@ pub fn learner(global: &GlobalArgs, args: LearnerArgs) -> anyhow::Result<()> {
     };
     let summary = geonav_learner::distributed::run_learner(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
+    if !summary.finished {
+        let at = summary.checkpoint.map(|c| format!(", checkpoint {}", c.display())).unwrap_or_default();
+        return Err(Interrupted(format!("the learner was stopped by a signal at env step {}{at}", summary.env_steps)).into());
+    }
     Ok(())
 }
 

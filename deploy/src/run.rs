@@ -393,23 +393,37 @@ pub fn supervise_run(
     }
     let mut display = Display::new(&regions, run_dir, config.train.total_timesteps, show);
     let wall = (sys.wall_budget_s > 0).then(|| Duration::from_secs(sys.wall_budget_s));
-    // processes.json: the pid of every running process, rewritten when it changes (for
-    // operators and the fault tests).
-    let mut last_pids = Vec::new();
-    let pids_path = run_dir.join("processes.json");
+    let mut pids = PidsFile::new(run_dir);
     let result = sup.supervise(&stop, wall, |s| {
-        let pids = s.pids();
-        if pids != last_pids {
-            let map: std::collections::BTreeMap<&str, u32> = pids.iter().map(|(n, p)| (n.as_str(), *p)).collect();
-            if let Ok(text) = serde_json::to_string_pretty(&map) {
-                let _ = geonav_common::atomic_file::write_atomic(&pids_path, &[text.as_bytes()]);
-            }
-            last_pids = pids;
-        }
+        pids.update(s);
         display.update()
     });
     display.finish();
     result
+}
+
+/// `processes.json`: the pid of every running process, rewritten when it changes (for
+/// operators, `geonav chaos` and the fault tests).
+struct PidsFile {
+    path: PathBuf,
+    last: Vec<(String, u32)>,
+}
+
+impl PidsFile {
+    fn new(run_dir: &Path) -> Self {
+        Self { path: run_dir.join("processes.json"), last: Vec::new() }
+    }
+
+    fn update(&mut self, sup: &Supervisor) {
+        let pids = sup.pids();
+        if pids != self.last {
+            let map: std::collections::BTreeMap<&str, u32> = pids.iter().map(|(n, p)| (n.as_str(), *p)).collect();
+            if let Ok(text) = serde_json::to_string_pretty(&map) {
+                let _ = geonav_common::atomic_file::write_atomic(&self.path, &[text.as_bytes()]);
+            }
+            self.last = pids;
+        }
+    }
 }
 
 /// A supervisor with the run's restart policy, logging into `run_dir/logs`; children get one
@@ -482,7 +496,8 @@ fn supervise_distiller(
     }
     sup.start(l)?;
     let stop = stop_flag()?;
-    sup.supervise(&stop, None, |_| {})
+    let mut pids = PidsFile::new(run_dir);
+    sup.supervise(&stop, None, |s| pids.update(s))
 }
 
 /// One progress bar per region (on a terminal), or a line per region every 10 s (otherwise).

@@ -12,3 +12,21 @@ pub fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     }
     Ok(flag)
 }
+
+/// The exit code of a role (learner, actor, distiller) that a signal stopped before its work
+/// was done. Its supervisor restarts it like a crash unless the supervisor is stopping too: a
+/// stray SIGTERM to one process must not pass for its end.
+pub const EXIT_INTERRUPTED: u8 = 3;
+
+/// A role stopped by SIGTERM or SIGINT before its work was done (it exits with
+/// [`EXIT_INTERRUPTED`]).
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "interrupted: {}", self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}

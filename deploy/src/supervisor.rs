@@ -180,7 +180,12 @@ impl Supervisor {
                                     log_dir.display()
                                 );
                             }
-                            tracing::warn!(process = %name, %status, restart_in_ms = m.delay.as_millis() as u64, restarts = m.restarts, "crashed; restarting");
+                            let why = if status.code() == Some(i32::from(crate::signals::EXIT_INTERRUPTED)) {
+                                "stopped by a signal of its own before its work was done; restarting"
+                            } else {
+                                "crashed; restarting"
+                            };
+                            tracing::warn!(process = %name, %status, restart_in_ms = m.delay.as_millis() as u64, restarts = m.restarts, "{why}");
                             m.state = State::Waiting(now + m.delay);
                             m.delay = (m.delay * 2).min(backoff.max);
                         }

@@ -238,6 +238,36 @@ fn eval_newest(out: &Path) -> Output {
 }
 
 #[test]
+fn a_stray_sigterm_to_one_learner_or_actor_is_not_its_end() {
+    let _serial = serial();
+    let dir = common::RunDir::new();
+    let total = 12_000;
+    let (child, run_dir) = start_training(dir.path(), "stray-sigterm", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
+    // SIGTERM to the learner alone: it stops cleanly at a checkpoint and exits "interrupted",
+    // and its supervisor starts it again (before, it counted as finished and the run went on
+    // with an unfinished teacher).
+    for process in ["learner-A", "actor-A-0"] {
+        let old = pid_of(&run_dir, process).unwrap();
+        signal(old, libc::SIGTERM);
+        restart_ms(&run_dir, process, old);
+        std::thread::sleep(Duration::from_millis(2500));
+    }
+    let out = ok(child.wait_with_output().unwrap());
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["ending"], "Finished", "{summary}");
+    let restarts: Vec<(String, u64)> = serde_json::from_value(summary["restarts"].clone()).unwrap();
+    assert!(restarts.contains(&("learner-A".into(), 1)) && restarts.contains(&("actor-A-0".into(), 1)), "{restarts:?}");
+    let s = json(&run_dir.join("A/summary.json"));
+    assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64(), s["gaps"].as_u64()), (Some(true), Some(total), Some(0)), "{s}");
+    let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
+    assert!(log.contains("interrupted: the learner was stopped by a signal") && log.contains("resuming"), "{log}");
+    println!(
+        "faults injected 2, batches produced -, ingested {}, lost {}, duplicates {}, max restart ms -",
+        s["batches"], s["gaps"], s["duplicates"]
+    );
+}
+
+#[test]
 fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     let _serial = serial();
     let dir = common::RunDir::new();
@@ -312,6 +342,65 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     println!(
         "faults injected {}, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (unloadable checkpoints: 0)",
         kills + 2
+    );
+}
+
+#[test]
+fn kill_9_of_the_distiller_at_random_moments_always_resumes_from_its_newest_complete_checkpoint() {
+    let _serial = serial();
+    let dir = common::RunDir::new();
+    let config = smoke_config();
+    common::train_smoke_teachers(dir.path(), &["A", "B"]);
+    let student = dir.path().join("student");
+    let ckpts = student.join("checkpoints");
+    let distill = |resume: bool| {
+        let mut c = geonav();
+        c.args(["--config", config.to_str().unwrap()]);
+        c.args(["--set", "distill.max_rounds=100000", "--set", "distill.patience=100000", "--set", "distill.updates_per_round=200"]);
+        c.args(["distill", "--regions", "A,B", "--json", "--teachers"]).arg(dir.path());
+        if resume {
+            c.arg("--resume");
+        }
+        c.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+    };
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+    // GEONAV_CHECKPOINT_KILLS=200 for the long version (docs/system.md).
+    let kills: u32 = std::env::var("GEONAV_CHECKPOINT_KILLS").ok().and_then(|v| v.parse().ok()).unwrap_or(10);
+    for k in 0..kills {
+        let newest_before = newest_complete_checkpoint(&ckpts);
+        let mut child = distill(k > 0);
+        // A checkpoint is written every round: kill at a random moment after the next one, so
+        // that kills fall anywhere in a round, writes included.
+        wait_for(Duration::from_secs(120), "a new distillation checkpoint", || newest_complete_checkpoint(&ckpts) > newest_before);
+        std::thread::sleep(Duration::from_millis(rng.random_range(0..1500)));
+        signal(child.id() as u64, libc::SIGKILL);
+        child.wait().unwrap();
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert!(!err.contains("skipping a distillation checkpoint"), "kill {k}: a checkpoint was unusable:\n{err}");
+        if let Some(newest) = newest_before {
+            let resumed = err
+                .lines()
+                .find(|l| l.contains("resuming the distillation"))
+                .unwrap_or_else(|| panic!("kill {k}: no resume logged:\n{err}"));
+            assert!(resumed.contains(&newest), "kill {k}: not resumed from the newest complete checkpoint {newest}: {resumed}");
+        }
+    }
+    // Every round of every region logged once across the kills.
+    let csv = std::fs::read_to_string(student.join("distill.csv")).unwrap();
+    let rows: Vec<(u64, String)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].to_string())
+        })
+        .collect();
+    let unique: BTreeSet<&(u64, String)> = rows.iter().collect();
+    assert_eq!(unique.len(), rows.len(), "a round logged twice:\n{csv}");
+    println!(
+        "faults injected {kills}, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (unloadable checkpoints: 0, rounds logged {})",
+        rows.len() / 2
     );
 }
 

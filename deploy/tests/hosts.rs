@@ -7,86 +7,15 @@
 //! `faults injected N, batches produced P, ingested I, lost L, duplicates D, max restart ms R`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 use geonav_tests::netns::Lab;
 use serde_json::Value;
 
 mod common;
-use common::{json, last_json_line, try_json, wait_for};
-
-/// A topology: learner A on h1, one actor of A on each of h2 and h3; `sets` are per-host
-/// config overrides, `extra` more tables (a `[router]`).
-fn topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)], extra: &str) -> PathBuf {
-    let mut text = String::from("transport = \"zenoh\"\n");
-    text += extra;
-    for h in &lab.hosts {
-        text += &format!("[hosts.{}]\naddress = \"{}\"\n", h.name, h.address);
-        if let Some((_, set)) = sets.iter().find(|(n, _)| *n == h.name) {
-            let quoted: Vec<String> = set.iter().map(|s| format!("{s:?}")).collect();
-            text += &format!("set = [{}]\n", quoted.join(", "));
-        }
-    }
-    text += "[[process]]\nrole = \"learner\"\nregion = \"A\"\nhost = \"h1\"\n";
-    for h in ["h2", "h3"] {
-        text += &format!("[[process]]\nrole = \"actor\"\nregion = \"A\"\nhost = \"{h}\"\n");
-    }
-    let path = dir.join("three-hosts.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-/// `geonav up` for `host`, inside its namespace, writing into `<dir>/<host>/`.
-fn up(lab: &Lab, dir: &Path, topology: &Path, host: &str, total: u64) -> Child {
-    let mut c = lab.command(host, env!("CARGO_BIN_EXE_geonav"));
-    c.env_remove("RUST_LOG");
-    c.args(["up", "--topology", topology.to_str().unwrap(), "--host", host, "--preset", "smoke", "--json"]);
-    c.args(["--results", dir.join(host).to_str().unwrap()]);
-    c.args([
-        "--set",
-        &format!("train.total_timesteps={total}"),
-        "--set",
-        "system.regions=[\"A\"]",
-        "--set",
-        "transport.zenoh.base_port=7500",
-    ]);
-    c.stdout(Stdio::piped()).stderr(Stdio::piped());
-    c.spawn().unwrap()
-}
-
-fn env_steps(run_dir: &Path) -> u64 {
-    geonav_learner_status(run_dir).map_or(0, |s| s["env_steps"].as_u64().unwrap_or(0))
-}
-
-fn geonav_learner_status(run_dir: &Path) -> Option<Value> {
-    try_json(&run_dir.join("A/status.json"))
-}
-
-/// The tail of every log of every host under `dir` (for a failure message).
-fn logs(dir: &Path) -> String {
-    let mut out = String::new();
-    for host in ["h1", "h2", "h3"] {
-        let Ok(entries) = std::fs::read_dir(dir.join(host).join("three-hosts/logs")) else { continue };
-        for e in entries.flatten() {
-            let text = std::fs::read_to_string(e.path()).unwrap_or_default();
-            let lines: Vec<&str> = text.lines().collect();
-            out += &format!("== {host}/{}\n{}\n", e.file_name().to_string_lossy(), lines[lines.len().saturating_sub(15)..].join("\n"));
-        }
-    }
-    out
-}
-
-fn finish(mut child: Child, host: &str) -> Value {
-    let status = child.wait().unwrap();
-    let mut out = String::new();
-    let mut err = String::new();
-    use std::io::Read;
-    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
-    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
-    assert!(status.success(), "geonav up --host {host} failed: {err}\n{out}");
-    serde_json::from_str(out.lines().last().unwrap_or("")).unwrap_or_else(|e| panic!("{host}: {e}: {out}"))
-}
+use common::hosts::{env_steps, finish, learner_status, logs, topology, up};
+use common::{json, last_json_line, wait_for};
 
 /// Runs the three hosts (with per-host config overrides made by `sets`); `faults` gets the learner host's run directory and the lab once
 /// training is under way, injects its faults and returns how many.
@@ -111,7 +40,7 @@ fn three_host_run(
             t.elapsed() < Duration::from_secs(120),
             "timed out waiting for training under way (env steps {}); status {:?}\n{}",
             env_steps(&run_dir),
-            geonav_learner_status(&run_dir),
+            learner_status(&run_dir),
             logs(dir.path())
         );
         std::thread::sleep(Duration::from_millis(100));
@@ -178,7 +107,7 @@ fn secured_router_topology(lab: &Lab, dir: &Path, sets: &[(&str, Vec<String>)]) 
 }
 
 fn actors_alive(run_dir: &Path) -> u64 {
-    geonav_learner_status(run_dir).map_or(0, |s| s["actors_alive"].as_u64().unwrap_or(0))
+    learner_status(run_dir).map_or(0, |s| s["actors_alive"].as_u64().unwrap_or(0))
 }
 
 /// Cuts the learner's host off for each of `seconds`, then heals it and waits until both
@@ -196,12 +125,12 @@ fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
         let t = Instant::now();
         // Back: both actors, training moving on (or the budget already spent by the first
         // actor to return).
-        let done = |d: &Path| geonav_learner_status(d).is_some_and(|s| s["done"] == true);
+        let done = |d: &Path| learner_status(d).is_some_and(|s| s["done"] == true);
         while !((actors_alive(run_dir) == 2 && env_steps(run_dir) > before + 64) || done(run_dir)) {
             assert!(
                 t.elapsed() < Duration::from_secs(120),
                 "both actors not back {s} s after a partition; status {:?}\n{}",
-                geonav_learner_status(run_dir),
+                learner_status(run_dir),
                 logs(run_dir.parent().unwrap().parent().unwrap())
             );
             std::thread::sleep(Duration::from_millis(100));

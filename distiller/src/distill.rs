@@ -25,8 +25,8 @@ use geonav_common::error_context::Context;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::network_file::{
-    self, CheckpointError, POLICY_FILE, invalid, load_policy, named_adam, named_mlp, read, read_adam, read_mlp, save_policy_file,
-    write_atomic,
+    self, CheckpointError, POLICY_FILE, expect_format_version, invalid, load_policy, named_adam, named_mlp, read, read_adam, read_mlp,
+    save_policy_file, write_atomic,
 };
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySnapshot};
 use geonav_common::seed_streams::SeedStreams;
@@ -110,10 +110,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> Res
     let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
     let ckpt_dir = network_file::checkpoint_dir(&opts.out_dir);
     let (mut student, mut datasets, mut state) = match opts.resume.then(|| load_latest(&ckpt_dir, config, shape, &regions)).transpose()? {
-        Some(Some(loaded)) => {
-            tracing::info!(round = loaded.2.round, "resuming the distillation");
-            loaded
-        }
+        Some(Some(loaded)) => loaded,
         _ => fresh(config, shape, &regions)?,
     };
     let mut envs = Vec::new();
@@ -354,7 +351,10 @@ fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[Strin
     let files = network_file::list(dir);
     for path in &files {
         match load(path, config, shape, regions) {
-            Ok(r) => return Ok(Some(r)),
+            Ok(r) => {
+                tracing::info!(path = %path.display(), round = r.2.round, "resuming the distillation");
+                return Ok(Some(r));
+            }
             Err(e) => tracing::warn!("skipping a distillation checkpoint: {e}"),
         }
     }
@@ -366,10 +366,8 @@ fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[Strin
 
 fn load(path: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> Result<Restored, CheckpointError> {
     let (tensors, meta) = read(path)?;
+    expect_format_version(path, &meta, FORMAT_VERSION)?;
     let state: DistillState = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
-    if state.format_version != FORMAT_VERSION {
-        return Err(invalid(path, format!("format version {}, this build reads {FORMAT_VERSION}", state.format_version)));
-    }
     if state.shape != shape || state.regions != regions {
         return Err(invalid(
             path,

@@ -19,7 +19,7 @@ use geonav_common::nn::NnError;
 use geonav_common::nn::mlp::Head;
 pub use geonav_common::nn::network_file::{CheckpointError, FORMAT_VERSION, checkpoint_dir, list, prune, replay_path};
 use geonav_common::nn::network_file::{
-    META_KEY, invalid, io, named_adam, named_mlp, newest_usable, read, read_adam, read_mlp, write_atomic,
+    META_KEY, expect_format_version, invalid, io, named_adam, named_mlp, newest_usable, read, read_adam, read_mlp, write_atomic,
 };
 use geonav_common::nn::policy::{PolicyNet, PolicyShape, check_tensor};
 use rand_pcg::Pcg64Mcg;
@@ -147,10 +147,8 @@ fn save_replay(path: &Path, rb: &ReplayBuffer) -> Result<(), CheckpointError> {
 /// Loads one checkpoint file.
 pub fn load(path: &Path) -> Result<Loaded, CheckpointError> {
     let (tensors, meta) = read(path)?;
+    expect_format_version(path, &meta, FORMAT_VERSION)?;
     let state: TrainState = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
-    if state.format_version != FORMAT_VERSION {
-        return Err(invalid(path, format!("format version {}, this build reads {FORMAT_VERSION}", state.format_version)));
-    }
     let config: geonav_common::Config =
         toml::from_str(&state.config_toml).map_err(|e| invalid(path, format!("bad config in metadata: {e}")))?;
     let shape = state.shape;
@@ -329,6 +327,27 @@ mod tests {
         assert_eq!(load_latest(dir.path()).unwrap().state.env_steps, 100);
         let empty = tempfile::tempdir().unwrap();
         assert!(matches!(load_latest(empty.path()), Err(CheckpointError::NoneUsable { .. })));
+    }
+
+    #[test]
+    fn a_checkpoint_of_an_older_format_is_refused_by_its_version_and_never_resumed_from() {
+        let dir = tempfile::tempdir().unwrap();
+        let td3 = small();
+        // What an older geonav might have written: other fields, a lower version; and one
+        // from before versions.
+        let tensors = named_mlp("actor.", &td3.actor.mlp);
+        for (step, meta) in [(500, r#"{"format_version": 0, "steps": 500, "net": "64x64"}"#), (400, r#"{"env_steps": 400}"#)] {
+            let bytes = safetensors::serialize(tensors.clone(), Some(HashMap::from([(META_KEY.to_string(), meta.to_string())]))).unwrap();
+            fs::create_dir_all(checkpoint_dir(dir.path())).unwrap();
+            fs::write(checkpoint_dir(dir.path()).join(format!("step-{step:012}.safetensors")), bytes).unwrap();
+        }
+        let err = load_latest(&checkpoint_dir(dir.path())).err().unwrap().to_string();
+        assert!(err.contains("checkpoint format version 0, this build reads 1"), "{err}");
+        assert!(err.contains("no checkpoint format version"), "{err}");
+        let resumed =
+            crate::start::start(&geonav_common::Config::default(), td3.shape.obs_dim, td3.shape.act_dim, &checkpoint_dir(dir.path()), true);
+        let err = resumed.err().expect("no resume from an older format").to_string();
+        assert!(err.contains("format version 0"), "{err}");
     }
 
     #[test]

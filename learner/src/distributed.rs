@@ -543,13 +543,19 @@ fn crossed(every: u64, from: u64, to: u64) -> bool {
     to / every > from / every
 }
 
+/// The limiter of a learner at `inserted` env steps with `updates` done. While its warm-up is
+/// ahead (fresh, or resumed without a replay) the updates so far are the base of what comes
+/// after it. Once past it (resumed with its replay) the run's own schedule goes on, counted
+/// from its first warm-up: updates the learner still owed at its checkpoint (it may lag its
+/// inserts by the band) are owed still, so a run killed again and again ends with exactly its
+/// budget of updates, as one never killed.
 fn limiter_for(config: &Config, inserted: u64, updates: u64, warmup_until: u64, random_until: u64) -> RateLimiter {
     RateLimiter {
         inserted,
         updates,
         warmup_until,
         random_until: if inserted == 0 { random_until } else { 0 },
-        updates_at_warmup: updates,
+        updates_at_warmup: if warmup_until > inserted { updates } else { 0 },
         updates_per_step: config.td3.updates_per_step,
         band: config.system.rate_error_band,
         total: config.train.total_timesteps,
@@ -597,5 +603,28 @@ fn grant_credits(ledgers: &mut Ledgers, limiter: &RateLimiter, cap: u64, chunk: 
             l.announced_acked = l.acked();
             l.announced_at = Some(Instant::now());
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_learner_resumed_with_its_replay_still_owes_the_updates_it_lagged_by() {
+        let mut config = Config::default();
+        config.td3.learning_starts = 500;
+        config.train.total_timesteps = 10_000;
+        // Resumed with the replay at 5000 env steps, 100 updates behind the schedule.
+        let l = limiter_for(&config, 5000, 4400, 500, 500);
+        assert_eq!(l.updates_ready(), 100);
+        let mut l = RateLimiter { inserted: 10_000, updates: 9400, ..l };
+        assert!(!l.finished());
+        l.updates = 9500;
+        assert!(l.finished(), "the budget: total - learning_starts updates");
+        // Resumed without it: a new warm-up of 500 steps, nothing owed before it ends.
+        let l = limiter_for(&config, 5000, 4400, 5500, 500);
+        assert_eq!(l.updates_ready(), 0);
+        assert_eq!(RateLimiter { inserted: 6000, ..l }.updates_ready(), 500);
     }
 }

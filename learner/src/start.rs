@@ -29,7 +29,8 @@ pub struct Start {
     pub first_policy_success: Option<u64>,
     pub env_steps: u64,
     /// No updates before the replay holds transitions past this step: `learning_starts` when
-    /// fresh, the checkpoint's step with a saved replay, that plus `learning_starts` without.
+    /// fresh or resumed with a saved replay (the run's schedule goes on), the checkpoint's step
+    /// plus `learning_starts` without one.
     pub warmup_until: u64,
     /// Whether it came from a checkpoint.
     pub resumed: bool,
@@ -73,7 +74,7 @@ pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, r
     }
     let env_steps = loaded.state.env_steps;
     let (replay, warmup_until) = match loaded.replay {
-        Some(replay) => (replay, env_steps),
+        Some(replay) => (replay, c.learning_starts),
         None => (ReplayBuffer::new(obs_dim, act_dim, c.buffer_size, seeds.replay(env_steps)), env_steps + c.learning_starts),
     };
     Ok(Start {

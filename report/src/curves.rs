@@ -114,6 +114,14 @@ fn draw_panel<DB: DrawingBackend>(
             .label(format!("{} (mean of {window})", c.label))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
+    draw_legend(&mut chart, out)
+}
+
+/// The legend of a chart's labelled series, in its lower right corner.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    out: &Path,
+) -> Result<(), FigureError> {
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::LowerRight)
@@ -121,8 +129,7 @@ fn draw_panel<DB: DrawingBackend>(
         .border_style(BLACK)
         .label_font((FAMILY, 15))
         .draw()
-        .map_err(&err)?;
-    Ok(())
+        .map_err(draw_err(out))
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! - [`curves`]: reward curves (the paper's Fig. 5.1 panels) from training logs.
 //! - [`box_plots`]: the paper's Fig. 5.2, box plots of heading MAE/RMSE, NE and TNT per method.
 //! - [`trajectories`]: the paper's Fig. 5.3, trajectories of several tasks for every method.
+//! - [`time_series`]: measurements over time (a benchmark's resident memory per minute).
 //! - `png_file`: every figure is drawn beside its name and renamed into place (never torn).
 
 pub mod box_plots;
@@ -13,6 +14,7 @@ pub mod curves;
 pub mod field_map;
 pub mod font;
 mod png_file;
+pub mod time_series;
 pub mod trajectories;
 
 /// Errors from drawing a figure.

@@ -35,6 +35,28 @@ pub enum CheckpointError {
     NoneUsable { dir: PathBuf, details: String },
 }
 
+/// Refuses a checkpoint whose metadata is not of format `current` before anything else is
+/// read from it, so that a file of an older (or newer) geonav is refused by its version, never
+/// by the first field it happens to lack, and never misread. There is no migration: a run is
+/// finished with the build that started it, or started again.
+pub fn expect_format_version(path: &Path, meta: &str, current: u32) -> Result<(), CheckpointError> {
+    #[derive(Deserialize)]
+    struct Versioned {
+        format_version: Option<u32>,
+    }
+    let versioned: Versioned = serde_json::from_str(meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
+    match versioned.format_version {
+        Some(v) if v == current => Ok(()),
+        Some(v) => Err(invalid(
+            path,
+            format!(
+                "checkpoint format version {v}, this build reads {current}: finish the run with the geonav that wrote it, or start it again"
+            ),
+        )),
+        None => Err(invalid(path, format!("no checkpoint format version (this build reads {current})"))),
+    }
+}
+
 /// Maps an I/O error on `path` into a [`CheckpointError`] naming it.
 pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
     move |source| CheckpointError::Io { path: path.to_path_buf(), source }

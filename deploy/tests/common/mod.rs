@@ -7,6 +7,8 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+pub mod hosts;
+
 /// A test's temporary directory (runs, process logs) that is kept when the test fails, with
 /// its path printed, so a failure under load can be read afterwards; removed on success.
 pub struct RunDir(Option<tempfile::TempDir>);
