@@ -26,6 +26,16 @@ pub struct Launch {
     pub restart_args: Vec<String>,
 }
 
+impl Launch {
+    /// The arguments of a start, or of a restart: the restart arguments the start does not
+    /// already have (a learner of a resumed run starts with `--resume` and must not be given it
+    /// twice, which the command line refuses).
+    pub fn command_line(&self, restart: bool) -> Vec<&str> {
+        let extra = self.restart_args.iter().filter(|a| restart && !self.args.contains(a));
+        self.args.iter().chain(extra).map(String::as_str).collect()
+    }
+}
+
 /// Restart policy.
 #[derive(Clone, Copy, Debug)]
 pub struct Backoff {
@@ -244,10 +254,7 @@ fn spawn(
     let log_path = log_dir.join(format!("{name}.log"));
     let log = OpenOptions::new().create(true).append(true).open(&log_path).with_context(|| format!("opening {}", log_path.display()))?;
     let mut cmd = Command::new(exe);
-    cmd.args(&launch.args);
-    if restart {
-        cmd.args(&launch.restart_args);
-    }
+    cmd.args(launch.command_line(restart));
     cmd.stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
     for (k, v) in envs {
         cmd.env(k, v);
@@ -274,5 +281,21 @@ impl Drop for Supervisor {
         if self.procs.iter().any(|m| m.child.is_some()) {
             self.shutdown();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_restart_adds_each_restart_argument_once() {
+        let spec = ProcessSpec { role: ProcessRole::Learner, region: "A".into(), reward: None, index: 0, host: "localhost".into() };
+        let fresh = Launch { spec: spec.clone(), args: vec!["learner".into()], restart_args: vec!["--resume".into()] };
+        assert_eq!(fresh.command_line(false), ["learner"]);
+        assert_eq!(fresh.command_line(true), ["learner", "--resume"]);
+        // A learner of a resumed run (`geonav up` again, `geonav run --resume`) restarted.
+        let resumed = Launch { spec, args: vec!["learner".into(), "--resume".into()], restart_args: vec!["--resume".into()] };
+        assert_eq!(resumed.command_line(true), ["learner", "--resume"]);
     }
 }

@@ -276,7 +276,7 @@ fn alive(pid: u64) -> bool {
 fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
     let dir = common::RunDir::new();
     let results = dir.path().to_str().unwrap();
-    let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=12000"];
+    let extra = ["--set", "system.regions=[\"A\", \"B\"]", "--set", "train.total_timesteps=40000"];
     let child = spawn_run(results, "interrupted", "ipc", &extra);
     let run_dir = dir.path().join("interrupted");
     wait_for(Duration::from_secs(120), "both learners to pass 3000 env steps", || {
@@ -295,12 +295,28 @@ fn ctrl_c_stops_every_process_cleanly_and_the_run_resumes() {
         assert_eq!(s["finished"], false, "{s}");
         assert!(s["checkpoint"].is_string(), "a checkpoint on the way out: {s}");
     }
-    let out = ok(geonav().args(["run", "--results", results, "--name", "interrupted", "--resume", "--json"]).output().unwrap());
+    let resumed = geonav()
+        .args(["run", "--results", results, "--name", "interrupted", "--resume", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A learner of the resumed run (started with --resume) killed: its restart must not be
+    // given --resume a second time, which the command line refuses (a crash loop before).
+    let mut learner = 0;
+    wait_for(Duration::from_secs(60), "the resumed learner training", || {
+        learner = pid_of(&run_dir, "learner-A").unwrap_or(0);
+        learner != 0 && !pids.contains(&learner) && env_steps(&run_dir, "A") > 3000 + 500
+    });
+    // SAFETY: kill -9 of the resumed run's learner, a child of the run this test spawned.
+    assert_eq!(unsafe { libc::kill(learner as libc::pid_t, libc::SIGKILL) }, 0);
+    restart_ms(&run_dir, "learner-A", learner);
+    let out = ok(resumed.wait_with_output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["ending"], "Finished", "{summary}");
     for r in ["A", "B"] {
         let s = json(&run_dir.join(r).join("summary.json"));
-        assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64()), (Some(true), Some(12000)), "{s}");
+        assert_eq!((s["finished"].as_bool(), s["env_steps"].as_u64()), (Some(true), Some(40000)), "{s}");
     }
 }
 
