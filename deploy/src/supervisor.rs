@@ -52,6 +52,8 @@ enum State {
     Running,
     /// Crashed; restart at this time.
     Waiting(Instant),
+    /// Asked by the supervisor to stop (SIGTERM): however it exits, it is done.
+    Stopping,
     /// Exited cleanly.
     Done,
 }
@@ -166,15 +168,15 @@ impl Supervisor {
         for m in procs.iter_mut() {
             let now = Instant::now();
             match m.state {
-                State::Running => {
+                State::Running | State::Stopping => {
                     let Some(child) = m.child.as_mut() else {
                         continue;
                     };
                     if let Some(status) = child.try_wait()? {
                         m.child = None;
                         let name = m.launch.spec.name();
-                        if status.success() {
-                            tracing::info!(process = %name, "exited cleanly");
+                        if status.success() || m.state == State::Stopping {
+                            tracing::info!(process = %name, %status, "exited");
                             m.state = State::Done;
                         } else {
                             m.restarts += 1;
@@ -267,9 +269,11 @@ fn spawn(
 /// Asks a running child to stop (SIGTERM); a waiting one is not restarted.
 fn terminate(m: &mut Managed) {
     match m.child.as_ref() {
+        Some(_) if m.state == State::Stopping => {}
         Some(child) => {
             // SAFETY: kill(2) with a pid this process spawned and has not reaped yet.
             unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            m.state = State::Stopping;
         }
         None => m.state = State::Done,
     }
