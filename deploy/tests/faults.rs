@@ -241,7 +241,7 @@ fn eval_newest(out: &Path) -> Output {
 fn a_stray_sigterm_to_one_learner_or_actor_is_not_its_end() {
     let _serial = serial();
     let dir = common::RunDir::new();
-    let total = 12_000;
+    let total = 60_000; // at about 3000 env steps/s (smoke), longer than both faults and their restarts
     let (child, run_dir) = start_training(dir.path(), "stray-sigterm", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
     // SIGTERM to the learner alone: it stops cleanly at a checkpoint and exits "interrupted",
     // and its supervisor starts it again (before, it counted as finished and the run went on
