@@ -21,6 +21,7 @@ use geonav_report::time_series::draw_time_series;
 use serde::Serialize;
 
 use crate::cli::{GlobalArgs, Preset};
+use crate::run::PidsFile;
 use crate::topology::Topology;
 
 /// One process at one moment.
@@ -121,7 +122,7 @@ pub fn run(global: &GlobalArgs, args: LeaksArgs<'_>) -> anyhow::Result<()> {
         let minute = start.elapsed().as_secs_f64() / 60.0;
         let files = iceoryx2_files();
         let status = LearnerStatus::read(&run_dir.join("A")).unwrap_or_default();
-        for (process, pid) in processes(&run_dir) {
+        for (process, pid) in PidsFile::read(&run_dir) {
             let Some(s) = sample(minute, &process, pid) else { continue };
             writeln!(
                 csv,
@@ -210,10 +211,6 @@ fn growth(process: &str, samples: &[Sample], warmup_minutes: f64) -> Option<Grow
         sockets_max: after.iter().map(|s| s.sockets).max()?,
         restarts,
     })
-}
-
-fn processes(run_dir: &Path) -> BTreeMap<String, u32> {
-    std::fs::read(run_dir.join("processes.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
 }
 
 /// Resident memory, open descriptors and sockets of `pid` (none once it is gone).

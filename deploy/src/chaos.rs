@@ -35,6 +35,7 @@ use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
 use crate::cli::ChaosArgs;
+use crate::run::PidsFile;
 use crate::signals::stop_flag;
 
 /// What a chaos session did and what the learners counted meanwhile.
@@ -169,10 +170,6 @@ fn plan_of(args: &ChaosArgs) -> Option<BTreeMap<Fault, u64>> {
     kinds.iter().any(|(_, n)| n.is_some()).then(|| kinds.iter().map(|&(f, n)| (f, n.unwrap_or(0))).collect())
 }
 
-fn processes(run_dir: &Path) -> BTreeMap<String, u32> {
-    std::fs::read(run_dir.join("processes.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
-}
-
 /// Whether `pid` runs geonav for this run (an argument is the run's name, or a path ending in
 /// it): pids in `processes.json` may be stale, and a reused pid must never be signalled.
 fn belongs_to(pid: u32, run: &str) -> bool {
@@ -211,7 +208,7 @@ struct Chaos {
 impl Chaos {
     /// The next fault and its target (name, pid), if any process may be hit now.
     fn next_fault(&mut self) -> Option<(Fault, String, u32)> {
-        let procs = processes(&self.run_dir);
+        let procs = PidsFile::read(&self.run_dir);
         let now = Instant::now();
         for (name, pid) in &procs {
             self.first_seen.entry((name.clone(), *pid)).or_insert(now);
@@ -313,7 +310,7 @@ impl Chaos {
         }
         let t = Instant::now();
         loop {
-            let now = processes(&self.run_dir);
+            let now = PidsFile::read(&self.run_dir);
             if now.get(name).is_some_and(|p| *p != pid) {
                 self.restart_ms.push(t.elapsed().as_millis() as u64);
                 return true;
@@ -363,14 +360,13 @@ impl Chaos {
         let mut a = std::mem::take(&mut self.account);
         a.batches_ingested = self.retired.batches;
         a.duplicates_dropped = self.retired.duplicates;
+        let over = self.run_over();
         for entry in std::fs::read_dir(&self.run_dir)?.flatten() {
             let Some(s) = LearnerStatus::read(&entry.path()) else { continue };
             a.batches_ingested += s.batches;
             a.batches_lost += s.gaps;
             a.duplicates_dropped += s.duplicates;
-            if self.run_over()
-                && let Ok(bytes) = std::fs::read(entry.path().join("summary.json"))
-            {
+            if over && let Ok(bytes) = std::fs::read(entry.path().join("summary.json")) {
                 let l: LearnerSummary =
                     serde_json::from_slice(&bytes).with_context(|| format!("reading {}", entry.path().join("summary.json").display()))?;
                 let t = &config.td3;
@@ -441,7 +437,7 @@ pub fn run(args: ChaosArgs) -> anyhow::Result<()> {
     };
     let deadline = Instant::now() + Duration::from_secs_f64(args.minutes * 60.0);
     while !chaos.stopped() && !chaos.run_over() && (args.until_done || Instant::now() < deadline) {
-        if !args.until_done && (processes(&chaos.run_dir).is_empty() || chaos.plan_spent()) {
+        if !args.until_done && (PidsFile::read(&chaos.run_dir).is_empty() || chaos.plan_spent()) {
             tracing::info!("no process left or nothing left to inject");
             break;
         }

@@ -404,7 +404,7 @@ pub fn supervise_run(
 
 /// `processes.json`: the pid of every running process, rewritten when it changes (for
 /// operators, `geonav chaos` and the fault tests).
-struct PidsFile {
+pub struct PidsFile {
     path: PathBuf,
     last: Vec<(String, u32)>,
 }
@@ -412,6 +412,11 @@ struct PidsFile {
 impl PidsFile {
     fn new(run_dir: &Path) -> Self {
         Self { path: run_dir.join("processes.json"), last: Vec::new() }
+    }
+
+    /// The pids of `run_dir`'s running processes, by name (none when it is missing or torn).
+    pub fn read(run_dir: &Path) -> std::collections::BTreeMap<String, u32> {
+        std::fs::read(run_dir.join("processes.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
     }
 
     fn update(&mut self, sup: &Supervisor) {

@@ -95,16 +95,7 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..x_max, (y_min - pad)..(y_max + pad))
         .map_err(&err)?;
-    chart
-        .configure_mesh()
-        .x_desc("Episode")
-        .y_desc("Episodic return")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0}"))
-        .label_style((FAMILY, 15))
-        .axis_desc_style((FAMILY, 17))
-        .draw()
-        .map_err(&err)?;
+    draw_axes(&mut chart, out, "Episode", "Episodic return")?;
     for (i, c) in curves.iter().enumerate() {
         let colour = Palette99::pick(i).to_rgba();
         chart.draw_series(LineSeries::new(c.points.iter().copied(), colour.mix(0.18))).map_err(&err)?;
@@ -115,6 +106,25 @@ fn draw_panel<DB: DrawingBackend>(
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
     draw_legend(&mut chart, out)
+}
+
+/// A chart's grid and axes, whole numbers on both, with their descriptions.
+pub(crate) fn draw_axes<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    out: &Path,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(), FigureError> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .draw()
+        .map_err(draw_err(out))
 }
 
 /// The legend of a chart's labelled series, in its lower right corner.

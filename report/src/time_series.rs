@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::curves::{Curve, draw_legend};
+use crate::curves::{Curve, draw_axes, draw_legend};
 use crate::font::{FAMILY, ensure_font};
 use crate::png_file::draw_png;
 use crate::{FigureError, draw_err};
@@ -26,16 +26,7 @@ pub fn draw_time_series(out: &Path, series: &[Curve], title: &str, x_desc: &str,
             .y_label_area_size(70)
             .build_cartesian_2d(0.0..x_max, 0.0..y_max)
             .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .y_label_formatter(&|y| format!("{y:.0}"))
-            .label_style((FAMILY, 15))
-            .axis_desc_style((FAMILY, 17))
-            .draw()
-            .map_err(&err)?;
+        draw_axes(&mut chart, out, x_desc, y_desc)?;
         for (i, c) in series.iter().enumerate() {
             let colour = Palette99::pick(i).to_rgba();
             chart
