@@ -17,6 +17,7 @@
 //! - [`observation`]: what the agent observes, normalised by global constants.
 //! - [`env`]: the navigation MDP (`reset`, `step`).
 //! - [`error_context`]: I/O and JSON errors that name the path or record they concern.
+//! - [`resumed_log`]: a CSV log cut back to its checkpoint for a resumed process to append to.
 //! - [`world`]: config + shared grids + suites: where envs come from.
 //! - [`excess_path`]: where a path's length beyond the straight line goes (heading, overshoot).
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
@@ -51,6 +52,7 @@ pub mod observation;
 pub mod parallel_rule;
 pub mod policy;
 pub mod region;
+pub mod resumed_log;
 pub mod reward;
 pub mod runtime;
 pub mod seed_streams;

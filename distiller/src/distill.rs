@@ -262,13 +262,10 @@ fn log_round(log: &mut std::fs::File, events: Option<&mut EventWriter>, r: &Roun
 /// `distill.csv` for appending: with its header when new, without the rows of rounds a
 /// resumed distillation runs again.
 fn open_log(log_path: &Path, resume: bool, round: u32) -> Result<std::fs::File> {
-    let exists = resume && log_path.exists();
-    if exists {
-        keep_rounds_before(log_path, round)?;
-    }
+    let has_header = resume && log_path.exists() && keep_rounds_before(log_path, round)?;
     let mut log =
         std::fs::OpenOptions::new().create(true).append(true).open(log_path).context_of(|| format!("opening {}", log_path.display()))?;
-    if !exists {
+    if !has_header {
         writeln!(log, "round,region,dataset_states,train_loss,validation_sr,validation_spl,dagger_beta")
             .context_of(|| format!("writing {}", log_path.display()))?;
     }
@@ -305,16 +302,13 @@ fn validate(student: &Student, validation: &[(String, Arc<EnvSpec>, Vec<Task>)])
 
 /// On resume: drops the rows of `distill.csv` from round `round` on. A round is logged before
 /// its checkpoint is written, so a process killed in between logged a round that the resumed
-/// one runs again; without this it would appear twice.
-fn keep_rounds_before(log_path: &Path, round: u32) -> Result<()> {
+/// one runs again; without this it would appear twice. False when not even the header was
+/// complete (the log is then empty and wants its header again).
+fn keep_rounds_before(log_path: &Path, round: u32) -> Result<bool> {
     let text = std::fs::read_to_string(log_path).context_of(|| format!("reading {}", log_path.display()))?;
-    // Complete lines only: a torn last one (a crash or a full disk mid-write) goes.
-    let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n')).map(|l| l.trim_end_matches('\n'));
-    let mut kept: Vec<&str> = lines.next().into_iter().collect();
-    kept.extend(lines.filter(|l| l.split(',').next().and_then(|r| r.parse::<u32>().ok()).is_some_and(|r| r < round)));
-    let mut out = kept.join("\n");
-    out.push('\n');
-    Ok(geonav_common::atomic_file::write_atomic(log_path, &[out.as_bytes()]).context_of(|| format!("rewriting {}", log_path.display()))?)
+    let kept = geonav_common::resumed_log::rows_where(&text, "round", |r| r < u64::from(round));
+    geonav_common::atomic_file::write_atomic(log_path, &[kept.as_bytes()]).context_of(|| format!("rewriting {}", log_path.display()))?;
+    Ok(!kept.is_empty())
 }
 
 fn tensor_err(path: &Path) -> impl Fn(candle_core::Error) -> CheckpointError + '_ {
@@ -409,11 +403,15 @@ mod log_tests {
         let dir = tempfile::tempdir().unwrap();
         let log = dir.path().join("distill.csv");
         std::fs::write(&log, "round,region\n0,A\n0,B\n1,A\n1,B\n2,A\n").unwrap();
-        keep_rounds_before(&log, 1).unwrap();
+        assert!(keep_rounds_before(&log, 1).unwrap());
         assert_eq!(std::fs::read_to_string(&log).unwrap(), "round,region\n0,A\n0,B\n");
         // A torn last line goes, even of a round before the checkpoint.
         std::fs::write(&log, "round,region\n0,A\n0,B\n1,A\n1").unwrap();
         keep_rounds_before(&log, 2).unwrap();
         assert_eq!(std::fs::read_to_string(&log).unwrap(), "round,region\n0,A\n0,B\n1,A\n");
+        // A torn header leaves an empty log, which wants its header again.
+        std::fs::write(&log, "roun").unwrap();
+        assert!(!keep_rounds_before(&log, 2).unwrap());
+        assert_eq!(std::fs::read_to_string(&log).unwrap(), "");
     }
 }

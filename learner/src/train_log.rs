@@ -119,21 +119,10 @@ pub fn open_csv(path: &Path, header: &[&str], resumed_at: Option<u64>) -> crate:
 }
 
 /// What a log held when its run was checkpointed at env step `step`: the header and every
-/// complete row whose `global_step` is at most `step`. A torn last line (a crash or a full
-/// disk mid-write) goes, and so do the rows logged after the checkpoint, which the resumed run
-/// logs again. Empty when not even the header is complete.
+/// complete row whose `global_step` is at most `step`. A torn last line goes, and so do the rows
+/// logged after the checkpoint, which the resumed run logs again.
 pub fn rows_up_to(text: &str, step: u64) -> String {
-    let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));
-    let Some(header) = lines.next() else { return String::new() };
-    let step_column = header.trim_end().split(',').position(|c| c == "global_step");
-    let mut kept = header.to_string();
-    for line in lines {
-        let row_step = step_column.and_then(|i| line.trim_end().split(',').nth(i)).and_then(|v| v.parse::<u64>().ok());
-        if row_step.is_some_and(|s| s <= step) || step_column.is_none() {
-            kept.push_str(line);
-        }
-    }
-    kept
+    geonav_common::resumed_log::rows_where(text, "global_step", |s| s <= step)
 }
 
 /// `progress.csv`, and its rows again as TensorBoard scalars (tags the column names, step the

@@ -59,9 +59,15 @@ impl SmallDisk {
     /// ENOSPC), with a filler file that [`SmallDisk::free`] removes.
     pub fn fill(&self, leave: u64) {
         let mut f = File::create(self.filler()).expect("creating the filler");
-        let chunk = vec![0xA5u8; 4096];
-        while self.free_bytes() > leave {
-            match f.write_all(&chunk) {
+        let chunk = vec![0xA5u8; 1 << 20];
+        loop {
+            let free = self.free_bytes();
+            if free <= leave {
+                break;
+            }
+            // Whole 4 KiB blocks, at most a MiB at a time, so as not to overshoot `leave`.
+            let n = ((free - leave).div_ceil(4096) * 4096).min(chunk.len() as u64) as usize;
+            match f.write_all(&chunk[..n]) {
                 Ok(()) => {}
                 Err(e) if e.raw_os_error() == Some(libc::ENOSPC) || e.kind() == ErrorKind::StorageFull => break,
                 Err(e) => panic!("filling {}: {e}", self.mount_point.display()),
