@@ -58,8 +58,9 @@ impl SeedStreams {
         ActorStreams { root: SeedStreams::new(self.indexed(&format!("actor {teacher}"), index as u64)) }
     }
 
-    /// The distiller's env of `region` in round `round` (a resumed distillation continues
-    /// with the round's own stream).
+    /// The distiller's env of `region` in round `round`: every round's episodes start afresh
+    /// from the round's own stream, so a resumed distillation collects what one never
+    /// interrupted does.
     pub fn distill_env(&self, region: &str, round: u32) -> u64 {
         self.indexed(&format!("distill env {region}"), round as u64)
     }

@@ -219,6 +219,20 @@ fn newest_complete_checkpoint(dir: &Path) -> Option<String> {
     names.filter(|n| n.starts_with("step-") && n.ends_with(".safetensors") && !n.contains(".replay.") && !n.contains(".tmp.")).max()
 }
 
+/// The pids of the writers of the unfinished checkpoint writes in `dir` (`step-N.tmp.PID`,
+/// `step-N.replay.tmp.PID`).
+fn unfinished_writers(dir: &Path) -> BTreeSet<u32> {
+    let names = std::fs::read_dir(dir).into_iter().flatten().flatten().map(|e| e.file_name().to_string_lossy().into_owned());
+    names.filter_map(|n| n.rsplit_once(".tmp.").and_then(|(_, pid)| pid.parse().ok())).collect()
+}
+
+/// After kill `k` of `pid`, which wrote a checkpoint before it died: what earlier killed
+/// processes left half-written is gone (each save removes it), so only `pid`'s own can remain.
+fn assert_only_the_last_write_is_left(dir: &Path, pid: u32, k: u32) {
+    let left = unfinished_writers(dir);
+    assert!(left.iter().all(|&p| p == pid), "kill {k}: unfinished writes of earlier processes left in {}: {left:?}", dir.display());
+}
+
 fn eval_newest(out: &Path) -> Output {
     geonav()
         .args([
@@ -294,6 +308,9 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
         std::thread::sleep(Duration::from_millis(rng.random_range(50..1500)));
         signal(child.id() as u64, libc::SIGKILL);
         child.wait().unwrap();
+        if newest_complete_checkpoint(&out.join("checkpoints")) > newest_before {
+            assert_only_the_last_write_is_left(&out.join("checkpoints"), child.id(), k);
+        }
         if let Some(newest) = newest_before {
             let mut err = String::new();
             std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
@@ -375,6 +392,7 @@ fn kill_9_of_the_distiller_at_random_moments_always_resumes_from_its_newest_comp
         std::thread::sleep(Duration::from_millis(rng.random_range(0..1500)));
         signal(child.id() as u64, libc::SIGKILL);
         child.wait().unwrap();
+        assert_only_the_last_write_is_left(&ckpts, child.id(), k);
         let mut err = String::new();
         std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
         assert!(!err.contains("skipping a distillation checkpoint"), "kill {k}: a checkpoint was unusable:\n{err}");
@@ -405,7 +423,7 @@ fn kill_9_of_the_distiller_at_random_moments_always_resumes_from_its_newest_comp
 }
 
 #[test]
-fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_round() {
+fn the_distiller_killed_mid_run_resumes_without_repeating_a_round_into_the_undisturbed_student() {
     let _serial = serial();
     let dir = common::RunDir::new();
     let config = smoke_config();
@@ -455,7 +473,18 @@ fn the_distiller_killed_mid_run_resumes_from_its_checkpoint_without_repeating_a_
         let expected: Vec<u64> = (1..=sizes.len() as u64).map(|k| (500 * k).min(2000)).collect();
         assert_eq!(sizes, expected, "{region}:\n{csv}");
     }
-    println!("faults injected 1, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (rounds {rounds}, none repeated)");
+    // The resumed distillation is the one that was never killed: the same rounds, losses and
+    // validation scores, and the same student to the byte (its RNG, Adam moments, datasets and
+    // ring positions are all in the checkpoint).
+    let undisturbed = dir.path().join("undisturbed");
+    ok(distill(false).arg("--out").arg(&undisturbed).output().unwrap());
+    let calm_csv = std::fs::read_to_string(undisturbed.join("distill.csv")).unwrap();
+    assert_eq!(csv, calm_csv, "the resumed distillation's log differs from the undisturbed one's");
+    let bytes = |d: &std::path::Path| std::fs::read(d.join("policy.safetensors")).unwrap();
+    assert!(bytes(&student) == bytes(&undisturbed), "the resumed distillation's student differs from the undisturbed one's");
+    println!(
+        "faults injected 1, batches produced 0, ingested 0, lost 0, duplicates 0, max restart ms 0 (rounds {rounds}, none repeated; the student byte-identical to an undisturbed distillation's)"
+    );
 }
 
 #[test]

@@ -113,12 +113,10 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> Res
         Some(Some(loaded)) => loaded,
         _ => fresh(config, shape, &regions)?,
     };
-    let mut envs = Vec::new();
     let mut validation = Vec::new();
     let seeds = SeedStreams::new(c.seed);
     for region in &regions {
         let spec = world.env_spec(region)?;
-        envs.push(RegionEnv::new(world.env(region, seeds.distill_env(region, state.round))?)?);
         let tasks = world.tasks(&spec, seeds.distill_validation(region), c.validation_tasks)?;
         validation.push((region.clone(), spec, tasks));
     }
@@ -137,8 +135,11 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> Res
         }
         let beta = c.dagger_beta * c.dagger_decay.powi(state.round as i32);
         let mut snapshot = student.net.snapshot()?;
-        for (i, env) in envs.iter_mut().enumerate() {
-            collect(env, &mut snapshot, &mut teachers[i], c.states_per_round, beta, &mut state.rng, &mut datasets[i])?;
+        // Each round's episodes come from an env seeded by the round, so that a round is the
+        // same whether its process started at round 0 or resumed just before it.
+        for (i, region) in regions.iter().enumerate() {
+            let mut env = RegionEnv::new(world.env(region, seeds.distill_env(region, state.round))?)?;
+            collect(&mut env, &mut snapshot, &mut teachers[i], c.states_per_round, beta, &mut state.rng, &mut datasets[i])?;
         }
         let losses = train_round(&mut student, &datasets, config, &mut state.rng)?;
         let scores = validate(&student, &validation)?;

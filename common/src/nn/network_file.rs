@@ -109,11 +109,31 @@ pub fn replay_path(checkpoint: &Path) -> PathBuf {
 /// Removes all but the `keep` newest checkpoints up to `newest` (the one just written). Files
 /// named after a later step are not counted and left alone: a stray or hostile
 /// `step-999999999999` must not make a run delete its own checkpoints.
+/// Also removes the temporary files of writes that never finished (see
+/// [`remove_abandoned_writes`]).
 pub fn prune(dir: &Path, keep: usize, newest: &Path) {
     let ours = list(dir).into_iter().filter(|p| p.file_name() <= newest.file_name());
     for old in ours.skip(keep) {
         let _ = fs::remove_file(replay_path(&old));
         let _ = fs::remove_file(&old);
+    }
+    remove_abandoned_writes(dir);
+}
+
+/// Removes `step-<n>.tmp.<pid>` and `step-<n>.replay.tmp.<pid>` files whose writer is no longer
+/// running: what a process killed in the middle of a checkpoint leaves (a checkpoint and its
+/// replay can be tens of MB, and a run killed again and again would pile them up). A file of a
+/// live process (`/proc/<pid>`) is left alone, so that a write still under way is never cut.
+pub fn remove_abandoned_writes(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for path in entries.filter_map(|e| e.ok().map(|e| e.path())) {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let writer = name.strip_prefix("step-").and_then(|rest| rest.rsplit_once(".tmp.")).map(|(_, pid)| pid);
+        if let Some(pid) = writer.filter(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+            && !Path::new("/proc").join(pid).exists()
+        {
+            let _ = fs::remove_file(&path);
+        }
     }
 }
 
@@ -253,4 +273,28 @@ pub fn read_policy_file(file: &Path) -> Result<(PolicyNet, Option<TorchPolicyMet
     }
     let mlp = read_mlp(&tensors, file, "actor.", Head::Tanh, meta.shape.mlp())?;
     Ok((PolicyNet { shape: meta.shape, mlp }, None))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::remove_abandoned_writes;
+
+    #[test]
+    fn only_the_temporary_files_of_dead_writers_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        // 4294967295 is above any Linux pid_max: a writer that is surely gone.
+        let dead = ["step-000000000002.tmp.4294967295", "step-000000000002.replay.tmp.4294967295"];
+        let alive = format!("step-000000000003.tmp.{}", std::process::id());
+        let others = ["step-000000000001.safetensors", "step-000000000001.replay.safetensors", "notes.tmp.4294967295", "step-4.tmp."];
+        for name in dead.iter().copied().chain(others).chain([alive.as_str()]) {
+            std::fs::write(dir.path().join(name), b"x").unwrap();
+        }
+        remove_abandoned_writes(dir.path());
+        for name in dead {
+            assert!(!dir.path().join(name).exists(), "{name} was left");
+        }
+        for name in others.iter().copied().chain([alive.as_str()]) {
+            assert!(dir.path().join(name).exists(), "{name} was removed");
+        }
+    }
 }
