@@ -61,6 +61,8 @@ struct LeaksBench {
     iceoryx2_files_after_warmup: usize,
     iceoryx2_files_end: usize,
     iceoryx2_files_max: usize,
+    /// Once the run has stopped: what its processes did not clean up (and other users').
+    iceoryx2_files_after_stop: usize,
     processes: Vec<Growth>,
     csv: PathBuf,
     figure: PathBuf,
@@ -122,8 +124,10 @@ pub fn run(global: &GlobalArgs, args: LeaksArgs<'_>) -> anyhow::Result<()> {
         let minute = start.elapsed().as_secs_f64() / 60.0;
         let files = iceoryx2_files();
         let status = LearnerStatus::read(&run_dir.join("A")).unwrap_or_default();
+        let mut sampled = 0;
         for (process, pid) in PidsFile::read(&run_dir) {
             let Some(s) = sample(minute, &process, pid) else { continue };
+            sampled += 1;
             writeln!(
                 csv,
                 "{minute:.2},{process},{pid},{:.1},{},{},{files},{},{}",
@@ -132,9 +136,13 @@ pub fn run(global: &GlobalArgs, args: LeaksArgs<'_>) -> anyhow::Result<()> {
             samples.push(s);
         }
         csv.flush()?;
-        iceoryx2.push((minute, files));
+        // Only while the processes run: a count taken as they stop is not the running one's.
+        if sampled > 0 {
+            iceoryx2.push((minute, files));
+        }
     }
     let (ending, _) = supervised.join().map_err(|_| anyhow::anyhow!("the supervised run panicked"))??;
+    let iceoryx2_files_after_stop = iceoryx2_files();
     tracing::info!(?ending, "the benchmark run ended");
     let status = LearnerStatus::read(&run_dir.join("A")).unwrap_or_default();
     let figure = args.out.join("rss.png");
@@ -154,6 +162,7 @@ pub fn run(global: &GlobalArgs, args: LeaksArgs<'_>) -> anyhow::Result<()> {
         iceoryx2_files_after_warmup: after.first().copied().unwrap_or(0),
         iceoryx2_files_end: after.last().copied().unwrap_or(0),
         iceoryx2_files_max: after.iter().copied().max().unwrap_or(0),
+        iceoryx2_files_after_stop,
         processes: group(&samples).into_iter().filter_map(|(p, s)| growth(&p, &s, args.warmup_minutes)).collect(),
         csv: csv_path,
         figure,
@@ -168,7 +177,7 @@ pub fn run(global: &GlobalArgs, args: LeaksArgs<'_>) -> anyhow::Result<()> {
 
 fn print(b: &LeaksBench) {
     println!(
-        "{} for {:.0} min (warm-up {:.0} min): {} env steps, {} updates; iceoryx2 files {} after the warm-up, {} at the end (max {})",
+        "{} for {:.0} min (warm-up {:.0} min): {} env steps, {} updates; iceoryx2 files {} after the warm-up, {} at the end (max {}), {} once stopped",
         b.backend,
         b.minutes,
         b.warmup_minutes,
@@ -176,7 +185,8 @@ fn print(b: &LeaksBench) {
         b.updates,
         b.iceoryx2_files_after_warmup,
         b.iceoryx2_files_end,
-        b.iceoryx2_files_max
+        b.iceoryx2_files_max,
+        b.iceoryx2_files_after_stop
     );
     for g in &b.processes {
         println!(
