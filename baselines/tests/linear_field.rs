@@ -252,6 +252,48 @@ fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_
 }
 
 #[test]
+fn a_residual_only_while_probing_moves_the_probes_and_then_leaves_the_controller_alone() {
+    use geonav_common::config::{ControllerResidual, ObservationMode, StepReference, YawReference};
+    /// Asks `action` on every step, or only on the first `for_steps`, and zero after them.
+    struct Fixed {
+        action: [f32; 2],
+        for_steps: u32,
+    }
+    impl Policy for Fixed {
+        fn name(&self) -> String {
+            "fixed".into()
+        }
+        fn act(&mut self, _: &geonav_common::observation::Observation, env: &NavEnv) -> [f32; 2] {
+            if env.measurement().steps < self.for_steps { self.action } else { [0.0, 0.0] }
+        }
+    }
+    let (mut config, plain) = linear_spec();
+    config.baselines.parallel_probe_km = 3.0;
+    config.observation.mode = ObservationMode::DirectionHeading;
+    config.observation.gradient_estimate = true;
+    config.motion.yaw_reference = YawReference::Controller;
+    config.motion.step_reference = StepReference::Controller;
+    let paths = |residual: ControllerResidual| {
+        let mut config = config.clone();
+        config.motion.controller_residual = residual;
+        config.validate().unwrap();
+        let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
+        let task = spec.sampler.suite(&spec.grid, 5, 1).unwrap()[0];
+        let mut env = NavEnv::new(spec, 0).unwrap();
+        let action = [0.3, -0.05];
+        [u32::MAX, 2, 0].map(|for_steps| run_episode(&mut env, &mut Fixed { action, for_steps }, task, true).1)
+    };
+    let same = |a: &[geonav_common::geo::LonLat], b: &[geonav_common::geo::LonLat]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (p.lon - q.lon).abs() < 1e-9 && (p.lat - q.lat).abs() < 1e-9)
+    };
+    let [always, probes_only, zero] = paths(ControllerResidual::WhileProbing);
+    assert!(same(&always, &probes_only), "after the two probes the action must be ignored");
+    assert!(!same(&always, &zero), "the action must move the probes");
+    let [always, probes_only, _] = paths(ControllerResidual::Always);
+    assert!(!same(&always, &probes_only), "with \"always\" the action acts on every step");
+}
+
+#[test]
 fn without_a_map_every_method_reaches_most_goals_every_evaluation_is_one_flown_step_and_the_same_seed_flies_the_same_path() {
     use geonav_baselines::TrialFlight;
     use geonav_common::config::TrialStep;

@@ -13,9 +13,26 @@ pub fn replace_file(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     write_atomic(path, &[bytes]).context_of(|| format!("writing {}", path.display()))
 }
 
+/// The name this process writes `path` under until the rename: its extension replaced by
+/// `tmp.<pid>` (`step-7.safetensors` -> `step-7.tmp.<pid>`), so that the writer of a file a
+/// killed process left behind can be told ([`writer_pid`]).
+pub fn temp_path(path: &Path) -> PathBuf {
+    path.with_extension(format!("tmp.{}", std::process::id()))
+}
+
+/// The pid of the process that was writing the temp file named `name` ([`temp_path`]), or
+/// `None` if `name` is not one.
+pub fn writer_pid(name: &str) -> Option<u32> {
+    let (_, pid) = name.rsplit_once(".tmp.")?;
+    if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
+}
+
 /// Replaces `path` with the concatenation of `parts`, atomically.
 pub fn write_atomic(path: &Path, parts: &[&[u8]]) -> std::io::Result<()> {
-    let pending = PendingFile::new(path.with_extension(format!("tmp.{}", std::process::id())), path);
+    let pending = PendingFile::new(temp_path(path), path);
     let mut f = File::create(pending.path())?;
     for part in parts {
         f.write_all(part)?;
@@ -77,6 +94,17 @@ mod tests {
         assert_eq!(fs::read(&p).unwrap(), b"new");
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
         assert!(write_atomic(&dir.path().join("missing/f.bin"), &[b"x"]).is_err());
+    }
+
+    #[test]
+    fn the_writer_of_a_temp_file_is_read_back_from_its_name() {
+        let temp = temp_path(Path::new("/run/step-000000000007.replay.safetensors"));
+        let name = temp.file_name().unwrap().to_str().unwrap();
+        assert_eq!(name, format!("step-000000000007.replay.tmp.{}", std::process::id()));
+        assert_eq!(writer_pid(name), Some(std::process::id()));
+        for not_temp in ["step-7.safetensors", "step-7.tmp.", "step-7.tmp.12a", "step-7.tmp.-3", "step-7.tmp.99999999999"] {
+            assert_eq!(writer_pid(not_temp), None, "{not_temp}");
+        }
     }
 
     #[test]

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use crate::config::{Config, RewardConfig, RewardMode, StepReference, YawReference};
+use crate::config::{Config, ControllerResidual, RewardConfig, RewardMode, StepReference, YawReference};
 use crate::geo::{Fix, LonLat, wrap_angle};
 use crate::gradient_estimate::GradientEstimate;
 use crate::grid::{CellIndex, Grid};
@@ -44,6 +44,8 @@ pub struct EnvSpec {
     pub yaw_reference: YawReference,
     /// What the step length scales (`motion.step_reference`).
     pub step_reference: StepReference,
+    /// When a residual on the controller acts (`motion.controller_residual`).
+    pub controller_residual: ControllerResidual,
     /// The parallel-approach controller the `"controller"` references follow.
     pub parallel: ParallelRule,
     /// With `observation.gradient_estimate`, the env's estimate forgets a reading over this
@@ -67,6 +69,7 @@ impl EnvSpec {
             earth_radius_km: config.motion.earth_radius_km,
             yaw_reference: config.motion.yaw_reference,
             step_reference: config.motion.step_reference,
+            controller_residual: config.motion.controller_residual,
             parallel: ParallelRule::new(&config.baselines),
             gradient_memory_km: config.baselines.parallel_memory_km,
         }
@@ -266,8 +269,21 @@ impl NavEnv {
     /// The step length, km, that `action` moves (as [`NavEnv::step`] decodes it).
     #[inline]
     pub fn step_km_of(&self, action: [f32; 2]) -> f64 {
-        let a1 = if action[1].is_finite() { action[1].clamp(-1.0, 1.0) as f64 } else { 0.0 };
-        self.step_length(a1, &self.reference())
+        let r = self.reference();
+        self.step_length(self.acting(action, &r)[1], &r)
+    }
+
+    /// The action as it acts: clamped to [-1, 1], non-finite components read as 0, and the
+    /// zero action once the controller flies alone (`motion.controller_residual =
+    /// "while_probing"` after its probing steps).
+    #[inline]
+    fn acting(&self, action: [f32; 2], r: &Reference) -> [f64; 2] {
+        let controller_alone =
+            self.spec.controller_residual == ControllerResidual::WhileProbing && r.controller.is_some_and(|c| !c.probing);
+        if controller_alone {
+            return [0.0; 2];
+        }
+        action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 })
     }
 
     /// The step length, km, of `a1` in [-1, 1], given the current references.
@@ -403,9 +419,9 @@ impl NavEnv {
                 info: self.info(s.heading, 0.0, s.bearing_to_goal, None),
             };
         }
-        let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
         // Computed once for both action components (empty without the gradient estimate).
         let r = self.reference();
+        let a = self.acting(action, &r);
         let heading = match spec.yaw_reference {
             YawReference::Heading => wrap_angle(s.heading + a[0] * spec.max_yaw),
             YawReference::Advice | YawReference::Controller => self.heading_after(a[0], &r),

@@ -31,6 +31,8 @@ pub struct ParallelRule {
 pub struct ParallelDecision {
     pub yaw: f64,
     pub step_km: f64,
+    /// Whether this is a probing step (the readings do not span two dimensions yet).
+    pub probing: bool,
 }
 
 impl ParallelRule {
@@ -52,15 +54,15 @@ impl ParallelRule {
         let Some([dx, dy]) = step else {
             // Probe: ahead first, then after the largest turn (an L of readings).
             let yaw = if estimate.readings() <= 1 { 0.0 } else { max_yaw };
-            return ParallelDecision { yaw, step_km: self.probe_km };
+            return ParallelDecision { yaw, step_km: self.probe_km, probing: true };
         };
         let yaw = wrap_angle(dy.atan2(dx) - heading);
         if yaw.abs() > max_yaw {
-            ParallelDecision { yaw: yaw.signum() * max_yaw, step_km: 0.0 }
+            ParallelDecision { yaw: yaw.signum() * max_yaw, step_km: 0.0, probing: false }
         } else {
             // A plane fitted over a short path is not trusted far beyond it.
             let trusted_km = (self.trust * estimate.path_km()).max(self.probe_km);
-            ParallelDecision { yaw, step_km: dx.hypot(dy).min(trusted_km) }
+            ParallelDecision { yaw, step_km: dx.hypot(dy).min(trusted_km), probing: false }
         }
     }
 }

@@ -223,7 +223,7 @@ fn newest_complete_checkpoint(dir: &Path) -> Option<String> {
 /// `step-N.replay.tmp.PID`).
 fn unfinished_writers(dir: &Path) -> BTreeSet<u32> {
     let names = std::fs::read_dir(dir).into_iter().flatten().flatten().map(|e| e.file_name().to_string_lossy().into_owned());
-    names.filter_map(|n| n.rsplit_once(".tmp.").and_then(|(_, pid)| pid.parse().ok())).collect()
+    names.filter_map(|n| geonav_common::atomic_file::writer_pid(&n)).collect()
 }
 
 /// After kill `k` of `pid`, which wrote a checkpoint before it died: what earlier killed

@@ -400,6 +400,23 @@ pub struct MotionConfig {
     /// adds `a1` times half the longest step to the map-free parallel-approach controller's
     /// step (`[baselines]`'s `parallel_*` keys), within [0, `max_step_km`].
     pub step_reference: StepReference,
+    /// With both references `"controller"`, when the action acts on the motion: `"always"`, or
+    /// only `"while_probing"`, the controller's blind first steps before its readings span two
+    /// dimensions; after them the controller flies alone and the action is ignored. Not the
+    /// paper's.
+    pub controller_residual: ControllerResidual,
+}
+
+/// When a residual on the controller acts (`motion.controller_residual`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerResidual {
+    /// On every step.
+    #[default]
+    Always,
+    /// Only while the controller probes; afterwards the zero action is flown whatever the
+    /// policy asks.
+    WhileProbing,
 }
 
 /// What the action's step length scales (`motion.step_reference`).
@@ -438,6 +455,7 @@ impl Default for MotionConfig {
             earth_radius_km: crate::geo::EARTH_RADIUS_KM,
             yaw_reference: YawReference::Heading,
             step_reference: StepReference::Absolute,
+            controller_residual: ControllerResidual::Always,
         }
     }
 }
@@ -653,6 +671,7 @@ impl Config {
         let mut c = self.clone();
         c.motion.yaw_reference = YawReference::Heading;
         c.motion.step_reference = StepReference::Absolute;
+        c.motion.controller_residual = ControllerResidual::Always;
         c
     }
 
@@ -837,6 +856,14 @@ impl Config {
         if o.gradient_estimate && o.mode != ObservationMode::DirectionHeading {
             return bad(format!("observation.gradient_estimate applies only to mode \"direction_heading\", not {:?}", o.mode));
         }
+        let on_controller =
+            self.motion.yaw_reference == YawReference::Controller && self.motion.step_reference == StepReference::Controller;
+        if self.motion.controller_residual != ControllerResidual::Always && !on_controller {
+            return bad(format!(
+                "motion.controller_residual = {:?} needs motion.yaw_reference and motion.step_reference both \"controller\"",
+                self.motion.controller_residual
+            ));
+        }
         Ok(())
     }
 
@@ -980,6 +1007,8 @@ mod tests {
         assert!(err.contains("yaw_reference") && err.contains("gradient_estimate"), "{err}");
         let err = Config::load(None, &["motion.step_reference=\"advice\"".into()]).unwrap_err().to_string();
         assert!(err.contains("step_reference") && err.contains("gradient_estimate"), "{err}");
+        let err = Config::load(None, &["motion.controller_residual=\"while_probing\"".into()]).unwrap_err().to_string();
+        assert!(err.contains("controller_residual") && err.contains("\"controller\""), "{err}");
         for bad in ["baselines.parallel_probe_km=60.0", "baselines.parallel_memory_km=0.0", "baselines.parallel_trust=-1.0"] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
             assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");

@@ -17,6 +17,7 @@ use super::adam::Adam;
 use super::mlp::{Head, Mlp, MlpShape, PARAM_NAMES};
 use super::policy::{PolicyNet, PolicyShape, check_tensor};
 use super::torch_layout::{self, TorchPolicyMeta};
+use crate::atomic_file;
 
 /// Bumped when the layout changes; older files are refused by name.
 pub const FORMAT_VERSION: u32 = 1;
@@ -73,7 +74,7 @@ pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    crate::atomic_file::write_atomic(path, &[bytes]).map_err(io(path))
+    atomic_file::write_atomic(path, &[bytes]).map_err(io(path))
 }
 
 pub fn named_mlp(prefix: &str, mlp: &Mlp) -> Vec<(String, Tensor)> {
@@ -109,8 +110,8 @@ pub fn replay_path(checkpoint: &Path) -> PathBuf {
 /// Removes all but the `keep` newest checkpoints up to `newest` (the one just written). Files
 /// named after a later step are not counted and left alone: a stray or hostile
 /// `step-999999999999` must not make a run delete its own checkpoints.
-/// Also removes the temporary files of writes that never finished (see
-/// [`remove_abandoned_writes`]).
+/// Also removes the temporary files of checkpoint writes that never finished because their
+/// writer was killed.
 pub fn prune(dir: &Path, keep: usize, newest: &Path) {
     let ours = list(dir).into_iter().filter(|p| p.file_name() <= newest.file_name());
     for old in ours.skip(keep) {
@@ -124,13 +125,13 @@ pub fn prune(dir: &Path, keep: usize, newest: &Path) {
 /// running: what a process killed in the middle of a checkpoint leaves (a checkpoint and its
 /// replay can be tens of MB, and a run killed again and again would pile them up). A file of a
 /// live process (`/proc/<pid>`) is left alone, so that a write still under way is never cut.
-pub fn remove_abandoned_writes(dir: &Path) {
+fn remove_abandoned_writes(dir: &Path) {
     let Ok(entries) = fs::read_dir(dir) else { return };
     for path in entries.filter_map(|e| e.ok().map(|e| e.path())) {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let writer = name.strip_prefix("step-").and_then(|rest| rest.rsplit_once(".tmp.")).map(|(_, pid)| pid);
-        if let Some(pid) = writer.filter(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
-            && !Path::new("/proc").join(pid).exists()
+        let writer = if name.starts_with("step-") { atomic_file::writer_pid(name) } else { None };
+        if let Some(pid) = writer
+            && !Path::new("/proc").join(pid.to_string()).exists()
         {
             let _ = fs::remove_file(&path);
         }
