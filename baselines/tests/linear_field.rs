@@ -252,7 +252,7 @@ fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_
 }
 
 #[test]
-fn a_residual_only_while_probing_moves_the_probes_and_then_leaves_the_controller_alone() {
+fn a_residual_only_while_probing_moves_the_probes_and_then_leaves_the_controller_alone_and_on_the_probe_headings_only_turns_them() {
     use geonav_common::config::{ControllerResidual, ObservationMode, StepReference, YawReference};
     /// Asks `action` on every step, or only on the first `for_steps`, and zero after them.
     struct Fixed {
@@ -273,24 +273,29 @@ fn a_residual_only_while_probing_moves_the_probes_and_then_leaves_the_controller
     config.observation.gradient_estimate = true;
     config.motion.yaw_reference = YawReference::Controller;
     config.motion.step_reference = StepReference::Controller;
-    let paths = |residual: ControllerResidual| {
+    let paths = |residual: ControllerResidual, action: [f32; 2]| {
         let mut config = config.clone();
         config.motion.controller_residual = residual;
         config.validate().unwrap();
         let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
         let task = spec.sampler.suite(&spec.grid, 5, 1).unwrap()[0];
         let mut env = NavEnv::new(spec, 0).unwrap();
-        let action = [0.3, -0.05];
         [u32::MAX, 2, 0].map(|for_steps| run_episode(&mut env, &mut Fixed { action, for_steps }, task, true).1)
     };
     let same = |a: &[geonav_common::geo::LonLat], b: &[geonav_common::geo::LonLat]| {
         a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (p.lon - q.lon).abs() < 1e-9 && (p.lat - q.lat).abs() < 1e-9)
     };
-    let [always, probes_only, zero] = paths(ControllerResidual::WhileProbing);
+    let [always, probes_only, zero] = paths(ControllerResidual::WhileProbing, [0.3, -0.05]);
     assert!(same(&always, &probes_only), "after the two probes the action must be ignored");
     assert!(!same(&always, &zero), "the action must move the probes");
-    let [always, probes_only, _] = paths(ControllerResidual::Always);
+    let [always, probes_only, _] = paths(ControllerResidual::Always, [0.3, -0.05]);
     assert!(!same(&always, &probes_only), "with \"always\" the action acts on every step");
+    // "probe_headings": the probes turn as asked, their lengths stay the controller's.
+    let [headings_always, _, _] = paths(ControllerResidual::ProbeHeadings, [0.3, -0.05]);
+    let [_, turns_only, _] = paths(ControllerResidual::WhileProbing, [0.3, 0.0]);
+    let [_, turned_and_shortened, _] = paths(ControllerResidual::WhileProbing, [0.3, -0.05]);
+    assert!(same(&headings_always, &turns_only), "with \"probe_headings\" only a0 of the probes acts");
+    assert!(!same(&headings_always, &turned_and_shortened), "with \"probe_headings\" a1 must not act");
 }
 
 #[test]

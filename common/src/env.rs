@@ -273,17 +273,19 @@ impl NavEnv {
         self.step_length(self.acting(action, &r)[1], &r)
     }
 
-    /// The action as it acts: clamped to [-1, 1], non-finite components read as 0, and the
-    /// zero action once the controller flies alone (`motion.controller_residual =
-    /// "while_probing"` after its probing steps).
+    /// The action as it acts: clamped to [-1, 1], non-finite components read as 0, and zero
+    /// where `motion.controller_residual` leaves the controller alone (every step after its
+    /// probes; with `"probe_headings"` also the probes' lengths).
     #[inline]
     fn acting(&self, action: [f32; 2], r: &Reference) -> [f64; 2] {
-        let controller_alone =
-            self.spec.controller_residual == ControllerResidual::WhileProbing && r.controller.is_some_and(|c| !c.probing);
-        if controller_alone {
-            return [0.0; 2];
+        let a = action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 });
+        let probing = r.controller.is_some_and(|c| c.probing);
+        match self.spec.controller_residual {
+            ControllerResidual::Always => a,
+            ControllerResidual::WhileProbing if probing => a,
+            ControllerResidual::ProbeHeadings if probing => [a[0], 0.0],
+            ControllerResidual::WhileProbing | ControllerResidual::ProbeHeadings => [0.0; 2],
         }
-        action.map(|x| if x.is_finite() { x.clamp(-1.0, 1.0) as f64 } else { 0.0 })
     }
 
     /// The step length, km, of `a1` in [-1, 1], given the current references.

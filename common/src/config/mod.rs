@@ -402,7 +402,8 @@ pub struct MotionConfig {
     pub step_reference: StepReference,
     /// With both references `"controller"`, when the action acts on the motion: `"always"`, or
     /// only `"while_probing"`, the controller's blind first steps before its readings span two
-    /// dimensions; after them the controller flies alone and the action is ignored. Not the
+    /// dimensions (after them the controller flies alone and the action is ignored), or only on
+    /// the `"probe_headings"`, the turns of those steps (`a1` ignored throughout). Not the
     /// paper's.
     pub controller_residual: ControllerResidual,
 }
@@ -417,6 +418,9 @@ pub enum ControllerResidual {
     /// Only while the controller probes; afterwards the zero action is flown whatever the
     /// policy asks.
     WhileProbing,
+    /// Only the headings of the probing steps: their lengths and every later step are the
+    /// controller's.
+    ProbeHeadings,
 }
 
 /// What the action's step length scales (`motion.step_reference`).
