@@ -1,8 +1,9 @@
 """What the parallel-approach controller's two blind probes cost, and whether a policy could aim them.
 
     python python/benchmarks/probe_prior.py [--config configs/presets/residual.toml] [--tasks 1000] [--seed 99]
+                                            [--policy CHECKPOINT ...]
 
-Two measurements on validation tasks (never the report's suite seed 0):
+Three measurements on validation tasks (never the report's suite seed 0):
 
 1. **Upper bound.** The controller as it is (the zero action under the ``"controller"``
    references), and the same controller whose two probes are aimed from the true bearing to
@@ -15,6 +16,9 @@ Two measurements on validation tasks (never the report's suite seed 0):
    a linear map of the gap direction, and a bilinear one (the gap direction times the field
    where the vehicle is, which locates it on the map). Mean angular errors well below 45
    degrees mean the observation holds what a learned residual needs to aim the probes.
+3. **Aim** (each ``--policy``, and the controller): how far the heading of each of the two
+   probing steps is from the goal's bearing, over 500 tasks of A and of the unknown region.
+   The controller's first probe goes straight ahead, so about 90 degrees off on average.
 """
 
 import argparse
@@ -54,6 +58,19 @@ def first_observations(config, region, count, seed):
     return np.array(obs), np.stack([np.cos(b), np.sin(b)], axis=1)
 
 
+def aim(config, policy, suite, count, seed):
+    """Mean and median angle, degrees, between each probe's heading and the goal's bearing."""
+    env = geonav.NavEnv(region=suite, config=config)
+    off = [[], []]
+    for i in range(count):
+        obs, info = env.reset(seed=seed + i)
+        for probe in range(2):
+            bearing = info["bearing_to_goal"]
+            obs, _, _, _, info = env.step(np.asarray(policy(obs), dtype=np.float32).ravel())
+            off[probe].append(abs(wrap(info["heading"] - bearing)))
+    return [(np.degrees(np.mean(o)), np.degrees(np.median(o))) for o in off]
+
+
 def features(obs, kind):
     gaps = obs[:, 3:6]
     if kind == "linear":
@@ -67,6 +84,7 @@ def main():
     ap.add_argument("--config", default="configs/presets/residual.toml")
     ap.add_argument("--tasks", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=99)
+    ap.add_argument("--policy", nargs="*", default=[], help="checkpoints whose probes' aim to measure")
     args = ap.parse_args()
 
     print("| probes | suite | SR | SPL | heading MAE |")
@@ -96,6 +114,16 @@ def main():
             p = features(obs, kind) @ m
             err = np.degrees(np.abs(np.angle((p[:, 0] + 1j * p[:, 1]) / (truth[:, 0] + 1j * truth[:, 1]))))
             print(f"| {kind} | {suite} | {err.mean():.1f} | {np.median(err):.1f} | {np.percentile(err, 90):.1f} |")
+
+    print()
+    print("| policy | suite | first probe off the bearing, mean / median (deg) | second probe |")
+    print("|---|---|---|---|")
+    policies = [("the controller", lambda obs: np.zeros(2, np.float32))]
+    policies += [(path, geonav.load_policy(path, backend="numpy")) for path in args.policy]
+    for name, policy in policies:
+        for suite in ["A", "unknown"]:
+            (m1, d1), (m2, d2) = aim(args.config, policy, suite, 500, 7000)
+            print(f"| {name} | {suite} | {m1:.0f} / {d1:.0f} | {m2:.0f} / {d2:.0f} |")
 
 
 if __name__ == "__main__":

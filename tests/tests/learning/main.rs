@@ -3,3 +3,4 @@
 
 mod navigation;
 mod pendulum;
+mod residual;
