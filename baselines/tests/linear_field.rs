@@ -54,6 +54,19 @@ fn linear_spec_with_cells(cell_deg: f64) -> (Config, Arc<EnvSpec>) {
     (config.clone(), Arc::new(EnvSpec::new(&config, "linear", grid, bounds, sampler)))
 }
 
+/// The linear field with actions relative to the parallel-approach controller (probes of 3 km),
+/// and the plain spec whose grid, map and tasks it flies.
+fn controller_referenced_spec() -> (Config, Arc<EnvSpec>) {
+    use geonav_common::config::{ObservationMode, StepReference, YawReference};
+    let (mut config, plain) = linear_spec();
+    config.baselines.parallel_probe_km = 3.0;
+    config.observation.mode = ObservationMode::DirectionHeading;
+    config.observation.gradient_estimate = true;
+    config.motion.yaw_reference = YawReference::Controller;
+    config.motion.step_reference = StepReference::Controller;
+    (config, plain)
+}
+
 #[test]
 fn every_method_reaches_the_goal_on_a_linear_field_with_an_equal_budget() {
     let (config, spec) = linear_spec();
@@ -210,14 +223,8 @@ fn with_the_yaw_from_the_advice_a_zero_turn_follows_it_and_the_oracle_is_still_s
 #[test]
 fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_and_the_oracle_still_arrives() {
     use geonav_baselines::ParallelApproach;
-    use geonav_common::config::{ObservationMode, StepReference, YawReference};
     use geonav_common::policy::Oracle;
-    let (mut config, plain) = linear_spec();
-    config.baselines.parallel_probe_km = 3.0;
-    config.observation.mode = ObservationMode::DirectionHeading;
-    config.observation.gradient_estimate = true;
-    config.motion.yaw_reference = YawReference::Controller;
-    config.motion.step_reference = StepReference::Controller;
+    let (config, plain) = controller_referenced_spec();
     config.validate().unwrap();
     let spec = Arc::new(EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone()));
     let tasks = spec.sampler.suite(&spec.grid, 5, 50).unwrap();
@@ -253,7 +260,7 @@ fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_
 
 #[test]
 fn a_residual_only_while_probing_moves_the_probes_and_then_leaves_the_controller_alone_and_on_the_probe_headings_only_turns_them() {
-    use geonav_common::config::{ControllerResidual, ObservationMode, StepReference, YawReference};
+    use geonav_common::config::ControllerResidual;
     /// Asks `action` on every step, or only on the first `for_steps`, and zero after them.
     struct Fixed {
         action: [f32; 2],
@@ -267,12 +274,7 @@ fn a_residual_only_while_probing_moves_the_probes_and_then_leaves_the_controller
             if env.measurement().steps < self.for_steps { self.action } else { [0.0, 0.0] }
         }
     }
-    let (mut config, plain) = linear_spec();
-    config.baselines.parallel_probe_km = 3.0;
-    config.observation.mode = ObservationMode::DirectionHeading;
-    config.observation.gradient_estimate = true;
-    config.motion.yaw_reference = YawReference::Controller;
-    config.motion.step_reference = StepReference::Controller;
+    let (config, plain) = controller_referenced_spec();
     let paths = |residual: ControllerResidual, action: [f32; 2]| {
         let mut config = config.clone();
         config.motion.controller_residual = residual;
