@@ -33,6 +33,11 @@ def wrap(angle):
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
+def zero_action(obs):
+    """Under the "controller" references, the controller itself."""
+    return np.zeros(2, np.float32)
+
+
 def aimed_probes(first_offset, second_offset):
     """The controller, its two probes turned to the goal's bearing plus the two offsets."""
 
@@ -90,13 +95,12 @@ def main():
     print("| probes | suite | SR | SPL | heading MAE |")
     print("|---|---|---|---|---|")
     variants = [
-        ("the controller's", None),
+        ("the controller's", zero_action),
         ("first at the goal", aimed_probes(0.0, math.pi / 2)),
         ("an L at 45 degrees either side of the goal", aimed_probes(-math.pi / 4, math.pi / 4)),
     ]
     for suite in ["A", "unknown"]:
         for name, policy in variants:
-            policy = policy or (lambda obs: [0.0, 0.0])
             r = geonav.evaluate(policy, suite=suite, tasks=args.tasks, seed=args.seed, config=args.config)
             mae = r["distributions"]["heading_mae_deg"]["mean"]
             print(f"| {name} | {suite} | {r['sr_permille']:.0f} | {r['spl_permille']:.1f} | {mae:.1f} |")
@@ -118,7 +122,7 @@ def main():
     print()
     print("| policy | suite | first probe off the bearing, mean / median (deg) | second probe |")
     print("|---|---|---|---|")
-    policies = [("the controller", lambda obs: np.zeros(2, np.float32))]
+    policies = [("the controller", zero_action)]
     policies += [(path, geonav.load_policy(path, backend="numpy")) for path in args.policy]
     for name, policy in policies:
         for suite in ["A", "unknown"]:
