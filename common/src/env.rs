@@ -388,7 +388,8 @@ impl NavEnv {
     }
 
     /// The action that turns by `yaw` radians from the heading and moves `step_km` (both
-    /// clamped to the limits), whatever the yaw reference.
+    /// clamped to the limits), whatever the yaw reference. Where `motion.controller_residual`
+    /// leaves the controller alone, [`NavEnv::step`] ignores what it asks.
     pub fn action_for(&self, yaw: f64, step_km: f64) -> [f32; 2] {
         let r = self.reference();
         let max = self.spec.max_step_km;
