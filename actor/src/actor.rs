@@ -30,6 +30,10 @@ pub struct ActorOptions {
     pub index: u32,
     /// An ablation teacher's reward (`None`: `reward.mode`).
     pub reward: Option<geonav_common::config::RewardMode>,
+    /// This process replaces an earlier one of the same actor (a restart after a crash or a
+    /// kill, or any start of a resumed run): its tasks and noise come from streams of its own
+    /// ([`geonav_common::seed_streams::ActorStreams::later_life`]), not the first life's.
+    pub restarted: bool,
 }
 
 /// What an actor did, written when it stops.
@@ -143,7 +147,10 @@ impl<'a> Actor<'a> {
         if !sys.regions.contains(&opts.region) {
             return Err(ActorError::UnknownRegion(opts.region.clone()));
         }
-        let seeds = SeedStreams::new(config.train.seed).actor(&teacher, opts.index);
+        let identity = Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?;
+        let (incarnation, run_id) = (identity.incarnation, identity.run_id);
+        let first_life = SeedStreams::new(config.train.seed).actor(&teacher, opts.index);
+        let seeds = if opts.restarted { first_life.later_life(incarnation) } else { first_life };
         let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
         for e in 0..sys.envs_per_actor as u64 {
             let mut env = TeacherEnv::new(&world, &opts.region, seeds.env(e))?;
@@ -154,8 +161,6 @@ impl<'a> Actor<'a> {
         let (obs_dim, act_dim) = (slots[0].env.obs_dim(), slots[0].env.act_dim());
         let shape = PolicyShape { obs_dim, act_dim, hidden: config.td3.hidden };
 
-        let identity = Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?;
-        let (incarnation, run_id) = (identity.incarnation, identity.run_id);
         let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
         let backend = transport.backend();
         let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: shape };
@@ -167,7 +172,17 @@ impl<'a> Actor<'a> {
             stats: transport.publisher(Channel::Stats, &teacher)?,
             _transport: transport,
         };
-        tracing::info!(teacher = %teacher, index = opts.index, incarnation = format!("{incarnation:016x}"), ?backend, "actor up");
+        let first = &slots[0].env.nav_env().state().task;
+        let first_task = format!("{:.4},{:.4}->{:.4},{:.4}", first.start.lon, first.start.lat, first.goal.lon, first.goal.lat);
+        tracing::info!(
+            teacher = %teacher,
+            index = opts.index,
+            incarnation = format!("{incarnation:016x}"),
+            restarted = opts.restarted,
+            first_task,
+            ?backend,
+            "actor up"
+        );
         Ok(Self {
             config,
             index: opts.index,

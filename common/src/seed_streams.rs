@@ -53,7 +53,8 @@ impl SeedStreams {
     }
 
     /// Actor `index` of teacher `teacher` (a region, or `<region>-<reward>`): the root of its
-    /// envs' and its exploration's streams ([`ActorStreams`]).
+    /// envs' and its exploration's streams ([`ActorStreams`]) in its first life; a later one
+    /// draws its own ([`ActorStreams::later_life`]).
     pub fn actor(&self, teacher: &str, index: u32) -> ActorStreams {
         ActorStreams { root: SeedStreams::new(self.indexed(&format!("actor {teacher}"), index as u64)) }
     }
@@ -78,6 +79,15 @@ pub struct ActorStreams {
 }
 
 impl ActorStreams {
+    /// The streams of a later life of the same actor: a process that replaces a killed or
+    /// stopped one, identified by its `incarnation` (drawn at random per process start). The
+    /// first life's streams would fly its predecessor's tasks again, from the first, with the
+    /// same noise: a teacher whose actor is killed every thousand steps would train on its
+    /// first few dozen tasks over and over.
+    pub fn later_life(&self, incarnation: u64) -> ActorStreams {
+        ActorStreams { root: SeedStreams::new(self.root.indexed("later life", incarnation)) }
+    }
+
     /// Env `env`'s own stream (its dynamics).
     pub fn env(&self, env: u64) -> u64 {
         self.root.indexed("env", env)
@@ -109,8 +119,10 @@ mod tests {
                 vec![s.network_init(), s.exploration(), s.replay(0), s.replay(1000), s.training_episode(0), s.training_episode(1)];
             for teacher in ["A", "B", "A-sparse", "A-extrinsic"] {
                 for index in 0..3 {
-                    let a = s.actor(teacher, index);
-                    all.extend([a.env(0), a.env(1), a.first_episode(0), a.first_episode(1), a.exploration()]);
+                    let first = s.actor(teacher, index);
+                    for a in [first, first.later_life(0), first.later_life(0xee53_921f_f259_cb3e)] {
+                        all.extend([a.env(0), a.env(1), a.first_episode(0), a.first_episode(1), a.exploration()]);
+                    }
                 }
                 all.extend([s.distill_env(teacher, 0), s.distill_env(teacher, 1), s.distill_validation(teacher)]);
             }

@@ -21,7 +21,7 @@ fn main() -> anyhow::Result<()> {
         expected_actors: 1,
         reward: None,
     };
-    let actor = ActorOptions { run, region: "A".into(), index: 0, reward: None };
+    let actor = ActorOptions { run, region: "A".into(), index: 0, reward: None, restarted: false };
     let (learned, acted) = std::thread::scope(|s| {
         let learning = s.spawn(|| run_learner(&config, &learner, &stop));
         let acted = run_actor(&config, &actor, &stop);

@@ -309,6 +309,11 @@ pub struct ActorArgs {
     /// An ablation teacher's reward, sparse or extrinsic (default: reward.mode).
     #[arg(long)]
     pub reward: Option<String>,
+    /// This process replaces an earlier one of the same actor (the supervisor passes it on a
+    /// restart and on every start of a resumed run): it draws tasks and exploration noise of
+    /// its own instead of flying the first life's again.
+    #[arg(long)]
+    pub restarted: bool,
 }
 
 #[derive(Args, Debug)]

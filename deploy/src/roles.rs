@@ -21,8 +21,13 @@ pub fn actor(global: &GlobalArgs, args: ActorArgs) -> anyhow::Result<()> {
     let config = global.config()?;
     configure_runtime(&config.train);
     let stop = stop_flag()?;
-    let opts =
-        geonav_actor::ActorOptions { run: args.run, region: args.region, index: args.index, reward: reward(args.reward.as_deref())? };
+    let opts = geonav_actor::ActorOptions {
+        run: args.run,
+        region: args.region,
+        index: args.index,
+        reward: reward(args.reward.as_deref())?,
+        restarted: args.restarted,
+    };
     let summary = geonav_actor::run_actor(&config, &opts, &stop)?;
     println!("{}", serde_json::to_string(&summary)?);
     if !summary.stopped_by_learner {

@@ -80,7 +80,7 @@ pub fn launch(config_path: &Path, run: &str, run_dir: &Path, config: &Config, to
             .into_iter()
             .chain(reward)
             .collect(),
-            vec![],
+            vec!["--restarted".into()],
         ),
         // The student learns from the teachers of reward.mode: one per region.
         ProcessRole::Distiller => {
@@ -386,8 +386,10 @@ pub fn supervise_run(
     }
     for spec in &specs {
         let mut l = launch(&config_path, name, run_dir, config, topology, spec);
-        if resume && spec.role == ProcessRole::Learner {
-            l.args.push("--resume".into());
+        // A resumed run's processes continue earlier ones: each starts as a restart does (a
+        // learner from its checkpoints, an actor on streams of its own).
+        if resume {
+            l.args.extend(l.restart_args.clone());
         }
         sup.start(l)?;
     }

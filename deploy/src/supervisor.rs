@@ -22,7 +22,8 @@ pub struct Launch {
     pub spec: ProcessSpec,
     /// Arguments after the executable.
     pub args: Vec<String>,
-    /// Extra arguments on a restart (a learner resumes from its checkpoints).
+    /// Extra arguments on a restart (a learner resumes from its checkpoints, an actor draws
+    /// tasks and noise of its own).
     pub restart_args: Vec<String>,
 }
 

@@ -1,8 +1,9 @@
 //! `geonav up --topology FILE --host NAME`: one host's share of a multi-host run. Every host
 //! resolves the same config (preset, `--config`, `--set`) and topology, writes them into its
-//! own `results/<run>/`, and supervises its processes; learners resume from their checkpoints
-//! when `up` is started again. The distiller's host then distils the student and writes the
-//! report from the teachers in its `results/<run>/`.
+//! own `results/<run>/`, and supervises its processes. When `up` is started again on a host
+//! (its `results/<run>/config.toml` is there), the run continues: learners resume from their
+//! checkpoints and actors start as restarts do (on streams of their own). The distiller's host
+//! then distils the student and writes the report from the teachers in its `results/<run>/`.
 
 use anyhow::Context;
 use geonav_common::Config;
@@ -46,6 +47,8 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
     let run_dir = run_dir.canonicalize()?;
     let config_path = run_dir.join("config.toml");
     let text = config.to_toml();
+    // The run was started on this host before (its config is here): continue it.
+    let started_here_before = config_path.exists();
     if let Ok(old) = std::fs::read_to_string(&config_path) {
         anyhow::ensure!(
             old == text,
@@ -63,7 +66,7 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
         run_dir: &run_dir,
         topology: &topology,
         host: &args.host,
-        resume: true,
+        resume: started_here_before,
         json: args.json,
         distil,
         resume_hint: None,

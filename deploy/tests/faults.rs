@@ -14,7 +14,7 @@ use std::time::Duration;
 use rand::{RngExt, SeedableRng};
 
 mod common;
-use common::{geonav, json, last_json_line, ok, pid_of, restart_ms, smoke_config, try_json, wait_for};
+use common::{geonav, json, last_json_line, log_field, ok, pid_of, restart_ms, smoke_config, try_json, wait_for};
 use serde_json::Value;
 
 /// One test at a time: they count the machine's iceoryx2 resources and share its two cores.
@@ -109,6 +109,18 @@ fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice
     assert!(a["policies_received"].as_u64().unwrap() >= 1 && a["stopped_by_learner"] == true, "{a}");
     let log = std::fs::read_to_string(run_dir.join("logs/learner-A.log")).unwrap();
     assert_eq!(log.matches("a new incarnation of actor 1").count() as u64, kills, "{log}");
+    // Each life flies tasks of its own: only the first is seeded by train.seed, every restart
+    // is `--restarted` and starts on another task (not its predecessors' first task again).
+    let lives: Vec<(bool, String)> = std::fs::read_to_string(run_dir.join("logs/actor-A-1.log"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains("actor up"))
+        .map(|l| (l.contains("restarted=true"), log_field(l, "first_task")))
+        .collect();
+    assert_eq!(lives.len() as u64, kills + 1, "{lives:?}");
+    assert!(!lives[0].0 && lives[1..].iter().all(|(restarted, _)| *restarted), "{lives:?}");
+    let first_tasks: std::collections::BTreeSet<&String> = lives.iter().map(|(_, t)| t).collect();
+    assert_eq!(first_tasks.len(), lives.len(), "a life flew its predecessor's first task again: {lives:?}");
     // Every shared-memory resource of the run is gone again.
     assert_eq!(iceoryx_resources(), baseline, "iceoryx2 resources left behind");
     let (ingested, lost) = (s["batches"].as_u64().unwrap(), s["gaps"].as_u64().unwrap());

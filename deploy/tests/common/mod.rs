@@ -56,6 +56,14 @@ pub fn try_json(path: &Path) -> Option<Value> {
     serde_json::from_slice(&std::fs::read(path).ok()?).ok()
 }
 
+/// The value of field `name` in one line of a process's log (`name=value`, up to the next space;
+/// a string keeps its quotes).
+pub fn log_field(line: &str, name: &str) -> String {
+    let key = format!(" {name}=");
+    let at = line.find(&key).unwrap_or_else(|| panic!("no {name} in: {line}")) + key.len();
+    line[at..].split(' ').next().unwrap().to_string()
+}
+
 /// The last JSON line a process printed into its log (its summary).
 pub fn last_json_line(log: &Path) -> Value {
     let text = std::fs::read_to_string(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
