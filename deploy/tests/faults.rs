@@ -245,6 +245,36 @@ fn assert_only_the_last_write_is_left(dir: &Path, pid: u32, k: u32) {
     assert!(left.iter().all(|&p| p == pid), "kill {k}: unfinished writes of earlier processes left in {}: {left:?}", dir.display());
 }
 
+/// What a child writes into a pipe, read by a thread as it comes.
+struct Captured {
+    bytes: std::sync::Arc<Mutex<Vec<u8>>>,
+    reader: std::thread::JoinHandle<()>,
+}
+
+impl Captured {
+    fn start(mut pipe: impl std::io::Read + Send + 'static) -> Self {
+        let bytes = std::sync::Arc::new(Mutex::new(Vec::new()));
+        let sink = bytes.clone();
+        let reader = std::thread::spawn(move || {
+            let mut chunk = [0u8; 4096];
+            while let Ok(n @ 1..) = pipe.read(&mut chunk) {
+                sink.lock().unwrap().extend_from_slice(&chunk[..n]);
+            }
+        });
+        Self { bytes, reader }
+    }
+
+    fn contains(&self, text: &str) -> bool {
+        String::from_utf8_lossy(&self.bytes.lock().unwrap()).contains(text)
+    }
+
+    /// Everything, once the child has closed the pipe (exited).
+    fn finish(self) -> String {
+        self.reader.join().unwrap();
+        String::from_utf8_lossy(&self.bytes.lock().unwrap()).into_owned()
+    }
+}
+
 fn eval_newest(out: &Path) -> Output {
     geonav()
         .args([
@@ -314,18 +344,22 @@ fn kill_9_during_checkpoint_writes_always_leaves_a_loadable_checkpoint() {
     for k in 0..kills {
         let newest_before = newest_complete_checkpoint(&out.join("checkpoints"));
         let mut child = train(k > 0);
-        // Kill at a random moment once the first checkpoint exists: checkpoints are written
-        // every 100 steps, so many kills land inside a write.
-        wait_for(Duration::from_secs(60), "a checkpoint", || std::fs::read_dir(out.join("checkpoints")).is_ok_and(|d| d.count() > 0));
+        let err = Captured::start(child.stderr.take().unwrap());
+        // Kill at a random moment once the process trains (the first checkpoint exists, or it
+        // has said which one it resumed from; on a loaded machine start-up alone can outlast
+        // the delay): checkpoints are written every 100 steps, so many kills land inside a write.
+        wait_for(Duration::from_secs(60), "a checkpoint, or a resume", || match &newest_before {
+            None => std::fs::read_dir(out.join("checkpoints")).is_ok_and(|d| d.count() > 0),
+            Some(_) => err.contains("resuming"),
+        });
         std::thread::sleep(Duration::from_millis(rng.random_range(50..1500)));
         signal(child.id() as u64, libc::SIGKILL);
         child.wait().unwrap();
+        let err = err.finish();
         if newest_complete_checkpoint(&out.join("checkpoints")) > newest_before {
             assert_only_the_last_write_is_left(&out.join("checkpoints"), child.id(), k);
         }
         if let Some(newest) = newest_before {
-            let mut err = String::new();
-            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
             let resumed = err.lines().find(|l| l.contains("resuming")).unwrap_or_else(|| panic!("kill {k}: no resume logged:\n{err}"));
             assert!(resumed.contains(&newest), "kill {k}: not resumed from the newest complete checkpoint {newest}: {resumed}");
         }
