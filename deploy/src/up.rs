@@ -47,9 +47,10 @@ pub fn run(global: &GlobalArgs, args: UpArgs) -> anyhow::Result<()> {
     let run_dir = run_dir.canonicalize()?;
     let config_path = run_dir.join("config.toml");
     let text = config.to_toml();
-    // The run was started on this host before (its config is here): continue it.
-    let started_here_before = config_path.exists();
-    if let Ok(old) = std::fs::read_to_string(&config_path) {
+    // The run was started on this host before (its config is here): check it and continue.
+    let earlier_config = std::fs::read_to_string(&config_path).ok();
+    let started_here_before = earlier_config.is_some();
+    if let Some(old) = earlier_config {
         anyhow::ensure!(
             old == text,
             "{} holds another config: run {name:?} was started here with a different --preset, --config or --set (use the same inputs on every host and every start, or another --name)",
