@@ -1,17 +1,17 @@
 //! The actor process's loop.
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use geonav_common::exploration;
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::seed_streams::SeedStreams;
+use geonav_common::shutdown::Shutdown;
 use geonav_common::train_env::{TeacherEnv, TrainEnv};
 use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
 use geonav_common::{Config, World};
-use geonav_transport::{Delivery, ExperiencePublisher, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
+use geonav_transport::{Delivery, ExperiencePublisher, Identity, MessagePublisher, MessageSubscriber, Transport};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -77,11 +77,18 @@ const RESEND_AFTER: Duration = Duration::from_secs(2);
 const IDLE_FIRST: Duration = Duration::from_micros(250);
 const IDLE_LONGEST: Duration = Duration::from_millis(4);
 
-/// Runs actor `opts` until the learner says stop or `stop` is raised.
-pub fn run_actor(config: &Config, opts: &ActorOptions, stop: &AtomicBool) -> Result<ActorSummary> {
+/// Who actor `opts` is on the transport: what a caller connects with before [`run`].
+pub fn identity(opts: &ActorOptions) -> Result<Identity> {
+    let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
+    Ok(Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?)
+}
+
+/// Runs actor `opts` on `transport` (connected with [`identity`]) until its learner says stop
+/// or `shutdown` is requested.
+pub fn run(config: &Config, opts: &ActorOptions, transport: Box<dyn Transport>, shutdown: &Shutdown) -> Result<ActorSummary> {
     let config = &config.for_teacher(opts.reward);
-    let mut actor = Actor::open(config, opts)?;
-    while !stop.load(Ordering::Relaxed) && !actor.summary.stopped_by_learner {
+    let mut actor = Actor::open(config, opts, transport)?;
+    while !shutdown.requested() && !actor.summary.stopped_by_learner {
         actor.read_control()?;
         actor.read_policy()?;
         let pending = actor.net.experience.block()?.len() as u64;
@@ -140,14 +147,18 @@ struct Actor<'a> {
 
 impl<'a> Actor<'a> {
     /// Its envs (seeded from the actor's own stream) and its endpoints.
-    fn open(config: &'a Config, opts: &ActorOptions) -> Result<Self> {
+    fn open(config: &'a Config, opts: &ActorOptions, transport: Box<dyn Transport>) -> Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         let sys = &config.system;
         let world = World::new(config.clone())?;
         if !sys.regions.contains(&opts.region) {
             return Err(ActorError::UnknownRegion(opts.region.clone()));
         }
-        let identity = Identity::new(&opts.run, Role::Actor, &teacher, opts.index)?;
+        let me = identity(opts)?;
+        let identity = transport.identity();
+        if identity.run_id != me.run_id || identity.sender != me.sender {
+            return Err(ActorError::WrongTransport(format!("it is connected as {:?}, this actor is {:?}", identity.sender, me.sender)));
+        }
         let (incarnation, run_id) = (identity.incarnation, identity.run_id);
         let first_life = SeedStreams::new(config.train.seed).actor(&teacher, opts.index);
         let seeds = if opts.restarted { first_life.later_life(incarnation) } else { first_life };
@@ -161,7 +172,6 @@ impl<'a> Actor<'a> {
         let (obs_dim, act_dim) = (slots[0].env.obs_dim(), slots[0].env.act_dim());
         let shape = PolicyShape { obs_dim, act_dim, hidden: config.td3.hidden };
 
-        let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
         let backend = transport.backend();
         let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: shape };
         let net = Endpoints {

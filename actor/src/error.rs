@@ -18,6 +18,9 @@ pub enum ActorError {
     /// The actor was started for a region the config does not train.
     #[error("region {0:?} is not in system.regions")]
     UnknownRegion(String),
+    /// The transport it was handed belongs to another process (run, role, teacher or index).
+    #[error("the actor was handed a transport of another process: {0}")]
+    WrongTransport(String),
     /// A step asked for the policy before one arrived (the loop's own invariant broken).
     #[error("a policy step without a policy (starving() lets none through)")]
     NoPolicy,

@@ -4,7 +4,8 @@
 //! credits allow, and reports finished episodes.
 //!
 //! # Layout
-//! - [`actor`]: the process's loop and its summary.
+//! - [`actor`]: the role's loop ([`run`]: a config, its options, a connected transport and the
+//!   process's shutdown signal) and its summary.
 //! - [`error`]: what can go wrong, by name ([`error::ActorError`]).
 //! - [`credits`]: the actor's side of the rate limit (grants per learner incarnation).
 //! - [`newest_policy`]: the weights in use, replaced as newer ones arrive.
@@ -14,4 +15,4 @@ pub mod credits;
 pub mod error;
 pub mod newest_policy;
 
-pub use actor::{ActorOptions, ActorSummary, run_actor};
+pub use actor::{ActorOptions, ActorSummary, identity, run};

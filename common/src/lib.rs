@@ -30,6 +30,7 @@
 //! - [`wire`]: the messages between processes and their checked codec.
 //! - [`tensorboard`]: TensorBoard event files of scalars (the CSV logs' twins).
 //! - [`runtime`]: process start-up: compute threads, allocator, denormal flushing.
+//! - [`shutdown`]: the one shutdown signal a process shares between its roles and threads.
 //! - [`nn`]: the policy network (shared by learner, actors and distiller), the batched MLP
 //!   with its backward pass, Adam, and fused kernels (Candle, CPU).
 
@@ -56,6 +57,7 @@ pub mod resumed_log;
 pub mod reward;
 pub mod runtime;
 pub mod seed_streams;
+pub mod shutdown;
 pub mod task;
 pub mod tensorboard;
 pub mod train_env;

@@ -86,6 +86,27 @@ impl ObservationEncoder {
             }
     }
 
+    /// The range of each observation value, `(low, high)`: infinite for the standardised field
+    /// values and gaps (a suite may lie anywhere), finite where the encoding bounds them (a
+    /// unit vector, the heading's cos and sin, a capped log, the advice's flags and logs).
+    pub fn bounds(&self) -> Vec<(f32, f32)> {
+        let free = (f32::NEG_INFINITY, f32::INFINITY);
+        let unit = (-1.0, 1.0);
+        let mut b = match self.mode {
+            ObservationMode::Strict => vec![free; 6],
+            ObservationMode::Heading | ObservationMode::GapsHeading => [vec![free; 6], vec![unit; 2]].concat(),
+            ObservationMode::DirectionHeading => {
+                let log_gap = (1e-3f64.ln() as f32, self.log_gap_max as f32);
+                [vec![free; 3], vec![unit; 3], vec![log_gap], vec![unit; 2]].concat()
+            }
+        };
+        if self.gradient_estimate {
+            let log_length = (MIN_LENGTH_FRACTION.ln() as f32, 0.0);
+            b.extend([(0.0, 1.0), unit, unit, log_length, log_length]);
+        }
+        b
+    }
+
     /// Encodes `current` and `target` [D deg, I deg, B_H nT] and the heading (radians).
     #[inline]
     pub fn encode(&self, current: [f64; 3], target: [f64; 3], heading: f64) -> Observation {
@@ -189,6 +210,33 @@ mod tests {
         let f = capped.encode(cur, far, 0.0);
         assert_eq!(f.as_slice()[6], 1.0);
         assert!((f.as_slice()[3] - 1.0 / 3f32.sqrt()).abs() < 1e-4);
+    }
+
+    #[test]
+    fn every_value_lies_within_its_bounds_and_the_bounded_ones_are_finite() {
+        let (cur, tgt) = ([1.0, -48.0, 33_000.0], [1.9, -45.0, 35_000.0]);
+        let advice = GradientAdvice { step_km: Some([30.0, -400.0]), path_km: 0.01 };
+        for mode in [ObservationMode::Strict, ObservationMode::Heading, ObservationMode::GapsHeading, ObservationMode::DirectionHeading] {
+            for gradient_estimate in [false, mode == ObservationMode::DirectionHeading] {
+                let cfg = ObservationConfig { mode, gradient_estimate, log_gap_max: Some(1.25), ..Default::default() };
+                let e = ObservationEncoder::new(&cfg, 50.0);
+                let bounds = e.bounds();
+                assert_eq!(bounds.len(), e.dim(), "{mode:?}");
+                for heading in [0.0, 2.0, -2.5] {
+                    let o = e.encode_advised(cur, tgt, f64::sin_cos(heading), &advice);
+                    for (v, (lo, hi)) in o.as_slice().iter().zip(&bounds) {
+                        assert!(lo <= v && v <= hi, "{mode:?}: {v} outside [{lo}, {hi}]");
+                    }
+                }
+                let finite = bounds.iter().filter(|(lo, hi)| lo.is_finite() && hi.is_finite()).count();
+                let want = match mode {
+                    ObservationMode::Strict => 0,
+                    ObservationMode::DirectionHeading => 6 + if gradient_estimate { 5 } else { 0 },
+                    _ => 2,
+                };
+                assert_eq!(finite, want, "{mode:?}");
+            }
+        }
     }
 
     #[test]

@@ -2,11 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
 use crate::geo::LonLat;
 
 /// A lon/lat rectangle in degrees, `lon = [west, east]`, `lat = [south, north]`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bounds {
     /// Longitude range, degrees east: `[west, east]`.
@@ -31,23 +30,20 @@ impl Bounds {
         inner.lon[0] >= self.lon[0] && inner.lon[1] <= self.lon[1] && inner.lat[0] >= self.lat[0] && inner.lat[1] <= self.lat[1]
     }
 
-    /// Checks that the rectangle is well formed; `what` names it in the error.
-    pub fn validate(&self, what: &str) -> Result<(), ConfigError> {
+    /// Checks that the rectangle is well formed; `what` names it in the message.
+    pub fn validate(&self, what: &str) -> Result<(), String> {
         let finite = self.lon.iter().chain(self.lat.iter()).all(|v| v.is_finite());
         if !finite {
-            return Err(ConfigError::Invalid(format!("{what}: bounds must be finite numbers")));
+            return Err(format!("{what}: bounds must be finite numbers"));
         }
         if self.lon[0] >= self.lon[1] || self.lat[0] >= self.lat[1] {
-            return Err(ConfigError::Invalid(format!(
-                "{what}: bounds must be [low, high] with low < high, got lon {:?} lat {:?}",
-                self.lon, self.lat
-            )));
+            return Err(format!("{what}: bounds must be [low, high] with low < high, got lon {:?} lat {:?}", self.lon, self.lat));
         }
         if self.lat[0] < -89.0 || self.lat[1] > 89.0 {
-            return Err(ConfigError::Invalid(format!("{what}: latitudes must lie within -89..89, got {:?}", self.lat)));
+            return Err(format!("{what}: latitudes must lie within -89..89, got {:?}", self.lat));
         }
         if self.lon[0] < -180.0 || self.lon[1] > 360.0 {
-            return Err(ConfigError::Invalid(format!("{what}: longitudes must lie within -180..360, got {:?}", self.lon)));
+            return Err(format!("{what}: longitudes must lie within -180..360, got {:?}", self.lon));
         }
         Ok(())
     }

@@ -1,31 +1,8 @@
 //! `geonav`: the command line. Thin: it parses arguments, builds a config, and calls the
 //! libraries. Every error ends in one line on stderr and a non-zero exit, never a panic.
 
-mod aggregate;
-mod bench;
-mod bench_hostile;
-mod bench_leaks;
-mod bench_system;
-mod bench_transport;
-mod chaos;
 mod cli;
-mod credentials;
-mod distill;
-mod dqn_study;
-mod eval;
-mod export;
-mod field;
-mod observe;
-mod plot;
-mod presets;
-mod report;
-mod roles;
-mod run;
-mod signals;
-mod supervisor;
-mod topology;
-mod train;
-mod up;
+mod commands;
 
 use std::process::ExitCode;
 
@@ -35,28 +12,29 @@ fn main() -> ExitCode {
     let args = cli::Cli::parse();
     init_logging(args.global.verbose);
     let result = match args.command {
-        cli::Command::Field(a) => field::run(&args.global, a),
-        cli::Command::Eval(a) => eval::run(&args.global, a),
-        cli::Command::Observe(a) => observe::run(&args.global, a),
-        cli::Command::Train(a) => train::run(&args.global, a),
-        cli::Command::Plot(a) => plot::run(a),
-        cli::Command::Bench(a) => bench::run(&args.global, a),
-        cli::Command::Run(a) => run::run(&args.global, a),
-        cli::Command::Up(a) => up::run(&args.global, a),
-        cli::Command::Chaos(a) => chaos::run(a),
-        cli::Command::Router(a) => roles::router(&args.global, a),
-        cli::Command::Credentials(a) => credentials::run(&args.global, a),
-        cli::Command::Actor(a) => roles::actor(&args.global, a),
-        cli::Command::Learner(a) => roles::learner(&args.global, a),
-        cli::Command::Distill(a) => distill::run(&args.global, a),
-        cli::Command::Report(a) => report::run(&args.global, a),
-        cli::Command::Export(a) => export::run(&args.global, a),
+        cli::Command::Field(a) => commands::field::run(&args.global, a),
+        cli::Command::Config(a) => commands::config::run(&args.global, a),
+        cli::Command::Eval(a) => commands::eval::run(&args.global, a),
+        cli::Command::Observe(a) => commands::observe::run(&args.global, a),
+        cli::Command::Train(a) => commands::train::run(&args.global, a),
+        cli::Command::Plot(a) => commands::plot::run(a),
+        cli::Command::Bench(a) => commands::bench::run(&args.global, a),
+        cli::Command::Run(a) => commands::run::run(&args.global, a),
+        cli::Command::Up(a) => commands::up::run(&args.global, a),
+        cli::Command::Chaos(a) => commands::chaos::run(a),
+        cli::Command::Router(a) => commands::roles::router(&args.global, a),
+        cli::Command::Credentials(a) => commands::credentials::run(&args.global, a),
+        cli::Command::Actor(a) => commands::roles::actor(&args.global, a),
+        cli::Command::Learner(a) => commands::roles::learner(&args.global, a),
+        cli::Command::Distill(a) => commands::distill::run(&args.global, a),
+        cli::Command::Report(a) => commands::report::run(&args.global, a),
+        cli::Command::Export(a) => commands::export::run(&args.global, a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.downcast_ref::<signals::Interrupted>().is_some() => {
+        Err(e) if e.downcast_ref::<geonav_system::signals::Interrupted>().is_some() => {
             eprintln!("{}", one_line(&e));
-            ExitCode::from(signals::EXIT_INTERRUPTED)
+            ExitCode::from(geonav_system::signals::EXIT_INTERRUPTED)
         }
         Err(e) => {
             eprintln!("error: {}", one_line(&e));

@@ -245,3 +245,34 @@ fn credentials_make_a_private_test_set_for_every_user_of_a_topology() {
         "/nonexistent-topology.toml",
     );
 }
+
+#[test]
+fn docs_config_md_is_what_geonav_config_docs_writes() {
+    let out = geonav(&["config", "docs"]);
+    assert!(out.status.success(), "geonav config docs failed: {}", String::from_utf8_lossy(&out.stderr));
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/config.md");
+    let committed = std::fs::read_to_string(&path).expect("docs/config.md exists");
+    assert!(
+        committed == String::from_utf8_lossy(&out.stdout),
+        "docs/config.md is not what `geonav config docs` writes: run `cargo run --release -p geonav -- config docs --out docs/config.md`"
+    );
+}
+
+#[test]
+fn config_show_resolves_a_preset_over_the_tuned_setting_and_a_later_config_file_wins() {
+    let out = geonav(&["config", "show", "--preset", "quick"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let quick: toml::Table = toml::from_str(&String::from_utf8_lossy(&out.stdout)).expect("config show prints TOML");
+    // From configs/tuned.toml, under the preset, and from the preset itself.
+    assert_eq!(quick["observation"]["mode"].as_str(), Some("direction_heading"));
+    assert_eq!(quick["train"]["total_timesteps"].as_integer(), Some(40_000));
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.toml"), dir.path().join("b.toml"));
+    std::fs::write(&a, "[train]\nseed = 5\nlost_f = 9.0\n").unwrap();
+    std::fs::write(&b, "[train]\nseed = 6\n").unwrap();
+    let out = geonav(&["--config", a.to_str().unwrap(), "--config", b.to_str().unwrap(), "config", "show"]);
+    let both: toml::Table = toml::from_str(&String::from_utf8_lossy(&out.stdout)).expect("config show prints TOML");
+    assert_eq!((both["train"]["seed"].as_integer(), both["train"]["lost_f"].as_float()), (Some(6), Some(9.0)));
+    std::fs::write(&b, "[train]\nsede = 6\n").unwrap();
+    assert_clean_error(&geonav(&["--config", a.to_str().unwrap(), "--config", b.to_str().unwrap(), "config", "show"]), "b.toml");
+}

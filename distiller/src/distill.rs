@@ -11,11 +11,11 @@
 //! (student, Adam, datasets and counters after every round, atomic, the newest usable one is
 //! resumed), `summary.json`.
 
+use geonav_common::shutdown::Shutdown;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use candle_core::{Device, Tensor};
@@ -102,7 +102,7 @@ fn mean_over(scores: &[RegionScore], metric: fn(&RegionScore) -> f64) -> f64 {
 }
 
 /// Runs (or resumes) a distillation of `opts.teachers` into one student.
-pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> Result<DistillSummary> {
+pub fn distill(config: &Config, opts: &DistillOptions, shutdown: &Shutdown) -> Result<DistillSummary> {
     let c = &config.distill;
     std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
     let world = World::new(config.clone())?;
@@ -129,7 +129,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, stop: &AtomicBool) -> Res
     let start = Instant::now();
     let mut interrupted = false;
     while state.round < c.max_rounds && state.since_best < c.patience {
-        if stop.load(Ordering::Relaxed) {
+        if shutdown.requested() {
             interrupted = true;
             break;
         }

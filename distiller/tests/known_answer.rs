@@ -2,7 +2,7 @@
 //! student must become that network (low MSE on states it never trained on, the same SR), and
 //! a distillation resumed from its checkpoint continues without repeating a round.
 
-use std::sync::atomic::AtomicBool;
+use geonav_common::shutdown::Shutdown;
 
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
@@ -44,7 +44,7 @@ fn a_student_of_identical_teachers_becomes_the_teacher_and_resumes_cleanly() {
         out_dir: out.clone(),
         resume,
     };
-    let stop = AtomicBool::new(false);
+    let stop = Shutdown::new();
 
     let first = distill(&small(1), &opts(false), &stop).unwrap();
     assert_eq!(first.rounds, 1);
@@ -98,9 +98,9 @@ fn teachers_of_different_shapes_are_refused_by_name() {
         out_dir: dir.path().join("s"),
         resume: false,
     };
-    let err = distill(&config, &opts, &AtomicBool::new(false)).unwrap_err().to_string();
+    let err = distill(&config, &opts, &Shutdown::new()).unwrap_err().to_string();
     assert!(err.contains("t1") && err.contains("shape"), "{err}");
     let missing = DistillOptions { teachers: vec![("A".into(), dir.path().join("nope"))], out_dir: dir.path().join("s2"), resume: false };
-    let err = format!("{:#}", distill(&config, &missing, &AtomicBool::new(false)).unwrap_err());
+    let err = format!("{:#}", distill(&config, &missing, &Shutdown::new()).unwrap_err());
     assert!(err.contains("nope") && err.contains("region A"), "{err}");
 }

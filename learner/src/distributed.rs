@@ -12,22 +12,24 @@ use std::collections::BTreeSet;
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+
 use std::time::{Duration, Instant};
 
 use geonav_common::atomic_file::replace_file;
 use geonav_common::error_context::Context;
 use geonav_common::metrics::SuccessTracker;
+use geonav_common::shutdown::Shutdown;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, NO_POLICY, PolicyWeights, Role};
 use geonav_common::{Config, World};
-use geonav_transport::{ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport, connect};
+use geonav_transport::{ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::Td3;
 use crate::checkpoint::{self, TrainState, checkpoint_dir};
+use crate::error::LearnerError;
 use crate::evaluation::Evaluator;
 use crate::ledger::{Arrival, Ledgers};
 use crate::rate_limiter::RateLimiter;
@@ -163,12 +165,24 @@ impl Endpoints {
     }
 }
 
-/// Runs the learner of `opts.region` until its budget is spent or `stop` is raised.
-pub fn run_learner(config: &Config, opts: &LearnerOptions, stop: &AtomicBool) -> crate::error::Result<LearnerSummary> {
+/// Who learner `opts` is on the transport: what a caller connects with before [`run`].
+pub fn identity(opts: &LearnerOptions) -> crate::error::Result<Identity> {
+    let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
+    Ok(Identity::new(&opts.run, Role::Learner, &teacher, 0)?)
+}
+
+/// Runs the learner of `opts.region` on `transport` (connected with [`identity`]) until its
+/// budget is spent or `shutdown` is requested.
+pub fn run(
+    config: &Config,
+    opts: &LearnerOptions,
+    transport: Box<dyn Transport>,
+    shutdown: &Shutdown,
+) -> crate::error::Result<LearnerSummary> {
     let config = &config.for_teacher(opts.reward);
-    let mut learner = Learner::open(config, opts)?;
+    let mut learner = Learner::open(config, opts, transport)?;
     loop {
-        if stop.load(Ordering::Relaxed) {
+        if shutdown.requested() {
             tracing::info!("stop requested: checkpointing and leaving");
             break;
         }
@@ -222,7 +236,7 @@ struct Learner<'a> {
 
 impl<'a> Learner<'a> {
     /// Sets up the run directory, starts fresh or resumes, and connects.
-    fn open(config: &'a Config, opts: &'a LearnerOptions) -> crate::error::Result<Self> {
+    fn open(config: &'a Config, opts: &'a LearnerOptions, transport: Box<dyn Transport>) -> crate::error::Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
         replace_file(&opts.out_dir.join("config.toml"), config.to_toml().as_bytes())?;
@@ -239,9 +253,12 @@ impl<'a> Learner<'a> {
         let progress = ProgressLog::open(&opts.out_dir, &progress_columns, resumed_at, config.train.tensorboard)?;
         let episodes_csv = open_csv(&opts.out_dir.join("episodes.csv"), &EPISODE_COLUMNS, resumed_at)?;
 
-        let identity = Identity::new(&opts.run, Role::Learner, &teacher, 0)?;
+        let me = identity(opts)?;
+        let identity = transport.identity();
+        if identity.run_id != me.run_id || identity.sender != me.sender {
+            return Err(LearnerError::WrongTransport(format!("it is connected as {:?}, this learner is {:?}", identity.sender, me.sender)));
+        }
         let (run_id, incarnation) = (identity.run_id, identity.incarnation);
-        let transport: Box<dyn Transport> = connect(&config.transport, identity)?;
         let expect = Expectation { run_id, region: Some(teacher.clone()), obs_dim, act_dim, policy: s.td3.shape };
         let net = Endpoints {
             experience: transport.experience_subscriber(expect.clone())?,

@@ -36,6 +36,10 @@ pub enum LearnerError {
     #[cfg(feature = "distributed")]
     #[error(transparent)]
     Transport(#[from] geonav_transport::TransportError),
+    /// The transport it was handed belongs to another process (run, role or teacher).
+    #[cfg(feature = "distributed")]
+    #[error("the learner was handed a transport of another process: {0}")]
+    WrongTransport(String),
     /// Inputs that do not fit together (a checkpoint of another shape, an unknown region).
     #[error("{0}")]
     Mismatch(String),

@@ -37,7 +37,8 @@ class NavEnv(EnvCore, gym.Env):
 
     def __init__(self, region="A", reward=None, config=None, overrides=None, render_mode=None):
         # EnvCore.__new__ has already built the env from these same arguments.
-        self.observation_space = spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
+        low, high = np.array(self.obs_bounds, dtype=np.float32).T
+        self.observation_space = spaces.Box(low, high, (self.obs_dim,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.render_mode = render_mode
 

@@ -32,7 +32,8 @@ class NavVectorEnv(gym.vector.VectorEnv):
         self._core = VectorCore(num_envs, region, reward, config, overrides)
         self.num_envs = num_envs
         self.render_mode = None
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (self._core.obs_dim,), np.float32)
+        low, high = np.array(self._core.obs_bounds, dtype=np.float32).T
+        self.single_observation_space = spaces.Box(low, high, (self._core.obs_dim,), np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)

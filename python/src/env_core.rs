@@ -3,7 +3,6 @@
 //! these methods themselves, with no Python frame in between.
 
 use std::hash::BuildHasher;
-use std::path::PathBuf;
 
 use geonav_common::env::NavEnv;
 use numpy::PyArray1;
@@ -47,7 +46,7 @@ impl EnvCore {
     fn new(
         region: &str,
         reward: Option<&str>,
-        config: Option<PathBuf>,
+        config: Option<crate::settings::ConfigArg>,
         overrides: Option<&Bound<'_, PyDict>>,
         render_mode: Option<&str>,
     ) -> PyResult<Self> {
@@ -89,6 +88,12 @@ impl EnvCore {
     #[getter]
     fn obs_dim(&self) -> usize {
         self.env.obs_dim()
+    }
+
+    /// Each observation value's `(low, high)`; infinite where the value is unbounded.
+    #[getter]
+    fn obs_bounds(&self) -> Vec<(f32, f32)> {
+        self.env.spec().encoder.bounds()
     }
 
     /// The suite the env draws tasks from.

@@ -2,8 +2,6 @@
 //! suite and seed), the same episode loop and the same metrics as `geonav eval`, so a Python
 //! agent's numbers sit in geonav's tables.
 
-use std::path::PathBuf;
-
 use geonav_common::env::NavEnv;
 use geonav_common::evaluate::run_episode_with;
 use geonav_common::metrics::SuiteSummary;
@@ -27,7 +25,7 @@ pub fn evaluate(
     suite: &str,
     tasks: usize,
     seed: u64,
-    config: Option<PathBuf>,
+    config: Option<crate::settings::ConfigArg>,
     overrides: Option<&Bound<'_, PyDict>>,
     name: &str,
     reset: Option<&Bound<'_, PyAny>>,

@@ -1,13 +1,31 @@
-//! The config of a Python-made env: a TOML file (or the defaults, the paper's setting) plus
-//! overrides given as a dict of dotted keys, with geonav's errors as Python exceptions.
+//! The config of a Python-made env: a TOML file, or a list of them (layers, each over the one
+//! before; or the defaults, the paper's setting) plus overrides given as a dict of dotted
+//! keys, with geonav's errors as Python exceptions.
 
 use std::path::PathBuf;
 
-use geonav_common::config::{Config, ConfigError};
+use geonav_common::config::{Config, ConfigError, ConfigSource};
 use geonav_common::world::World;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+/// The `config` argument: one TOML path, or a list of them, each a layer over the ones before
+/// (`[".../configs/tuned.toml", ".../configs/presets/residual.toml"]`), as `--config` repeated.
+#[derive(FromPyObject)]
+pub enum ConfigArg {
+    One(PathBuf),
+    Layers(Vec<PathBuf>),
+}
+
+impl ConfigArg {
+    fn files(self) -> Vec<PathBuf> {
+        match self {
+            ConfigArg::One(p) => vec![p],
+            ConfigArg::Layers(ps) => ps,
+        }
+    }
+}
 
 /// A Python value as a TOML value: bool, int, float, str, and lists or tuples of them.
 fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
@@ -44,19 +62,19 @@ fn override_strings(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Strin
     Ok(out)
 }
 
-/// The validated config: `config` (a TOML path, or the defaults), then `reward` (the reward
+/// The validated config: `config` (TOML paths, or the defaults), then `reward` (the reward
 /// mode, if given), then `overrides`.
-pub fn load_config(config: Option<PathBuf>, reward: Option<&str>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Config> {
+pub fn load_config(config: Option<ConfigArg>, reward: Option<&str>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Config> {
     let mut sets = Vec::new();
     if let Some(mode) = reward {
         sets.push(geonav_common::config::override_arg("reward.mode", mode));
     }
     sets.extend(override_strings(overrides)?);
-    Config::load(config.as_deref(), &sets).map_err(config_error)
+    ConfigSource { files: config.map(ConfigArg::files).unwrap_or_default(), overrides: sets }.load().map_err(config_error)
 }
 
 /// The world of [`load_config`]'s config.
-pub fn load_world(config: Option<PathBuf>, reward: Option<&str>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<World> {
+pub fn load_world(config: Option<ConfigArg>, reward: Option<&str>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<World> {
     World::new(load_config(config, reward, overrides)?).map_err(value_error)
 }
 
@@ -85,6 +103,6 @@ pub fn value_error(e: impl std::error::Error) -> PyErr {
 /// The suite names of a config: the training regions, `unknown`, `long`, `atlantic`.
 #[pyfunction]
 #[pyo3(signature = (config=None, overrides=None))]
-pub fn suite_names(config: Option<PathBuf>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+pub fn suite_names(config: Option<ConfigArg>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
     Ok(load_world(config, None, overrides)?.suite_names())
 }

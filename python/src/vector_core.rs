@@ -6,7 +6,6 @@
 //! observation and info). Each env is reset with its own seed, so a vector equals N single envs
 //! seeded alike.
 
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use geonav_common::env::{EnvSpec, NavEnv};
@@ -42,7 +41,7 @@ impl VectorCore {
         num_envs: usize,
         region: &str,
         reward: Option<&str>,
-        config: Option<PathBuf>,
+        config: Option<crate::settings::ConfigArg>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         if num_envs == 0 {
@@ -118,6 +117,12 @@ impl VectorCore {
     #[getter]
     fn obs_dim(&self) -> usize {
         self.spec.obs_dim()
+    }
+
+    /// Each observation value's `(low, high)`; infinite where the value is unbounded.
+    #[getter]
+    fn obs_bounds(&self) -> Vec<(f32, f32)> {
+        self.spec.encoder.bounds()
     }
 
     #[getter]

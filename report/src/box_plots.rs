@@ -6,19 +6,23 @@ use std::path::Path;
 
 use geonav_common::metrics::{Distribution, SuiteSummary};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::font::{FAMILY, ensure_font};
 use crate::png_file::draw_png;
 use crate::{FigureError, draw_err};
 
-/// Draws the four panels for `methods` (label, summary) to a PNG.
 /// A panel's title and the distribution it draws from a summary.
 type Pick = fn(&SuiteSummary) -> Distribution;
 
+/// Pixels under each panel for the method names, written downwards.
+const LABEL_AREA: u32 = 110;
+
+/// Draws the four panels for `methods` (label, summary) to a PNG.
 pub fn draw_box_plots(out: &Path, methods: &[(String, SuiteSummary)], title: &str) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
-    draw_png(out, (1400, 900), |root| {
+    draw_png(out, (1400, 1100), |root| {
         root.fill(&WHITE).map_err(&err)?;
         let (top, body) = root.split_vertically(40);
         top.draw(&Text::new(title.to_string(), (14, 8), (FAMILY, 24).into_font())).map_err(&err)?;
@@ -35,22 +39,19 @@ pub fn draw_box_plots(out: &Path, methods: &[(String, SuiteSummary)], title: &st
             let n = methods.len();
             let mut chart = ChartBuilder::on(panel)
                 .margin(10)
-                .x_label_area_size(40)
+                // Method names written downwards under their boxes, so that long ones never overlap.
+                .x_label_area_size(LABEL_AREA)
                 .y_label_area_size(60)
                 .caption(label, (FAMILY, 18))
                 .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..hi)
                 .map_err(&err)?;
-            chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .x_labels(n)
-                .x_label_formatter(&|x| {
-                    let i = x.round() as usize;
-                    if (x - x.round()).abs() < 1e-6 && i < n { methods[i].0.clone() } else { String::new() }
-                })
-                .label_style((FAMILY, 13))
-                .draw()
-                .map_err(&err)?;
+            chart.configure_mesh().disable_x_mesh().x_labels(0).y_label_style((FAMILY, 13)).draw().map_err(&err)?;
+            // Each method's name under its box, written downwards from just below the axis.
+            let down = TextStyle::from((FAMILY, 13).into_font()).transform(FontTransform::Rotate90).pos(Pos::new(HPos::Left, VPos::Center));
+            for (i, (name, _)) in methods.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(i as f64, 0.0));
+                root.draw(&Text::new(name.clone(), (px, py + 6), down.clone())).map_err(&err)?;
+            }
             for (i, d) in ds.iter().enumerate() {
                 let x = i as f64;
                 let c = Palette99::pick(i).to_rgba();

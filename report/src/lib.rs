@@ -1,19 +1,29 @@
-//! geonav's figures: real charts (axes, units, legends) as PNG.
+//! geonav's evaluation and report: every method scored on the same seeded tasks, the paper's
+//! tables and figures (real charts: axes, units, legends, as PNG), the report over several
+//! runs, and the paper's §2.3 DQN study.
 //!
 //! # Layout
-//! - [`font`]: finds a TrueType font on the system and registers it with plotters.
-//! - [`field_map`]: the paper's Fig. 3-2, total intensity over the map with the training regions.
-//! - [`curves`]: reward curves (the paper's Fig. 5.1 panels) from training logs.
-//! - [`box_plots`]: the paper's Fig. 5.2, box plots of heading MAE/RMSE, NE and TNT per method.
-//! - [`trajectories`]: the paper's Fig. 5.3, trajectories of several tasks for every method.
-//! - [`time_series`]: measurements over time (a benchmark's resident memory per minute).
-//! - `png_file`: every figure is drawn beside its name and renamed into place (never torn).
+//! - [`named_policy`]: the policies every evaluation knows by name (oracle, bionic methods,
+//!   the parallel controller, trained networks).
+//! - [`report`]: one run's report (`report.md`, `results.json`, the figures).
+//! - [`results`]: what a report holds, shared by [`report`] and [`aggregate`].
+//! - [`aggregate`]: the report over several runs (seeds): ranges, IQM, bootstrap intervals.
+//! - [`dqn_study`]: the paper's §2.3 study, DQN trained and untrained.
+//! - Figures: [`field_map`] (Fig. 3-2), [`curves`] (Fig. 5.1), [`box_plots`] (Fig. 5.2),
+//!   [`trajectories`] (Fig. 5.3), [`time_series`] (a benchmark's memory over time), with
+//!   [`font`] (a TrueType font found on the system) and `png_file` (drawn beside its name and
+//!   renamed into place, never torn).
 
+pub mod aggregate;
 pub mod box_plots;
 pub mod curves;
+pub mod dqn_study;
 pub mod field_map;
 pub mod font;
+pub mod named_policy;
 mod png_file;
+pub mod report;
+pub mod results;
 pub mod time_series;
 pub mod trajectories;
 

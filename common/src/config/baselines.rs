@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::ConfigError;
 
 /// `[baselines]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BaselinesConfig {
     /// What the bionic methods sense: `"map_free"`, F only where the vehicle is, every fitness
@@ -88,7 +88,7 @@ impl Default for BaselinesConfig {
 }
 
 /// What the bionic methods sense (`baselines.sensing`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Sensing {
     /// F where the vehicle is; every fitness evaluation of a candidate heading is flown.
@@ -99,7 +99,7 @@ pub enum Sensing {
 }
 
 /// A flown candidate's fitness (`baselines.trial_fitness`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TrialFitness {
     /// `ln(F after / F before)` of the flight.
@@ -110,7 +110,7 @@ pub enum TrialFitness {
 }
 
 /// A flown candidate's length (`baselines.trial_step`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TrialStep {
     /// `step_km`.

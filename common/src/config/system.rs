@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::ConfigError;
 
 /// `[system]`: who runs, and the rate limit between actors and learners.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SystemConfig {
     /// The regions that get a learner (a teacher each) and actors, by name in `map.regions`.
@@ -86,7 +86,7 @@ impl Default for SystemConfig {
 }
 
 /// Which transport carries the messages.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// iceoryx2 zero-copy shared memory (one host).
@@ -107,7 +107,7 @@ impl std::str::FromStr for Backend {
 }
 
 /// `[transport]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct TransportConfig {
     pub backend: Backend,
@@ -127,7 +127,7 @@ impl Default for TransportConfig {
 }
 
 /// What a zenoh session is (`transport.zenoh.mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ZenohMode {
     /// Talks directly to the peers it listens for or dials.
@@ -150,7 +150,7 @@ impl ZenohMode {
 }
 
 /// `[transport.zenoh]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ZenohConfig {
     /// `peer` or `client` (or `router`).
@@ -173,7 +173,7 @@ pub struct ZenohConfig {
 /// access control. Each process is a zenoh user named after its role and teacher
 /// (`learner-A`, `actor-A`, `router`): that name is its certificate's common name, its line in
 /// `users_file`, and the subject of the access rules (docs/security.md).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ZenohSecurity {
     /// Every link is TLS (`tls/` endpoints), its server certificate checked against `root_ca`
@@ -300,20 +300,27 @@ impl TransportConfig {
 }
 
 /// `[report]`: the evaluation and report at the end of `geonav run` (and `geonav report`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReportConfig {
     /// Tasks per suite, the same tasks for every method.
     pub tasks: usize,
-    /// Seed of the evaluation suites.
+    /// Seed of the report's suites. Its own (314159): no development command draws these tasks
+    /// by default (`geonav eval`, `geonav observe` and `geonav train`'s closing evaluation use
+    /// seed 0, validation during training a stream of `train.eval_seed`). Until 2026-12-18 it
+    /// was 0, the tasks the tuned setting and the presets were compared on
+    /// (docs/experiments/2026-12-19-report-seed.md).
     pub seed: u64,
     /// Tasks of the unknown region drawn with every method's trajectory (Fig. 5.3, at most 9).
     pub trajectories: usize,
 }
 
+/// The report's suite seed (`report.seed`).
+pub const REPORT_SEED: u64 = 314_159;
+
 impl Default for ReportConfig {
     fn default() -> Self {
-        Self { tasks: 1000, seed: 0, trajectories: 9 }
+        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9 }
     }
 }
 

@@ -35,7 +35,7 @@ pub struct FieldVector {
 }
 
 /// Which spherical-harmonic main-field model to evaluate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelKind {
     /// IGRF-14 (degree 13), 1900-01-01 to 2030-01-01 (2025-2030 by its secular variation).

@@ -95,9 +95,19 @@ pub fn restart_ms(run_dir: &Path, process: &str, old: u64) -> u64 {
     t.elapsed().as_millis() as u64
 }
 
-/// The smoke preset's config file.
+/// The smoke preset's resolved config (its layers: the tuned setting, then the preset), as a
+/// file that `--config` takes.
 pub fn smoke_config() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/smoke.toml")
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("smoke-{}.toml", std::process::id()));
+    if !path.exists() {
+        let config = geonav_common::config::ConfigSource::default()
+            .load_over(&geonav_system::presets::Preset::Smoke.layers())
+            .expect("the smoke preset loads");
+        let tmp = path.with_extension(format!("tmp.{:?}", std::thread::current().id()).replace(['(', ')'], ""));
+        std::fs::write(&tmp, config.to_toml()).expect("writing the smoke config");
+        std::fs::rename(&tmp, &path).expect("renaming the smoke config into place");
+    }
+    path
 }
 
 /// Trains a smoke-preset teacher of each region into `dir/<region>` (1500 env steps each), as

@@ -1,17 +1,35 @@
-//! The workspace's dependency rule, checked on `cargo metadata`: a role crate (actor, learner,
-//! distiller, baselines, report) depends only on `geonav-common`, `geonav-transport` and
-//! external crates; a role meets another role only through messages and files. `deploy`
-//! (the `geonav` binary) is the only crate that knows every role. The Python binding
-//! (`geonav-python`) wraps `geonav-common` alone: what Python gets is the env, the field,
-//! evaluation and policy files, never a role's internals.
+//! The workspace's dependency rule, checked on `cargo metadata`, in layers:
+//! - base: `geonav-common`, and `geonav-transport` on it;
+//! - roles (actor, learner, distiller, baselines): the base and external crates only; a role
+//!   meets another role only through messages and files;
+//! - `geonav-report` (evaluation, the report, figures): the base, plus the roles whose
+//!   policies it scores (baselines, the learner's serial core), never the transport;
+//! - `geonav-system` (supervisor, runs, topologies, chaos): every role and the report;
+//! - `geonav-bench`: the system and what it measures;
+//! - front ends: `geonav` (the binary, the only crate that knows every library) and
+//!   `geonav-python`, which wraps `geonav-common` alone: what Python gets is the env, the
+//!   field, evaluation and policy files, never a role's internals.
+//!
+//! No library depends on a front end or on a layer above its own.
 
 use std::collections::BTreeMap;
 use std::process::Command;
 
 use serde_json::Value;
 
-const ROLES: [&str; 5] = ["geonav-actor", "geonav-learner", "geonav-distiller", "geonav-baselines", "geonav-report"];
+const ROLES: [&str; 4] = ["geonav-actor", "geonav-learner", "geonav-distiller", "geonav-baselines"];
 const BASE: [&str; 2] = ["geonav-common", "geonav-transport"];
+const LIBRARIES: [&str; 3] = ["geonav-report", "geonav-system", "geonav-bench"];
+
+/// What each library above the roles may depend on.
+fn allowed(library: &str) -> Vec<&'static str> {
+    match library {
+        "geonav-report" => vec!["geonav-common", "geonav-baselines", "geonav-learner"],
+        "geonav-system" => [&BASE[..], &ROLES[..], &["geonav-report"]].concat(),
+        "geonav-bench" => [&BASE[..], &["geonav-learner", "geonav-report", "geonav-system"]].concat(),
+        other => panic!("no rule for {other}"),
+    }
+}
 
 /// Each workspace crate and the workspace crates it depends on (normal and build
 /// dependencies; tests may use helpers).
@@ -43,7 +61,7 @@ fn workspace_graph() -> BTreeMap<String, Vec<String>> {
 }
 
 #[test]
-fn no_role_crate_depends_on_another_and_deploy_knows_every_role() {
+fn no_role_crate_depends_on_another_each_library_keeps_to_its_layer_and_deploy_knows_every_library() {
     let graph = workspace_graph();
     for role in ROLES {
         let deps = graph.get(role).unwrap_or_else(|| panic!("{role} is not in the workspace: {graph:?}"));
@@ -54,10 +72,29 @@ fn no_role_crate_depends_on_another_and_deploy_knows_every_role() {
         let deps = &graph[base];
         assert!(deps.iter().all(|d| d == "geonav-common"), "{base} depends on {deps:?}");
     }
+    for library in LIBRARIES {
+        let deps = graph.get(library).unwrap_or_else(|| panic!("{library} is not in the workspace: {graph:?}"));
+        let ok = allowed(library);
+        let wrong: Vec<&String> = deps.iter().filter(|d| !ok.contains(&d.as_str())).collect();
+        assert!(wrong.is_empty(), "{library} depends on {wrong:?}; it may depend only on {ok:?}");
+    }
     let python = graph.get("geonav-python").expect("geonav-python is in the workspace");
     assert_eq!(python, &vec!["geonav-common".to_string()], "the Python binding depends on {python:?}");
-    let deploy = &graph["geonav"];
-    for role in ROLES {
-        assert!(deploy.iter().any(|d| d == role), "deploy does not depend on {role}: {deploy:?}");
+    // The binary reaches every library, directly or through another.
+    let mut reached: Vec<String> = graph["geonav"].clone();
+    let mut i = 0;
+    while i < reached.len() {
+        for d in graph.get(&reached[i]).into_iter().flatten() {
+            if !reached.contains(d) {
+                reached.push(d.clone());
+            }
+        }
+        i += 1;
+    }
+    for crate_ in ROLES.iter().chain(&LIBRARIES) {
+        assert!(reached.iter().any(|d| d == crate_), "the geonav binary does not reach {crate_}: {reached:?}");
+    }
+    for (name, deps) in &graph {
+        assert!(!deps.iter().any(|d| d == "geonav"), "{name} depends on the binary crate geonav");
     }
 }

@@ -4,20 +4,25 @@
 //! untrained actor, which is the map-free controller, on 300 tasks of the unknown region,
 //! where it never trained (docs/learning.md, experiment V).
 
+use geonav_common::World;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
 use geonav_common::train_env::TeacherEnv;
-use geonav_common::{Config, World};
 use geonav_learner::Td3;
 use geonav_learner::evaluation::Evaluator;
 use geonav_learner::train::{TrainOptions, train_with};
 
 #[test]
 fn a_residual_on_the_probes_beats_the_controller_it_starts_from_in_the_unknown_region() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/presets/residual.toml");
-    let config = Config::load(Some(&path), &["train.total_timesteps=20000".into(), "train.seed=1".into()]).unwrap();
+    // The preset's layers: the tuned setting, then the preset.
+    let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let source = geonav_common::config::ConfigSource {
+        files: vec![configs.join("tuned.toml"), configs.join("presets/residual.toml")],
+        overrides: vec!["train.total_timesteps=20000".into(), "train.seed=1".into()],
+    };
+    let config = source.load().unwrap();
     let world = World::new(config.clone()).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut env = TeacherEnv::new(&world, "A", config.train.seed).unwrap();

@@ -1,0 +1,216 @@
+//! Loading a config in layers: a preset's TOML, then a file, then `--set key=value`
+//! overrides, merged table by table before the typed [`Config`] is read and validated.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::{Config, ConfigError};
+
+/// Where a command's config comes from: config files (`--config`, repeatable, each a layer
+/// over the one before) and `--set` overrides, laid over base layers (a preset's) or the
+/// defaults.
+#[derive(Clone, Debug, Default)]
+pub struct ConfigSource {
+    /// TOML config files, in order: a key of a later file replaces an earlier one's.
+    pub files: Vec<PathBuf>,
+    /// `key=value` overrides, applied in order after the files.
+    pub overrides: Vec<String>,
+}
+
+impl ConfigSource {
+    /// The defaults, then the files, then the overrides.
+    pub fn load(&self) -> Result<Config, ConfigError> {
+        self.load_over(&[])
+    }
+
+    /// `bases` (a preset's layers: each a name and TOML text, each over the one before), then
+    /// the files, then the overrides.
+    pub fn load_over(&self, bases: &[(&str, &str)]) -> Result<Config, ConfigError> {
+        let mut layers: Vec<Layer> =
+            bases.iter().map(|(name, text)| Layer { origin: format!("preset {name}"), text: text.to_string() }).collect();
+        for path in &self.files {
+            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { path: path.clone(), source })?;
+            layers.push(Layer { origin: path.display().to_string(), text });
+        }
+        load_layers(&layers, &self.overrides)
+    }
+
+    /// The same source with `more` overrides after its own.
+    pub fn with_overrides(&self, more: impl IntoIterator<Item = String>) -> Self {
+        let mut s = self.clone();
+        s.overrides.extend(more);
+        s
+    }
+}
+
+/// One layer of a config: its TOML text, and where it came from (for errors).
+struct Layer {
+    origin: String,
+    text: String,
+}
+
+impl Config {
+    /// Reads `path` (if any), applies `key=value` overrides, and validates the result.
+    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Self, ConfigError> {
+        Self::load_layered(&[], path, overrides)
+    }
+
+    /// Like [`Config::load`], over base layers (a preset's: each its name and TOML text, each
+    /// over the one before): keys of the file replace the layers', and `--set` overrides
+    /// replace all of them.
+    pub fn load_layered(bases: &[(&str, &str)], path: Option<&Path>, overrides: &[String]) -> Result<Self, ConfigError> {
+        ConfigSource { files: path.map(Path::to_path_buf).into_iter().collect(), overrides: overrides.to_vec() }.load_over(bases)
+    }
+}
+
+/// Merges the layers in order, applies the overrides, then reads and validates the config.
+/// An unknown key is named with the layer it came from (the last one when no layer names it).
+fn load_layers(layers: &[Layer], overrides: &[String]) -> Result<Config, ConfigError> {
+    let mut table = toml::Table::new();
+    for layer in layers {
+        let t = toml::from_str::<toml::Table>(&layer.text)
+            .map_err(|e| ConfigError::Parse { path: layer.origin.clone(), message: e.to_string() })?;
+        // Each layer is checked on its own, so that a typo is named with the file that has it.
+        toml::Value::Table(t.clone())
+            .try_into::<Config>()
+            .map_err(|e| ConfigError::Parse { path: layer.origin.clone(), message: e.to_string() })?;
+        merge(&mut table, t);
+    }
+    for item in overrides {
+        apply_override(&mut table, item)?;
+    }
+    let origin = layers.last().map_or("(defaults)".to_string(), |l| l.origin.clone());
+    let config: Config =
+        toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| ConfigError::Parse { path: origin, message: e.to_string() })?;
+    config.validate()?;
+    Ok(config)
+}
+
+/// A `--set` override, `key=value`, with `value` written as TOML by serde: a string quoted and
+/// escaped, an enum by its name in the config, a list as an array. What a process hands on to
+/// another is built here, never by formatting TOML by hand.
+pub fn override_arg<T: Serialize + ?Sized>(key: &str, value: &T) -> String {
+    match toml::Value::try_from(value) {
+        Ok(v) => format!("{key}={v}"),
+        // Only a value TOML has no form for (a unit, a map with non-string keys) lands here,
+        // and then the override names the key with an empty value, which loading refuses.
+        Err(_) => format!("{key}="),
+    }
+}
+
+/// Deep-merges `top` into `base`: tables merge key by key, anything else is replaced.
+fn merge(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => merge(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Sets `a.b.c = value` in a TOML table. The value is parsed as TOML (numbers, booleans, arrays,
+/// quoted strings) and taken as a bare string when it does not parse.
+fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError> {
+    let (key, raw) = item.split_once('=').ok_or_else(|| ConfigError::BadOverride(item.to_string()))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(ConfigError::BadOverride(item.to_string()));
+    }
+    let raw = raw.trim();
+    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut node = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = node.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry
+            .as_table_mut()
+            .ok_or_else(|| ConfigError::OverridePath { key: key.to_string(), message: format!("{part} is not a table") })?;
+    }
+    node.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::config::{RewardMode, ZenohMode};
+
+    #[test]
+    fn typed_overrides_load_back_to_their_values() {
+        let sets = [
+            override_arg("transport.zenoh.mode", &ZenohMode::Router),
+            override_arg("transport.zenoh.connect", &["tcp/10.0.0.1:7451"]),
+            override_arg("reward.mode", &RewardMode::Sparse),
+            override_arg("system.regions", &["A", "B"]),
+            override_arg("train.seed", &7u64),
+            override_arg("grid.cache_dir", "a \"quoted\" dir"),
+        ];
+        assert_eq!(sets[0], "transport.zenoh.mode=\"router\"");
+        let c = Config::load(None, &sets).unwrap();
+        assert_eq!(c.transport.zenoh.mode, ZenohMode::Router);
+        assert_eq!(c.transport.zenoh.connect, ["tcp/10.0.0.1:7451"]);
+        assert_eq!(c.reward.mode, RewardMode::Sparse);
+        assert_eq!(c.system.regions, ["A", "B"]);
+        assert_eq!(c.train.seed, 7);
+        assert_eq!(c.grid.cache_dir, "a \"quoted\" dir");
+    }
+
+    #[test]
+    fn defaults_are_valid_and_round_trip() {
+        let c = Config::default();
+        c.validate().unwrap();
+        let back: Config = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn overrides_set_nested_keys() {
+        let c = Config::load(None, &["reward.alpha=7.5".into(), "reward.mode=sparse".into()]).unwrap();
+        assert_eq!(c.reward.alpha, 7.5);
+        assert_eq!(c.reward.mode, RewardMode::Sparse);
+    }
+
+    #[test]
+    fn unknown_keys_are_errors_that_name_the_key() {
+        let err = Config::load(None, &["reward.alpah=7".into()]).unwrap_err().to_string();
+        assert!(err.contains("alpah"), "{err}");
+        let err = Config::load(None, &["rewards.alpha=7".into()]).unwrap_err().to_string();
+        assert!(err.contains("rewards"), "{err}");
+    }
+
+    #[test]
+    fn layers_merge_preset_then_file_then_overrides() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("c.toml");
+        std::fs::write(&file, "[td3]\nbatch_size = 64\n[system]\nactors_per_region = 3\n").unwrap();
+        let preset = "[td3]\nbatch_size = 32\nlearning_starts = 7\n[train]\nseed = 9\n";
+        let c = Config::load_layered(&[("p", preset)], Some(&file), &["train.seed=11".into()]).unwrap();
+        assert_eq!((c.td3.batch_size, c.td3.learning_starts, c.train.seed, c.system.actors_per_region), (64, 7, 11, 3));
+        let err = Config::load_layered(&[("p", "[td3]\nbatch_sise = 1\n")], None, &[]).unwrap_err().to_string();
+        assert!(err.contains("batch_sise") && err.contains("preset p"), "{err}");
+        let err = Config::load(None, &["system.regions=[\"Z\"]".into()]).unwrap_err().to_string();
+        assert!(err.contains("system.regions"), "{err}");
+        let err = Config::load(None, &["train.eval_regions=[\"A\", \"unknown\"]".into()]).unwrap_err().to_string();
+        assert!(err.contains("train.eval_regions") && err.contains("unknown"), "{err}");
+        let err = Config::load(None, &["train.task_regions=[\"B\", \"Q\"]".into()]).unwrap_err().to_string();
+        assert!(err.contains("train.task_regions") && err.contains("\"Q\""), "{err}");
+        let err = Config::load(None, &["train.selection_margin=-1".into()]).unwrap_err().to_string();
+        assert!(err.contains("train.selection_margin"), "{err}");
+        let err = Config::load(None, &["transport.backend=shm".into()]).unwrap_err().to_string();
+        assert!(err.contains("shm"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_file_is_named() {
+        let err = Config::load(Some(Path::new("/nonexistent/geonav.toml")), &[]).unwrap_err().to_string();
+        assert!(err.contains("/nonexistent/geonav.toml"), "{err}");
+    }
+}

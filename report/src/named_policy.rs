@@ -1,0 +1,97 @@
+//! The policies every evaluation understands by name: the oracle, the bionic methods, the
+//! map-free parallel-approach controller and trained networks, as one [`Policy`] type.
+
+use std::path::Path;
+
+use anyhow::bail;
+use geonav_baselines::{BionicPolicy, Method, ParallelApproach, TrialFlight};
+use geonav_common::config::{BaselinesConfig, Sensing};
+use geonav_common::nn::network_file::load_policy;
+use geonav_common::nn::policy::NetworkPolicy;
+use geonav_common::policy::{Oracle, Policy};
+
+/// A policy every evaluation command understands: `oracle`, a bionic method (`pso`, `afsa`,
+/// `de`, `ga`, sensing as `baselines.sensing` says; `pso+map` and so on always with map
+/// look-ahead), the map-free parallel-approach controller (`parallel`), or a checkpoint path.
+#[derive(Clone)]
+pub enum NamedPolicy {
+    Oracle(Oracle),
+    Bionic(BionicPolicy),
+    TrialFlight(TrialFlight),
+    Parallel(ParallelApproach),
+    Network(NetworkPolicy),
+}
+
+impl NamedPolicy {
+    /// A method that decides a heading and a step length (everything but a network): it is
+    /// evaluated with actions that name the motion itself ([`geonav_common::World::env_spec_for`]).
+    pub fn decides_motions(&self) -> bool {
+        !matches!(self, NamedPolicy::Network(_))
+    }
+}
+
+impl Policy for NamedPolicy {
+    fn name(&self) -> String {
+        match self {
+            NamedPolicy::Oracle(p) => p.name(),
+            NamedPolicy::Bionic(p) => p.name(),
+            NamedPolicy::TrialFlight(p) => p.name(),
+            NamedPolicy::Parallel(p) => p.name(),
+            NamedPolicy::Network(p) => p.name(),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            NamedPolicy::Oracle(p) => p.reset(),
+            NamedPolicy::Bionic(p) => p.reset(),
+            NamedPolicy::TrialFlight(p) => p.reset(),
+            NamedPolicy::Parallel(p) => p.reset(),
+            NamedPolicy::Network(p) => p.reset(),
+        }
+    }
+
+    fn act(&mut self, obs: &geonav_common::observation::Observation, env: &geonav_common::NavEnv) -> [f32; 2] {
+        match self {
+            NamedPolicy::Oracle(p) => p.act(obs, env),
+            NamedPolicy::Bionic(p) => p.act(obs, env),
+            NamedPolicy::TrialFlight(p) => p.act(obs, env),
+            NamedPolicy::Parallel(p) => p.act(obs, env),
+            NamedPolicy::Network(p) => p.act(obs, env),
+        }
+    }
+}
+
+/// Resolves `--policy`: a built-in name or a checkpoint whose observation size must be `obs_dim`.
+pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -> anyhow::Result<NamedPolicy> {
+    if name == "oracle" {
+        return Ok(NamedPolicy::Oracle(Oracle));
+    }
+    if let Some(m) = name.strip_suffix("+map").and_then(Method::from_name) {
+        return Ok(NamedPolicy::Bionic(BionicPolicy::new(m, baselines)));
+    }
+    if let Some(m) = Method::from_name(name) {
+        return Ok(match baselines.sensing {
+            Sensing::MapFree => NamedPolicy::TrialFlight(TrialFlight::new(m, baselines)),
+            Sensing::MapLookahead => NamedPolicy::Bionic(BionicPolicy::new(m, baselines)),
+        });
+    }
+    if name == "parallel" {
+        return Ok(NamedPolicy::Parallel(ParallelApproach::new(baselines)));
+    }
+    let path = Path::new(name);
+    if !path.exists() {
+        bail!(
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map) and no such checkpoint file or directory"
+        );
+    }
+    let (net, file) = load_policy(path)?;
+    if net.shape.obs_dim != obs_dim {
+        bail!(
+            "checkpoint {} observes {} values, the configured observation has {obs_dim} (check observation.mode)",
+            file.display(),
+            net.shape.obs_dim
+        );
+    }
+    Ok(NamedPolicy::Network(NetworkPolicy { name: name.to_string(), snapshot: net.snapshot()? }))
+}
