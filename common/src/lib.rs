@@ -36,6 +36,7 @@
 
 pub mod atomic_file;
 pub mod config;
+pub mod disturbance;
 pub mod env;
 pub mod error_context;
 pub mod evaluate;

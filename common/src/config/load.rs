@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::{Config, ConfigError};
+use super::{Config, ConfigError, WorldLevel};
 
 /// Where a command's config comes from: config files (`--config`, repeatable, each a layer
 /// over the one before) and `--set` overrides, laid over base layers (a preset's) or the
@@ -80,6 +80,7 @@ fn load_layers(layers: &[Layer], overrides: &[String]) -> Result<Config, ConfigE
     for item in overrides {
         apply_override(&mut table, item)?;
     }
+    expand_world_level(&mut table)?;
     let origin = layers.last().map_or("(defaults)".to_string(), |l| l.origin.clone());
     let config: Config =
         toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| ConfigError::Parse { path: origin, message: e.to_string() })?;
@@ -97,6 +98,22 @@ pub fn override_arg<T: Serialize + ?Sized>(key: &str, value: &T) -> String {
         // and then the override names the key with an empty value, which loading refuses.
         Err(_) => format!("{key}="),
     }
+}
+
+/// Lays the `[world]` keys that are set over the section `world.level` names, so that a level
+/// is a preset of the whole section and every key stays settable.
+fn expand_world_level(table: &mut toml::Table) -> Result<(), ConfigError> {
+    let Some(toml::Value::Table(world)) = table.get("world") else { return Ok(()) };
+    let Some(level) = world.get("level") else { return Ok(()) };
+    let level: WorldLevel = level
+        .as_str()
+        .ok_or_else(|| ConfigError::Invalid(format!("world.level must be a string such as \"L2\", got {level}")))?
+        .parse()
+        .map_err(|e: String| ConfigError::Invalid(format!("world.level: {e}")))?;
+    let mut base = toml::Table::try_from(level.config()).map_err(|e| ConfigError::Invalid(format!("world.level {}: {e}", level.name())))?;
+    merge(&mut base, world.clone());
+    table.insert("world".to_string(), toml::Value::Table(base));
+    Ok(())
 }
 
 /// Deep-merges `top` into `base`: tables merge key by key, anything else is replaced.

@@ -8,7 +8,7 @@
 //! - this file: [`Config`], the whole document, and [`ConfigError`];
 //! - a file per section: [`td3`], [`train`], [`map`] (`[field]`, `[grid]`, `[map]`, `[task]`),
 //!   [`motion`], [`reward`], [`observation`], [`system`] (`[system]`, `[transport]`,
-//!   `[report]`), [`baselines`], [`distill`], [`dqn`];
+//!   `[report]`), [`baselines`], [`distill`], [`dqn`], [`world`];
 //! - [`load`]: layers and `--set` overrides, [`ConfigSource`];
 //! - [`validate`]: the checks serde's types cannot make.
 //! - [`reference`]: the reference of every key (docs/config.md), from the types themselves.
@@ -30,6 +30,7 @@ pub mod system;
 pub mod td3;
 pub mod train;
 pub mod validate;
+pub mod world;
 pub use baselines::{BaselinesConfig, Sensing, TrialFitness, TrialStep};
 pub use distill::{DistillConfig, StudentSelection};
 pub use dqn::DqnConfig;
@@ -41,6 +42,7 @@ pub use reward::{IntrinsicScale, Potential, RewardConfig, RewardMode, teacher_id
 pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity};
 pub use td3::{OutputInit, Td3Config};
 pub use train::{TeacherChoice, TrainConfig};
+pub use world::{AnomalyConfig, GoalKnowledge, LithosphereConfig, SensorConfig, SqConfig, StormConfig, WorldConfig, WorldLevel};
 
 /// Errors from reading or checking a configuration.
 #[derive(Debug, thiserror::Error)]
@@ -91,6 +93,9 @@ pub struct Config {
     pub report: ReportConfig,
     /// The paper's §2.3 study: DQN in the Atlantic.
     pub dqn: DqnConfig,
+    /// The disturbed world: crust, daily variation, storms, time and sensor errors (all off
+    /// by default: the paper's ideal world).
+    pub world: WorldConfig,
 }
 
 impl Config {

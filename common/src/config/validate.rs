@@ -24,6 +24,7 @@ impl Config {
         self.distill.validate()?;
         self.report.validate()?;
         self.dqn.validate()?;
+        self.world.validate()?;
         Ok(())
     }
 

@@ -12,12 +12,46 @@
 use super::shc::{Gauss, MAX_DEGREE};
 
 /// IGRF reference radius, km.
-const REFERENCE_RADIUS_KM: f64 = 6371.2;
+pub const REFERENCE_RADIUS_KM: f64 = 6371.2;
 /// WGS-84 semi-major axis, km, and flattening.
 const WGS84_A_KM: f64 = 6378.137;
 const WGS84_F: f64 = 1.0 / 298.257_223_563;
 
 const N: usize = MAX_DEGREE + 1;
+
+/// A geodetic latitude and altitude as geocentric radius and colatitude.
+#[derive(Clone, Copy, Debug)]
+pub struct Geocentric {
+    /// Distance from the Earth's centre, km.
+    pub r: f64,
+    /// cos and sin of the geocentric colatitude theta.
+    pub cos_theta: f64,
+    pub sin_theta: f64,
+    /// Geodetic minus geocentric latitude, radians (rotates geocentric components to geodetic).
+    pub delta: f64,
+}
+
+/// The geocentric position of geodetic (WGS-84) latitude `lat_deg` at `alt_km` above the ellipsoid.
+pub fn geocentric(lat_deg: f64, alt_km: f64) -> Geocentric {
+    let lat = lat_deg.to_radians();
+    let (sin_lat, cos_lat) = lat.sin_cos();
+    let e2 = WGS84_F * (2.0 - WGS84_F);
+    let nu = WGS84_A_KM / (1.0 - e2 * sin_lat * sin_lat).sqrt();
+    let rho = (nu + alt_km) * cos_lat;
+    let z = (nu * (1.0 - e2) + alt_km) * sin_lat;
+    let r = rho.hypot(z);
+    let lat_gc = z.atan2(rho);
+    let (cos_theta, sin_theta) = lat_gc.sin_cos(); // theta = 90 deg - geocentric latitude
+    Geocentric { r, cos_theta, sin_theta, delta: lat - lat_gc }
+}
+
+/// Geocentric spherical components (B_r, B_theta, B_phi) as geodetic north, east, down.
+#[inline]
+pub fn to_north_east_down(b_r: f64, b_theta: f64, b_phi: f64, cos_delta: f64, sin_delta: f64) -> (f64, f64, f64) {
+    let north = -cos_delta * b_theta - sin_delta * b_r;
+    let down = -(cos_delta * b_r - sin_delta * b_theta);
+    (north, b_phi, down)
+}
 
 /// Everything that depends only on geodetic latitude and altitude.
 pub struct LatitudeRow {
@@ -34,16 +68,7 @@ pub struct LatitudeRow {
 impl LatitudeRow {
     /// Precomputes the row at geodetic latitude `lat_deg` and altitude `alt_km`.
     pub fn new(lat_deg: f64, alt_km: f64) -> Self {
-        let lat = lat_deg.to_radians();
-        let (sin_lat, cos_lat) = lat.sin_cos();
-        let e2 = WGS84_F * (2.0 - WGS84_F);
-        let nu = WGS84_A_KM / (1.0 - e2 * sin_lat * sin_lat).sqrt();
-        let rho = (nu + alt_km) * cos_lat;
-        let z = (nu * (1.0 - e2) + alt_km) * sin_lat;
-        let r = rho.hypot(z);
-        let lat_gc = z.atan2(rho);
-        let (cos_theta, sin_theta) = lat_gc.sin_cos(); // theta = 90 deg - geocentric latitude
-        let delta = lat - lat_gc;
+        let Geocentric { r, cos_theta, sin_theta, delta } = geocentric(lat_deg, alt_km);
 
         let mut p = [[0.0; N]; N];
         let mut dp = [[0.0; N]; N];
@@ -101,8 +126,6 @@ impl LatitudeRow {
         // Poles are outside any map geonav accepts (|lat| <= 89), so sin theta > 0.
         b_phi /= self.sin_theta;
         // Geocentric (r, theta, phi) to geodetic north-east-down.
-        let north = -self.cos_delta * b_theta - self.sin_delta * b_r;
-        let down = -(self.cos_delta * b_r - self.sin_delta * b_theta);
-        (north, b_phi, down)
+        to_north_east_down(b_r, b_theta, b_phi, self.cos_delta, self.sin_delta)
     }
 }
