@@ -32,6 +32,7 @@ fn linear_spec_with_cells(cell_deg: f64) -> (Config, Arc<EnvSpec>) {
         altitude_km: 0.0,
         bounds,
         cell_deg,
+        crust: None,
     };
     let (nx, ny) = (spec.nx(), spec.ny());
     let mut cells = Vec::with_capacity(nx * ny);

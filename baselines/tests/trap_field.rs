@@ -39,6 +39,7 @@ fn trap_spec() -> (Config, Arc<EnvSpec>) {
         altitude_km: 0.0,
         bounds,
         cell_deg,
+        crust: None,
     };
     let (nx, ny) = (spec.nx(), spec.ny());
     let mut cells = Vec::with_capacity(nx * ny);

@@ -7,6 +7,13 @@
 //! - **truncated, failure** (`Outcome::TimeLimit`): `max_steps` steps have been taken.
 //!
 //! Termination masks the TD3 bootstrap; truncation does not. Stepping allocates nothing.
+//!
+//! In a disturbed world (`[world]`, [`crate::disturbance`]) the vehicle reads the static field
+//! plus the external field at the time of the step, through its sensor; F is of that reading.
+//! It stops where its reading matches the goal's values it was told (F below `zeta`), and the
+//! stop is a success only where the *true* F, the static field's against the surveyed goal, is
+//! below `zeta` too; elsewhere the episode ends `Outcome::FalseArrival`. In the ideal world the
+//! reading is the static field and the two F are one, so nothing changes.
 
 use std::sync::Arc;
 
@@ -14,6 +21,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use crate::config::{Config, ControllerResidual, RewardConfig, RewardMode, StepReference, YawReference};
+use crate::disturbance::{Disturbances, EpisodeDisturbance};
 use crate::geo::{Fix, LonLat, wrap_angle};
 use crate::gradient_estimate::GradientEstimate;
 use crate::grid::{CellIndex, Grid};
@@ -51,6 +59,8 @@ pub struct EnvSpec {
     /// With `observation.gradient_estimate`, the env's estimate forgets a reading over this
     /// much path, km (`baselines.parallel_memory_km`, as the controller's).
     pub gradient_memory_km: f64,
+    /// The disturbed world (`None`: the ideal world, read without error).
+    pub disturbances: Option<Arc<Disturbances>>,
 }
 
 impl EnvSpec {
@@ -72,6 +82,7 @@ impl EnvSpec {
             controller_residual: config.motion.controller_residual,
             parallel: ParallelRule::new(&config.baselines),
             gradient_memory_km: config.baselines.parallel_memory_km,
+            disturbances: None,
         }
     }
 
@@ -89,6 +100,9 @@ pub enum Outcome {
     Success,
     OutOfMap,
     TimeLimit,
+    /// The vehicle stopped where its reading matched the goal's told values, away from the
+    /// goal (a disturbed world only).
+    FalseArrival,
 }
 
 /// What metrics and logs need from one step.
@@ -158,6 +172,13 @@ pub struct NavState {
     /// The field's gradients fitted to this episode's readings (kept only with
     /// `observation.gradient_estimate`; otherwise empty).
     pub estimate: GradientEstimate,
+    /// The objective of the true start values against the surveyed goal (the same as
+    /// `objective` in the ideal world).
+    pub truth: Objective,
+    /// The true F: the static field at the current cell against `truth`.
+    pub true_f: f64,
+    /// The disturbed world's draws and clock (`None` in the ideal world).
+    pub disturbance: Option<EpisodeDisturbance>,
 }
 
 /// What the vehicle itself measures, and nothing else: the field where it is, its heading, the
@@ -226,10 +247,20 @@ impl NavEnv {
     fn initial_state(spec: &EnvSpec, task: Task) -> NavState {
         let grid = &spec.grid;
         let cell = grid.locate_clamped(task.start);
-        let values = grid.cell(cell).params();
-        let target = grid.cell(grid.locate_clamped(task.goal)).params();
+        let static_values = grid.cell(cell).params();
+        let surveyed = grid.cell(grid.locate_clamped(task.goal)).params();
         // Sampled tasks always have non-zero gaps; a hand-made task without one gets unit gaps.
-        let objective = Objective::new(values, target).unwrap_or(Objective { target, inv_gap: [1.0; 3] });
+        let objective_of =
+            |values: [f64; 3], target: [f64; 3]| Objective::new(values, target).unwrap_or(Objective { target, inv_gap: [1.0; 3] });
+        let truth = objective_of(static_values, surveyed);
+        let (values, objective, disturbance) = match &spec.disturbances {
+            None => (static_values, truth, None),
+            Some(d) => {
+                let mut ep = d.episode(&task);
+                let values = d.read(&mut ep, task.start, grid.cell(cell));
+                (values, objective_of(values, d.told_goal(surveyed, task.goal)), Some(ep))
+            }
+        };
         let (fix, goal) = (Fix::new(task.start), Fix::new(task.goal));
         let (distance_km, bearing_to_goal) = fix.range_and_heading(&goal, spec.earth_radius_km);
         let lambda_prime = match spec.reward.mode {
@@ -256,6 +287,9 @@ impl NavEnv {
             bearing_to_goal,
             steps: 0,
             outcome: Outcome::Running,
+            truth,
+            true_f: truth.value(static_values),
+            disturbance,
         }
     }
 
@@ -435,7 +469,17 @@ impl NavEnv {
         let shaped = spec.reward.mode == RewardMode::Shaped;
         let lambda_prime = if shaped { s.lambda_prime } else { None };
         let bearing_before = s.bearing_to_goal;
-        let fix = s.fix.advance(heading_sin_cos, step_km, spec.earth_radius_km);
+        // The track flown: in a disturbed world the heading reference's error turns it and the
+        // drift scales it; what dead-reckons keeps the commanded heading and length.
+        let (track, flown_km) = match (&spec.disturbances, &s.disturbance) {
+            (Some(d), Some(ep)) => d.flown(ep, heading, step_km),
+            _ => (heading, step_km),
+        };
+        let fix = if track == heading && flown_km == step_km {
+            s.fix.advance(heading_sin_cos, step_km, spec.earth_radius_km)
+        } else {
+            s.fix.advance(track.sin_cos(), flown_km, spec.earth_radius_km)
+        };
         let position = fix.pos;
         let cell = if spec.map.contains(position) { spec.grid.locate(position) } else { None };
         let st = &mut self.state;
@@ -451,8 +495,16 @@ impl NavEnv {
         }
         if let Some(cell) = cell {
             st.cell = cell;
-            st.values = spec.grid.cell(cell).params();
+            let static_values = spec.grid.cell(cell).params();
+            st.values = match (&spec.disturbances, &mut st.disturbance) {
+                (Some(d), Some(ep)) => {
+                    d.advance(ep, flown_km);
+                    d.read(ep, position, spec.grid.cell(cell))
+                }
+                _ => static_values,
+            };
             st.f = st.objective.value(st.values);
+            st.true_f = if st.disturbance.is_some() { st.truth.value(static_values) } else { st.f };
             if advised {
                 st.estimate.observe(st.values);
             }
@@ -464,11 +516,14 @@ impl NavEnv {
         let (distance_km, bearing) = fix.range_and_heading(&st.goal, spec.earth_radius_km);
         st.distance_km = distance_km;
         st.bearing_to_goal = bearing;
-        let success = !out_of_map && st.f < spec.reward.zeta;
+        let arrived = !out_of_map && st.f < spec.reward.zeta;
+        let success = arrived && st.true_f < spec.reward.zeta;
         st.outcome = if out_of_map {
             Outcome::OutOfMap
         } else if success {
             Outcome::Success
+        } else if arrived {
+            Outcome::FalseArrival
         } else if st.steps >= spec.max_steps {
             Outcome::TimeLimit
         } else {
@@ -486,9 +541,9 @@ impl NavEnv {
         Step {
             obs,
             reward: r,
-            terminated: matches!(outcome, Outcome::Success | Outcome::OutOfMap),
+            terminated: matches!(outcome, Outcome::Success | Outcome::OutOfMap | Outcome::FalseArrival),
             truncated: outcome == Outcome::TimeLimit,
-            info: self.info(heading, step_km, bearing_before, lambda_prime),
+            info: self.info(track, flown_km, bearing_before, lambda_prime),
         }
     }
 

@@ -47,12 +47,20 @@ pub struct GridSpec {
     pub altitude_km: f64,
     pub bounds: Bounds,
     pub cell_deg: f64,
+    /// The crust added to the main field ([`crate::disturbance::Crust::key`]), or `None`: the
+    /// main field alone.
+    pub crust: Option<String>,
 }
 
 impl GridSpec {
     /// The spec of the field model `model` over `bounds`.
     pub fn new(model: &FieldModel, bounds: Bounds, cell_deg: f64) -> Self {
-        Self { model: model.kind(), date: model.date(), altitude_km: model.altitude_km(), bounds, cell_deg }
+        Self { model: model.kind(), date: model.date(), altitude_km: model.altitude_km(), bounds, cell_deg, crust: None }
+    }
+
+    /// The same spec with a crust (keyed as [`crate::disturbance::Crust::key`] says).
+    pub fn with_crust(self, crust: Option<String>) -> Self {
+        Self { crust, ..self }
     }
 
     /// Nodes along longitude.
@@ -101,6 +109,12 @@ pub struct Grid {
 impl Grid {
     /// Evaluates the model at every node, rows in parallel.
     pub fn build(spec: GridSpec, model: &FieldModel) -> Grid {
+        Self::build_with(spec, model, None)
+    }
+
+    /// Evaluates the model plus `crust` (north-east-down, nT, at lon and lat) at every node,
+    /// rows in parallel.
+    pub fn build_with(spec: GridSpec, model: &FieldModel, crust: Option<&(dyn Fn(f64, f64) -> [f64; 3] + Sync)>) -> Grid {
         let (nx, ny) = (spec.nx(), spec.ny());
         let mut cells = vec![Cell::default(); nx * ny];
         cells.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
@@ -108,7 +122,11 @@ impl Grid {
             let synthesis_row = model.row(lat);
             for (ix, cell) in row.iter_mut().enumerate() {
                 let lon = spec.bounds.lon[0] + ix as f64 * spec.cell_deg;
-                let v = model.at_row(&synthesis_row, lon);
+                let mut v = model.at_row(&synthesis_row, lon);
+                if let Some(crust) = crust {
+                    let c = crust(lon, lat);
+                    v = crate::field::FieldVector::from_components(v.x_nt + c[0], v.y_nt + c[1], v.z_nt + c[2]);
+                }
                 *cell = Cell { d_deg: v.d_deg as f32, i_deg: v.i_deg as f32, bh_nt: v.h_nt as f32, f_nt: v.f_nt as f32 };
             }
         });

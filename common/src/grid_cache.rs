@@ -15,6 +15,7 @@
 //! | 32 | date `YYYY-MM-DD` (16 bytes, NUL-padded) |
 //! | 48 | altitude km, lon min, lon max, lat min, lat max, cell deg (6 x f64) |
 //! | 96 | nx, ny, bytes per cell, CRC-32 of the cell data (4 x u32) |
+//! | 112 | FNV-1a hash of the crust's key (u64; 0: the main field alone) |
 
 use std::fs::{self, File, OpenOptions};
 use std::path::{Path, PathBuf};
@@ -69,8 +70,9 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> GridCacheError + '_ {
 /// The file a spec is cached in, under `dir`.
 pub fn cache_path(dir: &Path, spec: &GridSpec) -> PathBuf {
     let b = &spec.bounds;
+    let crust = spec.crust.as_deref().map_or(String::new(), |k| format!("-crust{:016x}", crust_hash(k)));
     dir.join(format!(
-        "grid-{}-{}-alt{}-lon{}_{}-lat{}_{}-cell{}.bin",
+        "grid-{}-{}-alt{}-lon{}_{}-lat{}_{}-cell{}{crust}.bin",
         spec.model.name(),
         spec.date,
         spec.altitude_km,
@@ -80,6 +82,11 @@ pub fn cache_path(dir: &Path, spec: &GridSpec) -> PathBuf {
         b.lat[1],
         spec.cell_deg
     ))
+}
+
+/// FNV-1a of a crust key.
+fn crust_hash(key: &str) -> u64 {
+    key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// How a grid was obtained, for logs and benchmarks.
@@ -93,6 +100,11 @@ pub struct GridOrigin {
 
 /// The grid of `spec`, from the cache in `dir` when valid, else built and cached.
 pub fn load_or_build(dir: &Path, spec: &GridSpec, model: &FieldModel) -> Result<(Arc<Grid>, GridOrigin), GridCacheError> {
+    load_or_build_with(dir, spec, &|| Grid::build(spec.clone(), model))
+}
+
+/// The grid of `spec`, from the cache in `dir` when valid, else made by `build` and cached.
+pub fn load_or_build_with(dir: &Path, spec: &GridSpec, build: &dyn Fn() -> Grid) -> Result<(Arc<Grid>, GridOrigin), GridCacheError> {
     let start = Instant::now();
     let path = cache_path(dir, spec);
     if let Ok(grid) = load(&path, spec) {
@@ -110,7 +122,7 @@ pub fn load_or_build(dir: &Path, spec: &GridSpec, model: &FieldModel) -> Result<
         Err(reason) => reason.to_string(),
     };
     tracing::info!(path = %path.display(), %reason, "building the field grid ({} x {} cells)", spec.nx(), spec.ny());
-    let grid = Grid::build(spec.clone(), model);
+    let grid = build();
     write(&path, &grid)?;
     let grid = load(&path, spec).unwrap_or(grid);
     drop(lock);
@@ -140,7 +152,7 @@ pub fn load(path: &Path, spec: &GridSpec) -> Result<Grid, UnusableGrid> {
     if h[12..96] != want[12..96] {
         return Err(UnusableGrid::KeyMismatch);
     }
-    if h[96..108] != want[96..108] {
+    if h[96..108] != want[96..108] || h[112..120] != want[112..120] {
         return Err(UnusableGrid::DimensionMismatch);
     }
     if map.len() != HEADER_LEN + spec.data_bytes() {
@@ -179,6 +191,9 @@ fn encode_header(spec: &GridSpec, crc: u32) -> [u8; HEADER_LEN] {
     }
     for (k, v) in [spec.nx() as u32, spec.ny() as u32, std::mem::size_of::<Cell>() as u32, crc].iter().enumerate() {
         h[96 + 4 * k..100 + 4 * k].copy_from_slice(&v.to_le_bytes());
+    }
+    if let Some(key) = &spec.crust {
+        h[112..120].copy_from_slice(&crust_hash(key).to_le_bytes());
     }
     h
 }

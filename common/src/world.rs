@@ -8,6 +8,7 @@
 use std::sync::{Arc, Mutex};
 
 use crate::config::{Config, ConfigError};
+use crate::disturbance::{Crust, Disturbances};
 use crate::env::{EnvSpec, NavEnv};
 use crate::field::FieldModel;
 use crate::grid::{Grid, GridSpec};
@@ -32,6 +33,8 @@ pub enum WorldError {
 pub struct World {
     config: Config,
     model: FieldModel,
+    /// The disturbed world's shared part (`None`: the ideal world).
+    disturbances: Option<Arc<Disturbances>>,
     grids: Mutex<Vec<(Bounds, Arc<Grid>, GridOrigin)>>,
 }
 
@@ -40,7 +43,8 @@ impl World {
     pub fn new(config: Config) -> Result<Self, WorldError> {
         config.validate()?;
         let model = config.field.model()?;
-        Ok(Self { config, model, grids: Mutex::new(Vec::new()) })
+        let disturbances = Disturbances::new(&config.world, &config.field)?.map(Arc::new);
+        Ok(Self { config, model, disturbances, grids: Mutex::new(Vec::new()) })
     }
 
     pub fn config(&self) -> &Config {
@@ -49,6 +53,11 @@ impl World {
 
     pub fn model(&self) -> &FieldModel {
         &self.model
+    }
+
+    /// The disturbed world's shared part, or `None` for the ideal world.
+    pub fn disturbances(&self) -> Option<&Arc<Disturbances>> {
+        self.disturbances.as_ref()
     }
 
     /// Every suite name, training regions first.
@@ -64,8 +73,16 @@ impl World {
         if let Some((_, g, o)) = grids.iter().find(|(b, _, _)| *b == bounds) {
             return Ok((g.clone(), o.clone()));
         }
-        let spec = GridSpec::new(&self.model, bounds, self.config.grid.cell_deg);
-        let (grid, origin) = grid_cache::load_or_build(&self.config.grid.cache_dir(), &spec, &self.model)?;
+        let world = &self.config.world;
+        let spec = GridSpec::new(&self.model, bounds, self.config.grid.cell_deg).with_crust(Crust::key(world));
+        let build = || match &spec.crust {
+            None => Grid::build(spec.clone(), &self.model),
+            Some(_) => {
+                let crust = Crust::new(world, bounds, self.model.altitude_km());
+                Grid::build_with(spec.clone(), &self.model, Some(&|lon, lat| crust.at(lon, lat)))
+            }
+        };
+        let (grid, origin) = grid_cache::load_or_build_with(&self.config.grid.cache_dir(), &spec, &build)?;
         grids.push((bounds, grid.clone(), origin.clone()));
         Ok((grid, origin))
     }
@@ -101,7 +118,9 @@ impl World {
             TaskSampler { area, min_km, max_km, min_gap_ratio: t.min_gap_ratio, earth_radius_km: self.config.motion.earth_radius_km };
         let config =
             if physical { std::borrow::Cow::Owned(self.config.with_physical_motion()) } else { std::borrow::Cow::Borrowed(&self.config) };
-        Ok(Arc::new(EnvSpec::new(&config, suite, grid, map, sampler)))
+        let mut spec = EnvSpec::new(&config, suite, grid, map, sampler);
+        spec.disturbances = self.disturbances.clone();
+        Ok(Arc::new(spec))
     }
 
     /// A training env of a suite.

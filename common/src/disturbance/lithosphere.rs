@@ -150,8 +150,9 @@ impl CrustGrid {
     /// `coeffs` on nodes `cell_deg` apart covering `bounds` (one node beyond each edge), rows in
     /// parallel.
     pub fn synthesise(coeffs: &InternalCoefficients, bounds: Bounds, cell_deg: f64, alt_km: f64) -> Self {
-        let lon0 = bounds.lon[0] - cell_deg;
-        let lat0 = (bounds.lat[0] - cell_deg).max(-89.9);
+        // Nodes on one global lattice, so that grids of different bounds agree where they overlap.
+        let lon0 = ((bounds.lon[0] - cell_deg) / cell_deg).floor() * cell_deg;
+        let lat0 = (((bounds.lat[0] - cell_deg) / cell_deg).floor() * cell_deg).max(-89.9);
         let nx = ((bounds.lon[1] + cell_deg - lon0) / cell_deg).ceil() as usize + 1;
         let ny = (((bounds.lat[1] + cell_deg).min(89.9) - lat0) / cell_deg).ceil() as usize + 1;
         let lons: Vec<f64> = (0..nx).map(|i| lon0 + i as f64 * cell_deg).collect();

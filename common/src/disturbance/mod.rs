@@ -6,8 +6,21 @@
 //! - [`lithosphere`]: WMMHR-2025's crust (degrees 16-133), synthesised onto coarse nodes.
 //! - [`anomalies`]: a seeded random field of buried dipoles (the short wavelengths).
 //! - [`sq`]: the daily variation, DIFI-8 ported.
+//! - [`storm`]: a Dst profile and its ground field (ring-current approximation), bays, Pc5.
+//! - [`geomagnetic`]: the centred-dipole frame storms are mapped in.
+//! - [`sensor`]: the magnetometer's noise and bias, the heading reference, dead-reckoning drift.
+//! - [`crust`]: the static field beyond the main field, as the grid adds it.
+//! - [`episode`]: what an env draws per task and reads per step.
 
 pub mod anomalies;
+pub mod crust;
+pub mod episode;
+pub mod geomagnetic;
 pub mod legendre;
 pub mod lithosphere;
+pub mod sensor;
 pub mod sq;
+pub mod storm;
+
+pub use crust::Crust;
+pub use episode::{Disturbances, EpisodeDisturbance};

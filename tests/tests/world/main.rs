@@ -3,5 +3,6 @@
 
 mod env;
 mod grid;
+mod ideal_world;
 mod oracle;
 mod zeta;

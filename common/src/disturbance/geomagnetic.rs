@@ -1,0 +1,58 @@
+//! The centred-dipole (geomagnetic) frame of a main-field model: a point's magnetic latitude
+//! and the bearing of magnetic north there, from the degree-1 Gauss coefficients.
+
+use crate::field::shc::Gauss;
+
+/// The geomagnetic north pole, as geographic colatitude and longitude (radians).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeomagneticFrame {
+    pole_colat: f64,
+    pole_lon: f64,
+}
+
+impl GeomagneticFrame {
+    pub fn new(pole_colat: f64, pole_lon: f64) -> Self {
+        Self { pole_colat, pole_lon }
+    }
+
+    /// The dipole of `g`: the pole where the axis of `-(g10, g11, h11)` meets the northern
+    /// hemisphere.
+    pub fn of(g: &Gauss) -> Self {
+        let (g10, g11, h11) = (g.g[1][0], g.g[1][1], g.h[1][1]);
+        let b0 = (g10 * g10 + g11 * g11 + h11 * h11).sqrt();
+        Self { pole_colat: (-g10 / b0).acos(), pole_lon: (-h11).atan2(-g11) }
+    }
+
+    /// The pole's geographic colatitude and longitude, degrees.
+    pub fn pole_deg(&self) -> (f64, f64) {
+        (self.pole_colat.to_degrees(), self.pole_lon.to_degrees())
+    }
+
+    /// At (lon, lat) degrees: the magnetic latitude, and the bearing of magnetic north from
+    /// geographic north (clockwise), both radians.
+    pub fn latitude_and_north(&self, lon: f64, lat: f64) -> (f64, f64) {
+        let (phi, lat) = (lon.to_radians(), lat.to_radians());
+        let (sl, cl) = lat.sin_cos();
+        let (sp, cp) = (std::f64::consts::FRAC_PI_2 - self.pole_colat).sin_cos();
+        let dlon = self.pole_lon - phi;
+        let sin_lat_m = sl * sp + cl * cp * dlon.cos();
+        let bearing = (dlon.sin() * cp).atan2(cl * sp - sl * cp * dlon.cos());
+        (sin_lat_m.clamp(-1.0, 1.0).asin(), bearing)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_igrf_pole_is_in_the_canadian_arctic_and_the_map_is_south_of_the_magnetic_equator() {
+        let g = crate::field::shc::igrf14().at(2025.0);
+        let f = GeomagneticFrame::of(&g);
+        let (colat, lon) = f.pole_deg();
+        assert!((8.0..12.0).contains(&colat) && (-75.0..-70.0).contains(&lon), "pole {colat} {lon}");
+        let (lat_m, bearing) = f.latitude_and_north(115.0, -25.0);
+        assert!((-40.0..-25.0).contains(&lat_m.to_degrees()), "{}", lat_m.to_degrees());
+        assert!(bearing.abs() < 0.3, "magnetic north is near north: {bearing}");
+    }
+}
