@@ -8,12 +8,13 @@
 //!
 //! Termination masks the TD3 bootstrap; truncation does not. Stepping allocates nothing.
 //!
-//! In a disturbed world (`[world]`, [`crate::disturbance`]) the vehicle reads the static field
-//! plus the external field at the time of the step, through its sensor; F is of that reading.
-//! It stops where its reading matches the goal's values it was told (F below `zeta`), and the
-//! stop is a success only where the *true* F, the static field's against the surveyed goal, is
-//! below `zeta` too; elsewhere the episode ends `Outcome::FalseArrival`. In the ideal world the
-//! reading is the static field and the two F are one, so nothing changes.
+//! In a disturbed world (`[world]`, [`crate::disturbance`]) the vehicle *reads* the static field
+//! plus the external field at the time of the step, through its sensor, and is told the goal's
+//! values by a survey or a model: its observation, its own objective and everything a map-free
+//! method computes come from those. The env itself, the referee, judges by the truth, as in the
+//! paper: F, success, the reward and lambda' are of the static field at the vehicle's true cell
+//! against the surveyed goal. In the ideal world the reading is the static field and the
+//! vehicle's objective is the truth, so nothing changes.
 
 use std::sync::Arc;
 
@@ -100,9 +101,6 @@ pub enum Outcome {
     Success,
     OutOfMap,
     TimeLimit,
-    /// The vehicle stopped where its reading matched the goal's told values, away from the
-    /// goal (a disturbed world only).
-    FalseArrival,
 }
 
 /// What metrics and logs need from one step.
@@ -172,11 +170,11 @@ pub struct NavState {
     /// The field's gradients fitted to this episode's readings (kept only with
     /// `observation.gradient_estimate`; otherwise empty).
     pub estimate: GradientEstimate,
-    /// The objective of the true start values against the surveyed goal (the same as
-    /// `objective` in the ideal world).
+    /// The referee's objective: the true start values against the surveyed goal (`objective`
+    /// itself in the ideal world). `f` and `lambda_prime` are of it.
     pub truth: Objective,
-    /// The true F: the static field at the current cell against `truth`.
-    pub true_f: f64,
+    /// The static field's [D, I, B_H] at the current cell (`values` in the ideal world).
+    pub true_values: [f64; 3],
     /// The disturbed world's draws and clock (`None` in the ideal world).
     pub disturbance: Option<EpisodeDisturbance>,
 }
@@ -264,7 +262,7 @@ impl NavEnv {
         let (fix, goal) = (Fix::new(task.start), Fix::new(task.goal));
         let (distance_km, bearing_to_goal) = fix.range_and_heading(&goal, spec.earth_radius_km);
         let lambda_prime = match spec.reward.mode {
-            RewardMode::Shaped => objective.parallel_approach_heading(values, &grid.gradient(cell)),
+            RewardMode::Shaped => truth.parallel_approach_heading(static_values, &grid.gradient(cell)),
             _ => None,
         };
         let mut estimate = GradientEstimate::new(spec.gradient_memory_km);
@@ -282,13 +280,13 @@ impl NavEnv {
             cell,
             values,
             objective,
-            f: objective.value(values),
+            f: truth.value(static_values),
             distance_km,
             bearing_to_goal,
             steps: 0,
             outcome: Outcome::Running,
             truth,
-            true_f: truth.value(static_values),
+            true_values: static_values,
             disturbance,
         }
     }
@@ -373,7 +371,7 @@ impl NavEnv {
         let s = &self.state;
         match self.spec.reward.mode {
             RewardMode::Shaped => s.lambda_prime,
-            _ => s.objective.parallel_approach_heading(s.values, &self.spec.grid.gradient(s.cell)),
+            _ => s.truth.parallel_approach_heading(s.true_values, &self.spec.grid.gradient(s.cell)),
         }
     }
 
@@ -503,27 +501,24 @@ impl NavEnv {
                 }
                 _ => static_values,
             };
-            st.f = st.objective.value(st.values);
-            st.true_f = if st.disturbance.is_some() { st.truth.value(static_values) } else { st.f };
+            st.true_values = static_values;
+            st.f = st.truth.value(static_values);
             if advised {
                 st.estimate.observe(st.values);
             }
             // Computed on arrival, so that the neighbours' loads overlap the cell's.
             if shaped {
-                st.lambda_prime = st.objective.parallel_approach_heading(st.values, &spec.grid.gradient(cell));
+                st.lambda_prime = st.truth.parallel_approach_heading(static_values, &spec.grid.gradient(cell));
             }
         }
         let (distance_km, bearing) = fix.range_and_heading(&st.goal, spec.earth_radius_km);
         st.distance_km = distance_km;
         st.bearing_to_goal = bearing;
-        let arrived = !out_of_map && st.f < spec.reward.zeta;
-        let success = arrived && st.true_f < spec.reward.zeta;
+        let success = !out_of_map && st.f < spec.reward.zeta;
         st.outcome = if out_of_map {
             Outcome::OutOfMap
         } else if success {
             Outcome::Success
-        } else if arrived {
-            Outcome::FalseArrival
         } else if st.steps >= spec.max_steps {
             Outcome::TimeLimit
         } else {
@@ -541,7 +536,7 @@ impl NavEnv {
         Step {
             obs,
             reward: r,
-            terminated: matches!(outcome, Outcome::Success | Outcome::OutOfMap | Outcome::FalseArrival),
+            terminated: matches!(outcome, Outcome::Success | Outcome::OutOfMap),
             truncated: outcome == Outcome::TimeLimit,
             info: self.info(track, flown_km, bearing_before, lambda_prime),
         }

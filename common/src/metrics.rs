@@ -140,14 +140,6 @@ pub struct OutcomeCounts {
     pub success: usize,
     pub out_of_map: usize,
     pub time_limit: usize,
-    /// Stops where the reading matched the goal but the vehicle was elsewhere (a disturbed
-    /// world only; left out of the JSON when 0, so ideal-world results read as before).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub false_arrival: usize,
-}
-
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
 
 impl SuiteSummary {
@@ -167,7 +159,6 @@ impl SuiteSummary {
                 Outcome::Success => outcomes.success += 1,
                 Outcome::OutOfMap => outcomes.out_of_map += 1,
                 Outcome::TimeLimit | Outcome::Running => outcomes.time_limit += 1,
-                Outcome::FalseArrival => outcomes.false_arrival += 1,
             }
         }
         Self {
@@ -284,7 +275,7 @@ mod tests {
         assert_eq!(failed.spl, 0.0);
         let s = SuiteSummary::new("A", "test", &[m, failed]);
         assert_eq!((s.sr_permille, s.spl_permille), (500.0, 250.0));
-        assert_eq!(s.outcomes, OutcomeCounts { success: 1, out_of_map: 0, time_limit: 1, false_arrival: 0 });
+        assert_eq!(s.outcomes, OutcomeCounts { success: 1, out_of_map: 0, time_limit: 1 });
     }
 
     #[test]

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Outcome names, indexed by the vector env's `outcome` codes.
-pub const OUTCOMES: [&str; 5] = ["running", "success", "out_of_map", "time_limit", "false_arrival"];
+pub const OUTCOMES: [&str; 4] = ["running", "success", "out_of_map", "time_limit"];
 
 pub fn outcome_code(o: Outcome) -> u8 {
     match o {
@@ -17,7 +17,6 @@ pub fn outcome_code(o: Outcome) -> u8 {
         Outcome::Success => 1,
         Outcome::OutOfMap => 2,
         Outcome::TimeLimit => 3,
-        Outcome::FalseArrival => 4,
     }
 }
 

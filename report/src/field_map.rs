@@ -1,8 +1,9 @@
 //! The paper's Fig. 3-2: total intensity F over the map, with the training regions drawn and
-//! labelled, and a colour bar in nT.
+//! labelled, and a colour bar in nT; and the same map of the anomaly, F minus the main field's.
 
 use std::path::Path;
 
+use geonav_common::field::FieldModel;
 use geonav_common::geo::LonLat;
 use geonav_common::grid::Grid;
 use geonav_common::region::Bounds;
@@ -20,13 +21,41 @@ pub struct LabelledRegion<'a> {
 
 /// Draws F over `grid` (which covers `map`) with `regions` outlined, to a PNG at `out`.
 pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledRegion<'_>], title: &str) -> Result<(), FigureError> {
+    draw_map(out, map, regions, title, "F (nT)", &|p| grid.cell(grid.locate_clamped(p)).f_nt as f64)
+}
+
+/// Draws the anomaly over `grid`: its F at each node minus the main field's F there (`model`).
+pub fn draw_anomaly_map(
+    out: &Path,
+    grid: &Grid,
+    model: &FieldModel,
+    map: Bounds,
+    regions: &[LabelledRegion<'_>],
+    title: &str,
+) -> Result<(), FigureError> {
+    draw_map(out, map, regions, title, "dF (nT)", &|p| {
+        let c = grid.locate_clamped(p);
+        let node = grid.position(c);
+        grid.cell(c).f_nt as f64 - model.at_unchecked(node.lon, node.lat).f_nt
+    })
+}
+
+/// Draws `value` over `map` with `regions` outlined and a colour bar captioned `bar_caption`.
+fn draw_map(
+    out: &Path,
+    map: Bounds,
+    regions: &[LabelledRegion<'_>],
+    title: &str,
+    bar_caption: &str,
+    value: &dyn Fn(LonLat) -> f64,
+) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
     draw_png(out, (1200, 720), |root| {
         root.fill(&WHITE).map_err(&err)?;
         let (main, bar) = root.split_horizontally(1060);
 
-        let raster = Raster::sample(grid, map, 450, 250);
+        let raster = Raster::sample(value, map, 450, 250);
         let (cols, dlon, dlat, lo, hi) = (raster.cols, raster.dlon, raster.dlat, raster.lo, raster.hi);
         let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
 
@@ -67,12 +96,12 @@ pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledR
             chart.draw_series(std::iter::once(Text::new(region.name.to_string(), centre, style))).map_err(&err)?;
         }
 
-        draw_colour_bar(&bar, lo, hi, out)?;
+        draw_colour_bar(&bar, lo, hi, bar_caption, out)?;
         Ok(())
     })
 }
 
-/// F sampled on a raster of `cols` x `rows` points over the map (a few pixels per cell), with
+/// A value sampled on a raster of `cols` x `rows` points over the map (a few pixels per cell), with
 /// its range.
 struct Raster {
     values: Vec<f64>,
@@ -84,13 +113,13 @@ struct Raster {
 }
 
 impl Raster {
-    fn sample(grid: &Grid, map: Bounds, cols: usize, rows: usize) -> Self {
+    fn sample(value: &dyn Fn(LonLat) -> f64, map: Bounds, cols: usize, rows: usize) -> Self {
         let (dlon, dlat) = ((map.lon[1] - map.lon[0]) / cols as f64, (map.lat[1] - map.lat[0]) / rows as f64);
         let mut values = Vec::with_capacity(cols * rows);
         for r in 0..rows {
             for c in 0..cols {
                 let p = LonLat::new(map.lon[0] + (c as f64 + 0.5) * dlon, map.lat[0] + (r as f64 + 0.5) * dlat);
-                values.push(grid.cell(grid.locate_clamped(p)).f_nt as f64);
+                values.push(value(p));
             }
         }
         let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -99,8 +128,14 @@ impl Raster {
     }
 }
 
-/// The colour bar of F from `lo` to `hi` nT, in viridis.
-fn draw_colour_bar(bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, lo: f64, hi: f64, out: &Path) -> Result<(), FigureError> {
+/// The colour bar from `lo` to `hi` nT, in viridis.
+fn draw_colour_bar(
+    bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    lo: f64,
+    hi: f64,
+    caption: &str,
+    out: &Path,
+) -> Result<(), FigureError> {
     let err = draw_err(out);
     let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
     let mut cb = ChartBuilder::on(bar)
@@ -108,7 +143,7 @@ fn draw_colour_bar(bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
         .margin_bottom(62)
         .margin_right(8)
         .y_label_area_size(90)
-        .caption("F (nT)", (FAMILY, 16))
+        .caption(caption, (FAMILY, 16))
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(&err)?;
     cb.configure_mesh()

@@ -431,8 +431,7 @@ mod tests {
         let mut c = WorldConfig::default();
         c.storm.dst_min_nt = 50.0;
         assert!(c.validate().unwrap_err().to_string().contains("world.storm.dst_min_nt"));
-        let mut c = WorldConfig::default();
-        c.start_dates = ["2025-02-01".into(), "2025-01-01".into()];
+        let c = WorldConfig { start_dates: ["2025-02-01".into(), "2025-01-01".into()], ..WorldConfig::default() };
         assert!(c.validate().unwrap_err().to_string().contains("world.start_dates"));
     }
 }

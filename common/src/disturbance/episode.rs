@@ -70,9 +70,7 @@ impl Disturbances {
             return Ok(None);
         }
         let model = field.model()?;
-        let date = parse_date(&field.date).map_err(|e| ConfigError::Invalid(format!("field.date: {e}")))?;
-        let year = chrono::Datelike::year(&date) as f64 + chrono::Datelike::ordinal0(&date) as f64 / 365.25;
-        let frame = GeomagneticFrame::of(&crate::field::shc::igrf14().at(year));
+        let frame = GeomagneticFrame::of(&crate::field::shc::igrf14().at(model.date_year()));
         let start_mjd2000 = [mjd2000_of(&cfg.start_dates[0])?, mjd2000_of(&cfg.start_dates[1])? + 1.0];
         Ok(Some(Self { cfg: cfg.clone(), frame, altitude_km: field.altitude_km, start_mjd2000, model }))
     }

@@ -111,7 +111,7 @@ impl InternalCoefficients {
                     sin_m[m] = sin_m[m - 1] * c1 + cos_m[m - 1] * s1;
                 }
                 let (mut b_r, mut b_t, mut b_p) = (0.0, 0.0, 0.0);
-                for n in 1..w {
+                for (n, &rp) in radial.iter().enumerate().skip(1) {
                     let (mut sr, mut st, mut sp) = (0.0, 0.0, 0.0);
                     for m in 0..=n {
                         let (g, h) = (self.g[n * w + m], self.h[n * w + m]);
@@ -120,9 +120,9 @@ impl InternalCoefficients {
                         st += gh * leg.dp(n, m);
                         sp += m as f64 * (g * sin_m[m] - h * cos_m[m]) * leg.p(n, m);
                     }
-                    b_r += (n as f64 + 1.0) * radial[n] * sr;
-                    b_t -= radial[n] * st;
-                    b_p += radial[n] * sp;
+                    b_r += (n as f64 + 1.0) * rp * sr;
+                    b_t -= rp * st;
+                    b_p += rp * sp;
                 }
                 let (x, y, z) = to_north_east_down(b_r, b_t, b_p / gc.sin_theta, cos_d, sin_d);
                 [x, y, z]

@@ -11,6 +11,7 @@
 //! - [`sensor`]: the magnetometer's noise and bias, the heading reference, dead-reckoning drift.
 //! - [`crust`]: the static field beyond the main field, as the grid adds it.
 //! - [`episode`]: what an env draws per task and reads per step.
+//! - [`parts`]: the field at a point and time, source by source (`geonav field`).
 
 pub mod anomalies;
 pub mod crust;
@@ -18,6 +19,7 @@ pub mod episode;
 pub mod geomagnetic;
 pub mod legendre;
 pub mod lithosphere;
+pub mod parts;
 pub mod sensor;
 pub mod sq;
 pub mod storm;

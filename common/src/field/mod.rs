@@ -123,6 +123,11 @@ impl FieldModel {
         self.altitude_km
     }
 
+    /// The model's date as a decimal year.
+    pub fn date_year(&self) -> f64 {
+        decimal_year(self.date)
+    }
+
     /// The field at a point, with its coordinates checked.
     pub fn at(&self, lon_deg: f64, lat_deg: f64) -> Result<FieldVector, FieldError> {
         if !(-90.0..=90.0).contains(&lat_deg) {

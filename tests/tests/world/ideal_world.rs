@@ -54,9 +54,10 @@ fn digest(config: Config) -> u64 {
 
 /// The paper's setting, and the map-free controller's (actions relative to it).
 fn configs() -> [Config; 2] {
-    let mut controller = Config::default();
-    controller.observation =
-        ObservationConfig { mode: ObservationMode::DirectionHeading, gradient_estimate: true, ..ObservationConfig::default() };
+    let mut controller = Config {
+        observation: ObservationConfig { mode: ObservationMode::DirectionHeading, gradient_estimate: true, ..ObservationConfig::default() },
+        ..Config::default()
+    };
     controller.motion.yaw_reference = YawReference::Controller;
     controller.motion.step_reference = StepReference::Controller;
     [Config::default(), controller]

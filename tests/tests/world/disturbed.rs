@@ -1,0 +1,88 @@
+//! The disturbed world end to end, through the env: draws that depend on the task alone, a
+//! clock that runs with the distance flown, stops judged by the true field, and a crust that
+//! differs by world seed.
+
+use geonav_common::env::Outcome;
+use geonav_common::policy::{Oracle, Policy};
+use geonav_common::{Config, NavEnv, World};
+
+fn world(sets: &[&str]) -> World {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    World::new(Config::load(None, &sets).unwrap()).unwrap()
+}
+
+#[test]
+fn the_same_task_and_actions_read_the_same_disturbances() {
+    let w = world(&["world.level=\"L3\"", "world.lithosphere.enabled=false", "world.anomalies.amplitude_nt=0"]);
+    let spec = w.env_spec("unknown").unwrap();
+    let task = w.tasks(&spec, 5, 1).unwrap()[0];
+    let run = || {
+        let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+        let mut obs = vec![env.reset_to(task)];
+        for a in [[0.2, 0.1], [-0.4, -0.5], [0.0, 0.3]] {
+            obs.push(env.step(a).obs);
+        }
+        obs.iter().map(|o| o.as_slice().to_vec()).collect::<Vec<_>>()
+    };
+    assert_eq!(run(), run());
+    // The ideal world reads something else on the same task.
+    let ideal = World::new(Config::default()).unwrap();
+    let mut env = NavEnv::new(ideal.env_spec("unknown").unwrap(), 0).unwrap();
+    assert_ne!(env.reset_to(task).as_slice(), run()[0].as_slice());
+}
+
+#[test]
+fn the_clock_runs_with_the_distance_flown() {
+    let w = world(&["world.storm.enabled=true", "world.speed_kmh=10.0"]);
+    let spec = w.env_spec("unknown").unwrap();
+    let task = w.tasks(&spec, 6, 1).unwrap()[0];
+    let mut env = NavEnv::new(spec, 0).unwrap();
+    env.reset_to(task);
+    let step = env.step([0.0, 0.0]);
+    let ep = env.state().disturbance.expect("a disturbed world draws per episode");
+    assert!((ep.elapsed_h - step.info.step_km / 10.0).abs() < 1e-12, "{} h after {} km", ep.elapsed_h, step.info.step_km);
+}
+
+#[test]
+fn the_referee_judges_by_the_truth_so_the_oracle_still_arrives() {
+    // An uncalibrated sensor reads hundreds of nT off; success is still the true field's F at
+    // the true cell, so the oracle, which steers by true positions, succeeds on every task.
+    let w = world(&["world.sensor.bias_nt=400", "world.sensor.noise_nt=50"]);
+    let spec = w.env_spec("unknown").unwrap();
+    let mut successes = 0;
+    for task in w.tasks(&spec, 8, 100).unwrap() {
+        let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+        let mut obs = env.reset_to(task);
+        let mut oracle = Oracle;
+        oracle.reset();
+        assert_ne!(env.state().values, env.state().true_values, "the reading is off");
+        loop {
+            let step = env.step(oracle.act(&obs, &env));
+            obs = step.obs;
+            if step.terminated || step.truncated {
+                let s = env.state();
+                if step.info.outcome == Outcome::Success {
+                    successes += 1;
+                    assert!(s.f < spec.reward.zeta && s.truth.value(s.true_values) == s.f);
+                }
+                break;
+            }
+        }
+    }
+    assert_eq!(successes, 100);
+}
+
+#[test]
+fn the_crust_is_in_the_grid_and_differs_by_world_seed() {
+    let main = World::new(Config::default()).unwrap();
+    let (a, b) = (world(&["world.anomalies.amplitude_nt=80", "world.seed=1"]), world(&["world.anomalies.amplitude_nt=80", "world.seed=2"]));
+    let bounds = main.config().map.regions["A"];
+    let (g0, ga, gb) = (main.grid(bounds).unwrap().0, a.grid(bounds).unwrap().0, b.grid(bounds).unwrap().0);
+    let rms = |g: &geonav_common::grid::Grid| {
+        let n = g.cells().len();
+        (g.cells().iter().zip(g0.cells()).map(|(c, m)| ((c.f_nt - m.f_nt) as f64).powi(2)).sum::<f64>() / n as f64).sqrt()
+    };
+    let (ra, rb) = (rms(&ga), rms(&gb));
+    assert!(ra > 10.0 && rb > 10.0, "anomaly RMS in F {ra} and {rb} nT");
+    assert_ne!(ga.cells()[1000], gb.cells()[1000]);
+}
