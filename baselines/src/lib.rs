@@ -17,6 +17,8 @@
 //!   however episodes are scheduled.
 //! - [`trial_flight`]: a method without a map as a policy (`PSO`, ...): each evaluation flown,
 //!   the crate's solver driven from a thread of its own (ask and tell over two channels).
+//! - [`map_matching`]: a particle filter over the field map with dead reckoning that steers to
+//!   the goal it localised on the map (`geonav eval --policy map_matching`; reads the map).
 //! - [`parallel_approach`]: the map-free parallel-approach controller, built on
 //!   `geonav_common::gradient_estimate` (the field's gradients fitted to its own readings),
 //!   `geonav eval --policy parallel`.
@@ -24,11 +26,13 @@
 pub mod afsa;
 pub mod bionic_policy;
 pub mod heading_problem;
+pub mod map_matching;
 pub mod method;
 pub mod parallel_approach;
 pub mod trial_flight;
 
 pub use bionic_policy::BionicPolicy;
+pub use map_matching::MapMatching;
 pub use method::Method;
 pub use parallel_approach::ParallelApproach;
 pub use trial_flight::TrialFlight;

@@ -6,6 +6,7 @@ use clap::{Args, Parser, Subcommand};
 use geonav_common::config::ConfigSource;
 use geonav_common::{Config, World};
 
+use crate::commands::assess::AssessArgs;
 use crate::commands::bench::BenchArgs;
 use crate::commands::chaos::ChaosArgs;
 use crate::commands::config::ConfigArgs;
@@ -109,6 +110,10 @@ pub enum Command {
     /// Evaluate every method of a run on the same tasks and write report.md, results.json and
     /// the figures (the last stage of `geonav run`).
     Report(ReportArgs),
+    /// The impact assessment: every method (a run's teachers and student too, given the run) at
+    /// every world level L0-L4 on the unknown and long suites, and at L2 with each disturbance
+    /// alone: assess.md, assess.json and a figure of SR and NE against the level.
+    Assess(AssessArgs),
     /// Write a policy in another framework's layout (`--format torch`: PyTorch's `nn.Linear`
     /// names and `[out, in]` weights, with the observation and motion settings of --config).
     Export(ExportArgs),

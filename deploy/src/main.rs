@@ -28,6 +28,7 @@ fn main() -> ExitCode {
         cli::Command::Learner(a) => commands::roles::learner(&args.global, a),
         cli::Command::Distill(a) => commands::distill::run(&args.global, a),
         cli::Command::Report(a) => commands::report::run(&args.global, a),
+        cli::Command::Assess(a) => commands::assess::run(&args.global, a),
         cli::Command::Export(a) => commands::export::run(&args.global, a),
     };
     match result {

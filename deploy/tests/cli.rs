@@ -99,6 +99,11 @@ fn field_map_writes_a_png() {
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     assert!(bytes.len() > 50_000, "suspiciously small figure: {} bytes", bytes.len());
+    let anomaly = dir.path().join("anomaly.png");
+    let o = geonav(&["field", "map", "--anomaly", "--set", "world.lithosphere.enabled=true", "--out", anomaly.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&anomaly).unwrap().len() > 50_000);
+    assert_clean_error(&geonav(&["field", "map", "--anomaly", "--out", anomaly.to_str().unwrap()]), "crust");
 }
 
 #[test]
@@ -275,4 +280,51 @@ fn config_show_resolves_a_preset_over_the_tuned_setting_and_a_later_config_file_
     assert_eq!((both["train"]["seed"].as_integer(), both["train"]["lost_f"].as_float()), (Some(6), Some(9.0)));
     std::fs::write(&b, "[train]\nsede = 6\n").unwrap();
     assert_clean_error(&geonav(&["--config", a.to_str().unwrap(), "--config", b.to_str().unwrap(), "config", "show"]), "b.toml");
+}
+
+#[test]
+fn field_json_names_each_sources_part_and_they_sum_to_the_total() {
+    let v = stdout_json(&geonav(&[
+        "field",
+        "--lon",
+        "115.3",
+        "--lat",
+        "-22.7",
+        "--date",
+        "2025-03-15",
+        "--ut-hours",
+        "2.5",
+        "--set",
+        "world.level=L2",
+        "--json",
+    ]));
+    for source in ["main", "lithosphere", "anomalies", "sq", "storm"] {
+        assert!(v[source]["x_nt"].is_f64() && v[source]["z_nt"].is_f64(), "{source} missing in {v}");
+    }
+    for k in ["x_nt", "y_nt", "z_nt"] {
+        let sum: f64 = ["main", "lithosphere", "anomalies", "sq", "storm"].iter().map(|s| v[s][k].as_f64().unwrap()).sum();
+        assert!((sum - v[k].as_f64().unwrap()).abs() < 1e-6, "{k}: parts sum to {sum}, total {}", v[k]);
+    }
+    // The crust against wmmhr at this point (tools/make_world_vectors.py's method): X -33.84, Z -54.63 nT.
+    assert!((v["lithosphere"]["x_nt"].as_f64().unwrap() + 33.84).abs() < 0.5, "{v}");
+}
+
+#[test]
+fn assess_scores_every_method_at_each_level_and_draws_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = geonav(&["assess", "--levels", "L0,L2", "--suites", "unknown", "--tasks", "4", "--out", dir.path().to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let a: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("assess.json")).unwrap()).unwrap();
+    let cells = a["cells"].as_array().unwrap();
+    for method in ["Parallel", "MapMatch+map", "PSO", "PSO+map", "Oracle"] {
+        for level in ["L0", "L2"] {
+            assert!(cells.iter().any(|c| c["method"] == method && c["world"] == level), "{method} at {level} missing");
+        }
+    }
+    assert!(a["breakdown"].as_array().unwrap().iter().any(|c| c["world"] == "L2: storm only"));
+    let oracle_l2 = cells.iter().find(|c| c["method"] == "Oracle" && c["world"] == "L2").unwrap();
+    assert_eq!(oracle_l2["sr_permille"], 1000.0, "the referee judges by the truth, so the oracle still arrives");
+    let png = std::fs::read(dir.path().join("figures/fig_assess_levels.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 20_000);
+    assert_clean_error(&geonav(&["assess", "--levels", "L9"]), "L9");
 }

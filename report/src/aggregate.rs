@@ -265,6 +265,7 @@ mod tests {
             figures: vec![],
             headline_episodes: vec![EpisodeScores { method: "TD3-STEPD".into(), suite: "unknown".into(), success, spl }],
             dqn_study: None,
+            assessment: None,
         }
     }
 

@@ -8,18 +8,22 @@
 //! - [`report`]: one run's report (`report.md`, `results.json`, the figures).
 //! - [`results`]: what a report holds, shared by [`report`] and [`aggregate`].
 //! - [`aggregate`]: the report over several runs (seeds): ranges, IQM, bootstrap intervals.
+//! - [`assess`]: the impact assessment, every method at every world level (`geonav assess`).
 //! - [`dqn_study`]: the paper's §2.3 study, DQN trained and untrained.
 //! - Figures: [`field_map`] (Fig. 3-2), [`curves`] (Fig. 5.1), [`box_plots`] (Fig. 5.2),
-//!   [`trajectories`] (Fig. 5.3), [`time_series`] (a benchmark's memory over time), with
+//!   [`trajectories`] (Fig. 5.3), [`level_curves`] (the assessment's SR and NE against the
+//!   world level), [`time_series`] (a benchmark's memory over time), with
 //!   [`font`] (a TrueType font found on the system) and `png_file` (drawn beside its name and
 //!   renamed into place, never torn).
 
 pub mod aggregate;
+pub mod assess;
 pub mod box_plots;
 pub mod curves;
 pub mod dqn_study;
 pub mod field_map;
 pub mod font;
+pub mod level_curves;
 pub mod named_policy;
 mod png_file;
 pub mod report;

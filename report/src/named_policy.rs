@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::bail;
-use geonav_baselines::{BionicPolicy, Method, ParallelApproach, TrialFlight};
+use geonav_baselines::{BionicPolicy, MapMatching, Method, ParallelApproach, TrialFlight};
 use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
@@ -12,13 +12,15 @@ use geonav_common::policy::{Oracle, Policy};
 
 /// A policy every evaluation command understands: `oracle`, a bionic method (`pso`, `afsa`,
 /// `de`, `ga`, sensing as `baselines.sensing` says; `pso+map` and so on always with map
-/// look-ahead), the map-free parallel-approach controller (`parallel`), or a checkpoint path.
+/// look-ahead), the map-free parallel-approach controller (`parallel`), the map-matching
+/// navigator (`map_matching`, which reads the map), or a checkpoint path.
 #[derive(Clone)]
 pub enum NamedPolicy {
     Oracle(Oracle),
     Bionic(BionicPolicy),
     TrialFlight(TrialFlight),
     Parallel(ParallelApproach),
+    MapMatching(MapMatching),
     Network(NetworkPolicy),
 }
 
@@ -37,6 +39,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::Bionic(p) => p.name(),
             NamedPolicy::TrialFlight(p) => p.name(),
             NamedPolicy::Parallel(p) => p.name(),
+            NamedPolicy::MapMatching(p) => p.name(),
             NamedPolicy::Network(p) => p.name(),
         }
     }
@@ -47,6 +50,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::Bionic(p) => p.reset(),
             NamedPolicy::TrialFlight(p) => p.reset(),
             NamedPolicy::Parallel(p) => p.reset(),
+            NamedPolicy::MapMatching(p) => p.reset(),
             NamedPolicy::Network(p) => p.reset(),
         }
     }
@@ -57,6 +61,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::Bionic(p) => p.act(obs, env),
             NamedPolicy::TrialFlight(p) => p.act(obs, env),
             NamedPolicy::Parallel(p) => p.act(obs, env),
+            NamedPolicy::MapMatching(p) => p.act(obs, env),
             NamedPolicy::Network(p) => p.act(obs, env),
         }
     }
@@ -79,10 +84,13 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     if name == "parallel" {
         return Ok(NamedPolicy::Parallel(ParallelApproach::new(baselines)));
     }
+    if name == "map_matching" {
+        return Ok(NamedPolicy::MapMatching(MapMatching::new(baselines)));
+    }
     let path = Path::new(name);
     if !path.exists() {
         bail!(
-            "unknown policy {name:?}: not a built-in policy (oracle, parallel, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map) and no such checkpoint file or directory"
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map) and no such checkpoint file or directory"
         );
     }
     let (net, file) = load_policy(path)?;

@@ -25,8 +25,10 @@ use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
 use geonav_common::policy::Policy;
 use geonav_common::{Config, NavEnv, World};
 
+use crate::assess::{AssessOptions, assess, write_assessment};
 use crate::named_policy::{NamedPolicy, policy_by_name};
 use crate::results::{EpisodeScores, ReportResults, Row, markdown_table};
+use geonav_common::config::WorldLevel;
 
 /// The teachers of a run that have checkpoints: `(label, directory)`, e.g.
 /// `("TD3-ST A", <run>/A)`, `("TD3-SR A", <run>/A-sparse)`.
@@ -48,10 +50,10 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
 const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
 
 /// Labelled policies, in table order.
-type Methods = Vec<(String, NamedPolicy)>;
+pub type Methods = Vec<(String, NamedPolicy)>;
 
 /// The teachers, then every other method.
-fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(Methods, Methods)> {
+pub fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(Methods, Methods)> {
     let mut teachers = Vec::new();
     for (label, dir) in teacher_dirs(run_dir, config) {
         let p = geonav_learner::evaluation::teacher_policy(&dir, config.train.teacher);
@@ -62,6 +64,14 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(M
     if student.join(geonav_common::nn::network_file::POLICY_FILE).is_file() {
         others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
     }
+    others.extend(built_in_methods(config, obs_dim)?);
+    Ok((teachers, others))
+}
+
+/// The methods every assessment has without a run: the bionic methods without a map and with
+/// one, the map-free parallel controller, the map-matching navigator and the oracle.
+pub fn built_in_methods(config: &Config, obs_dim: usize) -> anyhow::Result<Methods> {
+    let mut out = Vec::new();
     // The bionic methods without a map (the paper's), then with map look-ahead (`PSO+map`, an
     // upper bound of what a map buys).
     let map_free = BaselinesConfig { sensing: Sensing::MapFree, ..config.baselines.clone() };
@@ -71,20 +81,20 @@ fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Result<(M
         .chain(["afsa", "de", "ga", "pso"].into_iter().map(|n| (format!("{n}+map"), &config.baselines)))
     {
         let p = policy_by_name(&name, obs_dim, baselines)?;
-        others.push((p.name(), p));
+        out.push((p.name(), p));
     }
-    for (label, name) in [("Parallel", "parallel"), ("Oracle", "oracle")] {
-        others.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines)?));
+    for (label, name) in [("Parallel", "parallel"), ("MapMatch+map", "map_matching"), ("Oracle", "oracle")] {
+        out.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines)?));
     }
-    Ok((teachers, others))
+    Ok(out)
 }
 
 /// A suite's summary and its episodes in task order.
-type Scored = (SuiteSummary, Vec<EpisodeMetrics>);
+pub type Scored = (SuiteSummary, Vec<EpisodeMetrics>);
 
 /// A method that decides a heading and a length (`NamedPolicy::decides_motions`) is scored
 /// with actions that name that motion, a network with the run's own (`World::env_spec_for`).
-fn score(world: &World, suite: &str, label: &str, policy: &NamedPolicy, n: usize, seed: u64) -> anyhow::Result<Scored> {
+pub fn score(world: &World, suite: &str, label: &str, policy: &NamedPolicy, n: usize, seed: u64) -> anyhow::Result<Scored> {
     let spec = world.env_spec_for(suite, policy.decides_motions())?;
     let tasks = world.tasks(&spec, seed, n)?;
     let episodes = evaluate(&spec, &tasks, || policy.clone());
@@ -115,6 +125,21 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     let figures = figures(&world, run_dir, config, &regions, &all, &tables.unknown)?;
     let run = run_dir.file_name().and_then(|n| n.to_str()).unwrap_or("run").to_string();
     let dqn_study = if config.dqn.study { Some(crate::dqn_study::run_or_read(config, "atlantic", &run_dir.join("dqn"))?) } else { None };
+    let mut figures = figures;
+    let assessment = if rc.assess_tasks > 0 {
+        let opts = AssessOptions {
+            levels: WorldLevel::ALL.to_vec(),
+            suites: vec!["unknown".into(), "long".into()],
+            tasks: rc.assess_tasks,
+            seed: rc.seed,
+            breakdown: true,
+        };
+        let a = assess(config, &all, &opts)?;
+        figures.extend(write_assessment(run_dir, &a)?.into_iter().filter(|p| p.extension().is_some_and(|e| e == "png")));
+        Some(a)
+    } else {
+        None
+    };
     let r = ReportResults {
         run,
         tasks_per_suite: rc.tasks,
@@ -126,6 +151,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         figures,
         headline_episodes: tables.headline_episodes,
         dqn_study,
+        assessment,
     };
     for (name, text) in [("results.json", serde_json::to_string_pretty(&r)?), ("report.md", markdown(&r, config, run_dir))] {
         let path = run_dir.join(name);
@@ -337,8 +363,9 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
          raised F is flown back (`baselines.trial_return`). AFSA+map, ...: the same methods reading F from \
          the field map one step ahead, `baselines.evaluations_per_step` candidates per step (an upper bound of what a \
          map buys). Parallel: the map-free parallel-approach controller, \
-         which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). Oracle: straight \
-         at the goal from the true positions."
+         which fits the field's gradients to its own readings and steers along lambda' (beyond the paper). MapMatch+map: a \
+         particle filter over the field map with dead reckoning from a known launch point, steering to the goal it \
+         located on the map (it reads the map; beyond the paper). Oracle: straight at the goal from the true positions."
     );
     let _ = writeln!(s, "\n## Fig. 5.2 in numbers: the unknown region\n");
     fig_5_2_table(&mut s, &r.evaluations);
@@ -347,6 +374,16 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     if let Some(study) = &r.dqn_study {
         let _ = writeln!(s, "\n## §2.3: DQN in the Atlantic, trained and untrained, in and outside its region\n");
         s.push_str(&crate::dqn_study::markdown(study, config));
+    }
+    if let Some(a) = &r.assessment {
+        let _ = writeln!(s, "\n## Impact assessment: every method at every world level\n");
+        let _ = writeln!(
+            s,
+            "`world.level` L0 is the paper's ideal world; L1-L4 add the crust, the daily variation, a storm and sensor errors \
+             (docs/disturbed-world.md). The run's policies were trained in the world of its config (`world.level = {}`).\n",
+            config.world.level.name()
+        );
+        s.push_str(&crate::assess::markdown(a));
     }
     let _ = writeln!(s, "\n## Figures\n");
     for f in &r.figures {

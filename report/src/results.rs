@@ -51,6 +51,9 @@ pub struct ReportResults {
     /// The §2.3 DQN study (`dqn.study`), in `<run>/dqn/`.
     #[serde(default)]
     pub dqn_study: Option<crate::dqn_study::DqnStudy>,
+    /// The impact assessment (`report.assess_tasks` above 0): every method at every world level.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assessment: Option<crate::assess::Assessment>,
 }
 
 /// A markdown table: a row per method, an SR and an SPL column per suite of `suites`, with the

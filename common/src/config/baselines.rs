@@ -61,6 +61,24 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: a step is at most this many times the path flown so far
     /// (and at least `parallel_probe_km`), so it never extrapolates its fit far beyond its base.
     pub parallel_trust: f64,
+    /// Map-matching navigator: particles of its filter.
+    pub map_matching_particles: usize,
+    /// Map-matching navigator: how well it knows its launch point, km (1 sigma).
+    pub map_matching_start_sigma_km: f64,
+    /// Map-matching navigator: the reading's error it expects beyond its offset, nT per
+    /// component (1 sigma): the sensor's noise, the map's error, what the offset misses.
+    pub map_matching_reading_sigma_nt: f64,
+    /// Map-matching navigator: its prior on the reading's slowly varying offset from the map
+    /// (daily variation, storm, sensor bias), nT per component (1 sigma).
+    pub map_matching_offset_sigma_nt: f64,
+    /// Map-matching navigator: how far that offset may wander, nT per square root of a km flown.
+    pub map_matching_offset_walk_nt: f64,
+    /// Map-matching navigator: its prior on the heading reference's bias, degrees (1 sigma).
+    pub map_matching_heading_sigma_deg: f64,
+    /// Map-matching navigator: its prior on the dead-reckoning scale error (1 sigma, a fraction).
+    pub map_matching_scale_sigma: f64,
+    /// Map-matching navigator: the particles' diffusion per step, km (1 sigma).
+    pub map_matching_diffusion_km: f64,
 }
 
 impl Default for BaselinesConfig {
@@ -83,6 +101,14 @@ impl Default for BaselinesConfig {
             parallel_probe_km: 1.0,
             parallel_memory_km: 100.0,
             parallel_trust: 0.2,
+            map_matching_particles: 1000,
+            map_matching_start_sigma_km: 1.0,
+            map_matching_reading_sigma_nt: 15.0,
+            map_matching_offset_sigma_nt: 60.0,
+            map_matching_offset_walk_nt: 3.0,
+            map_matching_heading_sigma_deg: 1.0,
+            map_matching_scale_sigma: 0.01,
+            map_matching_diffusion_km: 0.2,
         }
     }
 }
@@ -168,6 +194,30 @@ impl BaselinesConfig {
         }
         if !(self.parallel_trust > 0.0 && self.parallel_trust.is_finite()) {
             return Err(ConfigError::Invalid(format!("baselines.parallel_trust must be positive and finite, got {}", self.parallel_trust)));
+        }
+        if !(10..=100_000).contains(&self.map_matching_particles) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.map_matching_particles must be 10..=100000, got {}",
+                self.map_matching_particles
+            )));
+        }
+        for (key, v) in [
+            ("map_matching_start_sigma_km", self.map_matching_start_sigma_km),
+            ("map_matching_offset_sigma_nt", self.map_matching_offset_sigma_nt),
+            ("map_matching_offset_walk_nt", self.map_matching_offset_walk_nt),
+            ("map_matching_heading_sigma_deg", self.map_matching_heading_sigma_deg),
+            ("map_matching_scale_sigma", self.map_matching_scale_sigma),
+            ("map_matching_diffusion_km", self.map_matching_diffusion_km),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::Invalid(format!("baselines.{key} must be >= 0 and finite, got {v}")));
+            }
+        }
+        if !(self.map_matching_reading_sigma_nt.is_finite() && self.map_matching_reading_sigma_nt > 0.0) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.map_matching_reading_sigma_nt must be > 0, got {}",
+                self.map_matching_reading_sigma_nt
+            )));
         }
         Ok(())
     }

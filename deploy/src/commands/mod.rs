@@ -1,6 +1,7 @@
 //! One file per subcommand: its arguments (clap) and what it does, calling the libraries
 //! with their own typed options.
 
+pub mod assess;
 pub mod bench;
 pub mod chaos;
 pub mod config;

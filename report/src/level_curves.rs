@@ -1,0 +1,72 @@
+//! The impact assessment's figure: SR and NE of every method against the world level, a
+//! column per suite.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::curves::draw_legend;
+use crate::font::{FAMILY, ensure_font};
+use crate::png_file::draw_png;
+use crate::{FigureError, draw_err};
+
+/// One method's values at each level, `None` where it was not scored.
+pub struct LevelSeries {
+    pub method: String,
+    pub values: Vec<Option<f64>>,
+}
+
+/// A panel: its title, y axis, and a series per method.
+pub struct LevelPanel {
+    pub title: String,
+    pub y_desc: String,
+    pub series: Vec<LevelSeries>,
+}
+
+/// Draws `panels` (a row of SR panels over a row of NE panels, `columns` wide) against the
+/// levels named `levels`.
+pub fn draw_level_curves(out: &Path, title: &str, levels: &[String], panels: &[LevelPanel], columns: usize) -> Result<(), FigureError> {
+    ensure_font()?;
+    let err = draw_err(out);
+    let rows = panels.len().div_ceil(columns.max(1));
+    draw_png(out, (800 * columns as u32, 560 * rows as u32 + 50), |root| {
+        root.fill(&WHITE).map_err(&err)?;
+        let (top, body) = root.split_vertically(50);
+        top.draw(&Text::new(title.to_string(), (14, 12), (FAMILY, 24).into_font())).map_err(&err)?;
+        for (area, panel) in body.split_evenly((rows, columns)).iter().zip(panels) {
+            let y_max = panel.series.iter().flat_map(|s| s.values.iter().flatten()).fold(1.0f64, |a, b| a.max(*b)) * 1.05;
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, (FAMILY, 20))
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(64)
+                .build_cartesian_2d(-0.2..(levels.len() as f64 - 0.8), 0.0..y_max)
+                .map_err(&err)?;
+            chart
+                .configure_mesh()
+                .x_labels(levels.len())
+                .x_label_formatter(&|x| levels.get(x.round() as usize).cloned().unwrap_or_default())
+                .y_label_formatter(&|y| format!("{y:.0}"))
+                .x_desc("World level")
+                .y_desc(panel.y_desc.as_str())
+                .label_style((FAMILY, 15))
+                .axis_desc_style((FAMILY, 17))
+                .draw()
+                .map_err(&err)?;
+            for (i, s) in panel.series.iter().enumerate() {
+                let colour = Palette99::pick(i).to_rgba();
+                let points: Vec<(f64, f64)> = s.values.iter().enumerate().filter_map(|(k, v)| v.map(|v| (k as f64, v))).collect();
+                chart
+                    .draw_series(PointSeries::of_element(points.iter().copied(), 4, colour.filled(), &|c, s, st| Circle::new(c, s, st)))
+                    .map_err(&err)?;
+                chart
+                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+                    .map_err(&err)?
+                    .label(s.method.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            }
+            draw_legend(&mut chart, out)?;
+        }
+        Ok(())
+    })
+}
