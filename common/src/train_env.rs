@@ -1,6 +1,7 @@
 //! What the training loop needs from an environment, without allocation per step, implemented
 //! for the navigation env and for Pendulum-v1; a teacher's training env, whose episodes may
-//! come from several regions in turn (`train.task_regions`).
+//! come from several regions in turn (`train.task_regions`) and several world levels
+//! (`train.world_levels`).
 
 use crate::env::NavEnv;
 use crate::seed_streams::SeedStreams;
@@ -70,7 +71,8 @@ impl TrainEnv for NavTrainEnv {
 }
 
 /// A teacher's training env: one env per region of `train.task_regions` (or of its own region
-/// alone), each episode from the next region in turn.
+/// alone) and per level of `train.world_levels` (or the config's world alone), each episode
+/// from the next in turn.
 pub struct TeacherEnv {
     envs: Vec<NavTrainEnv>,
     current: usize,
@@ -84,14 +86,25 @@ impl TeacherEnv {
     pub fn new(world: &World, region: &str, seed: u64) -> Result<Self, WorldError> {
         let config = world.config();
         let regions = &config.train.task_regions;
-        let envs = if regions.is_empty() {
-            vec![NavTrainEnv::new(world.env(region, seed)?, config)]
+        let one_world = |w: &World, seed: u64| -> Result<Vec<NavTrainEnv>, WorldError> {
+            if regions.is_empty() {
+                Ok(vec![NavTrainEnv::new(w.env(region, seed)?, config)])
+            } else {
+                let streams = SeedStreams::new(seed);
+                regions.iter().map(|r| Ok(NavTrainEnv::new(w.env(r, streams.named(&format!("task-region-{r}")))?, config))).collect()
+            }
+        };
+        let levels = world.training_worlds()?;
+        let envs = if levels.is_empty() {
+            one_world(world, seed)?
         } else {
+            // One env per (level, region), each level's from a stream named after it.
             let streams = SeedStreams::new(seed);
-            regions
-                .iter()
-                .map(|r| Ok(NavTrainEnv::new(world.env(r, streams.named(&format!("task-region-{r}")))?, config)))
-                .collect::<Result<_, WorldError>>()?
+            let mut envs = Vec::new();
+            for (w, level) in levels.iter().zip(&config.train.world_levels) {
+                envs.extend(one_world(w, streams.named(&format!("world-level-{}", level.name())))?);
+            }
+            envs
         };
         // The first reset moves to the first region.
         Ok(Self { current: envs.len() - 1, envs })

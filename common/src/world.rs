@@ -55,6 +55,14 @@ impl World {
         &self.model
     }
 
+    /// The worlds of `train.world_levels` (each this config with `[world]` at that level), or
+    /// none when the list is empty (train in this world alone). Their grids come from the same
+    /// cache.
+    pub fn training_worlds(&self) -> Result<Vec<World>, WorldError> {
+        let c = &self.config;
+        c.train.world_levels.iter().map(|&l| World::new(Config { world: c.world.at_level(l), ..c.clone() })).collect()
+    }
+
     /// The disturbed world's shared part, or `None` for the ideal world.
     pub fn disturbances(&self) -> Option<&Arc<Disturbances>> {
         self.disturbances.as_ref()

@@ -102,6 +102,7 @@ fn smoke(transport: &str) {
         "GA+map",
         "PSO+map",
         "Parallel",
+        "MapMatch+map",
         "Oracle",
     ];
     assert_eq!(methods("table_3_2"), all);

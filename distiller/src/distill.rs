@@ -106,6 +106,9 @@ pub fn distill(config: &Config, opts: &DistillOptions, shutdown: &Shutdown) -> R
     let c = &config.distill;
     std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
     let world = World::new(config.clone())?;
+    // The rollouts' worlds: `train.world_levels` in turn, round by round (or this one).
+    let levels = world.training_worlds()?;
+    let rollout_worlds: Vec<&World> = if levels.is_empty() { vec![&world] } else { levels.iter().collect() };
     let (mut teachers, shape) = load_teachers(&world, &opts.teachers)?;
     let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
     let ckpt_dir = network_file::checkpoint_dir(&opts.out_dir);
@@ -138,7 +141,8 @@ pub fn distill(config: &Config, opts: &DistillOptions, shutdown: &Shutdown) -> R
         // Each round's episodes come from an env seeded by the round, so that a round is the
         // same whether its process started at round 0 or resumed just before it.
         for (i, region) in regions.iter().enumerate() {
-            let mut env = RegionEnv::new(world.env(region, seeds.distill_env(region, state.round))?)?;
+            let w = rollout_worlds[state.round as usize % rollout_worlds.len()];
+            let mut env = RegionEnv::new(w.env(region, seeds.distill_env(region, state.round))?)?;
             collect(&mut env, &mut snapshot, &mut teachers[i], c.states_per_round, beta, &mut state.rng, &mut datasets[i])?;
         }
         let losses = train_round(&mut student, &datasets, config, &mut state.rng)?;

@@ -57,10 +57,7 @@ pub struct Assessment {
 /// `config` with its `[world]` at `level`, keeping the keys that are not the level's business
 /// (the world seed, what the goal is told, the speed, the start dates).
 pub fn world_at(config: &Config, level: WorldLevel) -> Config {
-    let w = &config.world;
-    let mut c = config.clone();
-    c.world = WorldConfig { seed: w.seed, goal: w.goal, speed_kmh: w.speed_kmh, start_dates: w.start_dates.clone(), ..level.config() };
-    c
+    Config { world: config.world.at_level(level), ..config.clone() }
 }
 
 /// The L2 world with one source alone, by name: the crust (WMMHR), the small-scale anomalies,

@@ -49,6 +49,10 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
 /// student, the map-free controller, a bionic method without a map, and the oracle.
 const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
 
+/// The bionic methods the report's impact assessment leaves to `geonav assess` (it keeps PSO and
+/// PSO+map), so that the section costs minutes, not a quarter of an hour.
+const ASSESS_LEAVES_OUT: [&str; 6] = ["AFSA", "DE", "GA", "AFSA+map", "DE+map", "GA+map"];
+
 /// Labelled policies, in table order.
 pub type Methods = Vec<(String, NamedPolicy)>;
 
@@ -134,7 +138,10 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
             seed: rc.seed,
             breakdown: true,
         };
-        let a = assess(config, &all, &opts)?;
+        // The run's policies and one bionic method without a map and with one (`geonav assess`
+        // scores all four).
+        let assessed: Methods = all.iter().filter(|(label, _)| !ASSESS_LEAVES_OUT.contains(&label.as_str())).cloned().collect();
+        let a = assess(config, &assessed, &opts)?;
         figures.extend(write_assessment(run_dir, &a)?.into_iter().filter(|p| p.extension().is_some_and(|e| e == "png")));
         Some(a)
     } else {

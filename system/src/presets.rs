@@ -20,11 +20,13 @@ pub enum Preset {
     Paper,
     /// The quick budget, each policy a TD3 residual on the map-free parallel-approach controller.
     Residual,
+    /// The quick preset trained under disturbance (world levels L0-L3), validated at L2.
+    Robust,
 }
 
 impl Preset {
     /// Every preset, in the order `--help` lists them.
-    pub const ALL: [Preset; 5] = [Preset::Smoke, Preset::Quick, Preset::Full, Preset::Paper, Preset::Residual];
+    pub const ALL: [Preset; 6] = [Preset::Smoke, Preset::Quick, Preset::Full, Preset::Paper, Preset::Residual, Preset::Robust];
 
     /// The preset's name (its file's stem).
     pub fn name(self) -> &'static str {
@@ -34,6 +36,7 @@ impl Preset {
             Preset::Full => "full",
             Preset::Paper => "paper",
             Preset::Residual => "residual",
+            Preset::Robust => "robust",
         }
     }
 
@@ -45,17 +48,18 @@ impl Preset {
             Preset::Full => include_str!("../../configs/presets/full.toml"),
             Preset::Paper => include_str!("../../configs/presets/paper.toml"),
             Preset::Residual => include_str!("../../configs/presets/residual.toml"),
+            Preset::Robust => include_str!("../../configs/presets/robust.toml"),
         }
     }
 
     /// The layers the preset's config is made of, each `(name, TOML text)` over the one before:
     /// the tuned setting (configs/tuned.toml) under every preset but `paper`, `quick` under
-    /// `full`, then the preset's own file.
+    /// `full` and `robust`, then the preset's own file.
     pub fn layers(self) -> Vec<(&'static str, &'static str)> {
         let tuned = ("tuned", TUNED);
         match self {
             Preset::Paper => vec![self.own()],
-            Preset::Full => vec![tuned, Preset::Quick.own(), self.own()],
+            Preset::Full | Preset::Robust => vec![tuned, Preset::Quick.own(), self.own()],
             _ => vec![tuned, self.own()],
         }
     }

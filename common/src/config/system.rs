@@ -313,8 +313,10 @@ pub struct ReportConfig {
     pub seed: u64,
     /// Tasks of the unknown region drawn with every method's trajectory (Fig. 5.3, at most 9).
     pub trajectories: usize,
-    /// Tasks per suite of the report's impact assessment (every method at world levels L0-L4
-    /// and at L2 with each source alone, `geonav assess`); 0 leaves it out.
+    /// Tasks per suite of the report's impact assessment (the run's policies, PSO without a map
+    /// and with one, the parallel controller, the map-matching navigator and the oracle at world
+    /// levels L0-L4 and at L2 with each source alone; `geonav assess` for every bionic method);
+    /// 0 leaves it out.
     pub assess_tasks: usize,
 }
 
@@ -323,7 +325,7 @@ pub const REPORT_SEED: u64 = 314_159;
 
 impl Default for ReportConfig {
     fn default() -> Self {
-        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 200 }
+        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100 }
     }
 }
 

@@ -42,6 +42,12 @@ pub struct TrainConfig {
     /// Regions the training episodes are drawn from, in turn episode by episode (each env of
     /// `geonav train` and of every actor); empty: the teacher's own region (the paper).
     pub task_regions: Vec<String>,
+    /// World levels the training episodes are drawn from, in turn with the regions (every env
+    /// of `geonav train` and of every actor, and the distiller's rollouts, round by round):
+    /// each level's `[world]` as `world.level` would set it, keeping `world.seed`, `goal`,
+    /// `speed_kmh` and `start_dates`. Empty: the config's own world alone. Validation and
+    /// selection stay in the config's own world (`world.level`), on their own seeds.
+    pub world_levels: Vec<crate::config::WorldLevel>,
     /// A candidate replaces the best policy only if its SPL leads by more than this many
     /// standard errors of the paired per-task differences on the same validation tasks (0: any
     /// lead, the plain rule).
@@ -76,6 +82,7 @@ impl Default for TrainConfig {
             eval_seed: 7,
             eval_regions: Vec::new(),
             task_regions: Vec::new(),
+            world_levels: Vec::new(),
             selection_margin: 0.0,
             teacher: TeacherChoice::Best,
             lost_f: 0.0,

@@ -151,6 +151,10 @@ impl Config {
         if let Some(r) = tr.task_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
             return bad(format!("train.task_regions: {r:?} is not a region of map.regions"));
         }
+        let levels = &tr.world_levels;
+        if (1..levels.len()).any(|i| levels[..i].contains(&levels[i])) {
+            return bad(format!("train.world_levels {levels:?} must not repeat a level"));
+        }
         if !(tr.selection_margin.is_finite() && (0.0..=10.0).contains(&tr.selection_margin)) {
             return bad(format!("train.selection_margin must be within [0, 10] standard errors, got {}", tr.selection_margin));
         }

@@ -296,6 +296,12 @@ pub struct SensorConfig {
 }
 
 impl WorldConfig {
+    /// The section `level` names, keeping this one's keys that are not a level's business: the
+    /// world seed, what the goal is told, the speed and the start dates.
+    pub fn at_level(&self, level: WorldLevel) -> WorldConfig {
+        WorldConfig { seed: self.seed, goal: self.goal, speed_kmh: self.speed_kmh, start_dates: self.start_dates.clone(), ..level.config() }
+    }
+
     /// Whether any source is on: with none, the world is the paper's and nothing is drawn.
     pub fn disturbed(&self) -> bool {
         let s = &self.sensor;

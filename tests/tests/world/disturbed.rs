@@ -86,3 +86,20 @@ fn the_crust_is_in_the_grid_and_differs_by_world_seed() {
     assert!(ra > 10.0 && rb > 10.0, "anomaly RMS in F {ra} and {rb} nT");
     assert_ne!(ga.cells()[1000], gb.cells()[1000]);
 }
+
+#[test]
+fn training_episodes_cycle_through_the_world_levels() {
+    use geonav_common::train_env::{TeacherEnv, TrainEnv};
+    let w = world(&["train.world_levels=[\"L0\", \"L2\"]"]);
+    let mut env = TeacherEnv::new(&w, "A", 3).unwrap();
+    let mut obs = vec![0.0; env.obs_dim()];
+    let disturbed: Vec<bool> = (0..4)
+        .map(|_| {
+            env.reset(None, &mut obs).unwrap();
+            env.nav_env().spec().disturbances.is_some()
+        })
+        .collect();
+    assert_eq!(disturbed, [false, true, false, true]);
+    let err = Config::load(None, &["train.world_levels=[\"L1\", \"L1\"]".into()]).unwrap_err();
+    assert!(err.to_string().contains("train.world_levels"), "{err}");
+}
