@@ -103,3 +103,39 @@ fn training_episodes_cycle_through_the_world_levels() {
     let err = Config::load(None, &["train.world_levels=[\"L1\", \"L1\"]".into()]).unwrap_err();
     assert!(err.to_string().contains("train.world_levels"), "{err}");
 }
+
+/// Where the vehicle's own readings put the goal: the oracle flies 500 tasks of the unknown
+/// suite to the true goal, and at its arrival the vehicle's F (its reading against the told goal)
+/// is turned into km (F is 3 at the start and about quadratic in the remaining distance, so
+/// `D sqrt(F / 3)` for a task of length D). A map-free method steers by that reading: where it
+/// is far above the goal region's radius (about 1.5 km), it cannot see the goal.
+#[test]
+#[ignore = "prints the apparent goal offset per world level; run by hand (docs/experiments/2026-12-19-robust-preset.md)"]
+fn apparent_goal_offset_by_level() {
+    for level in ["L0", "L1", "L2", "L3", "L4"] {
+        let w = world(&[&format!("world.level=\"{level}\"")]);
+        let spec = w.env_spec("unknown").unwrap();
+        let mut km = Vec::new();
+        for task in w.tasks(&spec, 4242, 500).unwrap() {
+            let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+            let mut obs = env.reset_to(task);
+            let d0 = env.state().distance_km;
+            let mut oracle = Oracle;
+            loop {
+                let step = env.step(oracle.act(&obs, &env));
+                obs = step.obs;
+                if step.terminated || step.truncated {
+                    let s = env.state();
+                    if step.info.outcome == Outcome::Success {
+                        km.push(d0 * (s.objective.value(s.values) / 3.0).sqrt());
+                    }
+                    break;
+                }
+            }
+        }
+        km.sort_by(f64::total_cmp);
+        let q = |p: f64| km[((km.len() - 1) as f64 * p) as usize];
+        let within = km.iter().filter(|k| **k < 1.5).count() as f64 / km.len() as f64;
+        eprintln!("{level}: apparent goal offset km p10 {:.1} p50 {:.1} p90 {:.1}; within 1.5 km {:.0} per mille", q(0.1), q(0.5), q(0.9), 1000.0 * within);
+    }
+}
