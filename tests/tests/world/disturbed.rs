@@ -136,6 +136,12 @@ fn apparent_goal_offset_by_level() {
         km.sort_by(f64::total_cmp);
         let q = |p: f64| km[((km.len() - 1) as f64 * p) as usize];
         let within = km.iter().filter(|k| **k < 1.5).count() as f64 / km.len() as f64;
-        eprintln!("{level}: apparent goal offset km p10 {:.1} p50 {:.1} p90 {:.1}; within 1.5 km {:.0} per mille", q(0.1), q(0.5), q(0.9), 1000.0 * within);
+        eprintln!(
+            "{level}: apparent goal offset km p10 {:.1} p50 {:.1} p90 {:.1}; within 1.5 km {:.0} per mille",
+            q(0.1),
+            q(0.5),
+            q(0.9),
+            1000.0 * within
+        );
     }
 }
