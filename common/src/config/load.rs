@@ -75,9 +75,15 @@ fn load_layers(layers: &[Layer], overrides: &[String]) -> Result<Config, ConfigE
         toml::Value::Table(t.clone())
             .try_into::<Config>()
             .map_err(|e| ConfigError::Parse { path: layer.origin.clone(), message: e.to_string() })?;
+        if t.get("world").and_then(|w| w.get("level")).is_some() {
+            forget_level_keys(&mut table);
+        }
         merge(&mut table, t);
     }
     for item in overrides {
+        if item.split_once('=').is_some_and(|(k, _)| k.trim() == "world.level") {
+            forget_level_keys(&mut table);
+        }
         apply_override(&mut table, item)?;
     }
     expand_world_level(&mut table)?;
@@ -97,6 +103,18 @@ pub fn override_arg<T: Serialize + ?Sized>(key: &str, value: &T) -> String {
         // Only a value TOML has no form for (a unit, a map with non-string keys) lands here,
         // and then the override names the key with an empty value, which loading refuses.
         Err(_) => format!("{key}="),
+    }
+}
+
+/// A layer or override that sets `world.level` starts the level's keys afresh: the sources'
+/// tables that earlier layers set (a saved run's config holds them all, expanded) are dropped,
+/// so that `--config run/config.toml --set world.level=L0` is the ideal world. The keys that are
+/// not a level's business (`seed`, `goal`, `speed_kmh`, `start_dates`) stay.
+fn forget_level_keys(table: &mut toml::Table) {
+    if let Some(toml::Value::Table(world)) = table.get_mut("world") {
+        for source in ["lithosphere", "anomalies", "sq", "storm", "sensor"] {
+            world.remove(source);
+        }
     }
 }
 
@@ -158,6 +176,19 @@ mod tests {
     use std::path::Path;
 
     use super::*;
+
+    #[test]
+    fn a_later_world_level_starts_the_sources_afresh_and_later_keys_still_win() {
+        let saved = Config::load(None, &["world.level=\"L2\"".into(), "world.seed=4".into()]).unwrap().to_toml();
+        let bases = [("saved run", saved.as_str())];
+        let ideal = Config::load_layered(&bases, None, &["world.level=\"L0\"".into()]).unwrap();
+        assert!(!ideal.world.disturbed(), "a saved L2 config with --set world.level=L0 is the ideal world");
+        assert_eq!(ideal.world.seed, 4, "keys that are not the level's stay");
+        let tweaked = Config::load_layered(&bases, None, &["world.level=\"L1\"".into(), "world.sensor.noise_nt=7".into()]).unwrap();
+        assert_eq!((tweaked.world.sensor.noise_nt, tweaked.world.storm.enabled), (7.0, false));
+        let kept = Config::load_layered(&bases, None, &["world.sensor.noise_nt=7".into()]).unwrap();
+        assert!(kept.world.storm.enabled && kept.world.sensor.noise_nt == 7.0, "without a new level the saved keys stay");
+    }
     use crate::config::{RewardMode, ZenohMode};
 
     #[test]

@@ -4,7 +4,9 @@
 //! default: the paper's ideal world, IGRF-14 alone, constant, read without error.
 //!
 //! `level` names a preset of every key below (`"L0"` ideal ... `"L4"` extreme, see
-//! docs/world.md for the numbers and their sources); keys set beside it replace the level's.
+//! docs/disturbed-world.md for the numbers and their sources); keys set beside it or after it
+//! replace the level's, and a layer that sets `level` drops the sources' keys of the layers
+//! before it (so `--set world.level=L0` over a saved run's config is the ideal world).
 
 use serde::{Deserialize, Serialize};
 
@@ -122,8 +124,9 @@ pub enum GoalKnowledge {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorldConfig {
-    /// A named preset of every key of this section (`"L0"` ... `"L4"`); keys set beside it
-    /// replace the level's. `"L0"` is the paper's ideal world.
+    /// A named preset of every key of this section (`"L0"` ... `"L4"`); keys set beside it or in
+    /// a later layer replace the level's, and setting it drops the sources' keys of earlier
+    /// layers. `"L0"` is the paper's ideal world.
     pub level: WorldLevel,
     /// Draws the random anomaly field (the same seed, the same crust for every method and run).
     pub seed: u64,
