@@ -473,11 +473,8 @@ impl NavEnv {
             (Some(d), Some(ep)) => d.flown(ep, heading, step_km),
             _ => (heading, step_km),
         };
-        let fix = if track == heading && flown_km == step_km {
-            s.fix.advance(heading_sin_cos, step_km, spec.earth_radius_km)
-        } else {
-            s.fix.advance(track.sin_cos(), flown_km, spec.earth_radius_km)
-        };
+        let track_sin_cos = if track == heading { heading_sin_cos } else { track.sin_cos() };
+        let fix = s.fix.advance(track_sin_cos, flown_km, spec.earth_radius_km);
         let position = fix.pos;
         let cell = if spec.map.contains(position) { spec.grid.locate(position) } else { None };
         let st = &mut self.state;

@@ -60,7 +60,7 @@ impl World {
     /// cache.
     pub fn training_worlds(&self) -> Result<Vec<World>, WorldError> {
         let c = &self.config;
-        c.train.world_levels.iter().map(|&l| World::new(Config { world: c.world.at_level(l), ..c.clone() })).collect()
+        c.train.world_levels.iter().map(|&l| World::new(c.at_world_level(l))).collect()
     }
 
     /// The disturbed world's shared part, or `None` for the ideal world.

@@ -53,6 +53,16 @@ impl GlobalArgs {
         ConfigSource { files: self.config.clone(), overrides: self.overrides.clone() }
     }
 
+    /// Where a command on a run takes its config: `--config` when given, else the run's own
+    /// `config.toml`; `--set` on top either way.
+    pub fn source_of_run(&self, run_dir: &std::path::Path) -> ConfigSource {
+        let mut source = self.source();
+        if source.files.is_empty() {
+            source.files.push(run_dir.join("config.toml"));
+        }
+        source
+    }
+
     /// The validated config.
     pub fn config(&self) -> anyhow::Result<Config> {
         Ok(self.source().load()?)

@@ -54,17 +54,11 @@ pub struct Assessment {
     pub breakdown: Vec<AssessCell>,
 }
 
-/// `config` with its `[world]` at `level`, keeping the keys that are not the level's business
-/// (the world seed, what the goal is told, the speed, the start dates).
-pub fn world_at(config: &Config, level: WorldLevel) -> Config {
-    Config { world: config.world.at_level(level), ..config.clone() }
-}
-
 /// The L2 world with one source alone, by name: the crust (WMMHR), the small-scale anomalies,
 /// the daily variation, the storm, the sensor, and the goal told by the main field.
 pub fn sources_alone(config: &Config) -> Vec<(String, Config)> {
-    let l2 = world_at(config, WorldLevel::L2);
-    let ideal = world_at(config, WorldLevel::L0).world;
+    let l2 = config.at_world_level(WorldLevel::L2);
+    let ideal = config.at_world_level(WorldLevel::L0).world;
     let alone = |name: &str, set: &dyn Fn(&mut WorldConfig)| {
         let mut c = l2.clone();
         let mut w = ideal.clone();
@@ -109,7 +103,7 @@ fn score_world(config: &Config, world_name: &str, methods: &Methods, opts: &Asse
 pub fn assess(config: &Config, methods: &Methods, opts: &AssessOptions) -> anyhow::Result<Assessment> {
     let mut cells = Vec::new();
     for &level in &opts.levels {
-        cells.extend(score_world(&world_at(config, level), level.name(), methods, opts)?);
+        cells.extend(score_world(&config.at_world_level(level), level.name(), methods, opts)?);
     }
     let mut breakdown = Vec::new();
     if opts.breakdown {
@@ -142,14 +136,19 @@ pub fn write_assessment(dir: &Path, a: &Assessment) -> anyhow::Result<Vec<PathBu
     Ok(written)
 }
 
-fn methods_of(cells: &[AssessCell]) -> Vec<String> {
-    let mut m: Vec<String> = Vec::new();
+/// The distinct values of `key` over `cells`, in order of first appearance.
+fn distinct(cells: &[AssessCell], key: fn(&AssessCell) -> &String) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
     for c in cells {
-        if !m.contains(&c.method) {
-            m.push(c.method.clone());
+        if !out.contains(key(c)) {
+            out.push(key(c).clone());
         }
     }
-    m
+    out
+}
+
+fn methods_of(cells: &[AssessCell]) -> Vec<String> {
+    distinct(cells, |c| &c.method)
 }
 
 fn draw_figure(path: &Path, a: &Assessment) -> anyhow::Result<()> {
@@ -207,15 +206,7 @@ pub fn markdown(a: &Assessment) -> String {
         let _ = writeln!(out);
     }
     if !a.breakdown.is_empty() {
-        let worlds: Vec<String> = {
-            let mut w: Vec<String> = Vec::new();
-            for c in &a.breakdown {
-                if !w.contains(&c.world) {
-                    w.push(c.world.clone());
-                }
-            }
-            w
-        };
+        let worlds = distinct(&a.breakdown, |c| &c.world);
         for suite in &a.suites {
             let _ = writeln!(out, "**{suite}, L2 with each source alone** (SR / SPL / NE)\n");
             grid(&mut out, &a.breakdown, &worlds, suite);
@@ -234,7 +225,7 @@ mod tests {
         let mut config = Config::default();
         config.world.seed = 9;
         config.world.speed_kmh = 3.0;
-        let c = world_at(&config, WorldLevel::L3);
+        let c = config.at_world_level(WorldLevel::L3);
         assert_eq!((c.world.seed, c.world.speed_kmh, c.world.level), (9, 3.0, WorldLevel::L3));
         assert!(c.world.storm.enabled && c.world.lithosphere.enabled);
         let alone = sources_alone(&config);

@@ -124,6 +124,11 @@ impl Config {
         c
     }
 
+    /// The same config with `[world]` at `level` ([`WorldConfig::at_level`]).
+    pub fn at_world_level(&self, level: WorldLevel) -> Config {
+        Config { world: self.world.at_level(level), ..self.clone() }
+    }
+
     /// The config as TOML, as written next to every run's results.
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise config: {e}\n"))

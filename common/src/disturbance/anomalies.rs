@@ -15,7 +15,6 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use rayon::prelude::*;
 
 use crate::config::AnomalyConfig;
 use crate::exploration::gaussian;
@@ -117,17 +116,6 @@ impl AnomalyField {
         }
         b
     }
-
-    /// The anomaly on every node of a grid (rows in parallel), row-major.
-    pub fn on_nodes(&self, lon0: f64, lat0: f64, cell_deg: f64, nx: usize, ny: usize) -> Vec<[f64; 3]> {
-        (0..ny)
-            .into_par_iter()
-            .flat_map_iter(|j| {
-                let lat = lat0 + j as f64 * cell_deg;
-                (0..nx).map(move |i| self.at(lon0 + i as f64 * cell_deg, lat))
-            })
-            .collect()
-    }
 }
 
 /// `K` of the regular dipoles, nT km³: the closed form of the module's header.
@@ -185,6 +173,11 @@ fn unit_vector(rng: &mut Pcg64Mcg) -> [f64; 3] {
 mod tests {
     use super::*;
 
+    /// The anomaly on every node of a grid, row-major.
+    fn on_nodes(f: &AnomalyField, lon0: f64, lat0: f64, cell_deg: f64, nx: usize, ny: usize) -> Vec<[f64; 3]> {
+        (0..ny).flat_map(|j| (0..nx).map(move |i| f.at(lon0 + i as f64 * cell_deg, lat0 + j as f64 * cell_deg))).collect()
+    }
+
     fn cfg(amplitude_nt: f64) -> AnomalyConfig {
         AnomalyConfig { amplitude_nt, ..AnomalyConfig::default() }
     }
@@ -193,7 +186,7 @@ mod tests {
     fn the_rms_is_near_the_configured_amplitude() {
         let b = Bounds::new([100.0, 104.0], [-22.0, -18.0]);
         let field = AnomalyField::new(&cfg(50.0), 7, b, 0.0);
-        let v = field.on_nodes(100.0, -22.0, 0.05, 81, 81);
+        let v = on_nodes(&field, 100.0, -22.0, 0.05, 81, 81);
         let rms = (v.iter().map(|b| b.iter().map(|c| c * c).sum::<f64>()).sum::<f64>() / v.len() as f64).sqrt();
         assert!((35.0..65.0).contains(&rms), "rms {rms} nT for 50 nT asked");
     }
@@ -223,7 +216,7 @@ mod tests {
     fn local_anomalies_reach_their_size() {
         let c = AnomalyConfig { local_nt: 1000.0, ..AnomalyConfig::default() };
         let f = AnomalyField::new(&c, 5, Bounds::new([100.0, 110.0], [-25.0, -15.0]), 0.0);
-        let v = f.on_nodes(100.0, -25.0, 0.01, 1001, 1001);
+        let v = on_nodes(&f, 100.0, -25.0, 0.01, 1001, 1001);
         let peak = v.iter().map(|b| b.iter().map(|c| c * c).sum::<f64>().sqrt()).fold(0.0, f64::max);
         assert!((250.0..2500.0).contains(&peak), "peak {peak} nT");
     }

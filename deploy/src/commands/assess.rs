@@ -38,12 +38,10 @@ pub struct AssessArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: AssessArgs) -> anyhow::Result<()> {
-    let mut source = global.source();
-    if let Some(run) = &args.run
-        && source.files.is_empty()
-    {
-        source.files.push(run.join("config.toml"));
-    }
+    let source = match &args.run {
+        Some(run) => global.source_of_run(run),
+        None => global.source(),
+    };
     let config = source.load()?;
     let obs_dim = World::new(config.clone())?.env_spec("unknown")?.obs_dim();
     let methods = match &args.run {

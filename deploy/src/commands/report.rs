@@ -29,11 +29,7 @@ pub struct ReportArgs {
 
 pub fn run(global: &GlobalArgs, args: ReportArgs) -> anyhow::Result<()> {
     let report_one = |run_dir: &Path| -> anyhow::Result<ReportResults> {
-        let mut source = global.source();
-        if source.files.is_empty() {
-            source.files.push(run_dir.join("config.toml"));
-        }
-        let mut config = source.load()?;
+        let mut config = global.source_of_run(run_dir).load()?;
         if let Some(n) = args.tasks {
             config.report.tasks = n;
         }

@@ -3,7 +3,8 @@
 //! differs by world seed.
 
 use geonav_common::env::Outcome;
-use geonav_common::policy::{Oracle, Policy};
+use geonav_common::evaluate::run_episode;
+use geonav_common::policy::Oracle;
 use geonav_common::{Config, NavEnv, World};
 
 fn world(sets: &[&str]) -> World {
@@ -52,21 +53,12 @@ fn the_referee_judges_by_the_truth_so_the_oracle_still_arrives() {
     let mut successes = 0;
     for task in w.tasks(&spec, 8, 100).unwrap() {
         let mut env = NavEnv::new(spec.clone(), 0).unwrap();
-        let mut obs = env.reset_to(task);
-        let mut oracle = Oracle;
-        oracle.reset();
-        assert_ne!(env.state().values, env.state().true_values, "the reading is off");
-        loop {
-            let step = env.step(oracle.act(&obs, &env));
-            obs = step.obs;
-            if step.terminated || step.truncated {
-                let s = env.state();
-                if step.info.outcome == Outcome::Success {
-                    successes += 1;
-                    assert!(s.f < spec.reward.zeta && s.truth.value(s.true_values) == s.f);
-                }
-                break;
-            }
+        run_episode(&mut env, &mut Oracle, task, false);
+        let s = env.state();
+        assert_ne!(s.values, s.true_values, "the reading is off");
+        if s.outcome == Outcome::Success {
+            successes += 1;
+            assert!(s.f < spec.reward.zeta && s.truth.value(s.true_values) == s.f);
         }
     }
     assert_eq!(successes, 100);
@@ -118,19 +110,10 @@ fn apparent_goal_offset_by_level() {
         let mut km = Vec::new();
         for task in w.tasks(&spec, 4242, 500).unwrap() {
             let mut env = NavEnv::new(spec.clone(), 0).unwrap();
-            let mut obs = env.reset_to(task);
-            let d0 = env.state().distance_km;
-            let mut oracle = Oracle;
-            loop {
-                let step = env.step(oracle.act(&obs, &env));
-                obs = step.obs;
-                if step.terminated || step.truncated {
-                    let s = env.state();
-                    if step.info.outcome == Outcome::Success {
-                        km.push(d0 * (s.objective.value(s.values) / 3.0).sqrt());
-                    }
-                    break;
-                }
+            let (episode, _) = run_episode(&mut env, &mut Oracle, task, false);
+            let s = env.state();
+            if episode.success {
+                km.push(episode.straight_km * (s.objective.value(s.values) / 3.0).sqrt());
             }
         }
         km.sort_by(f64::total_cmp);
