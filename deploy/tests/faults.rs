@@ -539,12 +539,15 @@ fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counte
     let dir = common::RunDir::new();
     let total = 40_000;
     let (child, run_dir) = start_training(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
+    // A plan paced by the learner's updates, not a time window: on a fast machine the run ends
+    // before a 30 s window has room for three faults (it did, with two pauses of up to 10 s).
     let out = ok(geonav()
-        .args(["chaos", "--run", run_dir.to_str().unwrap(), "--minutes", "0.5", "--seed", "3", "--every-s", "2", "--json"])
+        .args(["chaos", "--run", run_dir.to_str().unwrap(), "--seed", "3", "--every-s", "1", "--until-done", "--json"])
+        .args(["--actor-kills", "2", "--learner-kills", "1", "--learner-pauses", "1"])
         .output()
         .unwrap());
     let account: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
-    assert!(account["faults_injected"].as_u64().unwrap() >= 3, "{account}");
+    assert_eq!((account["faults_injected"].as_u64(), account["planned_not_injected"].as_u64()), (Some(4), Some(0)), "{account}");
     assert_eq!(account["restarts_missing"], 0, "{account}");
     let out = ok(child.wait_with_output().unwrap());
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
