@@ -26,3 +26,88 @@ pub fn python(python: &std::path::Path, steps: u64, num_envs: usize, suite: &str
     }
     Ok(())
 }
+
+/// One training's wall times: the whole process, and the training loop (`summary.json`).
+#[derive(serde::Serialize)]
+struct TrainTiming {
+    process_s: f64,
+    loop_s: f64,
+}
+
+/// `geonav bench python-train`: `geonav train` and `geonav.train` on the same config, in ABBA
+/// order over `pairs` pairs; prints both sides' median wall times and their ratio.
+pub fn python_train(
+    python: &std::path::Path,
+    source: &geonav_common::config::ConfigSource,
+    steps: u64,
+    region: &str,
+    pairs: usize,
+    json: bool,
+) -> anyhow::Result<()> {
+    use anyhow::Context;
+    anyhow::ensure!(pairs > 0, "--pairs 0: nothing to time");
+    source.load().context("the config to train with")?;
+    let dir = tempfile::tempdir()?;
+    let exe = std::env::current_exe()?;
+    let run = |python_side: bool, k: usize| -> anyhow::Result<TrainTiming> {
+        let out = dir.path().join(format!("{}-{k}", if python_side { "python" } else { "cli" }));
+        let mut cmd = if python_side {
+            let mut c = std::process::Command::new(python);
+            c.args(["-m", "geonav.bench", "--train", "--region", region, "--steps", &steps.to_string(), "--out"]).arg(&out);
+            for f in &source.files {
+                c.arg("--config").arg(f);
+            }
+            for s in &source.overrides {
+                c.args(["--set", s]);
+            }
+            c
+        } else {
+            let mut c = std::process::Command::new(&exe);
+            for f in &source.files {
+                c.arg("--config").arg(f);
+            }
+            for s in &source.overrides {
+                c.args(["--set", s]);
+            }
+            c.args(["train", "--region", region, "--steps", &steps.to_string(), "--eval-tasks", "0", "--json", "--out"]).arg(&out);
+            c
+        };
+        let t = std::time::Instant::now();
+        let o = cmd.output().with_context(|| format!("running {cmd:?}"))?;
+        let process_s = t.elapsed().as_secs_f64();
+        anyhow::ensure!(o.status.success(), "{cmd:?} failed: {}", String::from_utf8_lossy(&o.stderr).trim());
+        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json"))?).context("summary.json")?;
+        Ok(TrainTiming { process_s, loop_s: summary["wall_s"].as_f64().context("summary.json has no wall_s")? })
+    };
+    let (mut cli, mut py) = (Vec::new(), Vec::new());
+    for k in 0..pairs {
+        // ABBA: the CLI first in even pairs, Python first in odd ones.
+        for python_side in [k % 2 == 1, k % 2 == 0] {
+            let timing = run(python_side, k)?;
+            if python_side { py.push(timing) } else { cli.push(timing) }
+        }
+    }
+    let median = |xs: &[TrainTiming], f: fn(&TrainTiming) -> f64| {
+        let mut v: Vec<f64> = xs.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        if v.len() % 2 == 1 { v[v.len() / 2] } else { (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0 }
+    };
+    let (cli_p, py_p) = (median(&cli, |t| t.process_s), median(&py, |t| t.process_s));
+    let (cli_l, py_l) = (median(&cli, |t| t.loop_s), median(&py, |t| t.loop_s));
+    let result = serde_json::json!({
+        "region": region, "steps": steps, "pairs": pairs,
+        "cli_process_s": cli_p, "python_process_s": py_p, "process_overhead": py_p / cli_p - 1.0,
+        "cli_loop_s": cli_l, "python_loop_s": py_l, "loop_overhead": py_l / cli_l - 1.0,
+        "cli": cli, "python": py,
+    });
+    if json {
+        println!("{result}");
+    } else {
+        println!(
+            "{steps}-step training in region {region}, median of {pairs}: geonav train {cli_p:.1} s (loop {cli_l:.1} s), geonav.train {py_p:.1} s (loop {py_l:.1} s): Python adds {:+.1}% to the process, {:+.1}% to the loop",
+            100.0 * (py_p / cli_p - 1.0),
+            100.0 * (py_l / cli_l - 1.0)
+        );
+    }
+    Ok(())
+}

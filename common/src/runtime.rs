@@ -118,8 +118,10 @@ mod fp_mode {
     }
 }
 
+/// Raises glibc's mmap and trim thresholds so that the per-update tensors stay in the heap
+/// (process-wide; safe to call at any time, as a library embedding the trainer does).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn tune_malloc() {
+pub fn tune_malloc() {
     // M_TRIM_THRESHOLD = -1, M_MMAP_THRESHOLD = -3 (glibc's malloc.h).
     const M_TRIM_THRESHOLD: i32 = -1;
     const M_MMAP_THRESHOLD: i32 = -3;
@@ -133,8 +135,9 @@ fn tune_malloc() {
     }
 }
 
+/// Nothing to tune outside glibc.
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn tune_malloc() {}
+pub fn tune_malloc() {}
 
 /// Share of denormal values (nonzero, below `f32::MIN_POSITIVE` in magnitude) in some buffers:
 /// `(denormals, total)`.

@@ -5,6 +5,7 @@
 //! - [`replay`]: the replay buffer (structure of arrays, seeded sampling).
 //! - [`checkpoint`]: atomic, validated safetensors checkpoints; resume.
 //! - [`train`]: the single-process training loop (the paper's serial TD3) and its logs.
+//! - [`watch`]: what the serial loop tells a watcher (evaluations, log rows), which may stop it.
 //! - [`start`]: a fresh start or the newest usable checkpoint, for both loops.
 //! - [`evaluation`]: evaluation on a validation set during training; the best policy kept.
 //! - [`dqn`]: DQN for the paper's §2.3 study (candle-nn layers, autograd, the shared Adam).
@@ -41,6 +42,7 @@ pub mod status;
 pub mod td3;
 pub mod train;
 pub mod train_log;
+pub mod watch;
 
 pub use td3::Td3;
-pub use train::{TrainOptions, TrainSummary, train};
+pub use train::{TrainOptions, TrainSummary, train, train_watched, train_with};

@@ -8,7 +8,9 @@
 //! the episode in flight at the checkpoint is dropped (a new one starts).
 //!
 //! The loop is [`SerialRun`]: one env step ([`SerialRun::act`]), the updates it allows
-//! ([`SerialRun::update`]), then the evaluation, log and checkpoint that are due.
+//! ([`SerialRun::update`]), then the evaluation, log and checkpoint that are due. A
+//! [`TrainWatch`] ([`train_watched`]) sees each evaluation and log row and may stop the run
+//! early; it then checkpoints the step it stopped at (`stopped_early` in the summary).
 
 use std::collections::VecDeque;
 use std::fs::{self, File};
@@ -34,6 +36,7 @@ use crate::replay::ReplayBuffer;
 use crate::start::{Start, start};
 use crate::td3::Td3;
 use crate::train_log::{EPISODE_COLUMNS, PROGRESS_COLUMNS, ProgressLog, Window, open_csv};
+use crate::watch::{Next, TrainWatch, Unwatched};
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -63,6 +66,11 @@ pub struct TrainSummary {
     pub checkpoint: PathBuf,
     /// The best evaluation on the validation set (`best.safetensors`), if evaluated.
     pub best: Option<Evaluation>,
+    /// Every evaluation on the validation set of this call, in order (a resumed run lists
+    /// only its own).
+    pub evaluations: Vec<Evaluation>,
+    /// A watcher stopped the run before `train.total_timesteps` ([`train_watched`]).
+    pub stopped_early: bool,
 }
 
 /// Trains TD3 on `env` with `config` (`[td3]`, `[train]`), writing into `opts.out_dir`.
@@ -76,7 +84,19 @@ pub fn train_with<E: TrainEnv>(
     env: &mut E,
     config: &Config,
     opts: &TrainOptions,
+    evaluator: Option<&mut Evaluator>,
+) -> crate::error::Result<TrainSummary> {
+    train_watched(env, config, opts, evaluator, &mut Unwatched)
+}
+
+/// [`train_with`], telling `watch` of every evaluation and log row; when it answers
+/// [`Next::Stop`] the run checkpoints that step and ends (`stopped_early`).
+pub fn train_watched<E: TrainEnv>(
+    env: &mut E,
+    config: &Config,
+    opts: &TrainOptions,
     mut evaluator: Option<&mut Evaluator>,
+    watch: &mut dyn TrainWatch,
 ) -> crate::error::Result<TrainSummary> {
     fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
     replace_file(&opts.out_dir.join("config.toml"), config.to_toml().as_bytes())?;
@@ -84,16 +104,22 @@ pub fn train_with<E: TrainEnv>(
     let mut run = SerialRun::new(config, opts, begin)?;
     let first_episode = SeedStreams::new(config.train.seed).training_episode(run.tracker.episodes);
     env.reset(Some(first_episode), &mut run.obs)?;
-    while run.env_steps < config.train.total_timesteps {
+    let mut next = Next::Continue;
+    while run.env_steps < config.train.total_timesteps && next == Next::Continue {
         run.act(env)?;
         run.update()?;
         if let Some(ev) = evaluator.as_deref_mut().filter(|ev| ev.due(run.env_steps - 1, run.env_steps)) {
-            run.window.record_eval(ev.evaluate(run.env_steps, &run.td3.actor)?);
+            let e = ev.evaluate(run.env_steps, &run.td3.actor)?;
+            run.window.record_eval(e);
+            run.evaluations.push(e);
+            next = watch.evaluated(&e);
         }
-        run.log_if_due()?;
-        run.checkpoint_if_due()?;
+        if run.log_if_due(next == Next::Stop)? && next == Next::Continue {
+            next = watch.logged(run.env_steps);
+        }
+        run.checkpoint_if_due(next == Next::Stop)?;
     }
-    run.finish(evaluator.and_then(|ev| ev.best()))
+    run.finish(evaluator.and_then(|ev| ev.best()), next == Next::Stop)
 }
 
 /// The state of the serial loop between env steps.
@@ -121,6 +147,7 @@ struct SerialRun<'a> {
     started: Instant,
     last_log: (Instant, u64),
     last_checkpoint: Option<PathBuf>,
+    evaluations: Vec<Evaluation>,
 }
 
 impl<'a> SerialRun<'a> {
@@ -158,6 +185,7 @@ impl<'a> SerialRun<'a> {
             started: Instant::now(),
             last_log: (Instant::now(), s.env_steps),
             last_checkpoint: None,
+            evaluations: Vec::new(),
         })
     }
 
@@ -217,10 +245,11 @@ impl<'a> SerialRun<'a> {
         Ok(())
     }
 
-    fn log_if_due(&mut self) -> crate::error::Result<()> {
+    /// Writes a row of `progress.csv` when one is due (or `now`); whether it did.
+    fn log_if_due(&mut self, now: bool) -> crate::error::Result<bool> {
         let t = &self.config.train;
-        if !(self.env_steps.is_multiple_of(t.log_every) || self.env_steps == t.total_timesteps) {
-            return Ok(());
+        if !(now || self.env_steps.is_multiple_of(t.log_every) || self.env_steps == t.total_timesteps) {
+            return Ok(false);
         }
         let (log_t, log_step) = self.last_log;
         let sps = (self.env_steps - log_step) as f64 / log_t.elapsed().as_secs_f64().max(1e-9);
@@ -236,12 +265,13 @@ impl<'a> SerialRun<'a> {
             1000.0 * self.tracker.recent_rate(),
             self.tracker.episodes
         ));
-        Ok(())
+        Ok(true)
     }
 
-    fn checkpoint_if_due(&mut self) -> crate::error::Result<()> {
+    /// A checkpoint every `train.checkpoint_every` steps, at the end, and when `now`.
+    fn checkpoint_if_due(&mut self, now: bool) -> crate::error::Result<()> {
         let t = &self.config.train;
-        if self.env_steps.is_multiple_of(t.checkpoint_every) || self.env_steps == t.total_timesteps {
+        if now || self.env_steps.is_multiple_of(t.checkpoint_every) || self.env_steps == t.total_timesteps {
             let state =
                 TrainState::capture(&self.td3, self.env_steps, &self.tracker, self.first_policy_success, &self.explore_rng, self.config);
             let dir = checkpoint_dir(&self.opts.out_dir);
@@ -252,7 +282,7 @@ impl<'a> SerialRun<'a> {
     }
 
     /// The summary, also written (atomically) as `summary.json`.
-    fn finish(self, best: Option<Evaluation>) -> crate::error::Result<TrainSummary> {
+    fn finish(self, best: Option<Evaluation>, stopped_early: bool) -> crate::error::Result<TrainSummary> {
         self.bar.finish_and_clear();
         let wall_s = self.started.elapsed().as_secs_f64();
         let returns = &self.recent_returns;
@@ -268,6 +298,8 @@ impl<'a> SerialRun<'a> {
             steps_per_s: self.env_steps as f64 / wall_s.max(1e-9),
             checkpoint: self.last_checkpoint.unwrap_or_else(|| checkpoint_dir(&self.opts.out_dir)),
             best,
+            evaluations: self.evaluations,
+            stopped_early,
         };
         let path = self.opts.out_dir.join("summary.json");
         geonav_common::atomic_file::write_atomic(

@@ -7,6 +7,8 @@
 - ``evaluate``: a Python policy on geonav's seeded suites, scored as ``geonav eval`` scores.
 - ``load_policy``: a geonav policy as a ``torch.nn.Module`` (or a numpy callable).
 - ``Policy``: geonav's own inference of a policy file.
+- ``train``: the Rust TD3 trainer of ``geonav train``, in this process, with a callback at
+  every validation evaluation (``TrainResult``); ``geonav-sweep`` builds Optuna sweeps on it.
 
 See docs/python.md in the repository.
 """
@@ -17,6 +19,7 @@ from geonav.evaluation import evaluate
 from geonav.field import ELEMENTS, field, field_grid
 from geonav.policies import load_policy
 from geonav.registration import register_envs
+from geonav.training import TrainResult, train
 from geonav.vector import NavVectorEnv
 
 register_envs()
@@ -27,6 +30,7 @@ __all__ = [
     "NavEnv",
     "NavVectorEnv",
     "Policy",
+    "TrainResult",
     "__version__",
     "evaluate",
     "field",
@@ -34,4 +38,5 @@ __all__ = [
     "load_policy",
     "register_envs",
     "suite_names",
+    "train",
 ]

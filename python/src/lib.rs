@@ -10,6 +10,8 @@
 //! - [`step_info`]: the `info` of a step or reset, for one env (a dict) or N (arrays).
 //! - [`actions`]: reading actions from numpy arrays and sequences, with clear errors.
 //! - [`field`]: IGRF-14 at points and over grids, as numpy arrays.
+//! - [`train`]: `geonav train`'s serial TD3 in this process (GIL released), with a callback
+//!   at every validation evaluation that may stop it.
 //! - [`evaluate`]: a Python policy on geonav's seeded suites, scored as `geonav eval` scores.
 //! - [`policy`]: geonav's own inference of a policy file (`Policy`), and a policy's weights
 //!   in PyTorch's layout for `geonav.load_policy`.
@@ -23,6 +25,7 @@ mod field;
 mod policy;
 mod settings;
 mod step_info;
+mod train;
 mod vector_core;
 
 #[pymodule]
@@ -35,6 +38,8 @@ fn _geonav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(policy::policy_weights, m)?)?;
     m.add_function(wrap_pyfunction!(settings::suite_names, m)?)?;
+    m.add_function(wrap_pyfunction!(settings::config_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add("OUTCOMES", step_info::OUTCOMES.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

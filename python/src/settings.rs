@@ -73,6 +73,14 @@ pub fn load_config(config: Option<ConfigArg>, reward: Option<&str>, overrides: O
     ConfigSource { files: config.map(ConfigArg::files).unwrap_or_default(), overrides: sets }.load().map_err(config_error)
 }
 
+/// The validated config: `config`, then `overrides`, then `last` (`key=value` strings of
+/// explicit arguments, which win, as `geonav train --steps` wins over `--set`).
+pub fn load_config_then(config: Option<ConfigArg>, overrides: Option<&Bound<'_, PyDict>>, last: Vec<String>) -> PyResult<Config> {
+    let mut sets = override_strings(overrides)?;
+    sets.extend(last);
+    ConfigSource { files: config.map(ConfigArg::files).unwrap_or_default(), overrides: sets }.load().map_err(config_error)
+}
+
 /// The world of [`load_config`]'s config.
 pub fn load_world(config: Option<ConfigArg>, reward: Option<&str>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<World> {
     World::new(load_config(config, reward, overrides)?).map_err(value_error)
@@ -90,6 +98,11 @@ pub fn config_error(e: ConfigError) -> PyErr {
 
 /// Any other geonav error as a `ValueError` with its whole chain of causes.
 pub fn value_error(e: impl std::error::Error) -> PyErr {
+    PyValueError::new_err(chain(&e))
+}
+
+/// An error and its causes, each after a colon, as `geonav` prints them.
+pub fn chain(e: &dyn std::error::Error) -> String {
     let mut message = e.to_string();
     let mut source = e.source();
     while let Some(s) = source {
@@ -97,7 +110,7 @@ pub fn value_error(e: impl std::error::Error) -> PyErr {
         message.push_str(&s.to_string());
         source = s.source();
     }
-    PyValueError::new_err(message)
+    message
 }
 
 /// The suite names of a config: the training regions, `unknown`, `long`, `atlantic`.
@@ -105,4 +118,12 @@ pub fn value_error(e: impl std::error::Error) -> PyErr {
 #[pyo3(signature = (config=None, overrides=None))]
 pub fn suite_names(config: Option<ConfigArg>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
     Ok(load_world(config, None, overrides)?.suite_names())
+}
+
+/// The validated config of `config` and `overrides` as TOML text (every key, with the
+/// defaults filled in): how a front end checks keys before it uses them.
+#[pyfunction]
+#[pyo3(signature = (config=None, overrides=None))]
+pub fn config_toml(config: Option<ConfigArg>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<String> {
+    Ok(load_config(config, None, overrides)?.to_toml())
 }

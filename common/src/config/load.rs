@@ -84,6 +84,14 @@ fn load_layers(layers: &[Layer], overrides: &[String]) -> Result<Config, ConfigE
         if item.split_once('=').is_some_and(|(k, _)| k.trim() == "world.level") {
             forget_level_keys(&mut table);
         }
+        // Each override is checked on its own too, so that an unknown key is named as the
+        // override's, not as the last file's.
+        let mut alone = toml::Table::new();
+        apply_override(&mut alone, item)?;
+        if let Err(e) = toml::Value::Table(alone).try_into::<Config>() {
+            let key = item.split_once('=').map_or(item.as_str(), |(k, _)| k.trim()).to_string();
+            return Err(ConfigError::OverridePath { key, message: e.to_string().split_whitespace().collect::<Vec<_>>().join(" ") });
+        }
         apply_override(&mut table, item)?;
     }
     expand_world_level(&mut table)?;
@@ -232,6 +240,12 @@ mod tests {
         assert!(err.contains("alpah"), "{err}");
         let err = Config::load(None, &["rewards.alpha=7".into()]).unwrap_err().to_string();
         assert!(err.contains("rewards"), "{err}");
+        // Over a file, an override's unknown key is the override's, not the file's.
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("base.toml");
+        std::fs::write(&file, "[td3]\ntau = 0.01\n").unwrap();
+        let err = Config::load(Some(&file), &["td3.taux=1".into()]).unwrap_err().to_string();
+        assert!(err.starts_with("override td3.taux: unknown field `taux`") && !err.contains("base.toml"), "{err}");
     }
 
     #[test]

@@ -49,6 +49,26 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// What training from Python costs beside the CLI: the same `geonav train` (one region,
+    /// `--config` and `--set` as given, no final evaluation) run as `geonav train` and as
+    /// `geonav.train` in turn, ABBA order, each pair's wall times side by side.
+    PythonTrain {
+        /// The Python interpreter (a venv's `bin/python` with `pip install ./python`).
+        #[arg(long, default_value = "python3")]
+        python: std::path::PathBuf,
+        /// Env steps of each training.
+        #[arg(long, default_value_t = 20_000)]
+        steps: u64,
+        /// Training region.
+        #[arg(long, default_value = "A")]
+        region: String,
+        /// Pairs of trainings (CLI and Python), ABBA order.
+        #[arg(long, default_value_t = 2)]
+        pairs: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// TD3 updates per second with the paper's sizes on a filled replay buffer.
     Td3 {
         /// Candle compute threads.
@@ -191,6 +211,9 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::Env { steps, suite, no_build, json } => geonav_bench::env::env(&source, steps, &suite, no_build, json),
         BenchCommand::Python { python, steps, num_envs, suite, json } => {
             geonav_bench::python::python(&python, steps, num_envs, &suite, json)
+        }
+        BenchCommand::PythonTrain { python, steps, region, pairs, json } => {
+            geonav_bench::python::python_train(&python, &source, steps, &region, pairs, json)
         }
         BenchCommand::Td3 { threads, updates, from, json } => geonav_bench::td3::td3(&source, threads, updates, from.as_deref(), json),
         BenchCommand::Pendulum { steps, seed, out, json } => geonav_bench::pendulum::pendulum(steps, seed, out, json),

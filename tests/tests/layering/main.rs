@@ -7,8 +7,9 @@
 //! - `geonav-system` (supervisor, runs, topologies, chaos): every role and the report;
 //! - `geonav-bench`: the system and what it measures;
 //! - front ends: `geonav` (the binary, the only crate that knows every library) and
-//!   `geonav-python`, which wraps `geonav-common` alone: what Python gets is the env, the
-//!   field, evaluation and policy files, never a role's internals.
+//!   `geonav-python`, which wraps `geonav-common` and the learner's serial core (without its
+//!   default feature, so no transport): what Python gets is the env, the field, evaluation,
+//!   policy files and `geonav.train`, never the distributed system's internals.
 //!
 //! No library depends on a front end or on a layer above its own.
 
@@ -60,6 +61,19 @@ fn workspace_graph() -> BTreeMap<String, Vec<String>> {
         .collect()
 }
 
+/// Whether `package` asks for the learner's default features (`None`: no such dependency).
+fn learner_default_features_of(package: &str) -> Option<bool> {
+    let out = Command::new(env!("CARGO"))
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo metadata runs");
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON");
+    let p = meta["packages"].as_array()?.iter().find(|p| p["name"] == package)?;
+    let d = p["dependencies"].as_array()?.iter().find(|d| d["name"] == "geonav-learner")?;
+    d["uses_default_features"].as_bool()
+}
+
 #[test]
 fn no_role_crate_depends_on_another_each_library_keeps_to_its_layer_and_deploy_knows_every_library() {
     let graph = workspace_graph();
@@ -79,7 +93,12 @@ fn no_role_crate_depends_on_another_each_library_keeps_to_its_layer_and_deploy_k
         assert!(wrong.is_empty(), "{library} depends on {wrong:?}; it may depend only on {ok:?}");
     }
     let python = graph.get("geonav-python").expect("geonav-python is in the workspace");
-    assert_eq!(python, &vec!["geonav-common".to_string()], "the Python binding depends on {python:?}");
+    assert_eq!(python, &vec!["geonav-common".to_string(), "geonav-learner".to_string()], "the Python binding depends on {python:?}");
+    assert_eq!(
+        learner_default_features_of("geonav-python"),
+        Some(false),
+        "the Python binding must take the learner without its default feature (the transport)"
+    );
     // The binary reaches every library, directly or through another.
     let mut reached: Vec<String> = graph["geonav"].clone();
     let mut i = 0;

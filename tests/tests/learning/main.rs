@@ -4,3 +4,4 @@
 mod navigation;
 mod pendulum;
 mod residual;
+mod watched;

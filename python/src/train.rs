@@ -1,0 +1,160 @@
+//! `geonav.train`: the serial TD3 trainer of `geonav train` (a teacher of one region, its
+//! validation evaluations on `train.eval_every`'s schedule and the best policy kept), run in
+//! this process with the GIL released.
+//!
+//! The training runs on a thread of its own, so that its floating-point mode (denormals
+//! flushed, `train.flush_denormals`) never leaks into the caller's thread. At every
+//! evaluation the thread takes the GIL to call `callback(env_steps, metrics)`; a callback
+//! that returns `False` stops the run after a checkpoint of that step, and one that raises
+//! stops it the same way, then the exception reaches the caller. The calling thread waits
+//! with the GIL released and wakes every 50 ms to let Python handle signals: a Ctrl-C
+//! (`KeyboardInterrupt`) stops the run at its next `progress.csv` row, after a checkpoint,
+//! and is raised then.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use geonav_common::World;
+use geonav_common::config::{Config, override_arg};
+use geonav_common::train_env::TeacherEnv;
+use geonav_learner::evaluation::{BEST_POLICY_FILE, Evaluation, Evaluator};
+use geonav_learner::train::{TrainOptions, TrainSummary, train_watched};
+use geonav_learner::watch::{Next, TrainWatch};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict};
+use serde::Serialize;
+
+use crate::settings::{ConfigArg, chain, load_config_then};
+
+/// What `geonav.train` returns (as JSON; `geonav.TrainResult` in Python).
+#[derive(Serialize)]
+struct TrainOutcome {
+    run_dir: PathBuf,
+    /// `best.safetensors` when an evaluation kept one.
+    best_policy: Option<PathBuf>,
+    summary: TrainSummary,
+}
+
+/// Calls the Python callback at every evaluation, and stops at a log row once `interrupted`;
+/// the first Python error stops the run and is kept for the caller.
+struct PythonWatch<'a> {
+    callback: Option<Py<PyAny>>,
+    error: Option<PyErr>,
+    interrupted: &'a AtomicBool,
+}
+
+impl PythonWatch<'_> {
+    fn stop_with(&mut self, e: PyErr) -> Next {
+        self.error = Some(e);
+        Next::Stop
+    }
+}
+
+impl TrainWatch for PythonWatch<'_> {
+    fn evaluated(&mut self, e: &Evaluation) -> Next {
+        let Some(callback) = &self.callback else { return Next::Continue };
+        let answer = Python::attach(|py| -> PyResult<bool> {
+            let metrics = PyDict::new(py);
+            metrics.set_item("eval/sr", e.sr_permille)?;
+            metrics.set_item("eval/spl", e.spl_permille)?;
+            let r = callback.call1(py, (e.env_steps, metrics))?;
+            let r = r.bind(py);
+            // Only False stops; None (no return) and anything else go on.
+            Ok(!r.is_instance_of::<PyBool>() || r.extract::<bool>()?)
+        });
+        match answer {
+            Ok(true) => Next::Continue,
+            Ok(false) => Next::Stop,
+            Err(err) => self.stop_with(err),
+        }
+    }
+
+    fn logged(&mut self, _env_steps: u64) -> Next {
+        if self.interrupted.load(Ordering::Relaxed) { Next::Stop } else { Next::Continue }
+    }
+}
+
+/// The run directory `geonav train` would pick: `results/train-<region>-<reward>-s<seed>`.
+fn default_out(config: &Config, region: &str) -> PathBuf {
+    let mode = serde_json::to_value(config.reward.mode).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or("reward".into());
+    PathBuf::from(format!("results/train-{region}-{mode}-s{}", config.train.seed))
+}
+
+/// Sets `RAYON_NUM_THREADS` from `train.threads` through Python's `os.environ` (as a user
+/// would) unless it is set already; Candle's thread pool reads it when it first starts, so
+/// the first training in a process fixes the compute threads.
+fn set_compute_threads(py: Python<'_>, threads: usize) -> PyResult<()> {
+    if threads == 0 {
+        return Ok(());
+    }
+    let environ = py.import("os")?.getattr("environ")?;
+    environ.call_method1("setdefault", ("RAYON_NUM_THREADS", threads.to_string()))?;
+    Ok(())
+}
+
+/// Trains on the training thread: the world, the teacher's env, the evaluator and the loop.
+fn run_training(config: &Config, region: &str, out_dir: &Path, resume: bool, watch: &mut PythonWatch<'_>) -> Result<TrainSummary, String> {
+    geonav_common::runtime::set_flush_denormals(config.train.flush_denormals);
+    let world = World::new(config.clone()).map_err(|e| chain(&e))?;
+    let mut env = TeacherEnv::new(&world, region, config.train.seed).map_err(|e| chain(&e))?;
+    let mut evaluator = Evaluator::new(&world, region, config, out_dir, resume).map_err(|e| chain(&e))?;
+    let opts = TrainOptions { out_dir: out_dir.to_path_buf(), resume, progress: false };
+    train_watched(&mut env, config, &opts, evaluator.as_mut(), watch).map_err(|e| chain(&e))
+}
+
+/// Trains a TD3 teacher of `region` as `geonav train` does (without its final evaluation
+/// on the region's suite); returns [`TrainOutcome`] as JSON text.
+#[pyfunction]
+#[pyo3(signature = (region, steps=None, seed=None, config=None, overrides=None, out=None, callback=None, resume=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn train(
+    py: Python<'_>,
+    region: &str,
+    steps: Option<u64>,
+    seed: Option<u64>,
+    config: Option<ConfigArg>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    out: Option<PathBuf>,
+    callback: Option<Py<PyAny>>,
+    resume: bool,
+) -> PyResult<String> {
+    let mut last = Vec::new();
+    if let Some(s) = steps {
+        last.push(override_arg("train.total_timesteps", &s));
+    }
+    if let Some(s) = seed {
+        last.push(override_arg("train.seed", &s));
+    }
+    let config = load_config_then(config, overrides, last)?;
+    set_compute_threads(py, config.train.threads)?;
+    geonav_common::runtime::tune_malloc();
+    let out_dir = out.unwrap_or_else(|| default_out(&config, region));
+    let interrupted = AtomicBool::new(false);
+    let mut watch = PythonWatch { callback, error: None, interrupted: &interrupted };
+    let mut signal = None;
+    let result = std::thread::scope(|s| {
+        let training = std::thread::Builder::new()
+            .name(format!("geonav-train-{region}"))
+            .spawn_scoped(s, || run_training(&config, region, &out_dir, resume, &mut watch))
+            .map_err(|e| format!("starting the training thread: {e}"))?;
+        while !training.is_finished() {
+            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
+            if signal.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                signal = Some(e);
+                interrupted.store(true, Ordering::Relaxed);
+            }
+        }
+        training.join().map_err(|_| "the training thread panicked".to_string())?
+    });
+    if let Some(e) = watch.error.or(signal) {
+        return Err(e);
+    }
+    let summary = result.map_err(pyo3::exceptions::PyValueError::new_err)?;
+    let best = out_dir.join(BEST_POLICY_FILE);
+    let outcome = TrainOutcome { best_policy: summary.best.is_some().then_some(best), run_dir: out_dir, summary };
+    serde_json::to_string(&outcome).map_err(|e| PyRuntimeError::new_err(format!("the training outcome: {e}")))
+}
