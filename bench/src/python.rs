@@ -35,13 +35,15 @@ struct TrainTiming {
 }
 
 /// `geonav bench python-train`: `geonav train` and `geonav.train` on the same config, in ABBA
-/// order over `pairs` pairs; prints both sides' median wall times and their ratio.
+/// order over `pairs` pairs; prints both sides' median wall times and their ratio. The Python
+/// side runs with `OPENBLAS_NUM_THREADS = blas_threads` (0: as the environment has it).
 pub fn python_train(
     python: &std::path::Path,
     source: &geonav_common::config::ConfigSource,
     steps: u64,
     region: &str,
     pairs: usize,
+    blas_threads: usize,
     json: bool,
 ) -> anyhow::Result<()> {
     use anyhow::Context;
@@ -59,6 +61,9 @@ pub fn python_train(
             }
             for s in &source.overrides {
                 c.args(["--set", s]);
+            }
+            if blas_threads > 0 {
+                c.env("OPENBLAS_NUM_THREADS", blas_threads.to_string());
             }
             c
         } else {
@@ -95,7 +100,7 @@ pub fn python_train(
     let (cli_p, py_p) = (median(&cli, |t| t.process_s), median(&py, |t| t.process_s));
     let (cli_l, py_l) = (median(&cli, |t| t.loop_s), median(&py, |t| t.loop_s));
     let result = serde_json::json!({
-        "region": region, "steps": steps, "pairs": pairs,
+        "region": region, "steps": steps, "pairs": pairs, "blas_threads": blas_threads,
         "cli_process_s": cli_p, "python_process_s": py_p, "process_overhead": py_p / cli_p - 1.0,
         "cli_loop_s": cli_l, "python_loop_s": py_l, "loop_overhead": py_l / cli_l - 1.0,
         "cli": cli, "python": py,

@@ -2,18 +2,16 @@
 //! validation evaluations on `train.eval_every`'s schedule and the best policy kept), run in
 //! this process with the GIL released.
 //!
-//! The training runs on a thread of its own, so that its floating-point mode (denormals
-//! flushed, `train.flush_denormals`) never leaks into the caller's thread. At every
-//! evaluation the thread takes the GIL to call `callback(env_steps, metrics)`; a callback
-//! that returns `False` stops the run after a checkpoint of that step, and one that raises
-//! stops it the same way, then the exception reaches the caller. The calling thread waits
-//! with the GIL released and wakes every 50 ms to let Python handle signals: a Ctrl-C
-//! (`KeyboardInterrupt`) stops the run at its next `progress.csv` row, after a checkpoint,
-//! and is raised then.
+//! The training runs on the calling thread with the GIL released; the thread's
+//! floating-point mode (denormals flushed, `train.flush_denormals`) is set for the training
+//! and restored after it, so it never leaks into the caller's Python code (the callback runs
+//! inside the training, with the training's mode). At every evaluation the loop takes the GIL to call
+//! `callback(env_steps, metrics)`; a callback that returns `False` stops the run after a
+//! checkpoint of that step, and one that raises stops it the same way, then the exception
+//! reaches the caller. At every `progress.csv` row it takes the GIL to let Python handle
+//! signals: a Ctrl-C (`KeyboardInterrupt`) stops the run the same way.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use geonav_common::World;
 use geonav_common::config::{Config, override_arg};
@@ -37,22 +35,21 @@ struct TrainOutcome {
     summary: TrainSummary,
 }
 
-/// Calls the Python callback at every evaluation, and stops at a log row once `interrupted`;
-/// the first Python error stops the run and is kept for the caller.
-struct PythonWatch<'a> {
+/// Calls the Python callback at every evaluation and lets Python handle signals at every
+/// log row; the first Python error stops the run and is kept for the caller.
+struct PythonWatch {
     callback: Option<Py<PyAny>>,
     error: Option<PyErr>,
-    interrupted: &'a AtomicBool,
 }
 
-impl PythonWatch<'_> {
+impl PythonWatch {
     fn stop_with(&mut self, e: PyErr) -> Next {
         self.error = Some(e);
         Next::Stop
     }
 }
 
-impl TrainWatch for PythonWatch<'_> {
+impl TrainWatch for PythonWatch {
     fn evaluated(&mut self, e: &Evaluation) -> Next {
         let Some(callback) = &self.callback else { return Next::Continue };
         let answer = Python::attach(|py| -> PyResult<bool> {
@@ -72,7 +69,10 @@ impl TrainWatch for PythonWatch<'_> {
     }
 
     fn logged(&mut self, _env_steps: u64) -> Next {
-        if self.interrupted.load(Ordering::Relaxed) { Next::Stop } else { Next::Continue }
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Next::Continue,
+            Err(err) => self.stop_with(err),
+        }
     }
 }
 
@@ -94,9 +94,23 @@ fn set_compute_threads(py: Python<'_>, threads: usize) -> PyResult<()> {
     Ok(())
 }
 
-/// Trains on the training thread: the world, the teacher's env, the evaluator and the loop.
-fn run_training(config: &Config, region: &str, out_dir: &Path, resume: bool, watch: &mut PythonWatch<'_>) -> Result<TrainSummary, String> {
+/// The world, the teacher's env, the evaluator and the loop, with denormals flushed as
+/// `train.flush_denormals` says and the thread's mode restored after.
+fn run_training(config: &Config, region: &str, out_dir: &Path, resume: bool, watch: &mut PythonWatch) -> Result<TrainSummary, String> {
+    let callers_mode = geonav_common::runtime::denormals_flushed();
     geonav_common::runtime::set_flush_denormals(config.train.flush_denormals);
+    let result = train_in_this_thread(config, region, out_dir, resume, watch);
+    geonav_common::runtime::set_flush_denormals(callers_mode);
+    result
+}
+
+fn train_in_this_thread(
+    config: &Config,
+    region: &str,
+    out_dir: &Path,
+    resume: bool,
+    watch: &mut PythonWatch,
+) -> Result<TrainSummary, String> {
     let world = World::new(config.clone()).map_err(|e| chain(&e))?;
     let mut env = TeacherEnv::new(&world, region, config.train.seed).map_err(|e| chain(&e))?;
     let mut evaluator = Evaluator::new(&world, region, config, out_dir, resume).map_err(|e| chain(&e))?;
@@ -131,26 +145,9 @@ pub fn train(
     set_compute_threads(py, config.train.threads)?;
     geonav_common::runtime::tune_malloc();
     let out_dir = out.unwrap_or_else(|| default_out(&config, region));
-    let interrupted = AtomicBool::new(false);
-    let mut watch = PythonWatch { callback, error: None, interrupted: &interrupted };
-    let mut signal = None;
-    let result = std::thread::scope(|s| {
-        let training = std::thread::Builder::new()
-            .name(format!("geonav-train-{region}"))
-            .spawn_scoped(s, || run_training(&config, region, &out_dir, resume, &mut watch))
-            .map_err(|e| format!("starting the training thread: {e}"))?;
-        while !training.is_finished() {
-            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
-            if signal.is_none()
-                && let Err(e) = py.check_signals()
-            {
-                signal = Some(e);
-                interrupted.store(true, Ordering::Relaxed);
-            }
-        }
-        training.join().map_err(|_| "the training thread panicked".to_string())?
-    });
-    if let Some(e) = watch.error.or(signal) {
+    let mut watch = PythonWatch { callback, error: None };
+    let result = py.detach(|| run_training(&config, region, &out_dir, resume, &mut watch));
+    if let Some(e) = watch.error {
         return Err(e);
     }
     let summary = result.map_err(pyo3::exceptions::PyValueError::new_err)?;

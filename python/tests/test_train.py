@@ -97,3 +97,34 @@ def test_bad_overrides_raise_geonavs_message(tmp_path):
         geonav.train("Z", 100, config=LAYERS, out=tmp_path / "c")
     with pytest.raises(TypeError, match="callback"):
         geonav.train("A", 100, config=LAYERS, out=tmp_path / "d", callback=3)
+
+
+def test_ctrl_c_stops_the_training_at_a_checkpoint_and_raises_keyboard_interrupt(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    script = (
+        "import sys, geonav\n"
+        "try:\n"
+        f"    geonav.train('A', 200_000, seed=3, config={LAYERS!r}, out=sys.argv[1])\n"
+        "except KeyboardInterrupt:\n"
+        "    sys.exit(3)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", script, str(out)])
+    try:
+        deadline = time.monotonic() + 120
+        while not ((out / "progress.csv").is_file() and (out / "progress.csv").read_text().count("\n") >= 3):
+            assert time.monotonic() < deadline and p.poll() is None, "the training did not get under way"
+            time.sleep(0.05)
+        p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=60) == 3
+    finally:
+        if p.poll() is None:
+            p.kill()
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopped_early"] and 0 < summary["env_steps"] < 200_000, summary
+    assert Path(summary["checkpoint"]).is_file()

@@ -65,6 +65,10 @@ pub enum BenchCommand {
         /// Pairs of trainings (CLI and Python), ABBA order.
         #[arg(long, default_value_t = 2)]
         pairs: usize,
+        /// `OPENBLAS_NUM_THREADS` of the Python side: the size of numpy's BLAS thread pool in
+        /// the training process (0: leave the environment as it is).
+        #[arg(long, default_value_t = 0)]
+        blas_threads: usize,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -212,8 +216,8 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::Python { python, steps, num_envs, suite, json } => {
             geonav_bench::python::python(&python, steps, num_envs, &suite, json)
         }
-        BenchCommand::PythonTrain { python, steps, region, pairs, json } => {
-            geonav_bench::python::python_train(&python, &source, steps, &region, pairs, json)
+        BenchCommand::PythonTrain { python, steps, region, pairs, blas_threads, json } => {
+            geonav_bench::python::python_train(&python, &source, steps, &region, pairs, blas_threads, json)
         }
         BenchCommand::Td3 { threads, updates, from, json } => geonav_bench::td3::td3(&source, threads, updates, from.as_deref(), json),
         BenchCommand::Pendulum { steps, seed, out, json } => geonav_bench::pendulum::pendulum(steps, seed, out, json),

@@ -71,14 +71,14 @@ def write_figures(study, out, log=print):
     names = sorted({k for t in complete for k in t.params})
     written = []
 
-    def save(name, draw):
+    def save(name, draw, width=7.0):
         try:
             ax = draw()
         except (ValueError, RuntimeError, ZeroDivisionError) as e:
             log(f"geonav-sweep: {name}: not drawn ({e})")
             return
         fig = ax.flat[0].figure if hasattr(ax, "flat") else ax.figure
-        fig.set_size_inches(max(fig.get_size_inches()[0], 7), max(fig.get_size_inches()[1], 4.5))
+        fig.set_size_inches(max(fig.get_size_inches()[0], width), max(fig.get_size_inches()[1], 4.5))
         fig.tight_layout()
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
@@ -97,5 +97,6 @@ def write_figures(study, out, log=print):
     # the package does not otherwise need.
     ranked = list(importances) or names
     if ranked:
-        save("slice.png", lambda: ovm.plot_slice(study, params=ranked[: min(4, len(ranked))], target_name="validation SPL"))
+        shown = ranked[: min(4, len(ranked))]
+        save("slice.png", lambda: ovm.plot_slice(study, params=shown, target_name="validation SPL"), width=4.5 * len(shown) + 2)
     return written
