@@ -1,6 +1,6 @@
 """Training a TD3 teacher from Python: ``geonav.train``, the Rust trainer of ``geonav train``.
 
-The trainer runs in this process on a thread of its own, with the GIL released, so other
+The trainer runs in this process on the calling thread, with the GIL released, so other
 Python threads (Optuna's heartbeat, say) keep running. At every scheduled validation
 (``train.eval_every``) it calls ``callback(env_steps, metrics)`` with the numbers of the
 ``eval/sr`` and ``eval/spl`` columns of ``progress.csv`` (per mille, on the validation set);
