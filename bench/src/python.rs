@@ -51,29 +51,27 @@ pub fn python_train(
     source.load().context("the config to train with")?;
     let dir = tempfile::tempdir()?;
     let exe = std::env::current_exe()?;
+    // The same config on both sides: every `--config` layer, then every `--set`.
+    let mut config_args: Vec<std::ffi::OsString> = Vec::new();
+    for f in &source.files {
+        config_args.extend(["--config".into(), f.clone().into_os_string()]);
+    }
+    for s in &source.overrides {
+        config_args.extend(["--set".into(), s.into()]);
+    }
     let run = |python_side: bool, k: usize| -> anyhow::Result<TrainTiming> {
         let out = dir.path().join(format!("{}-{k}", if python_side { "python" } else { "cli" }));
         let mut cmd = if python_side {
             let mut c = std::process::Command::new(python);
             c.args(["-m", "geonav.bench", "--train", "--region", region, "--steps", &steps.to_string(), "--out"]).arg(&out);
-            for f in &source.files {
-                c.arg("--config").arg(f);
-            }
-            for s in &source.overrides {
-                c.args(["--set", s]);
-            }
+            c.args(&config_args);
             if blas_threads > 0 {
                 c.env("OPENBLAS_NUM_THREADS", blas_threads.to_string());
             }
             c
         } else {
             let mut c = std::process::Command::new(&exe);
-            for f in &source.files {
-                c.arg("--config").arg(f);
-            }
-            for s in &source.overrides {
-                c.args(["--set", s]);
-            }
+            c.args(&config_args);
             c.args(["train", "--region", region, "--steps", &steps.to_string(), "--eval-tasks", "0", "--json", "--out"]).arg(&out);
             c
         };

@@ -5,6 +5,8 @@
 //! - [`replay`]: the replay buffer (structure of arrays, seeded sampling).
 //! - [`checkpoint`]: atomic, validated safetensors checkpoints; resume.
 //! - [`train`]: the single-process training loop (the paper's serial TD3) and its logs.
+//! - [`teacher`]: one teacher of a region as `geonav train` trains it (env, evaluator, loop),
+//!   for the CLI and the Python package alike.
 //! - [`watch`]: what the serial loop tells a watcher (evaluations, log rows), which may stop it.
 //! - [`start`]: a fresh start or the newest usable checkpoint, for both loops.
 //! - [`evaluation`]: evaluation on a validation set during training; the best policy kept.
@@ -40,6 +42,7 @@ pub mod replay;
 pub mod start;
 pub mod status;
 pub mod td3;
+pub mod teacher;
 pub mod train;
 pub mod train_log;
 pub mod watch;

@@ -15,9 +15,9 @@ use std::path::{Path, PathBuf};
 
 use geonav_common::World;
 use geonav_common::config::{Config, override_arg};
-use geonav_common::train_env::TeacherEnv;
-use geonav_learner::evaluation::{BEST_POLICY_FILE, Evaluation, Evaluator};
-use geonav_learner::train::{TrainOptions, TrainSummary, train_watched};
+use geonav_learner::evaluation::{BEST_POLICY_FILE, Evaluation};
+use geonav_learner::teacher::{default_run_dir, train_teacher};
+use geonav_learner::train::{TrainOptions, TrainSummary};
 use geonav_learner::watch::{Next, TrainWatch};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
@@ -76,12 +76,6 @@ impl TrainWatch for PythonWatch {
     }
 }
 
-/// The run directory `geonav train` would pick: `results/train-<region>-<reward>-s<seed>`.
-fn default_out(config: &Config, region: &str) -> PathBuf {
-    let mode = serde_json::to_value(config.reward.mode).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or("reward".into());
-    PathBuf::from(format!("results/train-{region}-{mode}-s{}", config.train.seed))
-}
-
 /// Sets `RAYON_NUM_THREADS` from `train.threads` through Python's `os.environ` (as a user
 /// would) unless it is set already; Candle's thread pool reads it when it first starts, so
 /// the first training in a process fixes the compute threads.
@@ -112,10 +106,8 @@ fn train_in_this_thread(
     watch: &mut PythonWatch,
 ) -> Result<TrainSummary, String> {
     let world = World::new(config.clone()).map_err(|e| chain(&e))?;
-    let mut env = TeacherEnv::new(&world, region, config.train.seed).map_err(|e| chain(&e))?;
-    let mut evaluator = Evaluator::new(&world, region, config, out_dir, resume).map_err(|e| chain(&e))?;
     let opts = TrainOptions { out_dir: out_dir.to_path_buf(), resume, progress: false };
-    train_watched(&mut env, config, &opts, evaluator.as_mut(), watch).map_err(|e| chain(&e))
+    train_teacher(&world, region, &opts, watch).map_err(|e| chain(&e))
 }
 
 /// Trains a TD3 teacher of `region` as `geonav train` does (without its final evaluation
@@ -144,7 +136,7 @@ pub fn train(
     let config = load_config_then(config, overrides, last)?;
     set_compute_threads(py, config.train.threads)?;
     geonav_common::runtime::tune_malloc();
-    let out_dir = out.unwrap_or_else(|| default_out(&config, region));
+    let out_dir = out.unwrap_or_else(|| default_run_dir(&config, region));
     let mut watch = PythonWatch { callback, error: None };
     let result = py.detach(|| run_training(&config, region, &out_dir, resume, &mut watch));
     if let Some(e) = watch.error {

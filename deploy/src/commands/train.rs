@@ -11,9 +11,10 @@ use geonav_common::atomic_file::replace_file;
 use geonav_common::config::{RewardMode, override_arg};
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
-use geonav_common::train_env::TeacherEnv;
-use geonav_learner::evaluation::{Evaluator, teacher_policy};
-use geonav_learner::train::{TrainOptions, train_with};
+use geonav_learner::evaluation::teacher_policy;
+use geonav_learner::teacher::{default_run_dir, train_teacher};
+use geonav_learner::train::TrainOptions;
+use geonav_learner::watch::Unwatched;
 use geonav_report::curves::{Curve, draw_reward_curves, read_episodes_csv};
 use serde::Serialize;
 
@@ -88,13 +89,10 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     geonav_common::runtime::configure(config.train.threads, config.train.flush_denormals);
     let world = geonav_common::World::new(config.clone())?;
     let mode = config.reward.mode;
-    let mode_name = serde_json::to_value(mode)?.as_str().unwrap_or("reward").to_string();
-    let out_dir =
-        args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/train-{}-{mode_name}-s{}", args.region, config.train.seed)));
-    let mut env = TeacherEnv::new(&world, &args.region, config.train.seed)?;
-    let mut evaluator = Evaluator::new(&world, &args.region, &config, &out_dir, args.resume)?;
+    let mode_name = mode.name();
+    let out_dir = args.out.clone().unwrap_or_else(|| default_run_dir(&config, &args.region));
     let opts = TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json };
-    let summary = train_with(&mut env, &config, &opts, evaluator.as_mut())?;
+    let summary = train_teacher(&world, &args.region, &opts, &mut Unwatched)?;
 
     let episodes = read_episodes_csv(&out_dir.join("episodes.csv"))?;
     let curve = Curve { label: format!("TD3 {mode_name}, region {}", args.region), points: episodes };

@@ -65,8 +65,9 @@ def _parser():
 
 
 def _resolve(a: Sweep, log):
-    """The setup every trial shares, from the command line over the space file; every key is
-    checked against geonav's config before a trial runs (a typo fails here, named)."""
+    """The setup every trial shares, the study's name, the pruner's and the trials to end with
+    (``None``: not given), from the command line over the space file; every key is checked
+    against geonav's config before a trial runs (a typo fails here, named)."""
     from geonav import _geonav
     from geonav.sweep.objective import TrialSetup
     from geonav.sweep.space import tomllib
@@ -88,6 +89,9 @@ def _resolve(a: Sweep, log):
     seeds = a.seeds or st.get("seeds") or 1
     if seeds < 1 or steps < 1:
         raise SpaceError(f"--seeds {seeds} and --steps {steps} must be at least 1")
+    pruner = a.pruner or st.get("pruner", "median")
+    if pruner not in PRUNERS:
+        raise SpaceError(f"{a.space}: [sweep] pruner {pruner!r} is not one of {', '.join(PRUNERS)}")
     study = a.study or a.space.stem
     out = (a.out or Path("results/sweeps") / study).resolve()
     setup = TrialSetup(
@@ -100,7 +104,7 @@ def _resolve(a: Sweep, log):
         out=out,
         params=space.params,
     )
-    return setup, study
+    return setup, study, pruner, a.trials or st.get("trials")
 
 
 def _pruner(name, steps):
@@ -130,14 +134,10 @@ def run(a: Sweep, log=print):
     from geonav.sweep.storage import open_storage
     from geonav.sweep.worker import run_worker, surplus_check
 
-    setup, name = _resolve(a, log)
+    setup, name, pruner_name, n = _resolve(a, log)
     setup.out.mkdir(parents=True, exist_ok=True)
     url = a.storage or f"sqlite:///{setup.out / 'study.db'}"
     storage = open_storage(url, a.heartbeat_s, a.grace_s, a.max_retry)
-    st_settings = load_space(a.space).settings
-    pruner_name = a.pruner or st_settings.get("pruner", "median")
-    if pruner_name not in PRUNERS:
-        raise SpaceError(f"{a.space}: [sweep] pruner {pruner_name!r} is not one of {', '.join(PRUNERS)}")
     study = optuna.create_study(
         study_name=name,
         storage=storage,
@@ -151,7 +151,6 @@ def run(a: Sweep, log=print):
     study.set_user_attr("seeds", setup.seeds)
     study.set_user_attr("seed", setup.seed)
     if not a.report_only:
-        n = a.trials or st_settings.get("trials")
         if not n or n < 1:
             raise SpaceError("--trials: how many finished trials the study should end with (at least 1)")
         log(f"geonav-sweep: study {name!r} at {url}: {n} trials of {setup.steps} env steps in region {setup.region}, {setup.seeds} seed(s) each; runs in {setup.out}")
@@ -173,25 +172,8 @@ def main(argv=None):
 
     args = _parser().parse_args(argv)
     try:
-        sweep = Sweep(
-            space=args.space,
-            trials=args.trials,
-            storage=args.storage,
-            study=args.study,
-            region=args.region,
-            steps=args.steps,
-            seeds=args.seeds,
-            seed=args.seed,
-            pruner=args.pruner,
-            config=args.config,
-            set=parse_set(args.set),
-            out=args.out,
-            sampler_seed=args.sampler_seed,
-            heartbeat_s=args.heartbeat_s,
-            grace_s=args.grace_s,
-            max_retry=args.max_retry,
-            report_only=args.report_only,
-        )
+        # The options are the settings' fields, by name; only --set needs parsing.
+        sweep = Sweep(**{**vars(args), "set": parse_set(args.set)})
         run(sweep, log=lambda m: print(m, file=sys.stderr, flush=True))
     except (SpaceError, StorageError, ValueError, FileNotFoundError) as e:
         message = " ".join(str(e).split())  # one line, whatever the cause printed
