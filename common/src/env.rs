@@ -255,6 +255,7 @@ impl NavEnv {
             None => (static_values, truth, None),
             Some(d) => {
                 let mut ep = d.episode(&task);
+                d.calibrate(&mut ep, task.start, grid.cell(cell));
                 let values = d.read(&mut ep, task.start, grid.cell(cell));
                 (values, objective_of(values, d.told_goal(surveyed, task.goal)), Some(ep))
             }

@@ -42,7 +42,9 @@ pub use reward::{IntrinsicScale, Potential, RewardConfig, RewardMode, teacher_id
 pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity};
 pub use td3::{OutputInit, Td3Config};
 pub use train::{TeacherChoice, TrainConfig};
-pub use world::{AnomalyConfig, GoalKnowledge, LithosphereConfig, SensorConfig, SqConfig, StormConfig, WorldConfig, WorldLevel};
+pub use world::{
+    AnomalyConfig, CalibrationConfig, GoalKnowledge, LithosphereConfig, SensorConfig, SqConfig, StormConfig, WorldConfig, WorldLevel,
+};
 
 /// Errors from reading or checking a configuration.
 #[derive(Debug, thiserror::Error)]

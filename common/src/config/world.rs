@@ -148,6 +148,8 @@ pub struct WorldConfig {
     pub storm: StormConfig,
     /// The magnetometer's and the navigation sensors' errors.
     pub sensor: SensorConfig,
+    /// What the vehicle does about them at its launch point (off by default, and in every level).
+    pub calibration: CalibrationConfig,
 }
 
 impl Default for WorldConfig {
@@ -163,6 +165,7 @@ impl Default for WorldConfig {
             sq: SqConfig::default(),
             storm: StormConfig::default(),
             sensor: SensorConfig::default(),
+            calibration: CalibrationConfig::default(),
         }
     }
 }
@@ -298,11 +301,45 @@ pub struct SensorConfig {
     pub drift_percent: f64,
 }
 
+/// `[world.calibration]`: a one-point calibration at a surveyed launch point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct CalibrationConfig {
+    /// The vehicle is launched at a surveyed point: it is told the survey's [D, I, B_H] there
+    /// (the static field, as it is told the goal's), and takes the mean offset of its first
+    /// `readings` readings from them off every later reading. That removes the sensor's bias,
+    /// the heading reference's share of D and the external field at the start; what is left
+    /// is the external field's change under way and the noise. Off: the paper's setting.
+    pub at_start: bool,
+    /// Readings averaged at the launch point (taken at once: a magnetometer samples in seconds
+    /// what the vehicle covers in hours).
+    pub readings: u32,
+    /// A reference magnetometer is left at the launch point and the vehicle takes its record of
+    /// the external field's change since the start (daily variation, storm) off every reading:
+    /// the diurnal correction of magnetic surveys, in real time over a data link. What is left
+    /// is the external field's difference between the station and the vehicle. Off: the
+    /// paper's setting.
+    pub reference_station: bool,
+}
+
+impl Default for CalibrationConfig {
+    fn default() -> Self {
+        Self { at_start: false, readings: 16, reference_station: false }
+    }
+}
+
 impl WorldConfig {
     /// The section `level` names, keeping this one's keys that are not a level's business: the
-    /// world seed, what the goal is told, the speed and the start dates.
+    /// world seed, what the goal is told, the speed, the start dates and the calibration.
     pub fn at_level(&self, level: WorldLevel) -> WorldConfig {
-        WorldConfig { seed: self.seed, goal: self.goal, speed_kmh: self.speed_kmh, start_dates: self.start_dates.clone(), ..level.config() }
+        WorldConfig {
+            seed: self.seed,
+            goal: self.goal,
+            speed_kmh: self.speed_kmh,
+            start_dates: self.start_dates.clone(),
+            calibration: self.calibration.clone(),
+            ..level.config()
+        }
     }
 
     /// Whether any source is on: with none, the world is the paper's and nothing is drawn.
@@ -374,6 +411,9 @@ impl WorldConfig {
                 return bad(format!("world.sensor.{name} must be >= 0, got {v}"));
             }
         }
+        if !(1..=10_000).contains(&self.calibration.readings) {
+            return bad(format!("world.calibration.readings must be within 1..=10000, got {}", self.calibration.readings));
+        }
         if s.heading_bias_deg > 45.0 || s.drift_percent > 50.0 {
             return bad(format!(
                 "world.sensor: heading_bias_deg must be at most 45 and drift_percent at most 50, got {} and {}",
@@ -442,5 +482,18 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("world.storm.dst_min_nt"));
         let c = WorldConfig { start_dates: ["2025-02-01".into(), "2025-01-01".into()], ..WorldConfig::default() };
         assert!(c.validate().unwrap_err().to_string().contains("world.start_dates"));
+        let c = WorldConfig {
+            calibration: CalibrationConfig { at_start: true, readings: 0, reference_station: false },
+            ..WorldConfig::default()
+        };
+        assert!(c.validate().unwrap_err().to_string().contains("world.calibration.readings"));
+    }
+
+    #[test]
+    fn a_level_keeps_the_calibration_and_calibration_alone_disturbs_nothing() {
+        let calibration = CalibrationConfig { at_start: true, readings: 4, reference_station: true };
+        let c = WorldConfig { calibration: calibration.clone(), ..WorldConfig::default() };
+        assert!(!c.disturbed(), "with no source on there is nothing to calibrate away");
+        assert_eq!(c.at_level(WorldLevel::L2).calibration, calibration);
     }
 }

@@ -47,6 +47,20 @@ pub struct EpisodeDisturbance {
     pub heading_bias: f64,
     /// The distance moved over the distance commanded, minus 1.
     pub drift: f64,
+    /// What the launch point's calibration takes off every reading, [D deg, I deg, B_H nT]
+    /// (zero without `world.calibration.at_start`).
+    pub calibration: [f64; 3],
+    /// The reference station at the launch point (`world.calibration.reference_station`).
+    pub station: Option<ReferenceStation>,
+}
+
+/// A magnetometer left at the launch point, whose record of the external field's change since
+/// the start the vehicle takes off its readings (the diurnal correction of magnetic surveys).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceStation {
+    pub at: LonLat,
+    /// The external field there at the start, north-east-down, nT.
+    pub start_nt: [f64; 3],
 }
 
 impl EpisodeDisturbance {
@@ -93,7 +107,18 @@ impl Disturbances {
         let heading_bias = gaussian(&mut rng) * s.heading_bias_deg.to_radians();
         let drift = gaussian(&mut rng) * s.drift_percent / 100.0;
         let storm = self.cfg.storm.enabled.then(|| StormDraw::draw(&self.cfg.storm, &mut rng));
-        EpisodeDisturbance { seed, start_mjd2000, elapsed_h: 0.0, readings: 0, storm, bias_nt, heading_bias, drift }
+        EpisodeDisturbance {
+            seed,
+            start_mjd2000,
+            elapsed_h: 0.0,
+            readings: 0,
+            storm,
+            bias_nt,
+            heading_bias,
+            drift,
+            calibration: [0.0; 3],
+            station: None,
+        }
     }
 
     /// The daily variation at `p` now, north-east-down, nT (zero when off).
@@ -112,21 +137,56 @@ impl Disturbances {
         }
     }
 
+    /// The launch point's calibration: with `world.calibration.reference_station` a station
+    /// is left at the start `p`; with `world.calibration.at_start` the mean offset of
+    /// `readings` readings at `p` over `cell` from the survey's values there is kept in `ep`
+    /// and taken off every later reading. Does nothing when both are off.
+    pub fn calibrate(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) {
+        let c = &self.cfg.calibration;
+        if c.reference_station {
+            ep.station = Some(ReferenceStation { at: p, start_nt: self.external(ep, p) });
+        }
+        if !c.at_start {
+            return;
+        }
+        let mut sum = [0.0; 3];
+        for _ in 0..c.readings {
+            let v = self.read(ep, p, cell);
+            (0..3).for_each(|k| sum[k] += v[k]);
+        }
+        let surveyed = cell.params();
+        ep.calibration = std::array::from_fn(|k| sum[k] / c.readings as f64 - surveyed[k]);
+    }
+
+    /// The external field (daily variation and storm) at `p` now, north-east-down, nT.
+    fn external(&self, ep: &EpisodeDisturbance, p: LonLat) -> [f64; 3] {
+        let (sq, storm) = (self.sq(ep, p), self.storm(ep, p));
+        std::array::from_fn(|k| sq[k] + storm[k])
+    }
+
     /// What the vehicle reads at `p` over the static `cell`: the static field plus the external
     /// field now, plus the sensor's bias and the next reading's noise, as [D, I, B_H] (D off by
-    /// the heading reference's error).
+    /// the heading reference's error), less the reference station's record of the external
+    /// field's change and the launch point's calibration.
     pub fn read(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) -> [f64; 3] {
         let mut b = components(cell.d_deg as f64, cell.i_deg as f64, cell.bh_nt as f64);
-        let (sq, storm) = (self.sq(ep, p), self.storm(ep, p));
+        let external = self.external(ep, p);
+        let station = match ep.station {
+            Some(s) => {
+                let now = self.external(ep, s.at);
+                std::array::from_fn(|k| now[k] - s.start_nt[k])
+            }
+            None => [0.0; 3],
+        };
         let noise = self.cfg.sensor.noise_nt;
         for k in 0..3 {
             let n = if noise > 0.0 { noise * counter_gaussian(ep.seed, 3 * ep.readings + k as u64) } else { 0.0 };
-            b[k] += sq[k] + storm[k] + ep.bias_nt[k] + n;
+            b[k] += external[k] - station[k] + ep.bias_nt[k] + n;
         }
         ep.readings += 1;
         let mut v = parameters(b);
         v[0] += ep.heading_bias.to_degrees();
-        v
+        std::array::from_fn(|k| v[k] - ep.calibration[k])
     }
 
     /// The goal's values the vehicle is told: the survey's (the grid's static field at the goal)
@@ -162,7 +222,7 @@ impl Disturbances {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::WorldLevel;
+    use crate::config::{CalibrationConfig, SensorConfig, WorldLevel};
 
     fn task() -> Task {
         Task { start: LonLat::new(112.0, -22.0), goal: LonLat::new(112.3, -22.2), heading: 0.3 }
@@ -184,6 +244,55 @@ mod tests {
         let (mut a, mut b) = (a, b);
         assert_eq!(d.read(&mut a, task().start, cell), d.read(&mut b, task().start, cell));
         assert_ne!(d.read(&mut a, task().start, cell), d.read(&mut a, task().start, cell), "each reading has its own noise");
+    }
+
+    #[test]
+    fn the_launch_calibration_takes_the_bias_and_heading_error_off() {
+        // Sensor errors only (no external field, no noise): after the calibration the start
+        // reads its survey exactly, and a cell 20 km off reads its own within the bias's
+        // nonlinearity in [D, I, B_H].
+        let mut world = WorldLevel::L3.config();
+        world.sensor.noise_nt = 0.0;
+        world.sq.enabled = false;
+        world.storm.enabled = false;
+        world.calibration.at_start = true;
+        let d = Disturbances::new(&world, &FieldConfig::default()).unwrap().unwrap();
+        let start = Cell { d_deg: -1.0, i_deg: -50.0, bh_nt: 30_000.0, f_nt: 0.0 };
+        let there = Cell { d_deg: -0.8, i_deg: -50.2, bh_nt: 30_060.0, f_nt: 0.0 };
+        let mut ep = d.episode(&task());
+        let raw = d.read(&mut ep.clone(), task().start, there);
+        d.calibrate(&mut ep, task().start, start);
+        let at_start = d.read(&mut ep, task().start, start);
+        let later = d.read(&mut ep, task().goal, there);
+        for k in 0..3 {
+            assert!((at_start[k] - start.params()[k]).abs() < 1e-9, "{at_start:?}");
+        }
+        assert!((later[0] - there.d_deg as f64).abs() < 1e-3 && (later[1] - there.i_deg as f64).abs() < 1e-3, "{later:?}");
+        assert!((later[2] - there.bh_nt as f64).abs() < 0.5, "{later:?}");
+        assert!((raw[2] - there.bh_nt as f64).abs() > 5.0 || (raw[0] - there.d_deg as f64).abs() > 0.1, "uncalibrated {raw:?}");
+    }
+
+    #[test]
+    fn the_reference_station_takes_the_external_fields_change_off() {
+        // External field only: with the station and the calibration, the start reads its survey
+        // at any time, and a point 30 km off reads its own to within the external field's
+        // difference over 30 km; without the station the same reading is off by the change.
+        let cell = Cell { d_deg: -1.0, i_deg: -50.0, bh_nt: 30_000.0, f_nt: 0.0 };
+        let off = LonLat::new(112.3, -22.0);
+        let read_later = |reference_station: bool, at: LonLat| {
+            let mut world = WorldLevel::L3.config();
+            world.sensor = SensorConfig::default();
+            world.calibration = CalibrationConfig { at_start: true, readings: 1, reference_station };
+            let d = Disturbances::new(&world, &FieldConfig::default()).unwrap().unwrap();
+            let mut ep = d.episode(&task());
+            d.calibrate(&mut ep, task().start, cell);
+            ep.elapsed_h = 9.0;
+            d.read(&mut ep, at, cell)
+        };
+        let error_nt = |v: [f64; 3]| (v[2] - cell.bh_nt as f64).abs().max((v[1] - cell.i_deg as f64).abs() * 500.0);
+        assert!(error_nt(read_later(true, task().start)) < 1e-6, "{:?}", read_later(true, task().start));
+        assert!(error_nt(read_later(true, off)) < 1.0, "{:?}", read_later(true, off));
+        assert!(error_nt(read_later(false, off)) > 5.0, "{:?}", read_later(false, off));
     }
 
     #[test]

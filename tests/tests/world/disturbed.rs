@@ -101,11 +101,17 @@ fn training_episodes_cycle_through_the_world_levels() {
 /// is turned into km (F is 3 at the start and about quadratic in the remaining distance, so
 /// `D sqrt(F / 3)` for a task of length D). A map-free method steers by that reading: where it
 /// is far above the goal region's radius (about 1.5 km), it cannot see the goal.
+/// `GEONAV_CALIBRATED=1` calibrates at the launch point (`world.calibration.at_start`);
+/// `GEONAV_SETS="key=value;..."` sets more keys over each level.
 #[test]
 #[ignore = "prints the apparent goal offset per world level; run by hand (docs/experiments/2026-12-19-robust-preset.md)"]
 fn apparent_goal_offset_by_level() {
+    let calibrated = std::env::var("GEONAV_CALIBRATED").is_ok_and(|v| v == "1");
+    let extra = std::env::var("GEONAV_SETS").unwrap_or_default();
     for level in ["L0", "L1", "L2", "L3", "L4"] {
-        let w = world(&[&format!("world.level=\"{level}\"")]);
+        let mut sets = vec![format!("world.level=\"{level}\""), format!("world.calibration.at_start={calibrated}")];
+        sets.extend(extra.split(';').filter(|s| !s.is_empty()).map(String::from));
+        let w = world(&sets.iter().map(String::as_str).collect::<Vec<_>>());
         let spec = w.env_spec("unknown").unwrap();
         let mut km = Vec::new();
         for task in w.tasks(&spec, 4242, 500).unwrap() {
@@ -120,7 +126,8 @@ fn apparent_goal_offset_by_level() {
         let q = |p: f64| km[((km.len() - 1) as f64 * p) as usize];
         let within = km.iter().filter(|k| **k < 1.5).count() as f64 / km.len() as f64;
         eprintln!(
-            "{level}: apparent goal offset km p10 {:.1} p50 {:.1} p90 {:.1}; within 1.5 km {:.0} per mille",
+            "{level}{}: apparent goal offset km p10 {:.1} p50 {:.1} p90 {:.1}; within 1.5 km {:.0} per mille",
+            if calibrated { " (calibrated at the start)" } else { "" },
             q(0.1),
             q(0.5),
             q(0.9),
