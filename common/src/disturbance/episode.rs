@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 
 use super::geomagnetic::GeomagneticFrame;
 use super::sensor::{components, counter_gaussian, parameters};
-use super::sq::SqModel;
+use super::sq_lattice::SqLattice;
 use super::storm::{StormDraw, ground_field};
 use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig};
 use crate::exploration::gaussian;
@@ -24,11 +24,12 @@ use crate::task::{Task, derive_seed};
 pub struct Disturbances {
     cfg: WorldConfig,
     frame: GeomagneticFrame,
-    altitude_km: f64,
     /// The start times' span, days since 2000-01-01 00:00 UT: `[first, last + 1)`.
     start_mjd2000: [f64; 2],
     /// The main field alone, for `world.goal = "model"`.
     model: FieldModel,
+    /// DIFI-8 as readings need it (when Sq is on).
+    sq: Option<SqLattice>,
 }
 
 /// One task's draws and its clock.
@@ -61,6 +62,9 @@ pub struct ReferenceStation {
     pub at: LonLat,
     /// The external field there at the start, north-east-down, nT.
     pub start_nt: [f64; 3],
+    /// Its record's last entry: the hours since the start and the change since then, nT (the
+    /// probes of one step, and their readings, share it).
+    last: (f64, [f64; 3]),
 }
 
 impl EpisodeDisturbance {
@@ -86,7 +90,8 @@ impl Disturbances {
         let model = field.model()?;
         let frame = GeomagneticFrame::of(&crate::field::shc::igrf14().at(model.date_year()));
         let start_mjd2000 = [mjd2000_of(&cfg.start_dates[0])?, mjd2000_of(&cfg.start_dates[1])? + 1.0];
-        Ok(Some(Self { cfg: cfg.clone(), frame, altitude_km: field.altitude_km, start_mjd2000, model }))
+        let sq = cfg.sq.enabled.then(|| SqLattice::difi8(field.altitude_km));
+        Ok(Some(Self { cfg: cfg.clone(), frame, start_mjd2000, model, sq }))
     }
 
     pub fn config(&self) -> &WorldConfig {
@@ -123,10 +128,10 @@ impl Disturbances {
 
     /// The daily variation at `p` now, north-east-down, nT (zero when off).
     pub fn sq(&self, ep: &EpisodeDisturbance, p: LonLat) -> [f64; 3] {
-        if !self.cfg.sq.enabled {
-            return [0.0; 3];
+        match &self.sq {
+            Some(sq) => sq.field(p.lon, p.lat, ep.now_mjd2000(), self.cfg.sq.f107),
+            None => [0.0; 3],
         }
-        SqModel::difi8().field(p.lon, p.lat, self.altitude_km, ep.now_mjd2000(), self.cfg.sq.f107)
     }
 
     /// The storm's field at `p` now (zero when off or before its onset).
@@ -144,7 +149,8 @@ impl Disturbances {
     pub fn calibrate(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) {
         let c = &self.cfg.calibration;
         if c.reference_station {
-            ep.station = Some(ReferenceStation { at: p, start_nt: self.external(ep, p) });
+            let start_nt = self.external(ep, p);
+            ep.station = Some(ReferenceStation { at: p, start_nt, last: (ep.elapsed_h, [0.0; 3]) });
         }
         if !c.at_start {
             return;
@@ -172,9 +178,12 @@ impl Disturbances {
         let mut b = components(cell.d_deg as f64, cell.i_deg as f64, cell.bh_nt as f64);
         let external = self.external(ep, p);
         let station = match ep.station {
+            Some(s) if s.last.0 == ep.elapsed_h => s.last.1,
             Some(s) => {
                 let now = self.external(ep, s.at);
-                std::array::from_fn(|k| now[k] - s.start_nt[k])
+                let change = std::array::from_fn(|k| now[k] - s.start_nt[k]);
+                ep.station = Some(ReferenceStation { last: (ep.elapsed_h, change), ..s });
+                change
             }
             None => [0.0; 3],
         };

@@ -6,6 +6,7 @@
 //! - [`lithosphere`]: WMMHR-2025's crust (degrees 16-133), synthesised onto coarse nodes.
 //! - [`anomalies`]: a seeded random field of buried dipoles (the short wavelengths).
 //! - [`sq`]: the daily variation, DIFI-8 ported.
+//! - [`sq_lattice`]: DIFI-8 fast, its spatial part on lattice nodes, as the env reads it.
 //! - [`storm`]: a Dst profile and its ground field (ring-current approximation), bays, Pc5.
 //! - [`geomagnetic`]: the centred-dipole frame storms are mapped in.
 //! - [`sensor`]: the magnetometer's noise and bias, the heading reference, dead-reckoning drift.
@@ -22,6 +23,7 @@ pub mod lithosphere;
 pub mod parts;
 pub mod sensor;
 pub mod sq;
+pub mod sq_lattice;
 pub mod storm;
 
 pub use crust::Crust;

@@ -97,16 +97,40 @@ impl SqModel {
     /// `lon_deg`, `alt_km` (below the current layer), at `mjd2000` (days since 2000-01-01 00:00
     /// UT) and solar flux `f107`.
     pub fn field(&self, lon_deg: f64, lat_deg: f64, alt_km: f64, mjd2000: f64, f107: f64) -> [f64; 3] {
+        let spatial = self.spatial_terms(lon_deg, lat_deg, alt_km);
+        self.combine(&self.time_terms(mjd2000), &spatial, f107)
+    }
+
+    /// The field from the time terms of [`Self::time_terms`] and spatial terms of
+    /// [`Self::spatial_terms`] (or their interpolation): `(1 + N F10.7) sum_j T_j G_j`.
+    pub fn combine(&self, time: &[f64], spatial: &[[f64; 3]], f107: f64) -> [f64; 3] {
+        let mut b = [0.0; 3];
+        for (t, g) in time.iter().zip(spatial) {
+            (0..3).for_each(|c| b[c] += t * g[c]);
+        }
+        let w = 1.0 + self.wolf_n * f107;
+        b.map(|v| v * w)
+    }
+
+    /// The number of time terms (and of spatial terms).
+    pub fn terms(&self) -> usize {
+        2 * self.p_vec.len() * self.s_vec.len()
+    }
+
+    /// The model's spatial part at a point: for each time term `j` (in [`Self::time_terms`]'s
+    /// order), the geodetic north-east-down field, nT, of that term's coefficients alone, before
+    /// the F10.7 factor. The field is linear in them: `B = (1 + N F10.7) sum_j T_j(t) G_j(x)`.
+    pub fn spatial_terms(&self, lon_deg: f64, lat_deg: f64, alt_km: f64) -> Vec<[f64; 3]> {
         let rad = std::f64::consts::PI / 180.0;
         let gc = geocentric(lat_deg.clamp(-89.999, 89.999), alt_km);
         let theta = gc.sin_theta.atan2(gc.cos_theta) / rad;
         let rho = gc.r / REFERENCE_RADIUS_KM;
         debug_assert!(rho < (REFERENCE_RADIUS_KM + self.h_km) / REFERENCE_RADIUS_KM, "below the Sq currents only");
         let (theta_d, phi_d, rot) = self.to_dipole(theta, lon_deg);
-        let time = self.time_terms(mjd2000);
         let leg = Legendre::new(theta_d * rad, self.nmax, self.mmax);
         let sin_td = (theta_d * rad).sin();
-        let (mut br, mut bt, mut bp) = (0.0, 0.0, 0.0);
+        // Per term, (r, theta, phi) in dipole coordinates.
+        let mut g = vec![[0.0f64; 3]; self.terms()];
         let mut k = 0;
         for n in 1..=self.nmax {
             let nf = n as f64;
@@ -118,21 +142,27 @@ impl SqModel {
                 // The cos (g) term, then for m > 0 the sin (h) term.
                 let terms: &[(f64, f64)] = if m == 0 { &[(1.0, 0.0)] } else { &[(c, -(m as f64) * s), (s, m as f64 * c)] };
                 for &(trig, dtrig) in terms {
-                    let e: f64 = self.primary[k].iter().zip(&time).map(|(a, b)| a * b).sum();
-                    let i: f64 = self.induced[k].iter().zip(&time).map(|(a, b)| a * b).sum();
-                    br += e * (-nf) * ext * p * trig + i * (nf + 1.0) * int * p * trig;
-                    bt += -(e * ext + i * int) * dp * trig;
-                    bp += -(e * ext + i * int) * p / sin_td * dtrig;
+                    // The primary (external) and the induced (internal) part of a unit coefficient.
+                    let primary = [-nf * ext * p * trig, -ext * dp * trig, -ext * p / sin_td * dtrig];
+                    let induced = [(nf + 1.0) * int * p * trig, -int * dp * trig, -int * p / sin_td * dtrig];
+                    for (j, gj) in g.iter_mut().enumerate() {
+                        let (e, i) = (self.primary[k][j], self.induced[k][j]);
+                        (0..3).for_each(|c| gj[c] += e * primary[c] + i * induced[c]);
+                    }
                     k += 1;
                 }
             }
         }
-        // (theta, phi) from dipole back to geographic: the transpose of the rotation.
-        let bt_g = rot[0][0] * bt + rot[1][0] * bp;
-        let bp_g = rot[0][1] * bt + rot[1][1] * bp;
-        let w = 1.0 + self.wolf_n * f107;
-        let (x, y, z) = to_north_east_down(br * w, bt_g * w, bp_g * w, gc.delta.cos(), gc.delta.sin());
-        [x, y, z]
+        let (cos_d, sin_d) = (gc.delta.cos(), gc.delta.sin());
+        g.iter()
+            .map(|&[br, bt, bp]| {
+                // (theta, phi) from dipole back to geographic: the transpose of the rotation.
+                let bt_g = rot[0][0] * bt + rot[1][0] * bp;
+                let bp_g = rot[0][1] * bt + rot[1][1] * bp;
+                let (x, y, z) = to_north_east_down(br, bt_g, bp_g, cos_d, sin_d);
+                [x, y, z]
+            })
+            .collect()
     }
 
     /// Geographic colatitude and longitude (degrees) as dipole colatitude and longitude, and the
@@ -162,7 +192,7 @@ impl SqModel {
 
     /// The Fourier terms in season and magnetic universal time, in the coefficient rows' order
     /// (season outer, daily inner; cos then sin).
-    fn time_terms(&self, mjd2000: f64) -> Vec<f64> {
+    pub fn time_terms(&self, mjd2000: f64) -> Vec<f64> {
         let t_season = season(mjd2000);
         let t_mut = magnetic_universal_time(mjd2000, self.theta_ngp, self.phi_ngp);
         let two_pi = 2.0 * std::f64::consts::PI;

@@ -11,7 +11,7 @@ use crate::cli::GlobalArgs;
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// The preset under --config and --set (configs/presets/<preset>.toml): smoke, quick,
-    /// full, paper or residual.
+    /// full, paper, residual or robust.
     #[arg(long, default_value = "quick")]
     pub preset: Preset,
     /// The transport: ipc (iceoryx2 shared memory) or zenoh (TCP). Default: transport.backend.
