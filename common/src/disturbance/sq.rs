@@ -196,16 +196,29 @@ impl SqModel {
         let t_season = season(mjd2000);
         let t_mut = magnetic_universal_time(mjd2000, self.theta_ngp, self.phi_ngp);
         let two_pi = 2.0 * std::f64::consts::PI;
+        // cos and sin of beta = s a + p b from those of a and b by angle addition: two sines
+        // and cosines a reading instead of one per term.
+        let (season_k, daily_k) = (multiples(two_pi * t_season, &self.s_vec), multiples(two_pi / 24.0 * t_mut, &self.p_vec));
         let mut out = Vec::with_capacity(2 * self.p_vec.len() * self.s_vec.len());
-        for &s in &self.s_vec {
-            for &p in &self.p_vec {
-                let beta = two_pi * s as f64 * t_season + two_pi / 24.0 * p as f64 * t_mut;
-                out.push(beta.cos());
-                out.push(beta.sin());
+        for &(cs, ss) in &season_k {
+            for &(cp, sp) in &daily_k {
+                out.push(cs * cp - ss * sp);
+                out.push(ss * cp + cs * sp);
             }
         }
         out
     }
+}
+
+/// `(cos k x, sin k x)` for each `k`, by repeated rotation of `(cos x, sin x)`.
+fn multiples(x: f64, ks: &[i32]) -> Vec<(f64, f64)> {
+    let (s, c) = x.sin_cos();
+    ks.iter()
+        .map(|&k| {
+            let step = if k < 0 { (c, -s) } else { (c, s) };
+            (0..k.unsigned_abs()).fold((1.0, 0.0), |(a, b), _| (a * step.0 - b * step.1, b * step.0 + a * step.1))
+        })
+        .collect()
 }
 
 /// 2000-01-01 00:00 UT.
