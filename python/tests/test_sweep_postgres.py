@@ -10,6 +10,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -80,8 +81,8 @@ def test_two_workers_one_killed_mid_trial_end_with_exactly_n_finished_trials(tmp
     args = ["--space", SMOKE_SPACE, "--trials", TRIALS, "--storage", postgres, "--study", "two-workers", "--out", tmp_path / "sweep"]
     args += ["--heartbeat-s", 1, "--grace-s", 4, "--steps", 3000]
     logs = [open(tmp_path / f"worker-{i}.log", "w") for i in range(2)]
+    # Both start at once on a fresh database: which creates the tables is theirs to settle.
     a = spawn_sweep(*args, "--sampler-seed", 1, log=logs[0])
-    time.sleep(1.0)  # the first worker creates the study's tables
     b = spawn_sweep(*args, "--sampler-seed", 2, log=logs[1])
     try:
         study = wait_for("the study", 60, lambda: _load(postgres))
@@ -126,8 +127,32 @@ def test_two_workers_one_killed_mid_trial_end_with_exactly_n_finished_trials(tmp
     print(f"killed trial {killed}; trials: " + ", ".join(f"{t.number} {t.state.name.lower()}" + (f" (retry of {RetryHeartbeatStaleTrialCallback.retried_trial_number(t)})" if t.system_attrs.get("failed_trial") is not None else "") for t in trials))
 
 
+def test_workers_opening_a_fresh_database_at_once_all_get_the_storage(tmp_path, postgres):
+    """Six processes open the storage of a database without tables at the same moment; each
+    gets it and sees the same study. Without the schema lock PostgreSQL refuses all but one
+    ``CREATE TABLE`` with a unique violation."""
+    go = tmp_path / "go"
+    opener = (
+        "import sys, time, pathlib, optuna\n"
+        "from geonav.sweep.storage import open_storage\n"
+        f"while not pathlib.Path({str(go)!r}).exists(): time.sleep(0.001)\n"
+        "s = open_storage(sys.argv[1])\n"
+        "optuna.create_study(study_name='race', storage=s, load_if_exists=True)\n"
+        "print(len(optuna.get_all_study_summaries(s)))\n"
+    )
+    procs = [subprocess.Popen([sys.executable, "-c", opener, postgres], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path) for _ in range(6)]
+    time.sleep(3.0)  # every interpreter has imported Optuna and waits for the signal
+    go.touch()
+    outs = [p.communicate(timeout=120) for p in procs]
+    for p, (out, err) in zip(procs, outs):
+        assert p.returncode == 0, err
+        assert out.strip() == "1", out
+
+
 def _load(url):
+    from geonav.sweep.storage import open_storage
+
     try:
-        return optuna.load_study(study_name="two-workers", storage=url)
+        return optuna.load_study(study_name="two-workers", storage=open_storage(url))
     except KeyError:
         return None
