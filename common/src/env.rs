@@ -492,6 +492,11 @@ impl NavEnv {
         if let Some(cell) = cell {
             st.cell = cell;
             let static_values = spec.grid.cell(cell).params();
+            // Computed on arrival, so that the neighbours' loads overlap the cell's (and, in a
+            // disturbed world, the reading's arithmetic).
+            if shaped {
+                st.lambda_prime = st.truth.parallel_approach_heading(static_values, &spec.grid.gradient(cell));
+            }
             st.values = match (&spec.disturbances, &mut st.disturbance) {
                 (Some(d), Some(ep)) => {
                     d.advance(ep, flown_km);
@@ -503,10 +508,6 @@ impl NavEnv {
             st.f = st.truth.value(static_values);
             if advised {
                 st.estimate.observe(st.values);
-            }
-            // Computed on arrival, so that the neighbours' loads overlap the cell's.
-            if shaped {
-                st.lambda_prime = st.truth.parallel_approach_heading(static_values, &spec.grid.gradient(cell));
             }
         }
         let (distance_km, bearing) = fix.range_and_heading(&st.goal, spec.earth_radius_km);

@@ -127,6 +127,9 @@ impl World {
         let config =
             if physical { std::borrow::Cow::Owned(self.config.with_physical_motion()) } else { std::borrow::Cow::Borrowed(&self.config) };
         let mut spec = EnvSpec::new(&config, suite, grid, map, sampler);
+        if let Some(d) = &self.disturbances {
+            d.prepare(map.lon, map.lat);
+        }
         spec.disturbances = self.disturbances.clone();
         Ok(Arc::new(spec))
     }

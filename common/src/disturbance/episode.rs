@@ -6,13 +6,15 @@
 //! method flown on the same task meets the same start time, storm and biases, and reads the
 //! same noise at the same reading.
 
+use std::sync::Arc;
+
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use super::geomagnetic::GeomagneticFrame;
 use super::sensor::{components, counter_gaussian, parameters};
-use super::sq_lattice::SqLattice;
-use super::storm::{StormDraw, ground_field};
+use super::sq_lattice::{SqCalendar, SqLattice, SqNow};
+use super::storm::{StormDraw, StormNow, StormSite};
 use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig};
 use crate::exploration::gaussian;
 use crate::field::{FieldModel, parse_date};
@@ -28,8 +30,9 @@ pub struct Disturbances {
     start_mjd2000: [f64; 2],
     /// The main field alone, for `world.goal = "model"`.
     model: FieldModel,
-    /// DIFI-8 as readings need it (when Sq is on).
-    sq: Option<SqLattice>,
+    /// DIFI-8 as readings need it (when Sq is on), and its calendar over the start dates and
+    /// a year after them.
+    sq: Option<(Arc<SqLattice>, SqCalendar)>,
 }
 
 /// One task's draws and its clock.
@@ -62,9 +65,15 @@ pub struct ReferenceStation {
     pub at: LonLat,
     /// The external field there at the start, north-east-down, nT.
     pub start_nt: [f64; 3],
-    /// Its record's last entry: the hours since the start and the change since then, nT (the
-    /// probes of one step, and their readings, share it).
-    last: (f64, [f64; 3]),
+    /// The storm's terms of its place, kept since it does not move.
+    storm_site: Option<StormSite>,
+}
+
+/// The external field's parts that depend on the time alone, at one reading's time: shared by
+/// the vehicle and the reference station.
+struct ExternalNow {
+    sq: Option<SqNow>,
+    storm: Option<StormNow>,
 }
 
 impl EpisodeDisturbance {
@@ -90,7 +99,10 @@ impl Disturbances {
         let model = field.model()?;
         let frame = GeomagneticFrame::of(&crate::field::shc::igrf14().at(model.date_year()));
         let start_mjd2000 = [mjd2000_of(&cfg.start_dates[0])?, mjd2000_of(&cfg.start_dates[1])? + 1.0];
-        let sq = cfg.sq.enabled.then(|| SqLattice::difi8(field.altitude_km));
+        let sq = cfg.sq.enabled.then(|| {
+            let [a, b] = start_mjd2000;
+            (SqLattice::shared_difi8(field.altitude_km), SqCalendar::covering(a, b + 366.0))
+        });
         Ok(Some(Self { cfg: cfg.clone(), frame, start_mjd2000, model, sq }))
     }
 
@@ -126,20 +138,35 @@ impl Disturbances {
         }
     }
 
-    /// The daily variation at `p` now, north-east-down, nT (zero when off).
-    pub fn sq(&self, ep: &EpisodeDisturbance, p: LonLat) -> [f64; 3] {
-        match &self.sq {
-            Some(sq) => sq.field(p.lon, p.lat, ep.now_mjd2000(), self.cfg.sq.f107),
-            None => [0.0; 3],
+    /// Makes ready what readings over `lon` x `lat` (degrees) will need, so that none waits for
+    /// it: the Sq lattice's tiles there.
+    pub fn prepare(&self, lon: [f64; 2], lat: [f64; 2]) {
+        if let Some((sq, _)) = &self.sq {
+            sq.prepare(lon, lat);
         }
     }
 
-    /// The storm's field at `p` now (zero when off or before its onset).
-    pub fn storm(&self, ep: &EpisodeDisturbance, p: LonLat) -> [f64; 3] {
-        match &ep.storm {
-            Some(draw) => ground_field(&self.cfg.storm, draw, &self.frame, p.lon, p.lat, ep.elapsed_h - draw.onset_h),
-            None => [0.0; 3],
-        }
+    /// The external field's time parts now.
+    fn external_now(&self, ep: &EpisodeDisturbance) -> ExternalNow {
+        let t = ep.now_mjd2000();
+        let sq = self.sq.as_ref().map(|(sq, calendar)| sq.now(calendar, t, self.cfg.sq.f107));
+        let storm = ep.storm.as_ref().and_then(|draw| StormNow::of(&self.cfg.storm, draw, ep.elapsed_h - draw.onset_h));
+        ExternalNow { sq, storm }
+    }
+
+    /// The external field (daily variation and storm) at `p` at the time of `now`,
+    /// north-east-down, nT; `site`: `p`'s storm terms if kept.
+    fn external_at(&self, now: &ExternalNow, p: LonLat, site: Option<&StormSite>) -> [f64; 3] {
+        let sq = match (&self.sq, &now.sq) {
+            (Some((lattice, _)), Some(t)) => lattice.field_at(t, p.lon, p.lat),
+            _ => [0.0; 3],
+        };
+        let storm = match (&now.storm, site) {
+            (Some(s), Some(site)) => s.at(site),
+            (Some(s), None) => s.at(&StormSite::of(&self.cfg.storm, &self.frame, p.lon, p.lat)),
+            (None, _) => [0.0; 3],
+        };
+        std::array::from_fn(|k| sq[k] + storm[k])
     }
 
     /// The launch point's calibration: with `world.calibration.reference_station` a station
@@ -149,8 +176,10 @@ impl Disturbances {
     pub fn calibrate(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) {
         let c = &self.cfg.calibration;
         if c.reference_station {
-            let start_nt = self.external(ep, p);
-            ep.station = Some(ReferenceStation { at: p, start_nt, last: (ep.elapsed_h, [0.0; 3]) });
+            let storm_site = ep.storm.is_some().then(|| StormSite::of(&self.cfg.storm, &self.frame, p.lon, p.lat));
+            let now = self.external_now(ep);
+            let start_nt = self.external_at(&now, p, storm_site.as_ref());
+            ep.station = Some(ReferenceStation { at: p, start_nt, storm_site });
         }
         if !c.at_start {
             return;
@@ -164,26 +193,18 @@ impl Disturbances {
         ep.calibration = std::array::from_fn(|k| sum[k] / c.readings as f64 - surveyed[k]);
     }
 
-    /// The external field (daily variation and storm) at `p` now, north-east-down, nT.
-    fn external(&self, ep: &EpisodeDisturbance, p: LonLat) -> [f64; 3] {
-        let (sq, storm) = (self.sq(ep, p), self.storm(ep, p));
-        std::array::from_fn(|k| sq[k] + storm[k])
-    }
-
     /// What the vehicle reads at `p` over the static `cell`: the static field plus the external
     /// field now, plus the sensor's bias and the next reading's noise, as [D, I, B_H] (D off by
     /// the heading reference's error), less the reference station's record of the external
     /// field's change and the launch point's calibration.
     pub fn read(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) -> [f64; 3] {
         let mut b = components(cell.d_deg as f64, cell.i_deg as f64, cell.bh_nt as f64);
-        let external = self.external(ep, p);
-        let station = match ep.station {
-            Some(s) if s.last.0 == ep.elapsed_h => s.last.1,
+        let now = self.external_now(ep);
+        let external = self.external_at(&now, p, None);
+        let station = match &ep.station {
             Some(s) => {
-                let now = self.external(ep, s.at);
-                let change = std::array::from_fn(|k| now[k] - s.start_nt[k]);
-                ep.station = Some(ReferenceStation { last: (ep.elapsed_h, change), ..s });
-                change
+                let there = self.external_at(&now, s.at, s.storm_site.as_ref());
+                std::array::from_fn(|k| there[k] - s.start_nt[k])
             }
             None => [0.0; 3],
         };

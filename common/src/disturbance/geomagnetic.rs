@@ -39,6 +39,20 @@ impl GeomagneticFrame {
         let bearing = (dlon.sin() * cp).atan2(cl * sp - sl * cp * dlon.cos());
         (sin_lat_m.clamp(-1.0, 1.0).asin(), bearing)
     }
+
+    /// [`Self::latitude_and_north`] as sines and cosines, `[sin lat_m, cos lat_m, sin bearing,
+    /// cos bearing]`, without the inverse functions (what a field mapped to the ground needs).
+    pub fn latitude_and_north_sines(&self, lon: f64, lat: f64) -> [f64; 4] {
+        let (phi, lat) = (lon.to_radians(), lat.to_radians());
+        let (sl, cl) = lat.sin_cos();
+        let (sp, cp) = (std::f64::consts::FRAC_PI_2 - self.pole_colat).sin_cos();
+        let (sd, cd) = (self.pole_lon - phi).sin_cos();
+        let sin_lat_m = (sl * sp + cl * cp * cd).clamp(-1.0, 1.0);
+        let (y, x) = (sd * cp, cl * sp - sl * cp * cd);
+        let r = y.hypot(x);
+        let (sin_b, cos_b) = if r > 0.0 { (y / r, x / r) } else { (0.0, 1.0) };
+        [sin_lat_m, (1.0 - sin_lat_m * sin_lat_m).sqrt(), sin_b, cos_b]
+    }
 }
 
 #[cfg(test)]
@@ -54,5 +68,9 @@ mod tests {
         let (lat_m, bearing) = f.latitude_and_north(115.0, -25.0);
         assert!((-40.0..-25.0).contains(&lat_m.to_degrees()), "{}", lat_m.to_degrees());
         assert!(bearing.abs() < 0.3, "magnetic north is near north: {bearing}");
+        let [sl, cl, sb, cb] = f.latitude_and_north_sines(115.0, -25.0);
+        for (got, want) in [(sl, lat_m.sin()), (cl, lat_m.cos()), (sb, bearing.sin()), (cb, bearing.cos())] {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
     }
 }

@@ -108,8 +108,13 @@ impl SqModel {
         for (t, g) in time.iter().zip(spatial) {
             (0..3).for_each(|c| b[c] += t * g[c]);
         }
-        let w = 1.0 + self.wolf_n * f107;
+        let w = self.wolf_factor(f107);
         b.map(|v| v * w)
+    }
+
+    /// The solar-activity factor `1 + N F10.7` all terms are scaled by.
+    pub fn wolf_factor(&self, f107: f64) -> f64 {
+        1.0 + self.wolf_n * f107
     }
 
     /// The number of time terms (and of spatial terms).
@@ -193,8 +198,13 @@ impl SqModel {
     /// The Fourier terms in season and magnetic universal time, in the coefficient rows' order
     /// (season outer, daily inner; cos then sin).
     pub fn time_terms(&self, mjd2000: f64) -> Vec<f64> {
-        let t_season = season(mjd2000);
-        let t_mut = magnetic_universal_time(mjd2000, self.theta_ngp, self.phi_ngp);
+        self.time_terms_given(mjd2000, season(mjd2000), sun_declination(mjd2000))
+    }
+
+    /// [`Self::time_terms`] with the season (the fraction of the year elapsed) and the sun's
+    /// declination (radians) given, as a caller that keeps them per day does.
+    pub fn time_terms_given(&self, mjd2000: f64, t_season: f64, declination: f64) -> Vec<f64> {
+        let t_mut = magnetic_universal_time(mjd2000, declination, self.theta_ngp, self.phi_ngp);
         let two_pi = 2.0 * std::f64::consts::PI;
         // cos and sin of beta = s a + p b from those of a and b by angle addition: two sines
         // and cosines a reading instead of one per term.
@@ -227,32 +237,37 @@ fn epoch() -> NaiveDate {
 }
 
 /// The fraction of the year elapsed at `mjd2000`.
-fn season(mjd2000: f64) -> f64 {
-    let day = epoch() + chrono::Duration::days(mjd2000.floor() as i64);
-    let year = day.year();
-    let start = (NaiveDate::from_ymd_opt(year, 1, 1).expect("a valid date") - epoch()).num_days() as f64;
-    let days = (NaiveDate::from_ymd_opt(year + 1, 1, 1).expect("a valid date") - NaiveDate::from_ymd_opt(year, 1, 1).expect("a valid date"))
-        .num_days() as f64;
+pub(super) fn season(mjd2000: f64) -> f64 {
+    let [start, days] = year_of(mjd2000.floor());
     (mjd2000 - start) / days
 }
 
-/// Magnetic universal time, hours: the sun's magnetic longitude as an hour of the day, for a
-/// dipole whose north pole is at colatitude `theta_ngp` and longitude `phi_ngp`.
-fn magnetic_universal_time(mjd2000: f64, theta_ngp: f64, phi_ngp: f64) -> f64 {
+/// The year holding day `day` (days since 2000-01-01): its first day, and its length in days.
+pub fn year_of(day: f64) -> [f64; 2] {
+    let year = (epoch() + chrono::Duration::days(day as i64)).year();
+    let first = NaiveDate::from_ymd_opt(year, 1, 1).expect("a valid date");
+    let next = NaiveDate::from_ymd_opt(year + 1, 1, 1).expect("a valid date");
+    [(first - epoch()).num_days() as f64, (next - first).num_days() as f64]
+}
+
+/// Magnetic universal time, hours: the sun's magnetic longitude as an hour of the day, for the
+/// sun's declination `decl` (radians) and a dipole whose north pole is at colatitude
+/// `theta_ngp` and longitude `phi_ngp`.
+fn magnetic_universal_time(mjd2000: f64, decl: f64, theta_ngp: f64, phi_ngp: f64) -> f64 {
     let rad = std::f64::consts::PI / 180.0;
     let ut = (mjd2000 - mjd2000.floor()) * 24.0;
     let phi_s = 15.0 * (12.0 - ut);
-    let decl = sun_declination(mjd2000);
     let theta_s = 90.0 - decl / rad;
     let (t0, ts, dphi) = (theta_ngp * rad, theta_s * rad, (phi_s - phi_ngp) * rad);
-    let eopp = ts.sin() * dphi.sin();
-    let eadj = t0.cos() * ts.sin() * dphi.cos() - t0.sin() * ts.cos();
+    let ((s0, c0), (ss, cs), (sd, cd)) = (t0.sin_cos(), ts.sin_cos(), dphi.sin_cos());
+    let eopp = ss * sd;
+    let eadj = c0 * ss * cd - s0 * cs;
     12.0 - eopp.atan2(eadj) / rad / 15.0
 }
 
 /// The sun's declination, radians (the low-precision series DIFI uses, after Celestial
 /// Computing with MATLAB).
-fn sun_declination(mjd2000: f64) -> f64 {
+pub fn sun_declination(mjd2000: f64) -> f64 {
     let atr = std::f64::consts::PI / 648_000.0;
     let r2r = |x: f64| 2.0 * std::f64::consts::PI * x.rem_euclid(1.0);
     let djd = mjd2000 - 0.5;

@@ -1,16 +1,21 @@
-//! DIFI-8 as an env reads it, at every step: the model's time terms exactly, its spatial part
-//! ([`SqModel::spatial_terms`]) interpolated bilinearly from nodes `CELL_DEG` apart.
+//! DIFI-8 as an env reads it, at every step: the model's time terms once per reading time
+//! ([`SqNow`], shared by every place read then), its spatial part ([`SqModel::spatial_terms`])
+//! interpolated bilinearly from nodes `CELL_DEG` apart.
 //!
 //! Direct evaluation costs some 300 us a reading (1368 coefficients, each a 50-term Fourier
 //! series), three hundred times an ideal env step. The field is linear in its time terms,
 //! `B = (1 + N F10.7) sum_j T_j(t) G_j(x)`, and the spatial terms `G_j` are static and smooth
 //! (degree 60: no wavelength under some 660 km), so they are computed once per node, tile by
-//! tile as readings first reach a tile, and shared by every env of the world. The interpolation
-//! error against direct evaluation is measured by a test below.
+//! tile (those over a map at once, [`SqLattice::prepare`]), and shared by every env of the
+//! world. The time terms need the sun's declination, a 16-term series; the world's
+//! [`SqCalendar`] keeps it per day and interpolates. The error of the whole against direct
+//! evaluation is measured by a test below.
 
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
-use super::sq::SqModel;
+use rayon::prelude::*;
+
+use super::sq::{SqModel, sun_declination, year_of};
 
 /// Node spacing, degrees.
 const CELL_DEG: f64 = 0.5;
@@ -19,51 +24,148 @@ const TILE: usize = 10;
 const TILE_DEG: f64 = TILE as f64 * CELL_DEG;
 const TILES_LON: usize = (360.0 / TILE_DEG) as usize;
 const TILES_LAT: usize = (180.0 / TILE_DEG) as usize;
+/// Time terms a lattice's model may have, at most (DIFI-8 has 50).
+const MAX_TERMS: usize = 64;
 
 /// DIFI-8's spatial terms on a global lattice at one altitude, filled tile by tile.
 pub struct SqLattice {
     model: &'static SqModel,
     altitude_km: f64,
-    /// Per tile (latitude outer), its `(TILE + 1)^2` nodes' terms, row by row from the south-west.
-    tiles: Vec<OnceLock<Box<[[f64; 3]]>>>,
+    /// Per tile (latitude outer), its `(TILE + 1)^2` nodes' terms, row by row from the
+    /// south-west, each node's as `[x, y, z]` per term. Single precision (7 digits, well under
+    /// the interpolation's error) halves the memory each reading draws from.
+    tiles: Vec<OnceLock<Box<[f32]>>>,
 }
+
+/// What DIFI-8's time terms need of the calendar, per day over a span: the year's first day and
+/// length, and the sun's declination (radians) at midnight, interpolated linearly between
+/// midnights (DIFI's own series is good to about 0.01 degree; the interpolation adds under
+/// 0.001). Outside the span the day's values are computed at each reading.
+pub struct SqCalendar {
+    first_day: f64,
+    /// Per day from `first_day`: `[year's first day, year's length, declination at 00 UT]`;
+    /// one more day than the span, for the last day's interpolation.
+    days: Vec<[f64; 3]>,
+}
+
+impl SqCalendar {
+    /// The calendar of days `first_day..=last_day` (days since 2000-01-01).
+    pub fn covering(first_day: f64, last_day: f64) -> Self {
+        let (first_day, n) = (first_day.floor(), (last_day.floor() - first_day.floor()).max(0.0) as usize + 2);
+        let days = (0..n)
+            .map(|k| {
+                let day = first_day + k as f64;
+                let [start, len] = year_of(day);
+                [start, len, sun_declination(day)]
+            })
+            .collect();
+        Self { first_day, days }
+    }
+
+    /// The season (the fraction of the year elapsed) and the sun's declination at `mjd2000`.
+    fn at(&self, mjd2000: f64) -> (f64, f64) {
+        let day = mjd2000.floor();
+        let k = day - self.first_day;
+        let (today, tomorrow) = if k >= 0.0 && (k as usize) + 1 < self.days.len() {
+            (self.days[k as usize], self.days[k as usize + 1][2])
+        } else {
+            let [start, len] = year_of(day);
+            ([start, len, sun_declination(day)], sun_declination(day + 1.0))
+        };
+        let [start, len, declination] = today;
+        ((mjd2000 - start) / len, declination + (mjd2000 - day) * (tomorrow - declination))
+    }
+}
+
+/// DIFI-8's time terms at one time, with its F10.7 factor folded in.
+pub struct SqNow(Vec<f64>);
 
 impl SqLattice {
     /// An empty lattice of DIFI-8 at `altitude_km`.
     pub fn difi8(altitude_km: f64) -> Self {
+        assert!(SqModel::difi8().terms() <= MAX_TERMS, "the compiled-in DIFI-8 has at most MAX_TERMS time terms");
         Self { model: SqModel::difi8(), altitude_km, tiles: (0..TILES_LON * TILES_LAT).map(|_| OnceLock::new()).collect() }
     }
 
-    /// The Sq field at a point and time, geodetic north-east-down, nT (see [`SqModel::field`]).
-    pub fn field(&self, lon_deg: f64, lat_deg: f64, mjd2000: f64, f107: f64) -> [f64; 3] {
-        let lon = (lon_deg + 180.0).rem_euclid(360.0);
-        let lat = (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9);
-        let (tx, ty) = (((lon / TILE_DEG) as usize).min(TILES_LON - 1), ((lat / TILE_DEG) as usize).min(TILES_LAT - 1));
+    /// The process's one lattice of DIFI-8 at `altitude_km`, shared by every world of the
+    /// process (a run's training levels read the same Sq).
+    pub fn shared_difi8(altitude_km: f64) -> Arc<Self> {
+        static SHARED: Mutex<Vec<Arc<SqLattice>>> = Mutex::new(Vec::new());
+        let mut shared = SHARED.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(l) = shared.iter().find(|l| l.altitude_km == altitude_km) {
+            return l.clone();
+        }
+        let l = Arc::new(Self::difi8(altitude_km));
+        shared.push(l.clone());
+        l
+    }
+
+    /// Fills every tile over `lon` x `lat` (degrees) now, on the thread pool, so that no reading
+    /// there waits for one.
+    pub fn prepare(&self, lon: [f64; 2], lat: [f64; 2]) {
+        let (x, y) = (self.tile_index(lon[0], lat[0]), self.tile_index(lon[1], lat[1]));
+        let tiles: Vec<(usize, usize)> =
+            (x.1.min(y.1)..=x.1.max(y.1)).flat_map(|ty| (x.0.min(y.0)..=x.0.max(y.0)).map(move |tx| (tx, ty))).collect();
+        tiles.par_iter().for_each(|&(tx, ty)| {
+            self.tile(tx, ty);
+        });
+    }
+
+    /// The time terms at `mjd2000` for solar flux `f107`, through a `calendar`.
+    pub fn now(&self, calendar: &SqCalendar, mjd2000: f64, f107: f64) -> SqNow {
+        let (season, declination) = calendar.at(mjd2000);
+        let w = self.model.wolf_factor(f107);
+        let mut terms = self.model.time_terms_given(mjd2000, season, declination);
+        terms.iter_mut().for_each(|t| *t *= w);
+        SqNow(terms)
+    }
+
+    /// The Sq field at a point at the time of `now`, geodetic north-east-down, nT (see
+    /// [`SqModel::field`]).
+    pub fn field_at(&self, now: &SqNow, lon_deg: f64, lat_deg: f64) -> [f64; 3] {
+        let (lon, lat) = ((lon_deg + 180.0).rem_euclid(360.0), (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9));
+        let (tx, ty) = self.tile_index(lon_deg, lat_deg);
         let tile = self.tile(tx, ty);
         let (u, v) = ((lon - tx as f64 * TILE_DEG) / CELL_DEG, (lat - ty as f64 * TILE_DEG) / CELL_DEG);
         let (i, j) = ((u as usize).min(TILE - 1), (v as usize).min(TILE - 1));
         let (fu, fv) = (u - i as f64, v - j as f64);
-        let n = self.model.terms();
-        let node = |a: usize, b: usize| &tile[((b * (TILE + 1)) + a) * n..][..n];
-        let weights = [(1.0 - fu) * (1.0 - fv), fu * (1.0 - fv), (1.0 - fu) * fv, fu * fv];
-        let corners = [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)];
-        let time = self.model.time_terms(mjd2000);
+        let n3 = 3 * self.model.terms();
+        let node = |a: usize, b: usize| &tile[((b * (TILE + 1)) + a) * n3..][..n3];
+        let w = [(1.0 - fu) * (1.0 - fv), fu * (1.0 - fv), (1.0 - fu) * fv, fu * fv];
+        let (c0, c1, c2, c3) = (node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1));
+        // Blend the corners' terms (a loop the compiler vectorises), then sum them against the
+        // time terms.
+        let mut blend = [0.0; 3 * MAX_TERMS];
+        for (k, out) in blend[..n3].iter_mut().enumerate() {
+            *out = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
+        }
         let mut b = [0.0; 3];
-        for (w, corner) in weights.iter().zip(corners) {
-            let at = self.model.combine(&time, corner, f107);
-            (0..3).for_each(|c| b[c] += w * at[c]);
+        for (t, g) in now.0.iter().zip(blend[..n3].chunks_exact(3)) {
+            (0..3).for_each(|m| b[m] += t * g[m]);
         }
         b
     }
 
-    fn tile(&self, tx: usize, ty: usize) -> &[[f64; 3]] {
+    /// The Sq field at a point and time as an env reads it: [`Self::now`] through a calendar
+    /// of that day, then [`Self::field_at`].
+    pub fn field(&self, lon_deg: f64, lat_deg: f64, mjd2000: f64, f107: f64) -> [f64; 3] {
+        self.field_at(&self.now(&SqCalendar::covering(mjd2000, mjd2000), mjd2000, f107), lon_deg, lat_deg)
+    }
+
+    /// The tile holding a point.
+    fn tile_index(&self, lon_deg: f64, lat_deg: f64) -> (usize, usize) {
+        let (lon, lat) = ((lon_deg + 180.0).rem_euclid(360.0), (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9));
+        (((lon / TILE_DEG) as usize).min(TILES_LON - 1), ((lat / TILE_DEG) as usize).min(TILES_LAT - 1))
+    }
+
+    fn tile(&self, tx: usize, ty: usize) -> &[f32] {
         self.tiles[ty * TILES_LON + tx].get_or_init(|| {
             let (lon0, lat0) = (tx as f64 * TILE_DEG - 180.0, ty as f64 * TILE_DEG - 90.0);
-            let mut terms = Vec::with_capacity((TILE + 1) * (TILE + 1) * self.model.terms());
+            let mut terms = Vec::with_capacity((TILE + 1) * (TILE + 1) * 3 * self.model.terms());
             for b in 0..=TILE {
                 for a in 0..=TILE {
                     let (lon, lat) = (lon0 + a as f64 * CELL_DEG, lat0 + b as f64 * CELL_DEG);
-                    terms.extend(self.model.spatial_terms(lon, lat, self.altitude_km));
+                    terms.extend(self.model.spatial_terms(lon, lat, self.altitude_km).iter().flatten().map(|&v| v as f32));
                 }
             }
             terms.into_boxed_slice()
@@ -118,6 +220,21 @@ mod tests {
             let (worst, rms, size) = error_over(&lattice, lon, lat, 500);
             eprintln!("{name}: RMS {rms:.4} nT, at most {worst:.4} nT (field up to {size:.1} nT)");
         }
+    }
+
+    #[test]
+    fn the_calendar_keeps_the_suns_declination_within_a_thousandth_of_a_degree_and_the_season_exact() {
+        // 2025 and the turn into 2026 inside the span, the rest of 2026 outside it.
+        let calendar = SqCalendar::covering(9131.0, 9500.0);
+        let mut worst: f64 = 0.0;
+        for k in 0..(730 * 24) {
+            let t = 9131.0 + k as f64 / 24.0 + 0.013;
+            let (season, declination) = calendar.at(t);
+            assert_eq!(season, super::super::sq::season(t), "at {t}");
+            worst = worst.max((declination - sun_declination(t)).abs());
+        }
+        eprintln!("the calendar's declination: at most {:.5} degrees off the series", worst.to_degrees());
+        assert!(worst.to_degrees() < 0.001, "{} degrees", worst.to_degrees());
     }
 
     #[test]

@@ -75,31 +75,82 @@ pub fn dst(cfg: &StormConfig, t_h: f64) -> f64 {
 
 /// The storm's field at a point, geodetic north-east-down, nT, `t_h` hours after the onset.
 pub fn ground_field(cfg: &StormConfig, draw: &StormDraw, frame: &GeomagneticFrame, lon: f64, lat: f64, t_h: f64) -> [f64; 3] {
-    if t_h < 0.0 {
-        return [0.0; 3];
+    match StormNow::of(cfg, draw, t_h) {
+        Some(now) => now.at(&StormSite::of(cfg, frame, lon, lat)),
+        None => [0.0; 3],
     }
-    let (lat_m, bearing) = frame.latitude_and_north(lon, lat);
-    let d = dst(cfg, t_h);
-    let q = cfg.induced_share;
-    let mut x_m = d * lat_m.cos();
-    let z = -d * (1.0 - 2.0 * q) / (1.0 + q) * lat_m.sin();
-    // Bays: a sin² pulse of one hour, full size poleward of the configured magnetic latitude.
-    let lat_deg = lat_m.to_degrees().abs();
-    let reach = if lat_deg >= cfg.bay_min_magnetic_lat_deg { 1.0 } else { (-(cfg.bay_min_magnetic_lat_deg - lat_deg) / 10.0).exp() };
-    for &(start, depth) in &draw.bays {
-        let u = t_h - start;
-        if depth != 0.0 && (0.0..1.0).contains(&u) {
-            x_m += depth * reach * (std::f64::consts::PI * u).sin().powi(2);
+}
+
+/// What of a storm's ground field depends on the place alone: the magnetic latitude's sine and
+/// cosine, the bays' reach there, and magnetic north's bearing (kept by what reads one place
+/// again and again, such as a reference station).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StormSite {
+    sin_lat_m: f64,
+    cos_lat_m: f64,
+    bay_reach: f64,
+    sin_bearing: f64,
+    cos_bearing: f64,
+}
+
+impl StormSite {
+    pub fn of(cfg: &StormConfig, frame: &GeomagneticFrame, lon: f64, lat: f64) -> Self {
+        let [sin_lat_m, cos_lat_m, sin_bearing, cos_bearing] = frame.latitude_and_north_sines(lon, lat);
+        // Bays reach full size poleward of the configured magnetic latitude (without bays the
+        // reach multiplies zero).
+        let bay_reach = if cfg.bay_nt > 0.0 {
+            let lat_deg = sin_lat_m.asin().to_degrees().abs();
+            if lat_deg >= cfg.bay_min_magnetic_lat_deg { 1.0 } else { (-(cfg.bay_min_magnetic_lat_deg - lat_deg) / 10.0).exp() }
+        } else {
+            1.0
+        };
+        Self { sin_lat_m, cos_lat_m, bay_reach, sin_bearing, cos_bearing }
+    }
+}
+
+/// What of a storm's ground field depends on the time alone, shared by every place read then:
+/// Dst and the ground's factors for it, the bays' sum and the pulsations, nT.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StormNow {
+    dst_nt: f64,
+    /// `-(1 - 2Q) / (1 + Q)`, the down component's factor.
+    down: f64,
+    /// The bays' sum in magnetic north at full reach.
+    bays_nt: f64,
+    /// Pc5 along magnetic north and east.
+    pc5_nt: [f64; 2],
+}
+
+impl StormNow {
+    /// The storm `t_h` hours after its onset, or `None` before it.
+    pub fn of(cfg: &StormConfig, draw: &StormDraw, t_h: f64) -> Option<Self> {
+        if t_h < 0.0 {
+            return None;
         }
+        let q = cfg.induced_share;
+        // Bays: a sin² pulse of one hour each.
+        let bays_nt = draw
+            .bays
+            .iter()
+            .filter(|&&(start, depth)| depth != 0.0 && (0.0..1.0).contains(&(t_h - start)))
+            .map(|&(start, depth)| depth * (std::f64::consts::PI * (t_h - start)).sin().powi(2))
+            .sum();
+        let mut pc5_nt = [0.0; 2];
+        if cfg.pc5_nt > 0.0 && t_h < cfg.sc_hours + cfg.main_phase_h + cfg.tau_h {
+            let w = std::f64::consts::TAU * t_h / draw.pc5_period_h + draw.pc5_phase;
+            pc5_nt = [cfg.pc5_nt * w.sin(), 0.5 * cfg.pc5_nt * w.cos()];
+        }
+        Some(Self { dst_nt: dst(cfg, t_h), down: -(1.0 - 2.0 * q) / (1.0 + q), bays_nt, pc5_nt })
     }
-    let mut y_m = 0.0;
-    if cfg.pc5_nt > 0.0 && t_h < cfg.sc_hours + cfg.main_phase_h + cfg.tau_h {
-        let w = std::f64::consts::TAU * t_h / draw.pc5_period_h + draw.pc5_phase;
-        x_m += cfg.pc5_nt * w.sin();
-        y_m += 0.5 * cfg.pc5_nt * w.cos();
+
+    /// The field at `site`, geodetic north-east-down, nT.
+    pub fn at(&self, site: &StormSite) -> [f64; 3] {
+        let x_m = self.dst_nt * site.cos_lat_m + self.bays_nt * site.bay_reach + self.pc5_nt[0];
+        let y_m = self.pc5_nt[1];
+        let z = self.dst_nt * self.down * site.sin_lat_m;
+        let (s, c) = (site.sin_bearing, site.cos_bearing);
+        [x_m * c - y_m * s, x_m * s + y_m * c, z]
     }
-    let (s, c) = bearing.sin_cos();
-    [x_m * c - y_m * s, x_m * s + y_m * c, z]
 }
 
 #[cfg(test)]
