@@ -22,6 +22,8 @@
 //! - [`parallel_approach`]: the map-free parallel-approach controller, built on
 //!   `geonav_common::gradient_estimate` (the field's gradients fitted to its own readings),
 //!   `geonav eval --policy parallel`.
+//! - [`stall_search`]: the controller's search once its descent stalls (an outward spiral
+//!   around its best reading; `baselines.parallel_search`).
 
 pub mod afsa;
 pub mod bionic_policy;
@@ -29,6 +31,7 @@ pub mod heading_problem;
 pub mod map_matching;
 pub mod method;
 pub mod parallel_approach;
+pub mod stall_search;
 pub mod trial_flight;
 
 pub use bionic_policy::BionicPolicy;

@@ -6,6 +6,10 @@
 //! distance (the Gauss-Newton step of F), at most `parallel_trust` times the path flown so far,
 //! so the steps can grow geometrically as the fit's base grows.
 //!
+//! With `baselines.parallel_search` it also searches once its descent stalls
+//! ([`crate::stall_search`]): an outward spiral around its best reading, until F falls well
+//! below it.
+//!
 //! It reads only [`geonav_common::env::Measurement`]: the field where it is, its heading, the
 //! task's objective. Its position is its own dead reckoning from the headings and step lengths
 //! it commanded.
@@ -17,6 +21,8 @@ use geonav_common::observation::Observation;
 use geonav_common::parallel_rule::ParallelRule;
 use geonav_common::policy::Policy;
 
+use crate::stall_search::{SearchAdvice, StallSearch};
+
 /// The controller and its running estimate.
 #[derive(Clone, Debug)]
 pub struct ParallelApproach {
@@ -24,11 +30,14 @@ pub struct ParallelApproach {
     estimate: GradientEstimate,
     /// The step length commanded last, km (applied at the next reading).
     commanded_km: f64,
+    /// The search once the descent stalls (`baselines.parallel_search`).
+    search: Option<StallSearch>,
 }
 
 impl ParallelApproach {
     pub fn new(cfg: &BaselinesConfig) -> Self {
-        Self { rule: ParallelRule::new(cfg), estimate: GradientEstimate::new(cfg.parallel_memory_km), commanded_km: 0.0 }
+        let search = cfg.parallel_search.then(|| StallSearch::new(cfg.parallel_search_stall_steps, cfg.parallel_search_spacing_km));
+        Self { rule: ParallelRule::new(cfg), estimate: GradientEstimate::new(cfg.parallel_memory_km), commanded_km: 0.0, search }
     }
 
     /// The current gradient estimate (for tests and diagnostics).
@@ -45,6 +54,9 @@ impl Policy for ParallelApproach {
     fn reset(&mut self) {
         self.estimate.clear();
         self.commanded_km = 0.0;
+        if let Some(s) = &mut self.search {
+            s.reset();
+        }
     }
 
     fn act(&mut self, _obs: &Observation, env: &NavEnv) -> [f32; 2] {
@@ -54,10 +66,28 @@ impl Policy for ParallelApproach {
         } else {
             // The heading now is the one the last step was flown along.
             self.estimate.moved(m.heading, self.commanded_km);
+            if let Some(s) = &mut self.search {
+                s.moved(m.heading, self.commanded_km);
+            }
         }
         self.estimate.observe(m.values);
-        let d = self.rule.decide(&self.estimate, &m.objective, m.values, m.heading, env.spec().max_yaw);
-        let action = env.action_for(d.yaw, d.step_km);
+        let max_yaw = env.spec().max_yaw;
+        let advice = match &mut self.search {
+            Some(s) => s.observe(m.objective.value(m.values), m.heading, max_yaw),
+            None => SearchAdvice::Descend,
+        };
+        let (yaw, step_km) = match advice {
+            SearchAdvice::Fly { yaw, step_km } => (yaw, step_km),
+            SearchAdvice::Restart | SearchAdvice::Descend => {
+                if advice == SearchAdvice::Restart {
+                    self.estimate.clear();
+                    self.estimate.observe(m.values);
+                }
+                let d = self.rule.decide(&self.estimate, &m.objective, m.values, m.heading, max_yaw);
+                (d.yaw, d.step_km)
+            }
+        };
+        let action = env.action_for(yaw, step_km);
         self.commanded_km = env.step_km_of(action);
         action
     }

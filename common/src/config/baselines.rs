@@ -61,6 +61,18 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: a step is at most this many times the path flown so far
     /// (and at least `parallel_probe_km`), so it never extrapolates its fit far beyond its base.
     pub parallel_trust: f64,
+    /// Parallel-approach controller: when its descent stalls (F, as read, has not fallen below
+    /// 0.9 of its best for `parallel_search_stall_steps` steps), fly an outward spiral around
+    /// the best point, `parallel_search_spacing_km` between turns, until a reading falls below
+    /// half that best; then descend again from there with a fresh fit. Not the paper's; off
+    /// by default.
+    pub parallel_search: bool,
+    /// Parallel-approach controller: steps without a 10% fall of F that make a stall
+    /// (`parallel_search` only).
+    pub parallel_search_stall_steps: u32,
+    /// Parallel-approach controller: the search spiral's spacing between turns and between its
+    /// waypoints, km (`parallel_search` only).
+    pub parallel_search_spacing_km: f64,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
     /// Map-matching navigator: how well it knows its launch point, km (1 sigma).
@@ -101,6 +113,9 @@ impl Default for BaselinesConfig {
             parallel_probe_km: 1.0,
             parallel_memory_km: 100.0,
             parallel_trust: 0.2,
+            parallel_search: false,
+            parallel_search_stall_steps: 45,
+            parallel_search_spacing_km: 6.0,
             map_matching_particles: 1000,
             map_matching_start_sigma_km: 1.0,
             map_matching_reading_sigma_nt: 15.0,
@@ -194,6 +209,18 @@ impl BaselinesConfig {
         }
         if !(self.parallel_trust > 0.0 && self.parallel_trust.is_finite()) {
             return Err(ConfigError::Invalid(format!("baselines.parallel_trust must be positive and finite, got {}", self.parallel_trust)));
+        }
+        if !(1..=1000).contains(&self.parallel_search_stall_steps) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_stall_steps must be 1..=1000, got {}",
+                self.parallel_search_stall_steps
+            )));
+        }
+        if !(self.parallel_search_spacing_km > 0.0 && self.parallel_search_spacing_km <= max_step_km) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_spacing_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
+                self.parallel_search_spacing_km
+            )));
         }
         if !(10..=100_000).contains(&self.map_matching_particles) {
             return Err(ConfigError::Invalid(format!(

@@ -231,7 +231,13 @@ mod tests {
         assert!(err.contains("step_reference") && err.contains("gradient_estimate"), "{err}");
         let err = Config::load(None, &["motion.controller_residual=\"while_probing\"".into()]).unwrap_err().to_string();
         assert!(err.contains("controller_residual") && err.contains("\"controller\""), "{err}");
-        for bad in ["baselines.parallel_probe_km=60.0", "baselines.parallel_memory_km=0.0", "baselines.parallel_trust=-1.0"] {
+        for bad in [
+            "baselines.parallel_probe_km=60.0",
+            "baselines.parallel_memory_km=0.0",
+            "baselines.parallel_trust=-1.0",
+            "baselines.parallel_search_stall_steps=0",
+            "baselines.parallel_search_spacing_km=0.0",
+        ] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
             assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");
         }

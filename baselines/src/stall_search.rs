@@ -1,0 +1,186 @@
+//! A search for the goal once a descent of F stalls (`baselines.parallel_search`): what a
+//! map-free method can do where the field's small-scale anomalies make local minima of F, which
+//! a descent cannot leave (docs/disturbed-world.md).
+//!
+//! It watches F as read. After `stall_steps` steps in which F has not fallen below 0.9 of its
+//! best, it flies an outward Archimedean spiral around the point of the best reading (by its
+//! own dead reckoning), `spacing_km` between turns and between waypoints, until a reading falls
+//! below half the best it entered with; then it hands back to the descent, which starts a fresh
+//! fit there. The env ends the episode when the vehicle passes the goal, so the spiral only
+//! has to pass within the goal region.
+
+use geonav_common::geo::wrap_angle;
+
+/// A reading must fall below this share of the best to count as progress.
+const PROGRESS: f64 = 0.9;
+/// A reading below this share of the best the spiral entered with ends the search.
+const FOUND: f64 = 0.5;
+
+/// What the controller should do at this reading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SearchAdvice {
+    /// Go on descending.
+    Descend,
+    /// Descend again from here, on a fresh fit (the search found lower F).
+    Restart,
+    /// Fly this turn (radians, within the yaw limit) and step (km): the spiral.
+    Fly { yaw: f64, step_km: f64 },
+}
+
+/// The stall detector, the dead reckoning and the spiral.
+#[derive(Clone, Debug)]
+pub struct StallSearch {
+    stall_steps: u32,
+    spacing_km: f64,
+    /// Dead-reckoned position since the start, km east and north.
+    position: [f64; 2],
+    best_f: f64,
+    best_at: [f64; 2],
+    /// Readings since F last fell below `PROGRESS` of its best.
+    since_progress: u32,
+    spiral: Option<Spiral>,
+}
+
+/// An outward spiral `r = spacing * theta / 2 pi` around `centre`.
+#[derive(Clone, Copy, Debug)]
+struct Spiral {
+    centre: [f64; 2],
+    theta: f64,
+    /// The best F when the search began.
+    entry_best: f64,
+}
+
+impl Spiral {
+    fn waypoint(&self, spacing_km: f64) -> [f64; 2] {
+        let r = spacing_km * self.theta / std::f64::consts::TAU;
+        [self.centre[0] + r * self.theta.cos(), self.centre[1] + r * self.theta.sin()]
+    }
+
+    /// The next waypoint, about `spacing_km` further along the spiral.
+    fn advance(&mut self, spacing_km: f64) {
+        let r = spacing_km * self.theta / std::f64::consts::TAU;
+        self.theta += spacing_km / r.max(spacing_km);
+    }
+}
+
+impl StallSearch {
+    pub fn new(stall_steps: u32, spacing_km: f64) -> Self {
+        Self { stall_steps, spacing_km, position: [0.0; 2], best_f: f64::INFINITY, best_at: [0.0; 2], since_progress: 0, spiral: None }
+    }
+
+    /// Forgets the episode.
+    pub fn reset(&mut self) {
+        *self = Self::new(self.stall_steps, self.spacing_km);
+    }
+
+    /// Whether the spiral is being flown.
+    pub fn searching(&self) -> bool {
+        self.spiral.is_some()
+    }
+
+    /// The vehicle flew `km` along `heading` (radians from east, counter-clockwise).
+    pub fn moved(&mut self, heading: f64, km: f64) {
+        self.position[0] += km * heading.cos();
+        self.position[1] += km * heading.sin();
+    }
+
+    /// F as read now, with the vehicle's `heading` and its largest turn `max_yaw`.
+    pub fn observe(&mut self, f: f64, heading: f64, max_yaw: f64) -> SearchAdvice {
+        if let Some(spiral) = &self.spiral {
+            if f < FOUND * spiral.entry_best {
+                self.spiral = None;
+                (self.best_f, self.best_at, self.since_progress) = (f, self.position, 0);
+                return SearchAdvice::Restart;
+            }
+            return self.fly(heading, max_yaw);
+        }
+        if f < PROGRESS * self.best_f {
+            self.since_progress = 0;
+        } else {
+            self.since_progress += 1;
+        }
+        if f < self.best_f {
+            (self.best_f, self.best_at) = (f, self.position);
+        }
+        if self.since_progress < self.stall_steps {
+            return SearchAdvice::Descend;
+        }
+        self.since_progress = 0;
+        self.spiral = Some(Spiral { centre: self.best_at, theta: 0.0, entry_best: self.best_f });
+        self.fly(heading, max_yaw)
+    }
+
+    /// Toward the spiral's next waypoint not yet reached: turning in place while it lies beyond
+    /// the yaw limit.
+    fn fly(&mut self, heading: f64, max_yaw: f64) -> SearchAdvice {
+        let spacing = self.spacing_km;
+        let spiral = self.spiral.as_mut().expect("flying a spiral");
+        let (dx, dy) = loop {
+            let w = spiral.waypoint(spacing);
+            let (dx, dy) = (w[0] - self.position[0], w[1] - self.position[1]);
+            if dx.hypot(dy) > 0.5 * spacing {
+                break (dx, dy);
+            }
+            spiral.advance(spacing);
+        };
+        let yaw = wrap_angle(dy.atan2(dx) - heading);
+        if yaw.abs() > max_yaw {
+            SearchAdvice::Fly { yaw: yaw.signum() * max_yaw, step_km: 0.0 }
+        } else {
+            SearchAdvice::Fly { yaw, step_km: dx.hypot(dy) }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_falling_f_is_left_to_the_descent() {
+        let mut s = StallSearch::new(3, 2.0);
+        for k in 0..20 {
+            assert_eq!(s.observe(100.0 * 0.8f64.powi(k), 0.0, 1.0), SearchAdvice::Descend);
+            s.moved(0.0, 1.0);
+        }
+        assert!(!s.searching());
+    }
+
+    #[test]
+    fn a_stall_starts_a_spiral_around_the_best_point_that_grows_by_its_spacing_a_turn() {
+        let (spacing, max_yaw) = (2.0, std::f64::consts::PI);
+        let mut s = StallSearch::new(3, spacing);
+        // Best F at (5, 0), then F stays high: the third reading without progress starts it.
+        s.moved(0.0, 5.0);
+        assert_eq!(s.observe(1.0, 0.0, max_yaw), SearchAdvice::Descend);
+        s.moved(0.0, 1.0);
+        assert_eq!(s.observe(1.0, 0.0, max_yaw), SearchAdvice::Descend);
+        assert_eq!(s.observe(1.0, 0.0, max_yaw), SearchAdvice::Descend);
+        // Fly it, always as advised, for a while: every point stays within the spiral's reach
+        // and the path circles the best point at a growing distance.
+        let mut heading = 0.0;
+        let mut radii = Vec::new();
+        for _ in 0..200 {
+            let SearchAdvice::Fly { yaw, step_km } = s.observe(1.0, heading, max_yaw) else { panic!("searching") };
+            heading = wrap_angle(heading + yaw);
+            s.moved(heading, step_km);
+            radii.push((s.position[0] - 5.0).hypot(s.position[1]));
+        }
+        let (early, late) = (radii[..20].iter().cloned().fold(0.0, f64::max), radii[180..].iter().cloned().fold(0.0, f64::max));
+        assert!(early < 8.0 && late > 3.0 * early, "radii {early:.1} then {late:.1} km");
+        // The last turn of the spiral lies within one spacing of the next.
+        let total_turns = radii.last().unwrap() / spacing;
+        assert!(total_turns > 4.0, "{total_turns} turns");
+    }
+
+    #[test]
+    fn a_reading_below_half_the_best_ends_the_search() {
+        let mut s = StallSearch::new(1, 2.0);
+        assert_eq!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Descend);
+        assert!(matches!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Fly { .. }));
+        assert!(matches!(s.observe(0.6, 0.0, 1.0), SearchAdvice::Fly { .. }), "0.6 of the best is not yet found");
+        assert_eq!(s.observe(0.4, 0.0, 1.0), SearchAdvice::Restart);
+        assert!(!s.searching());
+        assert_eq!(s.observe(0.3, 0.0, 1.0), SearchAdvice::Descend);
+    }
+}

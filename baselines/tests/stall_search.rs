@@ -1,0 +1,41 @@
+//! The controller's search once its descent stalls (`baselines.parallel_search`), where it is
+//! needed: L2's small-scale anomalies, read without any error, make local minima of F that the
+//! plain descent cannot leave (docs/experiments/2026-12-20-calibration.md, section 4).
+
+use std::path::Path;
+
+use geonav_baselines::ParallelApproach;
+use geonav_common::evaluate::evaluate;
+use geonav_common::metrics::SuiteSummary;
+use geonav_common::{Config, World};
+
+#[test]
+fn searching_once_the_descent_stalls_reaches_goals_that_the_anomalies_hide_from_the_descent() {
+    let tuned = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/tuned.toml"));
+    let sets: Vec<String> = [
+        "world.level=\"L2\"",
+        "world.sq.enabled=false",
+        "world.storm.enabled=false",
+        "world.sensor.noise_nt=0",
+        "world.sensor.bias_nt=0",
+        "world.sensor.heading_bias_deg=0",
+        "world.sensor.drift_percent=0",
+    ]
+    .map(String::from)
+    .to_vec();
+    let config = Config::load(Some(tuned), &sets).unwrap();
+    let world = World::new(config.clone()).unwrap();
+    let spec = world.env_spec("unknown").unwrap();
+    // Development tasks (seed 77), not the report's.
+    let tasks = world.tasks(&spec, 77, 200).unwrap();
+    let sr = |search: bool| {
+        let mut b = config.baselines.clone();
+        b.parallel_search = search;
+        let s = SuiteSummary::new("unknown", "parallel", &evaluate(&spec, &tasks, || ParallelApproach::new(&b)));
+        eprintln!("parallel, search {search}: SR {} SPL {:.0} NE {:.1} km", s.sr_permille, s.spl_permille, s.ne_km);
+        s.sr_permille
+    };
+    let (plain, searching) = (sr(false), sr(true));
+    assert!(plain < 850.0, "the anomalies stop the plain descent on some tasks (SR {plain})");
+    assert!(searching >= plain + 40.0, "the search reaches more goals: SR {searching} against {plain}");
+}
