@@ -3,7 +3,8 @@
 //! a descent cannot leave (docs/disturbed-world.md).
 //!
 //! It watches F as read. After `stall_steps` steps in which F has not fallen below 0.9 of its
-//! best, it flies an outward Archimedean spiral around the point of the best reading (by its
+//! best, and with the vehicle within five spacings of the best reading (a descent still under
+//! way, whose progress noise may hide, has left it far behind), it flies an outward Archimedean spiral around the point of the best reading (by its
 //! own dead reckoning), `spacing_km` between turns and between waypoints, until a reading falls
 //! below half the best it entered with; then it hands back to the descent, which starts a fresh
 //! fit there. The env ends the episode when the vehicle passes the goal, so the spiral only
@@ -15,6 +16,8 @@ use geonav_common::geo::wrap_angle;
 const PROGRESS: f64 = 0.9;
 /// A reading below this share of the best the spiral entered with ends the search.
 const FOUND: f64 = 0.5;
+/// A stall is within this many spacings of the best reading.
+const STALL_RADIUS: f64 = 5.0;
 
 /// What the controller should do at this reading.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,7 +105,10 @@ impl StallSearch {
         if f < self.best_f {
             (self.best_f, self.best_at) = (f, self.position);
         }
-        if self.since_progress < self.stall_steps {
+        // A stall is also a place: a descent still under way (whose progress the noise may
+        // hide) has left its best reading far behind.
+        let near_best = (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.spacing_km;
+        if self.since_progress < self.stall_steps || !near_best {
             return SearchAdvice::Descend;
         }
         self.since_progress = 0;
