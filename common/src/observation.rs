@@ -14,6 +14,11 @@ pub const GRADIENT_ADVICE_DIM: usize = 5;
 /// Lengths below this fraction of the longest step read as it (log of 0 is not a number).
 const MIN_LENGTH_FRACTION: f64 = 1e-3;
 
+/// The physical range of [D deg, I deg, B_H nT] as read: D from -180 to 180, I from -90 to 90,
+/// B_H from 0 to 100,000 nT (the Earth's horizontal field is at most about 42,000 nT, and no
+/// world level adds more than a few thousand).
+pub const FIELD_RANGE: [[f64; 2]; 3] = [[-180.0, 180.0], [-90.0, 90.0], [0.0, 100_000.0]];
+
 /// What the map-free gradient estimate advises, for `observation.gradient_estimate`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GradientAdvice {
@@ -86,18 +91,33 @@ impl ObservationEncoder {
             }
     }
 
-    /// The range of each observation value, `(low, high)`: infinite for the standardised field
-    /// values and gaps (a suite may lie anywhere), finite where the encoding bounds them (a
-    /// unit vector, the heading's cos and sin, a capped log, the advice's flags and logs).
+    /// The range of each observation value, `(low, high)`, all finite: the standardised field
+    /// values and gaps from the physical range of [D, I, B_H] ([`FIELD_RANGE`]), the rest
+    /// from the encoding (a unit vector, the heading's cos and sin, a capped log, the advice's
+    /// flags and logs).
     pub fn bounds(&self) -> Vec<(f32, f32)> {
-        let free = (f32::NEG_INFINITY, f32::INFINITY);
+        let ordered = |a: f64, b: f64| (a.min(b) as f32, a.max(b) as f32);
+        let values: Vec<(f32, f32)> = (0..3)
+            .map(|i| {
+                let [lo, hi] = FIELD_RANGE[i];
+                ordered((lo - self.center[i]) * self.inv_scale[i], (hi - self.center[i]) * self.inv_scale[i])
+            })
+            .collect();
+        let gaps: Vec<(f32, f32)> = (0..3)
+            .map(|i| {
+                let span = FIELD_RANGE[i][1] - FIELD_RANGE[i][0];
+                ordered(-span * self.inv_gap_scale[i], span * self.inv_gap_scale[i])
+            })
+            .collect();
         let unit = (-1.0, 1.0);
         let mut b = match self.mode {
-            ObservationMode::Strict => vec![free; 6],
-            ObservationMode::Heading | ObservationMode::GapsHeading => [vec![free; 6], vec![unit; 2]].concat(),
+            ObservationMode::Strict => [values.clone(), values].concat(),
+            ObservationMode::Heading => [values.clone(), values, vec![unit; 2]].concat(),
+            ObservationMode::GapsHeading => [values, gaps, vec![unit; 2]].concat(),
             ObservationMode::DirectionHeading => {
-                let log_gap = (1e-3f64.ln() as f32, self.log_gap_max as f32);
-                [vec![free; 3], vec![unit; 3], vec![log_gap], vec![unit; 2]].concat()
+                let log_gap_max = if self.log_gap_max.is_finite() { self.log_gap_max } else { self.largest_log_gap() };
+                let log_gap = (1e-3f64.ln() as f32, log_gap_max as f32);
+                [values, vec![unit; 3], vec![log_gap], vec![unit; 2]].concat()
             }
         };
         if self.gradient_estimate {
@@ -105,6 +125,12 @@ impl ObservationEncoder {
             b.extend([(0.0, 1.0), unit, unit, log_length, log_length]);
         }
         b
+    }
+
+    /// The log of the largest gap norm the field's physical range allows (the bound of the
+    /// log norm without `observation.log_gap_max`).
+    fn largest_log_gap(&self) -> f64 {
+        (0..3).map(|i| ((FIELD_RANGE[i][1] - FIELD_RANGE[i][0]) * self.inv_gap_scale[i].abs()).powi(2)).sum::<f64>().sqrt().max(1e-3).ln()
     }
 
     /// Encodes `current` and `target` [D deg, I deg, B_H nT] and the heading (radians).
@@ -213,12 +239,12 @@ mod tests {
     }
 
     #[test]
-    fn every_value_lies_within_its_bounds_and_the_bounded_ones_are_finite() {
+    fn every_value_lies_within_its_bounds_and_every_bound_is_finite() {
         let (cur, tgt) = ([1.0, -48.0, 33_000.0], [1.9, -45.0, 35_000.0]);
         let advice = GradientAdvice { step_km: Some([30.0, -400.0]), path_km: 0.01 };
         for mode in [ObservationMode::Strict, ObservationMode::Heading, ObservationMode::GapsHeading, ObservationMode::DirectionHeading] {
-            for gradient_estimate in [false, mode == ObservationMode::DirectionHeading] {
-                let cfg = ObservationConfig { mode, gradient_estimate, log_gap_max: Some(1.25), ..Default::default() };
+            for (gradient_estimate, log_gap_max) in [(false, Some(1.25)), (mode == ObservationMode::DirectionHeading, None)] {
+                let cfg = ObservationConfig { mode, gradient_estimate, log_gap_max, ..Default::default() };
                 let e = ObservationEncoder::new(&cfg, 50.0);
                 let bounds = e.bounds();
                 assert_eq!(bounds.len(), e.dim(), "{mode:?}");
@@ -228,13 +254,15 @@ mod tests {
                         assert!(lo <= v && v <= hi, "{mode:?}: {v} outside [{lo}, {hi}]");
                     }
                 }
-                let finite = bounds.iter().filter(|(lo, hi)| lo.is_finite() && hi.is_finite()).count();
-                let want = match mode {
-                    ObservationMode::Strict => 0,
-                    ObservationMode::DirectionHeading => 6 + if gradient_estimate { 5 } else { 0 },
-                    _ => 2,
-                };
-                assert_eq!(finite, want, "{mode:?}");
+                assert!(bounds.iter().all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi), "{mode:?}: {bounds:?}");
+                // The field's extremes, as current and as target, stay within them too.
+                let [d, i, h] = FIELD_RANGE;
+                for (cur, tgt) in [([d[0], i[0], h[0]], [d[1], i[1], h[1]]), ([d[1], i[1], h[1]], [d[0], i[0], h[0]])] {
+                    let o = e.encode_advised(cur, tgt, f64::sin_cos(1.0), &advice);
+                    for (v, (lo, hi)) in o.as_slice().iter().zip(&bounds) {
+                        assert!(lo <= v && v <= hi, "{mode:?} at the extremes: {v} outside [{lo}, {hi}]");
+                    }
+                }
             }
         }
     }

@@ -15,6 +15,8 @@ MODES = [("strict", False), ("heading", False), ("gaps_heading", False), ("direc
 def test_check_env_passes_for_every_observation_mode(mode, gradient_estimate):
     env = geonav.NavEnv("A", overrides={"observation.mode": mode, "observation.gradient_estimate": gradient_estimate})
     check_env(env, skip_render_check=True)
+    # Every bound finite (the field's physical range), so the checker has nothing to warn of.
+    assert np.isfinite(env.observation_space.low).all() and np.isfinite(env.observation_space.high).all()
     obs, info = env.reset(seed=3)
     assert obs.dtype == np.float32 and obs.shape == (env.obs_dim,)
 
