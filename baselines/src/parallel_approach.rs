@@ -76,13 +76,14 @@ impl Policy for ParallelApproach {
             Some(s) => s.observe(m.objective.value(m.values), m.heading, max_yaw),
             None => SearchAdvice::Descend,
         };
+        if advice == SearchAdvice::Restart {
+            // A fresh fit from the reading the search found.
+            self.estimate.clear();
+            self.estimate.observe(m.values);
+        }
         let (yaw, step_km) = match advice {
             SearchAdvice::Fly { yaw, step_km } => (yaw, step_km),
             SearchAdvice::Restart | SearchAdvice::Descend => {
-                if advice == SearchAdvice::Restart {
-                    self.estimate.clear();
-                    self.estimate.observe(m.values);
-                }
                 let d = self.rule.decide(&self.estimate, &m.objective, m.values, m.heading, max_yaw);
                 (d.yaw, d.step_km)
             }

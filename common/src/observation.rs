@@ -14,6 +14,10 @@ pub const GRADIENT_ADVICE_DIM: usize = 5;
 /// Lengths below this fraction of the longest step read as it (log of 0 is not a number).
 const MIN_LENGTH_FRACTION: f64 = 1e-3;
 
+/// Gap norms below this read as it (`direction_heading`'s log norm; 1e-3 of a typical 40 km gap
+/// is about 40 m).
+const MIN_GAP_NORM: f64 = 1e-3;
+
 /// The physical range of [D deg, I deg, B_H nT] as read: D from -180 to 180, I from -90 to 90,
 /// B_H from 0 to 100,000 nT (the Earth's horizontal field is at most about 42,000 nT, and no
 /// world level adds more than a few thousand).
@@ -116,7 +120,7 @@ impl ObservationEncoder {
             ObservationMode::GapsHeading => [values, gaps, vec![unit; 2]].concat(),
             ObservationMode::DirectionHeading => {
                 let log_gap_max = if self.log_gap_max.is_finite() { self.log_gap_max } else { self.largest_log_gap() };
-                let log_gap = (1e-3f64.ln() as f32, log_gap_max as f32);
+                let log_gap = (MIN_GAP_NORM.ln() as f32, log_gap_max as f32);
                 [values, vec![unit; 3], vec![log_gap], vec![unit; 2]].concat()
             }
         };
@@ -130,7 +134,12 @@ impl ObservationEncoder {
     /// The log of the largest gap norm the field's physical range allows (the bound of the
     /// log norm without `observation.log_gap_max`).
     fn largest_log_gap(&self) -> f64 {
-        (0..3).map(|i| ((FIELD_RANGE[i][1] - FIELD_RANGE[i][0]) * self.inv_gap_scale[i].abs()).powi(2)).sum::<f64>().sqrt().max(1e-3).ln()
+        (0..3)
+            .map(|i| ((FIELD_RANGE[i][1] - FIELD_RANGE[i][0]) * self.inv_gap_scale[i].abs()).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            .max(MIN_GAP_NORM)
+            .ln()
     }
 
     /// Encodes `current` and `target` [D deg, I deg, B_H nT] and the heading (radians).
@@ -175,8 +184,7 @@ impl ObservationEncoder {
                 for i in 0..3 {
                     v[3 + i] = if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 };
                 }
-                // log of the norm; 1e-3 of a typical 40 km gap is about 40 m.
-                v[6] = norm.max(1e-3).ln().min(self.log_gap_max) as f32;
+                v[6] = norm.max(MIN_GAP_NORM).ln().min(self.log_gap_max) as f32;
                 v[7] = c as f32;
                 v[8] = s as f32;
             }

@@ -31,13 +31,8 @@ impl GeomagneticFrame {
     /// At (lon, lat) degrees: the magnetic latitude, and the bearing of magnetic north from
     /// geographic north (clockwise), both radians.
     pub fn latitude_and_north(&self, lon: f64, lat: f64) -> (f64, f64) {
-        let (phi, lat) = (lon.to_radians(), lat.to_radians());
-        let (sl, cl) = lat.sin_cos();
-        let (sp, cp) = (std::f64::consts::FRAC_PI_2 - self.pole_colat).sin_cos();
-        let dlon = self.pole_lon - phi;
-        let sin_lat_m = sl * sp + cl * cp * dlon.cos();
-        let bearing = (dlon.sin() * cp).atan2(cl * sp - sl * cp * dlon.cos());
-        (sin_lat_m.clamp(-1.0, 1.0).asin(), bearing)
+        let [sin_lat_m, _, sin_b, cos_b] = self.latitude_and_north_sines(lon, lat);
+        (sin_lat_m.asin(), sin_b.atan2(cos_b))
     }
 
     /// [`Self::latitude_and_north`] as sines and cosines, `[sin lat_m, cos lat_m, sin bearing,

@@ -103,7 +103,7 @@ impl SqLattice {
     /// Fills every tile over `lon` x `lat` (degrees) now, on the thread pool, so that no reading
     /// there waits for one.
     pub fn prepare(&self, lon: [f64; 2], lat: [f64; 2]) {
-        let (x, y) = (self.tile_index(lon[0], lat[0]), self.tile_index(lon[1], lat[1]));
+        let ((_, x), (_, y)) = (Self::locate(lon[0], lat[0]), Self::locate(lon[1], lat[1]));
         let tiles: Vec<(usize, usize)> =
             (x.1.min(y.1)..=x.1.max(y.1)).flat_map(|ty| (x.0.min(y.0)..=x.0.max(y.0)).map(move |tx| (tx, ty))).collect();
         tiles.par_iter().for_each(|&(tx, ty)| {
@@ -123,8 +123,7 @@ impl SqLattice {
     /// The Sq field at a point at the time of `now`, geodetic north-east-down, nT (see
     /// [`SqModel::field`]).
     pub fn field_at(&self, now: &SqNow, lon_deg: f64, lat_deg: f64) -> [f64; 3] {
-        let (lon, lat) = ((lon_deg + 180.0).rem_euclid(360.0), (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9));
-        let (tx, ty) = self.tile_index(lon_deg, lat_deg);
+        let ((lon, lat), (tx, ty)) = Self::locate(lon_deg, lat_deg);
         let tile = self.tile(tx, ty);
         let (u, v) = ((lon - tx as f64 * TILE_DEG) / CELL_DEG, (lat - ty as f64 * TILE_DEG) / CELL_DEG);
         let (i, j) = ((u as usize).min(TILE - 1), (v as usize).min(TILE - 1));
@@ -152,10 +151,10 @@ impl SqLattice {
         self.field_at(&self.now(&SqCalendar::covering(mjd2000, mjd2000), mjd2000, f107), lon_deg, lat_deg)
     }
 
-    /// The tile holding a point.
-    fn tile_index(&self, lon_deg: f64, lat_deg: f64) -> (usize, usize) {
+    /// A point as degrees east of 180 W and north of 90 S, and the tile holding it.
+    fn locate(lon_deg: f64, lat_deg: f64) -> ((f64, f64), (usize, usize)) {
         let (lon, lat) = ((lon_deg + 180.0).rem_euclid(360.0), (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9));
-        (((lon / TILE_DEG) as usize).min(TILES_LON - 1), ((lat / TILE_DEG) as usize).min(TILES_LAT - 1))
+        ((lon, lat), (((lon / TILE_DEG) as usize).min(TILES_LON - 1), ((lat / TILE_DEG) as usize).min(TILES_LAT - 1)))
     }
 
     fn tile(&self, tx: usize, ty: usize) -> &[f32] {
