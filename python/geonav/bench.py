@@ -56,7 +56,7 @@ def bench_train(region, steps, layers, sets, out):
     t = time.perf_counter()
     result = geonav.train(region, steps, config=layers or None, overrides=overrides, out=out, callback=lambda step, m: seen.append(step))
     wall = time.perf_counter() - t
-    return {"region": region, "steps": steps, "call_s": wall, "loop_s": result.summary["wall_s"], "evaluations": len(seen)}
+    return {"region": region, "steps": steps, "call_s": wall, "loop_s": result.summary["wall_s"], "python_s": result.python_s, "evaluations": len(seen)}
 
 
 def main():

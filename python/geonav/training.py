@@ -35,6 +35,9 @@ class TrainResult:
     stopped_early: bool = False
     #: The run's ``summary.json``: env steps, updates, episodes, wall time, steps per second...
     summary: dict = field(default_factory=dict)
+    #: Seconds the training loop spent in Python (taking the GIL, the callback, signal checks):
+    #: all the Python path adds to the loop of ``geonav train``.
+    python_s: float = 0.0
 
     @property
     def final_policy(self) -> Path:
@@ -77,4 +80,5 @@ def train(
         evaluations=[_metrics(e) for e in s.get("evaluations", [])],
         stopped_early=bool(s.get("stopped_early", False)),
         summary=s,
+        python_s=float(raw["python_s"]),
     )

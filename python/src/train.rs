@@ -32,6 +32,9 @@ struct TrainOutcome {
     run_dir: PathBuf,
     /// `best.safetensors` when an evaluation kept one.
     best_policy: Option<PathBuf>,
+    /// Seconds the training loop spent in Python: taking the GIL, the callback, the signal
+    /// checks (all the Python path adds to the loop; the rest is `geonav train`'s code).
+    python_s: f64,
     summary: TrainSummary,
 }
 
@@ -40,6 +43,17 @@ struct TrainOutcome {
 struct PythonWatch {
     callback: Option<Py<PyAny>>,
     error: Option<PyErr>,
+    /// Time spent in [`Python::attach`] so far, GIL acquisition included.
+    in_python: std::time::Duration,
+}
+
+/// Runs `f` holding the GIL, and adds the time it took (waiting for the GIL included) to
+/// `clock`.
+fn timed_attach<T>(clock: &mut std::time::Duration, f: impl for<'py> FnOnce(Python<'py>) -> T) -> T {
+    let t = std::time::Instant::now();
+    let out = Python::attach(f);
+    *clock += t.elapsed();
+    out
 }
 
 impl PythonWatch {
@@ -52,7 +66,7 @@ impl PythonWatch {
 impl TrainWatch for PythonWatch {
     fn evaluated(&mut self, e: &Evaluation) -> Next {
         let Some(callback) = &self.callback else { return Next::Continue };
-        let answer = Python::attach(|py| -> PyResult<bool> {
+        let answer = timed_attach(&mut self.in_python, |py| -> PyResult<bool> {
             let metrics = PyDict::new(py);
             metrics.set_item("eval/sr", e.sr_permille)?;
             metrics.set_item("eval/spl", e.spl_permille)?;
@@ -69,7 +83,7 @@ impl TrainWatch for PythonWatch {
     }
 
     fn logged(&mut self, _env_steps: u64) -> Next {
-        match Python::attach(|py| py.check_signals()) {
+        match timed_attach(&mut self.in_python, |py| py.check_signals()) {
             Ok(()) => Next::Continue,
             Err(err) => self.stop_with(err),
         }
@@ -137,13 +151,14 @@ pub fn train(
     set_compute_threads(py, config.train.threads)?;
     geonav_common::runtime::tune_malloc();
     let out_dir = out.unwrap_or_else(|| default_run_dir(&config, region));
-    let mut watch = PythonWatch { callback, error: None };
+    let mut watch = PythonWatch { callback, error: None, in_python: std::time::Duration::ZERO };
     let result = py.detach(|| run_training(&config, region, &out_dir, resume, &mut watch));
     if let Some(e) = watch.error {
         return Err(e);
     }
     let summary = result.map_err(pyo3::exceptions::PyValueError::new_err)?;
     let best = out_dir.join(BEST_POLICY_FILE);
-    let outcome = TrainOutcome { best_policy: summary.best.is_some().then_some(best), run_dir: out_dir, summary };
+    let python_s = watch.in_python.as_secs_f64();
+    let outcome = TrainOutcome { best_policy: summary.best.is_some().then_some(best), run_dir: out_dir, python_s, summary };
     serde_json::to_string(&outcome).map_err(|e| PyRuntimeError::new_err(format!("the training outcome: {e}")))
 }

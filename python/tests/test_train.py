@@ -52,6 +52,14 @@ def test_a_callback_that_returns_false_stops_the_run_at_a_checkpoint_and_it_resu
     assert [e["env_steps"] for e in resumed.evaluations] == [1500, 2000]
 
 
+def test_the_time_in_python_counts_the_callbacks_and_not_the_training(tmp_path):
+    # Each of the four validations' callbacks takes at least 0.2 s; the training itself is Rust.
+    result = geonav.train("A", 2000, seed=8, config=LAYERS, out=tmp_path / "run", callback=lambda step, m: time.sleep(0.2))
+    assert 4 * 0.2 <= result.python_s < result.summary["wall_s"]
+    quiet = geonav.train("A", 1000, seed=8, config=LAYERS, out=tmp_path / "quiet")
+    assert 0.0 <= quiet.python_s < 0.2
+
+
 class Enough(Exception):
     pass
 
