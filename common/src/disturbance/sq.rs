@@ -31,6 +31,8 @@ pub struct SqModel {
     /// The dipole's north pole: colatitude and longitude, degrees.
     theta_ngp: f64,
     phi_ngp: f64,
+    /// The sine and cosine of `theta_ngp`, which every reading's magnetic universal time needs.
+    ngp_sin_cos: (f64, f64),
     /// Altitude of the current layer, km.
     h_km: f64,
     /// The Wolf ratio `N` of the F10.7 dependence.
@@ -47,6 +49,8 @@ pub enum DifiError {
     NoHeader,
     #[error("header {0:?}: expected nmax mmax pmin pmax smin smax theta_NGP phi_NGP h N")]
     BadHeader(String),
+    #[error("header {0:?}: at most {MAX_HARMONICS} daily (pmin..pmax) and {MAX_HARMONICS} seasonal (smin..smax) harmonics")]
+    TooManyHarmonics(String),
     #[error("coefficient row {row}: expected {expected} numbers after n and m")]
     BadRow { row: usize, expected: usize },
 }
@@ -71,6 +75,9 @@ impl SqModel {
         let (nmax, mmax) = (f[0] as usize, f[1] as usize);
         let p_vec: Vec<i32> = (f[2] as i32..=f[3] as i32).collect();
         let s_vec: Vec<i32> = (f[4] as i32..=f[5] as i32).collect();
+        if p_vec.len() > MAX_HARMONICS || s_vec.len() > MAX_HARMONICS {
+            return Err(DifiError::TooManyHarmonics(header.into()));
+        }
         let n_nm = mmax * (mmax + 2) + (nmax - mmax) * (2 * mmax + 1);
         let width = 2 * p_vec.len() * s_vec.len();
         let mut rows = Vec::with_capacity(2 * n_nm);
@@ -90,7 +97,8 @@ impl SqModel {
             return Err(DifiError::BadRow { row: rows.len() + 1, expected: width });
         }
         let induced = rows.split_off(n_nm);
-        Ok(Self { nmax, mmax, p_vec, s_vec, theta_ngp: f[6], phi_ngp: f[7], h_km: f[8], wolf_n: f[9], primary: rows, induced })
+        let ngp_sin_cos = (f[6] * (std::f64::consts::PI / 180.0)).sin_cos();
+        Ok(Self { nmax, mmax, p_vec, s_vec, theta_ngp: f[6], phi_ngp: f[7], ngp_sin_cos, h_km: f[8], wolf_n: f[9], primary: rows, induced })
     }
 
     /// The Sq field (primary plus induced), geodetic north-east-down, nT, at geodetic `lat_deg`,
@@ -204,31 +212,44 @@ impl SqModel {
     /// [`Self::time_terms`] with the season (the fraction of the year elapsed) and the sun's
     /// declination (radians) given, as a caller that keeps them per day does.
     pub fn time_terms_given(&self, mjd2000: f64, t_season: f64, declination: f64) -> Vec<f64> {
-        let t_mut = magnetic_universal_time(mjd2000, declination, self.theta_ngp, self.phi_ngp);
+        let mut out = vec![0.0; self.terms()];
+        self.time_terms_into(mjd2000, t_season, declination, &mut out);
+        out
+    }
+
+    /// [`Self::time_terms_given`] written into `out` (of [`Self::terms`] numbers), without
+    /// allocating: what an env does at every reading.
+    pub fn time_terms_into(&self, mjd2000: f64, t_season: f64, declination: f64, out: &mut [f64]) {
+        let t_mut = magnetic_universal_time(mjd2000, declination, self.ngp_sin_cos, self.phi_ngp);
         let two_pi = 2.0 * std::f64::consts::PI;
         // cos and sin of beta = s a + p b from those of a and b by angle addition: two sines
         // and cosines a reading instead of one per term.
-        let (season_k, daily_k) = (multiples(two_pi * t_season, &self.s_vec), multiples(two_pi / 24.0 * t_mut, &self.p_vec));
-        let mut out = Vec::with_capacity(2 * self.p_vec.len() * self.s_vec.len());
-        for &(cs, ss) in &season_k {
-            for &(cp, sp) in &daily_k {
-                out.push(cs * cp - ss * sp);
-                out.push(ss * cp + cs * sp);
+        let (mut season_k, mut daily_k) = ([(0.0, 0.0); MAX_HARMONICS], [(0.0, 0.0); MAX_HARMONICS]);
+        let (season_k, daily_k) = (&mut season_k[..self.s_vec.len()], &mut daily_k[..self.p_vec.len()]);
+        multiples(two_pi * t_season, &self.s_vec, season_k);
+        multiples(two_pi / 24.0 * t_mut, &self.p_vec, daily_k);
+        let mut k = 0;
+        for &(cs, ss) in season_k.iter() {
+            for &(cp, sp) in daily_k.iter() {
+                out[k] = cs * cp - ss * sp;
+                out[k + 1] = ss * cp + cs * sp;
+                k += 2;
             }
         }
-        out
     }
 }
 
-/// `(cos k x, sin k x)` for each `k`, by repeated rotation of `(cos x, sin x)`.
-fn multiples(x: f64, ks: &[i32]) -> Vec<(f64, f64)> {
+/// The most daily or seasonal harmonics a model may have (DIFI-8 has 5 of each).
+pub const MAX_HARMONICS: usize = 16;
+
+/// `(cos k x, sin k x)` for each `k` of `ks`, by repeated rotation of `(cos x, sin x)`, into
+/// `out` (as long as `ks`).
+fn multiples(x: f64, ks: &[i32], out: &mut [(f64, f64)]) {
     let (s, c) = x.sin_cos();
-    ks.iter()
-        .map(|&k| {
-            let step = if k < 0 { (c, -s) } else { (c, s) };
-            (0..k.unsigned_abs()).fold((1.0, 0.0), |(a, b), _| (a * step.0 - b * step.1, b * step.0 + a * step.1))
-        })
-        .collect()
+    for (&k, o) in ks.iter().zip(out) {
+        let step = if k < 0 { (c, -s) } else { (c, s) };
+        *o = (0..k.unsigned_abs()).fold((1.0, 0.0), |(a, b), _| (a * step.0 - b * step.1, b * step.0 + a * step.1));
+    }
 }
 
 /// 2000-01-01 00:00 UT.
@@ -251,15 +272,15 @@ pub fn year_of(day: f64) -> [f64; 2] {
 }
 
 /// Magnetic universal time, hours: the sun's magnetic longitude as an hour of the day, for the
-/// sun's declination `decl` (radians) and a dipole whose north pole is at colatitude
-/// `theta_ngp` and longitude `phi_ngp`.
-fn magnetic_universal_time(mjd2000: f64, decl: f64, theta_ngp: f64, phi_ngp: f64) -> f64 {
+/// sun's declination `decl` (radians) and a dipole whose north pole is at longitude `phi_ngp`
+/// and at the colatitude whose sine and cosine are `ngp_sin_cos`.
+fn magnetic_universal_time(mjd2000: f64, decl: f64, ngp_sin_cos: (f64, f64), phi_ngp: f64) -> f64 {
     let rad = std::f64::consts::PI / 180.0;
     let ut = (mjd2000 - mjd2000.floor()) * 24.0;
     let phi_s = 15.0 * (12.0 - ut);
     let theta_s = 90.0 - decl / rad;
-    let (t0, ts, dphi) = (theta_ngp * rad, theta_s * rad, (phi_s - phi_ngp) * rad);
-    let ((s0, c0), (ss, cs), (sd, cd)) = (t0.sin_cos(), ts.sin_cos(), dphi.sin_cos());
+    let (ts, dphi) = (theta_s * rad, (phi_s - phi_ngp) * rad);
+    let ((s0, c0), (ss, cs), (sd, cd)) = (ngp_sin_cos, ts.sin_cos(), dphi.sin_cos());
     let eopp = ss * sd;
     let eadj = c0 * ss * cd - s0 * cs;
     12.0 - eopp.atan2(eadj) / rad / 15.0
@@ -299,6 +320,26 @@ mod tests {
         assert_eq!(m.primary.len(), 1368);
         assert_eq!(SqModel::parse("# only a comment\n").err(), Some(DifiError::NoHeader));
         assert!(matches!(SqModel::parse("1 1 0 0 0 0 9 287 110 0.01\n001 +00 1\n"), Err(DifiError::BadRow { row: 1, .. })));
+        // 17 daily harmonics (0..16): more than a reading's fixed-size tables hold.
+        assert!(matches!(SqModel::parse("1 1 0 16 0 0 9 287 110 0.01\n"), Err(DifiError::TooManyHarmonics(_))));
+    }
+
+    #[test]
+    fn the_time_terms_by_angle_addition_are_the_direct_cosines_and_sines() {
+        let m = SqModel::difi8();
+        let (mjd2000, season, declination) = (9205.3, 0.2, 0.05);
+        let mut out = vec![f64::NAN; m.terms()];
+        m.time_terms_into(mjd2000, season, declination, &mut out);
+        let t_mut = magnetic_universal_time(mjd2000, declination, m.ngp_sin_cos, m.phi_ngp);
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let mut k = 0;
+        for &sk in &m.s_vec {
+            for &pk in &m.p_vec {
+                let beta = sk as f64 * two_pi * season + pk as f64 * two_pi / 24.0 * t_mut;
+                assert!((out[k] - beta.cos()).abs() < 1e-12 && (out[k + 1] - beta.sin()).abs() < 1e-12, "s {sk} p {pk}");
+                k += 2;
+            }
+        }
     }
 
     #[test]

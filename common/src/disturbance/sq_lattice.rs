@@ -77,8 +77,12 @@ impl SqCalendar {
     }
 }
 
-/// DIFI-8's time terms at one time, with its F10.7 factor folded in.
-pub struct SqNow(Vec<f64>);
+/// DIFI-8's time terms at one time, with its F10.7 factor folded in (the first `len` of
+/// `terms`).
+pub struct SqNow {
+    terms: [f64; MAX_TERMS],
+    len: usize,
+}
 
 impl SqLattice {
     /// An empty lattice of DIFI-8 at `altitude_km`.
@@ -115,9 +119,11 @@ impl SqLattice {
     pub fn now(&self, calendar: &SqCalendar, mjd2000: f64, f107: f64) -> SqNow {
         let (season, declination) = calendar.at(mjd2000);
         let w = self.model.wolf_factor(f107);
-        let mut terms = self.model.time_terms_given(mjd2000, season, declination);
-        terms.iter_mut().for_each(|t| *t *= w);
-        SqNow(terms)
+        let len = self.model.terms();
+        let mut terms = [0.0; MAX_TERMS];
+        self.model.time_terms_into(mjd2000, season, declination, &mut terms[..len]);
+        terms[..len].iter_mut().for_each(|t| *t *= w);
+        SqNow { terms, len }
     }
 
     /// The Sq field at a point at the time of `now`, geodetic north-east-down, nT (see
@@ -131,15 +137,11 @@ impl SqLattice {
         let n3 = 3 * self.model.terms();
         let node = |a: usize, b: usize| &tile[((b * (TILE + 1)) + a) * n3..][..n3];
         let w = [(1.0 - fu) * (1.0 - fv), fu * (1.0 - fv), (1.0 - fu) * fv, fu * fv];
-        let (c0, c1, c2, c3) = (node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1));
-        // Blend the corners' terms (a loop the compiler vectorises), then sum them against the
-        // time terms.
+        // Blend the corners' terms, then sum them against the time terms.
         let mut blend = [0.0; 3 * MAX_TERMS];
-        for (k, out) in blend[..n3].iter_mut().enumerate() {
-            *out = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
-        }
+        blend_corners(w, [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)], &mut blend[..n3]);
         let mut b = [0.0; 3];
-        for (t, g) in now.0.iter().zip(blend[..n3].chunks_exact(3)) {
+        for (t, g) in now.terms[..now.len].iter().zip(blend[..n3].chunks_exact(3)) {
             (0..3).for_each(|m| b[m] += t * g[m]);
         }
         b
@@ -169,6 +171,18 @@ impl SqLattice {
             }
             terms.into_boxed_slice()
         })
+    }
+}
+
+/// `out[k] = sum_c w[c] corners[c][k]`, in double precision: a loop compiled for several
+/// instruction sets, the best one the CPU has picked at run time (the `multiversion` crate; the
+/// workspace itself targets the baseline x86-64). Each sum is the same additions in the same
+/// order on every target, so every target gives the same bits.
+#[multiversion::multiversion(targets = "simd")]
+fn blend_corners(w: [f64; 4], corners: [&[f32]; 4], out: &mut [f64]) {
+    let [c0, c1, c2, c3] = corners.map(|c| &c[..out.len()]);
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
     }
 }
 
