@@ -28,11 +28,11 @@ pub struct SqModel {
     mmax: usize,
     p_vec: Vec<i32>,
     s_vec: Vec<i32>,
-    /// The dipole's north pole: colatitude and longitude, degrees.
-    theta_ngp: f64,
-    phi_ngp: f64,
-    /// The sine and cosine of `theta_ngp`, which every reading's magnetic universal time needs.
+    /// The dipole's north pole: the sine and cosine of its colatitude (the header's `theta_NGP`,
+    /// which the dipole frame and every reading's magnetic universal time need as such), and its
+    /// longitude, degrees.
     ngp_sin_cos: (f64, f64),
+    phi_ngp: f64,
     /// Altitude of the current layer, km.
     h_km: f64,
     /// The Wolf ratio `N` of the F10.7 dependence.
@@ -98,7 +98,7 @@ impl SqModel {
         }
         let induced = rows.split_off(n_nm);
         let ngp_sin_cos = (f[6] * (std::f64::consts::PI / 180.0)).sin_cos();
-        Ok(Self { nmax, mmax, p_vec, s_vec, theta_ngp: f[6], phi_ngp: f[7], ngp_sin_cos, h_km: f[8], wolf_n: f[9], primary: rows, induced })
+        Ok(Self { nmax, mmax, p_vec, s_vec, ngp_sin_cos, phi_ngp: f[7], h_km: f[8], wolf_n: f[9], primary: rows, induced })
     }
 
     /// The Sq field (primary plus induced), geodetic north-east-down, nT, at geodetic `lat_deg`,
@@ -182,7 +182,7 @@ impl SqModel {
     /// 2 x 2 rotation of (theta, phi) components from geographic to dipole.
     fn to_dipole(&self, theta: f64, phi: f64) -> (f64, f64, [[f64; 2]; 2]) {
         let rad = std::f64::consts::PI / 180.0;
-        let (stb, ctb) = (self.theta_ngp * rad).sin_cos();
+        let (stb, ctb) = self.ngp_sin_cos;
         let (spb, cpb) = (self.phi_ngp * rad).sin_cos();
         let a = [[ctb * cpb, ctb * spb, -stb], [-spb, cpb, 0.0], [stb * cpb, stb * spb, ctb]];
         let (st, ct) = (theta * rad).sin_cos();
@@ -240,7 +240,7 @@ impl SqModel {
 }
 
 /// The most daily or seasonal harmonics a model may have (DIFI-8 has 5 of each).
-pub const MAX_HARMONICS: usize = 16;
+const MAX_HARMONICS: usize = 16;
 
 /// `(cos k x, sin k x)` for each `k` of `ks`, by repeated rotation of `(cos x, sin x)`, into
 /// `out` (as long as `ks`).
