@@ -2,6 +2,8 @@
 
 use std::time::{Duration, Instant};
 
+use geonav_common::World;
+use geonav_common::config::TeacherConfig;
 use geonav_common::exploration;
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::seed_streams::SeedStreams;
@@ -10,7 +12,6 @@ use geonav_common::train_env::{TeacherEnv, TrainEnv};
 use geonav_common::wire::codec::{Expectation, MAX_EPISODES_PER_REPORT};
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, EpisodeStat, EpisodeStats, NO_POLICY, Role};
-use geonav_common::{Config, World};
 use geonav_transport::{Delivery, ExperiencePublisher, Identity, MessagePublisher, MessageSubscriber, Transport};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -85,8 +86,8 @@ pub fn identity(opts: &ActorOptions) -> Result<Identity> {
 
 /// Runs actor `opts` on `transport` (connected with [`identity`]) until its learner says stop
 /// or `shutdown` is requested.
-pub fn run(config: &Config, opts: &ActorOptions, transport: Box<dyn Transport>, shutdown: &Shutdown) -> Result<ActorSummary> {
-    let config = &config.for_teacher(opts.reward);
+pub fn run(config: &TeacherConfig, opts: &ActorOptions, transport: Box<dyn Transport>, shutdown: &Shutdown) -> Result<ActorSummary> {
+    let config = &config.with_reward(opts.reward);
     let mut actor = Actor::open(config, opts, transport)?;
     while !shutdown.requested() && !actor.summary.stopped_by_learner {
         actor.read_control()?;
@@ -119,7 +120,7 @@ struct Endpoints {
 /// actor ([`Actor::starve`]) asks again and resends what was not acknowledged, a fed one
 /// steps one of its envs and sends the block once it is full or uses up the credits.
 struct Actor<'a> {
-    config: &'a Config,
+    config: &'a TeacherConfig,
     index: u32,
     incarnation: u64,
     shape: PolicyShape,
@@ -147,10 +148,10 @@ struct Actor<'a> {
 
 impl<'a> Actor<'a> {
     /// Its envs (seeded from the actor's own stream) and its endpoints.
-    fn open(config: &'a Config, opts: &ActorOptions, transport: Box<dyn Transport>) -> Result<Self> {
+    fn open(config: &'a TeacherConfig, opts: &ActorOptions, transport: Box<dyn Transport>) -> Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         let sys = &config.system;
-        let world = World::new(config.clone())?;
+        let world = World::new(config.env.clone())?;
         if !sys.regions.contains(&opts.region) {
             return Err(ActorError::UnknownRegion(opts.region.clone()));
         }
@@ -164,7 +165,7 @@ impl<'a> Actor<'a> {
         let seeds = if opts.restarted { first_life.later_life(incarnation) } else { first_life };
         let mut slots = Vec::with_capacity(sys.envs_per_actor as usize);
         for e in 0..sys.envs_per_actor as u64 {
-            let mut env = TeacherEnv::new(&world, &opts.region, seeds.env(e))?;
+            let mut env = TeacherEnv::new(&world, &config.train, &opts.region, seeds.env(e))?;
             let mut obs = vec![0.0; env.obs_dim()];
             env.reset(Some(seeds.first_episode(e)), &mut obs)?;
             slots.push(Slot { env, obs, ret: 0.0, len: 0 });

@@ -6,8 +6,8 @@
 use std::sync::Arc;
 
 use geonav_baselines::{BionicPolicy, Method};
-use geonav_common::Config;
 use geonav_common::config::BaselinesConfig;
+use geonav_common::config::EnvConfig;
 use geonav_common::env::{EnvSpec, NavEnv};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::field::ModelKind;
@@ -18,13 +18,13 @@ use geonav_common::policy::Policy;
 use geonav_common::region::{Area, Bounds};
 use geonav_common::task::TaskSampler;
 
-fn linear_spec() -> (Config, Arc<EnvSpec>) {
+fn linear_spec() -> (EnvConfig, Arc<EnvSpec>) {
     linear_spec_with_cells(0.02)
 }
 
 /// The linear field on a grid of `cell_deg` cells (the real grid's are 0.01 degrees).
-fn linear_spec_with_cells(cell_deg: f64) -> (Config, Arc<EnvSpec>) {
-    let config = Config::default();
+fn linear_spec_with_cells(cell_deg: f64) -> (EnvConfig, Arc<EnvSpec>) {
+    let config = EnvConfig::default();
     let bounds = Bounds { lon: [100.0, 110.0], lat: [-30.0, -20.0] };
     let spec = GridSpec {
         model: ModelKind::Igrf14,
@@ -57,7 +57,7 @@ fn linear_spec_with_cells(cell_deg: f64) -> (Config, Arc<EnvSpec>) {
 
 /// The linear field with actions relative to the parallel-approach controller (probes of 3 km),
 /// and the plain spec whose grid, map and tasks it flies.
-fn controller_referenced_spec() -> (Config, Arc<EnvSpec>) {
+fn controller_referenced_spec() -> (EnvConfig, Arc<EnvSpec>) {
     use geonav_common::config::{ObservationMode, StepReference, YawReference};
     let (mut config, plain) = linear_spec();
     config.baselines.parallel_probe_km = 3.0;

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use geonav_baselines::{Method, TrialFlight};
-use geonav_common::Config;
+use geonav_common::config::EnvConfig;
 use geonav_common::env::{EnvSpec, NavEnv};
 use geonav_common::evaluate::run_episode;
 use geonav_common::field::ModelKind;
@@ -29,8 +29,8 @@ fn profile(lon: f64) -> f64 {
     (lon - GOAL_LON) - 0.5 * (-u * u).exp()
 }
 
-fn trap_spec() -> (Config, Arc<EnvSpec>) {
-    let config = Config::default();
+fn trap_spec() -> (EnvConfig, Arc<EnvSpec>) {
+    let config = EnvConfig::default();
     let bounds = Bounds { lon: [103.0, 107.0], lat: [-27.0, -23.0] };
     let cell_deg = 0.01;
     let spec = GridSpec {

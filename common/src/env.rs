@@ -21,7 +21,7 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use crate::config::{Config, ControllerResidual, RewardConfig, RewardMode, StepReference, YawReference};
+use crate::config::{ControllerResidual, EnvConfig, RewardConfig, RewardMode, StepReference, YawReference};
 use crate::disturbance::{Disturbances, EpisodeDisturbance};
 use crate::geo::{Fix, LonLat, wrap_angle};
 use crate::gradient_estimate::GradientEstimate;
@@ -66,7 +66,7 @@ pub struct EnvSpec {
 
 impl EnvSpec {
     /// The spec of `suite` from `config`, over `grid` (which must cover `map`).
-    pub fn new(config: &Config, suite: &str, grid: Arc<Grid>, map: Bounds, sampler: TaskSampler) -> Self {
+    pub fn new(config: &EnvConfig, suite: &str, grid: Arc<Grid>, map: Bounds, sampler: TaskSampler) -> Self {
         Self {
             suite: suite.to_string(),
             grid,

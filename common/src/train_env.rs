@@ -3,6 +3,7 @@
 //! come from several regions in turn (`train.task_regions`) and several world levels
 //! (`train.world_levels`).
 
+use crate::config::TrainConfig;
 use crate::env::NavEnv;
 use crate::seed_streams::SeedStreams;
 use crate::task::TaskError;
@@ -42,9 +43,12 @@ pub struct NavTrainEnv {
 }
 
 impl NavTrainEnv {
-    pub fn new(env: NavEnv, config: &crate::Config) -> Self {
-        let lost_f = (config.train.lost_f > 0.0).then_some(config.train.lost_f);
-        Self { env, lost_f, lost_reward: config.reward.out_of_map_reward as f32 }
+    /// `env`, ending episodes once F exceeds `train.lost_f` (0: never) with the out-of-map
+    /// reward.
+    pub fn new(env: NavEnv, train: &TrainConfig) -> Self {
+        let lost_f = (train.lost_f > 0.0).then_some(train.lost_f);
+        let lost_reward = env.spec().reward.out_of_map_reward as f32;
+        Self { env, lost_f, lost_reward }
     }
 }
 
@@ -83,25 +87,24 @@ impl TeacherEnv {
     /// region's env with `seed` itself; otherwise one env per listed region, each seeded from
     /// `seed` by a stream named after the region (so the order of the list does not change
     /// any region's tasks).
-    pub fn new(world: &World, region: &str, seed: u64) -> Result<Self, WorldError> {
-        let config = world.config();
-        let regions = &config.train.task_regions;
+    pub fn new(world: &World, train: &TrainConfig, region: &str, seed: u64) -> Result<Self, WorldError> {
+        let regions = &train.task_regions;
         let one_world = |w: &World, seed: u64| -> Result<Vec<NavTrainEnv>, WorldError> {
             if regions.is_empty() {
-                Ok(vec![NavTrainEnv::new(w.env(region, seed)?, config)])
+                Ok(vec![NavTrainEnv::new(w.env(region, seed)?, train)])
             } else {
                 let streams = SeedStreams::new(seed);
-                regions.iter().map(|r| Ok(NavTrainEnv::new(w.env(r, streams.named(&format!("task-region-{r}")))?, config))).collect()
+                regions.iter().map(|r| Ok(NavTrainEnv::new(w.env(r, streams.named(&format!("task-region-{r}")))?, train))).collect()
             }
         };
-        let levels = world.training_worlds()?;
+        let levels = world.training_worlds(&train.world_levels)?;
         let envs = if levels.is_empty() {
             one_world(world, seed)?
         } else {
             // One env per (level, region), each level's from a stream named after it.
             let streams = SeedStreams::new(seed);
             let mut envs = Vec::new();
-            for (w, level) in levels.iter().zip(&config.train.world_levels) {
+            for (w, level) in levels.iter().zip(&train.world_levels) {
                 envs.extend(one_world(w, streams.named(&format!("world-level-{}", level.name())))?);
             }
             envs

@@ -1,4 +1,4 @@
-//! The world of a run: the config, the field grids (built or loaded once, shared), and the
+//! The world of a run: its sections of the config ([`EnvConfig`]), the field grids (built or loaded once, shared), and the
 //! suites tasks are drawn from.
 //!
 //! Suites: each training region by name (`A`..`D` by default), `unknown` (the map minus every
@@ -7,7 +7,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use crate::config::{Config, ConfigError};
+use crate::config::{ConfigError, EnvConfig, WorldLevel};
 use crate::disturbance::{Crust, Disturbances};
 use crate::env::{EnvSpec, NavEnv};
 use crate::field::FieldModel;
@@ -29,9 +29,9 @@ pub enum WorldError {
     Task { suite: String, source: TaskError },
 }
 
-/// The config plus lazily built, shared grids.
+/// The world's sections of the config plus lazily built, shared grids.
 pub struct World {
-    config: Config,
+    config: EnvConfig,
     model: FieldModel,
     /// The disturbed world's shared part (`None`: the ideal world).
     disturbances: Option<Arc<Disturbances>>,
@@ -39,15 +39,17 @@ pub struct World {
 }
 
 impl World {
-    /// A world from a validated config. No grid is built until a suite needs one.
-    pub fn new(config: Config) -> Result<Self, WorldError> {
+    /// A world from the world's sections of a config (a whole [`crate::Config`] converts),
+    /// checked. No grid is built until a suite needs one.
+    pub fn new(config: impl Into<EnvConfig>) -> Result<Self, WorldError> {
+        let config = config.into();
         config.validate()?;
         let model = config.field.model()?;
         let disturbances = Disturbances::new(&config.world, &config.field)?.map(Arc::new);
         Ok(Self { config, model, disturbances, grids: Mutex::new(Vec::new()) })
     }
 
-    pub fn config(&self) -> &Config {
+    pub fn config(&self) -> &EnvConfig {
         &self.config
     }
 
@@ -55,12 +57,11 @@ impl World {
         &self.model
     }
 
-    /// The worlds of `train.world_levels` (each this config with `[world]` at that level), or
-    /// none when the list is empty (train in this world alone). Their grids come from the same
-    /// cache.
-    pub fn training_worlds(&self) -> Result<Vec<World>, WorldError> {
-        let c = &self.config;
-        c.train.world_levels.iter().map(|&l| World::new(c.at_world_level(l))).collect()
+    /// The worlds of `levels` (`train.world_levels`: each this world with `[world]` at that
+    /// level), or none when the list is empty (train in this world alone). Their grids come
+    /// from the same cache.
+    pub fn training_worlds(&self, levels: &[WorldLevel]) -> Result<Vec<World>, WorldError> {
+        levels.iter().map(|&l| World::new(self.config.at_world_level(l))).collect()
     }
 
     /// The disturbed world's shared part, or `None` for the ideal world.
@@ -115,7 +116,7 @@ impl World {
     }
 
     /// The env spec of a suite, on the same grid and tasks, with `physical` actions that name
-    /// the motion itself ([`Config::with_physical_motion`]): what a method that decides a
+    /// the motion itself ([`EnvConfig::with_physical_motion`]): what a method that decides a
     /// heading and a step length (the oracle, the baselines) is evaluated in.
     pub fn env_spec_for(&self, suite: &str, physical: bool) -> Result<Arc<EnvSpec>, WorldError> {
         let (map, area) = self.suite_area(suite)?;

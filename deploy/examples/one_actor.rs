@@ -1,7 +1,8 @@
 //! One actor against one learner, from Rust, over iceoryx2 shared memory: the learner trains
 //! TD3 on region A from the actor's experience and stops it after 3000 env steps. Each role is
-//! started the way the supervisor starts it: its `run` with the config and its options, a
-//! transport connected as the role's identity, and one shutdown signal for both.
+//! started the way the supervisor starts it: its `run` with its own sections of the config
+//! (`Config::teacher`), its options, a transport connected as the role's identity, and one
+//! shutdown signal for both.
 //!
 //!     cargo run --release -p geonav --example one_actor
 use geonav_actor::ActorOptions;
@@ -13,6 +14,8 @@ use geonav_transport::connect;
 fn main() -> anyhow::Result<()> {
     let sets = ["train.total_timesteps=3000", "td3.learning_starts=1000", "train.eval_every=0"].map(String::from);
     let config = Config::load(None, &sets)?;
+    // The teacher's sections (the world's, td3, train, system): what its learner and actors run with.
+    let teacher = config.teacher(None);
     let (run, out) = (format!("example-{}", std::process::id()), tempfile::tempdir()?);
     let shutdown = Shutdown::new();
     let learner = LearnerOptions {
@@ -28,11 +31,11 @@ fn main() -> anyhow::Result<()> {
     let (learned, acted) = std::thread::scope(|s| {
         let learning = s.spawn(|| -> anyhow::Result<_> {
             let transport = connect(&config.transport, geonav_learner::distributed::identity(&learner)?)?;
-            Ok(geonav_learner::distributed::run(&config, &learner, transport, &shutdown)?)
+            Ok(geonav_learner::distributed::run(&teacher, &learner, transport, &shutdown)?)
         });
         let acted = (|| -> anyhow::Result<_> {
             let transport = connect(&config.transport, geonav_actor::identity(&actor)?)?;
-            Ok(geonav_actor::run(&config, &actor, transport, &shutdown)?)
+            Ok(geonav_actor::run(&teacher, &actor, transport, &shutdown)?)
         })();
         (learning.join().expect("the learner thread does not panic"), acted)
     });

@@ -19,7 +19,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use candle_core::{Device, Tensor};
-use geonav_common::config::StudentSelection;
+use geonav_common::World;
+use geonav_common::config::{DistillConfig, DistillerConfig, StudentSelection};
 use geonav_common::env::EnvSpec;
 use geonav_common::error_context::Context;
 use geonav_common::evaluate::evaluate;
@@ -32,7 +33,6 @@ use geonav_common::nn::policy::{NetworkPolicy, PolicyNet, PolicyShape, PolicySna
 use geonav_common::seed_streams::SeedStreams;
 use geonav_common::task::Task;
 use geonav_common::tensorboard::EventWriter;
-use geonav_common::{Config, World};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -102,19 +102,19 @@ fn mean_over(scores: &[RegionScore], metric: fn(&RegionScore) -> f64) -> f64 {
 }
 
 /// Runs (or resumes) a distillation of `opts.teachers` into one student.
-pub fn distill(config: &Config, opts: &DistillOptions, shutdown: &Shutdown) -> Result<DistillSummary> {
+pub fn distill(config: &DistillerConfig, opts: &DistillOptions, shutdown: &Shutdown) -> Result<DistillSummary> {
     let c = &config.distill;
     std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
-    let world = World::new(config.clone())?;
+    let world = World::new(config.env.clone())?;
     // The rollouts' worlds: `train.world_levels` in turn, round by round (or this one).
-    let levels = world.training_worlds()?;
+    let levels = world.training_worlds(&config.train.world_levels)?;
     let rollout_worlds: Vec<&World> = if levels.is_empty() { vec![&world] } else { levels.iter().collect() };
     let (mut teachers, shape) = load_teachers(&world, &opts.teachers)?;
     let regions: Vec<String> = opts.teachers.iter().map(|(r, _)| r.clone()).collect();
     let ckpt_dir = network_file::checkpoint_dir(&opts.out_dir);
-    let (mut student, mut datasets, mut state) = match opts.resume.then(|| load_latest(&ckpt_dir, config, shape, &regions)).transpose()? {
+    let (mut student, mut datasets, mut state) = match opts.resume.then(|| load_latest(&ckpt_dir, c, shape, &regions)).transpose()? {
         Some(Some(loaded)) => loaded,
-        _ => fresh(config, shape, &regions)?,
+        _ => fresh(c, shape, &regions)?,
     };
     let mut validation = Vec::new();
     let seeds = SeedStreams::new(c.seed);
@@ -145,7 +145,7 @@ pub fn distill(config: &Config, opts: &DistillOptions, shutdown: &Shutdown) -> R
             let mut env = RegionEnv::new(w.env(region, seeds.distill_env(region, state.round))?)?;
             collect(&mut env, &mut snapshot, &mut teachers[i], c.states_per_round, beta, &mut state.rng, &mut datasets[i])?;
         }
-        let losses = train_round(&mut student, &datasets, config, &mut state.rng)?;
+        let losses = train_round(&mut student, &datasets, c, &mut state.rng)?;
         let scores = validate(&student, &validation)?;
         let score = match c.select {
             StudentSelection::Sr => mean_over(&scores, |s| s.sr_permille),
@@ -212,8 +212,7 @@ fn load_teachers(world: &World, teachers: &[(String, PathBuf)]) -> Result<(Vec<P
 }
 
 /// A new student, empty datasets, and round 0.
-fn fresh(config: &Config, shape: PolicyShape, regions: &[String]) -> Result<(Student, Vec<Dataset>, DistillState)> {
-    let c = &config.distill;
+fn fresh(c: &DistillConfig, shape: PolicyShape, regions: &[String]) -> Result<(Student, Vec<Dataset>, DistillState)> {
     let mut rng = Pcg64Mcg::seed_from_u64(c.seed);
     let student = Student::new(shape, c.learning_rate, &mut rng)?;
     let datasets = regions.iter().map(|_| Dataset::new(shape.obs_dim, shape.act_dim, c.dataset_capacity)).collect();
@@ -279,8 +278,7 @@ fn open_log(log_path: &Path, resume: bool, round: u32) -> Result<std::fs::File> 
 
 /// `distill.updates_per_round` MSE steps, batches interleaved round robin over the regions'
 /// non-empty datasets; the mean loss per region (NaN for one that got no batch).
-fn train_round(student: &mut Student, datasets: &[Dataset], config: &Config, rng: &mut Pcg64Mcg) -> Result<Vec<f64>> {
-    let c = &config.distill;
+fn train_round(student: &mut Student, datasets: &[Dataset], c: &DistillConfig, rng: &mut Pcg64Mcg) -> Result<Vec<f64>> {
     let nonempty: Vec<usize> = (0..datasets.len()).filter(|&i| !datasets[i].is_empty()).collect();
     let mut losses = vec![(0.0f64, 0u64); datasets.len()];
     for u in 0..c.updates_per_round {
@@ -346,7 +344,7 @@ type Restored = (Student, Vec<Dataset>, DistillState);
 
 /// The newest usable checkpoint (older ones are tried when newer ones fail; each failure is
 /// logged with its reason). `None`: there is none.
-fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> Result<Option<Restored>> {
+fn load_latest(dir: &Path, config: &DistillConfig, shape: PolicyShape, regions: &[String]) -> Result<Option<Restored>> {
     let files = network_file::list(dir);
     for path in &files {
         match load(path, config, shape, regions) {
@@ -363,7 +361,7 @@ fn load_latest(dir: &Path, config: &Config, shape: PolicyShape, regions: &[Strin
     Ok(None)
 }
 
-fn load(path: &Path, config: &Config, shape: PolicyShape, regions: &[String]) -> Result<Restored, CheckpointError> {
+fn load(path: &Path, config: &DistillConfig, shape: PolicyShape, regions: &[String]) -> Result<Restored, CheckpointError> {
     let (tensors, meta) = read(path)?;
     expect_format_version(path, &meta, FORMAT_VERSION)?;
     let state: DistillState = serde_json::from_str(&meta).map_err(|e| invalid(path, format!("bad metadata: {e}")))?;
@@ -374,10 +372,10 @@ fn load(path: &Path, config: &Config, shape: PolicyShape, regions: &[String]) ->
         ));
     }
     let mlp = read_mlp(&tensors, path, "actor.", geonav_common::nn::mlp::Head::Tanh, shape.mlp())?;
-    let opt = read_adam(&tensors, path, "adam.", &mlp, config.distill.learning_rate, state.adam_t)?;
+    let opt = read_adam(&tensors, path, "adam.", &mlp, config.learning_rate, state.adam_t)?;
     let mut datasets = Vec::new();
     for i in 0..regions.len() {
-        let mut d = Dataset::new(shape.obs_dim, shape.act_dim, config.distill.dataset_capacity);
+        let mut d = Dataset::new(shape.obs_dim, shape.act_dim, config.dataset_capacity);
         for (name, dim, dst) in [("obs", shape.obs_dim, &mut d.obs), ("actions", shape.act_dim, &mut d.actions)] {
             let key = format!("dataset.{i}.{name}");
             let t = tensors.get(&key).ok_or_else(|| invalid(path, format!("tensor {key} is missing")))?;

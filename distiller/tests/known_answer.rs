@@ -46,9 +46,9 @@ fn a_student_of_identical_teachers_becomes_the_teacher_and_resumes_cleanly() {
     };
     let stop = Shutdown::new();
 
-    let first = distill(&small(1), &opts(false), &stop).unwrap();
+    let first = distill(&small(1).distiller(), &opts(false), &stop).unwrap();
     assert_eq!(first.rounds, 1);
-    let s = distill(&config, &opts(true), &stop).unwrap();
+    let s = distill(&config.distiller(), &opts(true), &stop).unwrap();
     assert_eq!(s.rounds, 2, "resumed after round 0 and ran round 1 only");
     let log = std::fs::read_to_string(out.join("distill.csv")).unwrap();
     let rows: Vec<&str> = log.lines().skip(1).collect();
@@ -98,9 +98,9 @@ fn teachers_of_different_shapes_are_refused_by_name() {
         out_dir: dir.path().join("s"),
         resume: false,
     };
-    let err = distill(&config, &opts, &Shutdown::new()).unwrap_err().to_string();
+    let err = distill(&config.distiller(), &opts, &Shutdown::new()).unwrap_err().to_string();
     assert!(err.contains("t1") && err.contains("shape"), "{err}");
     let missing = DistillOptions { teachers: vec![("A".into(), dir.path().join("nope"))], out_dir: dir.path().join("s2"), resume: false };
-    let err = format!("{:#}", distill(&config, &missing, &Shutdown::new()).unwrap_err());
+    let err = format!("{:#}", distill(&config.distiller(), &missing, &Shutdown::new()).unwrap_err());
     assert!(err.contains("nope") && err.contains("region A"), "{err}");
 }

@@ -173,7 +173,7 @@ pub fn bench_pendulum(steps: u64, seed: u64, out_dir: &std::path::Path, progress
     let config = pendulum_config(steps, seed);
     let mut env = Pendulum::new(seed);
     let start = Instant::now();
-    train(&mut env, &config, &TrainOptions { out_dir: out_dir.to_path_buf(), resume: false, progress })?;
+    train(&mut env, &config.teacher(None), &TrainOptions { out_dir: out_dir.to_path_buf(), resume: false, progress })?;
     let train_s = start.elapsed().as_secs_f64();
     let (net, _) = geonav_common::nn::network_file::load_policy(out_dir)?;
     let mut policy = net.snapshot()?;

@@ -13,7 +13,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use candle_core::{Device, Tensor};
-use geonav_common::Config;
+use geonav_common::config::TeacherConfig;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::nn::NnError;
 use geonav_common::nn::mlp::Head;
@@ -43,7 +43,7 @@ pub struct TrainState {
     pub noise_rng: Pcg64Mcg,
     pub explore_rng: Pcg64Mcg,
     pub shape: PolicyShape,
-    /// The run's whole config, as TOML.
+    /// The teacher's sections of the run's config ([`TeacherConfig::to_toml`]).
     pub config_toml: String,
     /// Successes of the last episodes (oldest first), for the sliding success rate.
     pub recent_successes: Vec<bool>,
@@ -59,7 +59,7 @@ impl TrainState {
         tracker: &SuccessTracker,
         first_policy_success_episode: Option<u64>,
         explore_rng: &Pcg64Mcg,
-        config: &Config,
+        config: &TeacherConfig,
     ) -> Self {
         Self {
             format_version: FORMAT_VERSION,
@@ -344,8 +344,13 @@ mod tests {
         let err = load_latest(&checkpoint_dir(dir.path())).err().unwrap().to_string();
         assert!(err.contains("checkpoint format version 0, this build reads 1"), "{err}");
         assert!(err.contains("no checkpoint format version"), "{err}");
-        let resumed =
-            crate::start::start(&geonav_common::Config::default(), td3.shape.obs_dim, td3.shape.act_dim, &checkpoint_dir(dir.path()), true);
+        let resumed = crate::start::start(
+            &geonav_common::Config::default().teacher(None),
+            td3.shape.obs_dim,
+            td3.shape.act_dim,
+            &checkpoint_dir(dir.path()),
+            true,
+        );
         let err = resumed.err().expect("no resume from an older format").to_string();
         assert!(err.contains("format version 0"), "{err}");
     }

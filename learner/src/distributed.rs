@@ -15,14 +15,15 @@ use std::path::PathBuf;
 
 use std::time::{Duration, Instant};
 
+use geonav_common::World;
 use geonav_common::atomic_file::replace_file;
+use geonav_common::config::TeacherConfig;
 use geonav_common::error_context::Context;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::shutdown::Shutdown;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
 use geonav_common::wire::message::{Body, Control, NO_POLICY, PolicyWeights, Role};
-use geonav_common::{Config, World};
 use geonav_transport::{ExperienceSubscriber, Identity, MessagePublisher, MessageSubscriber, Transport};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -174,12 +175,12 @@ pub fn identity(opts: &LearnerOptions) -> crate::error::Result<Identity> {
 /// Runs the learner of `opts.region` on `transport` (connected with [`identity`]) until its
 /// budget is spent or `shutdown` is requested.
 pub fn run(
-    config: &Config,
+    config: &TeacherConfig,
     opts: &LearnerOptions,
     transport: Box<dyn Transport>,
     shutdown: &Shutdown,
 ) -> crate::error::Result<LearnerSummary> {
-    let config = &config.for_teacher(opts.reward);
+    let config = &config.with_reward(opts.reward);
     let mut learner = Learner::open(config, opts, transport)?;
     loop {
         if shutdown.requested() {
@@ -203,7 +204,7 @@ pub fn run(
 /// runs the updates the rate limiter allows, and evaluates, logs, reports status and
 /// checkpoints when each is due.
 struct Learner<'a> {
-    config: &'a Config,
+    config: &'a TeacherConfig,
     opts: &'a LearnerOptions,
     /// The key-space segment and the summary's name: the region, or `<region>-<reward>`.
     teacher: String,
@@ -236,11 +237,11 @@ struct Learner<'a> {
 
 impl<'a> Learner<'a> {
     /// Sets up the run directory, starts fresh or resumes, and connects.
-    fn open(config: &'a Config, opts: &'a LearnerOptions, transport: Box<dyn Transport>) -> crate::error::Result<Self> {
+    fn open(config: &'a TeacherConfig, opts: &'a LearnerOptions, transport: Box<dyn Transport>) -> crate::error::Result<Self> {
         let teacher = geonav_common::config::teacher_id(&opts.region, opts.reward);
         std::fs::create_dir_all(&opts.out_dir).context_of(|| format!("creating {}", opts.out_dir.display()))?;
         replace_file(&opts.out_dir.join("config.toml"), config.to_toml().as_bytes())?;
-        let world = World::new(config.clone())?;
+        let world = World::new(config.env.clone())?;
         let (obs_dim, act_dim) = (world.env_spec(&opts.region)?.obs_dim(), 2);
         let ckpt_dir = checkpoint_dir(&opts.out_dir);
         let resume = opts.resume && !checkpoint::list(&ckpt_dir).is_empty();
@@ -566,7 +567,7 @@ fn crossed(every: u64, from: u64, to: u64) -> bool {
 /// from its first warm-up: updates the learner still owed at its checkpoint (it may lag its
 /// inserts by the band) are owed still, so a run killed again and again ends with exactly its
 /// budget of updates, as one never killed.
-fn limiter_for(config: &Config, inserted: u64, updates: u64, warmup_until: u64, random_until: u64) -> RateLimiter {
+fn limiter_for(config: &TeacherConfig, inserted: u64, updates: u64, warmup_until: u64, random_until: u64) -> RateLimiter {
     RateLimiter {
         inserted,
         updates,
@@ -626,6 +627,7 @@ fn grant_credits(ledgers: &mut Ledgers, limiter: &RateLimiter, cap: u64, chunk: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use geonav_common::Config;
 
     #[test]
     fn a_learner_resumed_with_its_replay_still_owes_the_updates_it_lagged_by() {
@@ -633,14 +635,14 @@ mod tests {
         config.td3.learning_starts = 500;
         config.train.total_timesteps = 10_000;
         // Resumed with the replay at 5000 env steps, 100 updates behind the schedule.
-        let l = limiter_for(&config, 5000, 4400, 500, 500);
+        let l = limiter_for(&config.teacher(None), 5000, 4400, 500, 500);
         assert_eq!(l.updates_ready(), 100);
         let mut l = RateLimiter { inserted: 10_000, updates: 9400, ..l };
         assert!(!l.finished());
         l.updates = 9500;
         assert!(l.finished(), "the budget: total - learning_starts updates");
         // Resumed without it: a new warm-up of 500 steps, nothing owed before it ends.
-        let l = limiter_for(&config, 5000, 4400, 5500, 500);
+        let l = limiter_for(&config.teacher(None), 5000, 4400, 5500, 500);
         assert_eq!(l.updates_ready(), 0);
         assert_eq!(RateLimiter { inserted: 6000, ..l }.updates_ready(), 500);
     }

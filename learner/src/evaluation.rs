@@ -19,14 +19,14 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use geonav_common::config::{TeacherChoice, TrainConfig};
+use geonav_common::World;
+use geonav_common::config::{TeacherChoice, TeacherConfig, TrainConfig};
 use geonav_common::env::EnvSpec;
 use geonav_common::error_context::Context;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::nn::policy::{NetworkPolicy, PolicyNet};
 use geonav_common::task::{Task, derive_seed};
-use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
 use geonav_common::nn::network_file::save_policy_file;
@@ -116,7 +116,7 @@ pub struct Evaluator {
 impl Evaluator {
     /// The evaluator of a teacher of `region` writing into `out_dir`, or `None` when
     /// `train.eval_every` is 0. On `resume` it continues from the `best.json` it finds.
-    pub fn new(world: &World, region: &str, config: &Config, out_dir: &Path, resume: bool) -> crate::error::Result<Option<Self>> {
+    pub fn new(world: &World, region: &str, config: &TeacherConfig, out_dir: &Path, resume: bool) -> crate::error::Result<Option<Self>> {
         let train = &config.train;
         if train.eval_every == 0 {
             return Ok(None);
@@ -187,6 +187,7 @@ mod tests {
     use rand::SeedableRng;
 
     use super::*;
+    use geonav_common::Config;
     use geonav_common::nn::network_file::load_policy;
 
     fn world() -> World {
@@ -199,7 +200,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut config = Config { train: TrainConfig { eval_every: 1, eval_tasks: 30, ..TrainConfig::default() }, ..Config::default() };
         config.td3.learning_starts = 10;
-        let mut ev = Evaluator::new(&world, "A", &config, dir.path(), false).unwrap().unwrap();
+        let mut ev = Evaluator::new(&world, "A", &config.teacher(None), dir.path(), false).unwrap().unwrap();
         let obs_dim = world.env_spec("A").unwrap().obs_dim();
         let shape = PolicyShape { obs_dim, act_dim: 2, hidden: [16, 16] };
         let mut logged = Vec::new();
@@ -216,7 +217,7 @@ mod tests {
         let obs: Vec<f32> = (0..obs_dim).map(|i| (i as f32 * 0.7).cos()).collect();
         assert_eq!(saved.snapshot().unwrap().act2(&obs), nets[best_k].snapshot().unwrap().act2(&obs), "best.safetensors is that policy");
         // A resumed evaluator keeps the record, and a worse policy does not replace it.
-        let mut again = Evaluator::new(&world, "A", &config, dir.path(), true).unwrap().unwrap();
+        let mut again = Evaluator::new(&world, "A", &config.teacher(None), dir.path(), true).unwrap().unwrap();
         assert_eq!(again.best(), Some(logged[best_k]));
         assert_eq!(again.best.as_ref().unwrap().task_spl.len(), 30, "best.json keeps the per-task SPL");
         let worst_k = (0..logged.len()).fold(0, |w, k| if logged[w].better_than(&logged[k]) { k } else { w });
@@ -259,13 +260,13 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let train = TrainConfig { eval_every: 1, eval_tasks: 5, eval_regions: vec!["A".into(), "C".into()], ..TrainConfig::default() };
         let config = Config { train, ..Config::default() };
-        let ev = Evaluator::new(&world, "B", &config, dir.path(), false).unwrap().unwrap();
+        let ev = Evaluator::new(&world, "B", &config.teacher(None), dir.path(), false).unwrap().unwrap();
         let suites: Vec<&str> = ev.sets.iter().map(|(spec, tasks)| (tasks.len() == 5).then_some(spec.suite.as_str()).unwrap()).collect();
         assert_eq!(suites, ["A", "C"]);
         let own = Evaluator::new(
             &world,
             "B",
-            &Config { train: TrainConfig { eval_every: 1, ..TrainConfig::default() }, ..Config::default() },
+            &Config { train: TrainConfig { eval_every: 1, ..TrainConfig::default() }, ..Config::default() }.teacher(None),
             dir.path(),
             false,
         );

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use geonav_common::Config;
+use geonav_common::config::TeacherConfig;
 use geonav_common::metrics::SuccessTracker;
 use geonav_common::seed_streams::SeedStreams;
 use rand::SeedableRng;
@@ -38,7 +38,7 @@ pub struct Start {
 
 /// A fresh start, or with `resume` the newest usable checkpoint in `ckpt_dir` (an error if
 /// none is usable, or if it was trained for other observation or action sizes).
-pub fn start(config: &Config, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, resume: bool) -> crate::error::Result<Start> {
+pub fn start(config: &TeacherConfig, obs_dim: usize, act_dim: usize, ckpt_dir: &Path, resume: bool) -> crate::error::Result<Start> {
     let (c, t) = (&config.td3, &config.train);
     let seeds = SeedStreams::new(t.seed);
     let mut tracker = SuccessTracker::new(t.success_window);

@@ -18,8 +18,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use geonav_common::Config;
 use geonav_common::atomic_file::replace_file;
+use geonav_common::config::TeacherConfig;
 use geonav_common::error_context::Context;
 use geonav_common::exploration;
 use geonav_common::metrics::SuccessTracker;
@@ -74,7 +74,7 @@ pub struct TrainSummary {
 }
 
 /// Trains TD3 on `env` with `config` (`[td3]`, `[train]`), writing into `opts.out_dir`.
-pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> crate::error::Result<TrainSummary> {
+pub fn train<E: TrainEnv>(env: &mut E, config: &TeacherConfig, opts: &TrainOptions) -> crate::error::Result<TrainSummary> {
     train_with(env, config, opts, None)
 }
 
@@ -82,7 +82,7 @@ pub fn train<E: TrainEnv>(env: &mut E, config: &Config, opts: &TrainOptions) -> 
 /// keeping the best one (`train.eval_every`).
 pub fn train_with<E: TrainEnv>(
     env: &mut E,
-    config: &Config,
+    config: &TeacherConfig,
     opts: &TrainOptions,
     evaluator: Option<&mut Evaluator>,
 ) -> crate::error::Result<TrainSummary> {
@@ -93,7 +93,7 @@ pub fn train_with<E: TrainEnv>(
 /// [`Next::Stop`] the run checkpoints that step and ends (`stopped_early`).
 pub fn train_watched<E: TrainEnv>(
     env: &mut E,
-    config: &Config,
+    config: &TeacherConfig,
     opts: &TrainOptions,
     mut evaluator: Option<&mut Evaluator>,
     watch: &mut dyn TrainWatch,
@@ -124,7 +124,7 @@ pub fn train_watched<E: TrainEnv>(
 
 /// The state of the serial loop between env steps.
 struct SerialRun<'a> {
-    config: &'a Config,
+    config: &'a TeacherConfig,
     opts: &'a TrainOptions,
     td3: Td3,
     replay: ReplayBuffer,
@@ -151,7 +151,7 @@ struct SerialRun<'a> {
 }
 
 impl<'a> SerialRun<'a> {
-    fn new(config: &'a Config, opts: &'a TrainOptions, s: Start) -> crate::error::Result<Self> {
+    fn new(config: &'a TeacherConfig, opts: &'a TrainOptions, s: Start) -> crate::error::Result<Self> {
         let (t, obs_dim) = (&config.train, s.td3.shape.obs_dim);
         let resumed_at = s.resumed.then_some(s.env_steps);
         let progress = ProgressLog::open(&opts.out_dir, &PROGRESS_COLUMNS, resumed_at, config.train.tensorboard)?;

@@ -121,7 +121,7 @@ fn train_in_this_thread(
 ) -> Result<TrainSummary, String> {
     let world = World::new(config.clone()).map_err(|e| chain(&e))?;
     let opts = TrainOptions { out_dir: out_dir.to_path_buf(), resume, progress: false };
-    train_teacher(&world, region, &opts, watch).map_err(|e| chain(&e))
+    train_teacher(&config.teacher(None), &world, region, &opts, watch).map_err(|e| chain(&e))
 }
 
 /// Trains a TD3 teacher of `region` as `geonav train` does (without its final evaluation
@@ -150,7 +150,7 @@ pub fn train(
     let config = load_config_then(config, overrides, last)?;
     set_compute_threads(py, config.train.threads)?;
     geonav_common::runtime::tune_malloc();
-    let out_dir = out.unwrap_or_else(|| default_run_dir(&config, region));
+    let out_dir = out.unwrap_or_else(|| default_run_dir(&config.teacher(None), region));
     let mut watch = PythonWatch { callback, error: None, in_python: std::time::Duration::ZERO };
     let result = py.detach(|| run_training(&config, region, &out_dir, resume, &mut watch));
     if let Some(e) = watch.error {

@@ -39,7 +39,7 @@ pub fn run(config: &Config, region: &str, out_dir: &Path) -> anyhow::Result<DqnS
     let world = World::new(config.clone())?;
     let cfg = &config.dqn;
     let seed = config.train.seed;
-    let mut env = DiscreteNav::new(TeacherEnv::new(&world, region, seed)?, cfg);
+    let mut env = DiscreteNav::new(TeacherEnv::new(&world, &config.train, region, seed)?, cfg);
     let (dqn, summary): (_, DqnSummary) = train_dqn(&mut env, cfg, seed, out_dir, config.train.tensorboard)?;
     let untrained = dqn_policy::load(&out_dir.join("dqn_untrained.safetensors"), cfg, dqn.q.obs_dim())?;
     let unknown = unknown_suite_of(region);

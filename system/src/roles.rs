@@ -1,8 +1,9 @@
 //! The role processes the supervisor starts (`geonav actor`, `geonav learner`, `geonav router`):
 //! one role per process, stopped cleanly by SIGTERM or SIGINT; the summary is printed as one
 //! JSON line on stdout. Each starts its role the one way every caller does (the tests,
-//! `deploy/examples/one_actor.rs`, a user's own program): the role's `run` with its config and
-//! options, a transport connected as the role's identity, and the process's shutdown signal.
+//! `deploy/examples/one_actor.rs`, a user's own program): the role's `run` with its own
+//! sections of the run's config ([`Config::teacher`]), its options, a transport connected as
+//! the role's identity, and the process's shutdown signal.
 
 use geonav_actor::ActorOptions;
 use geonav_common::Config;
@@ -28,7 +29,7 @@ pub fn actor(config: &Config, opts: &ActorOptions) -> anyhow::Result<()> {
     configure_runtime(&config.train);
     let shutdown = shutdown_on_signals()?;
     let transport = geonav_transport::connect(&config.transport, geonav_actor::identity(opts)?)?;
-    let summary = geonav_actor::run(config, opts, transport, &shutdown)?;
+    let summary = geonav_actor::run(&config.teacher(opts.reward), opts, transport, &shutdown)?;
     println!("{}", serde_json::to_string(&summary)?);
     if !summary.stopped_by_learner {
         return Err(Interrupted("the actor was stopped by a signal before its learner stopped it".into()).into());
@@ -41,7 +42,7 @@ pub fn learner(config: &Config, opts: &LearnerOptions) -> anyhow::Result<()> {
     configure_runtime(&config.train);
     let shutdown = shutdown_on_signals()?;
     let transport = geonav_transport::connect(&config.transport, geonav_learner::distributed::identity(opts)?)?;
-    let summary = geonav_learner::distributed::run(config, opts, transport, &shutdown)?;
+    let summary = geonav_learner::distributed::run(&config.teacher(opts.reward), opts, transport, &shutdown)?;
     println!("{}", serde_json::to_string(&summary)?);
     if !summary.finished {
         let at = summary.checkpoint.map(|c| format!(", checkpoint {}", c.display())).unwrap_or_default();

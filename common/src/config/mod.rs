@@ -9,6 +9,8 @@
 //! - a file per section: [`td3`], [`train`], [`map`] (`[field]`, `[grid]`, `[map]`, `[task]`),
 //!   [`motion`], [`reward`], [`observation`], [`system`] (`[system]`, `[transport]`,
 //!   `[report]`), [`baselines`], [`distill`], [`dqn`], [`world`];
+//! - [`env`]: [`EnvConfig`], the world's sections, what every env is made from;
+//! - [`roles`]: [`TeacherConfig`] and [`DistillerConfig`], the sections each role runs with;
 //! - [`load`]: layers and `--set` overrides, [`ConfigSource`];
 //! - [`validate`]: the checks serde's types cannot make.
 //! - [`reference`]: the reference of every key (docs/config.md), from the types themselves.
@@ -20,12 +22,14 @@ use serde::{Deserialize, Serialize};
 pub mod baselines;
 pub mod distill;
 pub mod dqn;
+pub mod env;
 pub mod load;
 pub mod map;
 pub mod motion;
 pub mod observation;
 pub mod reference;
 pub mod reward;
+pub mod roles;
 pub mod system;
 pub mod td3;
 pub mod train;
@@ -34,11 +38,13 @@ pub mod world;
 pub use baselines::{BaselinesConfig, Sensing, TrialFitness, TrialStep};
 pub use distill::{DistillConfig, StudentSelection};
 pub use dqn::DqnConfig;
+pub use env::EnvConfig;
 pub use load::{ConfigSource, override_arg};
 pub use map::{FieldConfig, GridConfig, MapConfig, TaskConfig};
 pub use motion::{ControllerResidual, MotionConfig, StepReference, YawReference};
 pub use observation::{ObservationConfig, ObservationMode};
 pub use reward::{IntrinsicScale, Potential, RewardConfig, RewardMode, teacher_id};
+pub use roles::{DistillerConfig, TeacherConfig};
 pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity};
 pub use td3::{OutputInit, Td3Config};
 pub use train::{TeacherChoice, TrainConfig};
@@ -101,31 +107,6 @@ pub struct Config {
 }
 
 impl Config {
-    /// The same config with actions that name the motion itself (`motion.yaw_reference =
-    /// "heading"`, `motion.step_reference = "absolute"`). A method that decides a heading and a
-    /// step length (the oracle, the bionic methods, the parallel-approach controller) is
-    /// evaluated under it: relative to the controller or the advice not every length can be
-    /// expressed (`"controller"` reaches only 25 km either side of the controller's step).
-    pub fn with_physical_motion(&self) -> Config {
-        let mut c = self.clone();
-        c.motion.yaw_reference = YawReference::Heading;
-        c.motion.step_reference = StepReference::Absolute;
-        c.motion.controller_residual = ControllerResidual::Always;
-        c
-    }
-
-    /// The config of one teacher's processes: `reward` (an ablation teacher's reward) replaces
-    /// `reward.mode`, and the run's list of ablations, which is no business of that process,
-    /// is cleared (it would otherwise contain the process's own reward mode).
-    pub fn for_teacher(&self, reward: Option<RewardMode>) -> Config {
-        let mut c = self.clone();
-        if let Some(m) = reward {
-            c.reward.mode = m;
-            c.system.ablations.clear();
-        }
-        c
-    }
-
     /// The same config with `[world]` at `level` ([`WorldConfig::at_level`]).
     pub fn at_world_level(&self, level: WorldLevel) -> Config {
         Config { world: self.world.at_level(level), ..self.clone() }

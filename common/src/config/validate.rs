@@ -1,18 +1,15 @@
 //! The checks serde's types cannot make: ranges, names that must exist, keys that only make
 //! sense together. Each error names the key.
 
-use super::{Config, ConfigError, ControllerResidual, ObservationMode, RESERVED_SUITES, StepReference, YawReference};
+use super::{Config, ConfigError, ControllerResidual, EnvConfig, ObservationMode, RESERVED_SUITES, StepReference, YawReference};
 
 impl Config {
-    /// Checks every value that serde's types cannot.
+    /// Checks every value that serde's types cannot: the world's sections
+    /// ([`EnvConfig::validate`]), then the rest.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.field.model()?;
-        self.validate_map()?;
-        self.validate_task_and_motion()?;
-        self.validate_reward()?;
+        self.env().validate()?;
         self.validate_td3()?;
         self.validate_train()?;
-        self.validate_observation()?;
         let regions: Vec<&str> = self.map.regions.keys().map(String::as_str).collect();
         self.system.validate(&regions)?;
         let a = &self.system.ablations;
@@ -20,12 +17,82 @@ impl Config {
             return bad(format!("system.ablations {a:?} must not repeat a reward or contain reward.mode ({:?})", self.reward.mode));
         }
         self.transport.validate()?;
-        self.baselines.validate(self.motion.max_step_km)?;
         self.distill.validate()?;
         self.report.validate()?;
-        self.dqn.validate()?;
-        self.world.validate()?;
+        self.dqn.validate()
+    }
+
+    /// `[td3]`: rates, noises, sizes.
+    fn validate_td3(&self) -> Result<(), ConfigError> {
+        let t = &self.td3;
+        for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", t.actor_lr()), ("gamma", t.gamma), ("tau", t.tau)] {
+            if !(v > 0.0 && v <= 1.0) {
+                return bad(format!("td3.{name} must be within (0, 1], got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("policy_noise", t.policy_noise),
+            ("noise_clip", t.noise_clip),
+            ("exploration_noise", t.exploration_noise),
+            ("preactivation_l2", t.preactivation_l2),
+            ("zero_action_alpha", t.zero_action_alpha),
+        ] {
+            if !(0.0..=10.0).contains(&v) {
+                return bad(format!("td3.{name} must be within [0, 10], got {v}"));
+            }
+        }
+        if t.batch_size == 0 || t.buffer_size < t.batch_size {
+            return bad(format!("td3: need 0 < batch_size <= buffer_size, got {} and {}", t.batch_size, t.buffer_size));
+        }
+        if t.policy_frequency == 0 || t.updates_per_step == 0 || t.hidden.contains(&0) {
+            return bad("td3.policy_frequency, td3.updates_per_step and td3.hidden must be positive".into());
+        }
         Ok(())
+    }
+
+    /// `[train]`: schedules, evaluation, selection.
+    fn validate_train(&self) -> Result<(), ConfigError> {
+        let tr = &self.train;
+        if tr.log_every == 0 || tr.checkpoint_every == 0 || tr.keep_checkpoints == 0 || tr.success_window == 0 {
+            return bad("train.log_every, train.checkpoint_every, train.keep_checkpoints and train.success_window must be positive".into());
+        }
+        if !(tr.lost_f == 0.0 || tr.lost_f > 3.0) || !tr.lost_f.is_finite() {
+            return bad(format!("train.lost_f must be 0 (off) or above 3 (F at the start), got {}", tr.lost_f));
+        }
+        if tr.eval_every > 0 && tr.eval_tasks == 0 {
+            return bad("train.eval_tasks must be positive when train.eval_every is".into());
+        }
+        if let Some(r) = tr.eval_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
+            return bad(format!("train.eval_regions: {r:?} is not a region of map.regions"));
+        }
+        if let Some(r) = tr.task_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
+            return bad(format!("train.task_regions: {r:?} is not a region of map.regions"));
+        }
+        let levels = &tr.world_levels;
+        if (1..levels.len()).any(|i| levels[..i].contains(&levels[i])) {
+            return bad(format!("train.world_levels {levels:?} must not repeat a level"));
+        }
+        if !(tr.selection_margin.is_finite() && (0.0..=10.0).contains(&tr.selection_margin)) {
+            return bad(format!("train.selection_margin must be within [0, 10] standard errors, got {}", tr.selection_margin));
+        }
+        if tr.threads > 256 {
+            return bad(format!("train.threads looks wrong: {}", tr.threads));
+        }
+        Ok(())
+    }
+}
+
+impl EnvConfig {
+    /// Checks every value of these sections that serde's types cannot ([`Config::validate`]
+    /// checks these and the rest).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.field.model()?;
+        self.validate_map()?;
+        self.validate_task_and_motion()?;
+        self.validate_reward()?;
+        self.validate_observation()?;
+        self.baselines.validate(self.motion.max_step_km)?;
+        self.world.validate()
     }
 
     /// `[grid]` and `[map]`: the cell size, the bounds, the regions' names and extents.
@@ -101,65 +168,6 @@ impl Config {
         }
         if !(r.zeta > 0.0 && r.zeta < 3.0) {
             return bad(format!("reward.zeta must be within (0, 3) (F is 3 at the start), got {}", r.zeta));
-        }
-        Ok(())
-    }
-
-    /// `[td3]`: rates, noises, sizes.
-    fn validate_td3(&self) -> Result<(), ConfigError> {
-        let t = &self.td3;
-        for (name, v) in [("learning_rate", t.learning_rate), ("actor_learning_rate", t.actor_lr()), ("gamma", t.gamma), ("tau", t.tau)] {
-            if !(v > 0.0 && v <= 1.0) {
-                return bad(format!("td3.{name} must be within (0, 1], got {v}"));
-            }
-        }
-        for (name, v) in [
-            ("policy_noise", t.policy_noise),
-            ("noise_clip", t.noise_clip),
-            ("exploration_noise", t.exploration_noise),
-            ("preactivation_l2", t.preactivation_l2),
-            ("zero_action_alpha", t.zero_action_alpha),
-        ] {
-            if !(0.0..=10.0).contains(&v) {
-                return bad(format!("td3.{name} must be within [0, 10], got {v}"));
-            }
-        }
-        if t.batch_size == 0 || t.buffer_size < t.batch_size {
-            return bad(format!("td3: need 0 < batch_size <= buffer_size, got {} and {}", t.batch_size, t.buffer_size));
-        }
-        if t.policy_frequency == 0 || t.updates_per_step == 0 || t.hidden.contains(&0) {
-            return bad("td3.policy_frequency, td3.updates_per_step and td3.hidden must be positive".into());
-        }
-        Ok(())
-    }
-
-    /// `[train]`: schedules, evaluation, selection.
-    fn validate_train(&self) -> Result<(), ConfigError> {
-        let tr = &self.train;
-        if tr.log_every == 0 || tr.checkpoint_every == 0 || tr.keep_checkpoints == 0 || tr.success_window == 0 {
-            return bad("train.log_every, train.checkpoint_every, train.keep_checkpoints and train.success_window must be positive".into());
-        }
-        if !(tr.lost_f == 0.0 || tr.lost_f > 3.0) || !tr.lost_f.is_finite() {
-            return bad(format!("train.lost_f must be 0 (off) or above 3 (F at the start), got {}", tr.lost_f));
-        }
-        if tr.eval_every > 0 && tr.eval_tasks == 0 {
-            return bad("train.eval_tasks must be positive when train.eval_every is".into());
-        }
-        if let Some(r) = tr.eval_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
-            return bad(format!("train.eval_regions: {r:?} is not a region of map.regions"));
-        }
-        if let Some(r) = tr.task_regions.iter().find(|r| !self.map.regions.contains_key(*r)) {
-            return bad(format!("train.task_regions: {r:?} is not a region of map.regions"));
-        }
-        let levels = &tr.world_levels;
-        if (1..levels.len()).any(|i| levels[..i].contains(&levels[i])) {
-            return bad(format!("train.world_levels {levels:?} must not repeat a level"));
-        }
-        if !(tr.selection_margin.is_finite() && (0.0..=10.0).contains(&tr.selection_margin)) {
-            return bad(format!("train.selection_margin must be within [0, 10] standard errors, got {}", tr.selection_margin));
-        }
-        if tr.threads > 256 {
-            return bad(format!("train.threads looks wrong: {}", tr.threads));
         }
         Ok(())
     }

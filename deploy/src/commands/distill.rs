@@ -41,7 +41,7 @@ pub fn run(global: &GlobalArgs, args: DistillArgs) -> anyhow::Result<()> {
     let teachers = regions.iter().map(|r| (r.clone(), teacher_policy(&args.teachers.join(r), config.train.teacher))).collect();
     let out_dir = args.out.clone().unwrap_or_else(|| args.teachers.join("student"));
     let shutdown = shutdown_on_signals()?;
-    let s = distill(&config, &DistillOptions { teachers, out_dir: out_dir.clone(), resume: args.resume }, &shutdown)?;
+    let s = distill(&config.distiller(), &DistillOptions { teachers, out_dir: out_dir.clone(), resume: args.resume }, &shutdown)?;
     if args.json {
         println!("{}", serde_json::to_string(&s)?);
     } else {

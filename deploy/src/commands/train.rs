@@ -90,9 +90,9 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let world = geonav_common::World::new(config.clone())?;
     let mode = config.reward.mode;
     let mode_name = mode.name();
-    let out_dir = args.out.clone().unwrap_or_else(|| default_run_dir(&config, &args.region));
+    let out_dir = args.out.clone().unwrap_or_else(|| default_run_dir(&config.teacher(None), &args.region));
     let opts = TrainOptions { out_dir: out_dir.clone(), resume: args.resume, progress: !args.json };
-    let summary = train_teacher(&world, &args.region, &opts, &mut Unwatched)?;
+    let summary = train_teacher(&config.teacher(None), &world, &args.region, &opts, &mut Unwatched)?;
 
     let episodes = read_episodes_csv(&out_dir.join("episodes.csv"))?;
     let curve = Curve { label: format!("TD3 {mode_name}, region {}", args.region), points: episodes };

@@ -21,8 +21,10 @@ fn td3_learns_to_navigate_in_region_a() {
     let config = config(20_000);
     let world = World::new(config.clone()).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let mut env = NavTrainEnv::new(world.env("A", 2).unwrap(), &config);
-    let summary = train(&mut env, &config, &TrainOptions { out_dir: dir.path().to_path_buf(), resume: false, progress: false }).unwrap();
+    let mut env = NavTrainEnv::new(world.env("A", 2).unwrap(), &config.train);
+    let summary =
+        train(&mut env, &config.teacher(None), &TrainOptions { out_dir: dir.path().to_path_buf(), resume: false, progress: false })
+            .unwrap();
 
     let spec = world.env_spec("A").unwrap();
     let tasks = world.tasks(&spec, 5, 300).unwrap();

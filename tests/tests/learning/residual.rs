@@ -25,10 +25,10 @@ fn a_residual_on_the_probes_beats_the_controller_it_starts_from_in_the_unknown_r
     let config = source.load().unwrap();
     let world = World::new(config.clone()).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let mut env = TeacherEnv::new(&world, "A", config.train.seed).unwrap();
-    let mut evaluator = Evaluator::new(&world, "A", &config, dir.path(), false).unwrap().expect("the preset validates");
+    let mut env = TeacherEnv::new(&world, &config.train, "A", config.train.seed).unwrap();
+    let mut evaluator = Evaluator::new(&world, "A", &config.teacher(None), dir.path(), false).unwrap().expect("the preset validates");
     let opts = TrainOptions { out_dir: dir.path().to_path_buf(), resume: false, progress: false };
-    train_with(&mut env, &config, &opts, Some(&mut evaluator)).unwrap();
+    train_with(&mut env, &config.teacher(None), &opts, Some(&mut evaluator)).unwrap();
 
     let spec = world.env_spec("unknown").unwrap();
     let tasks = world.tasks(&spec, 5, 300).unwrap();

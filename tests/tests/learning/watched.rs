@@ -30,9 +30,9 @@ fn a_watcher_that_says_stop_ends_the_run_at_a_checkpoint_and_the_run_resumes_to_
     // 750 steps between evaluations, so that the stop at the second is not a checkpoint
     // step of its own (train.checkpoint_every = 1000).
     let config = Config { train: geonav_common::config::TrainConfig { eval_every: 750, ..config.train.clone() }, ..config };
-    let mut env = TeacherEnv::new(&world, "A", config.train.seed).unwrap();
-    let mut evaluator = Evaluator::new(&world, "A", &config, dir.path(), false).unwrap().expect("the smoke preset validates");
-    let stopped = train_watched(&mut env, &config, &opts, Some(&mut evaluator), &mut stop_at_the_second).unwrap();
+    let mut env = TeacherEnv::new(&world, &config.train, "A", config.train.seed).unwrap();
+    let mut evaluator = Evaluator::new(&world, "A", &config.teacher(None), dir.path(), false).unwrap().expect("the smoke preset validates");
+    let stopped = train_watched(&mut env, &config.teacher(None), &opts, Some(&mut evaluator), &mut stop_at_the_second).unwrap();
     // Validated at the end of the warm-up (td3.learning_starts = 500), then every 750.
     assert_eq!(seen, vec![500, 750]);
     assert!(stopped.stopped_early, "{stopped:?}");
@@ -41,9 +41,9 @@ fn a_watcher_that_says_stop_ends_the_run_at_a_checkpoint_and_the_run_resumes_to_
     let progress = std::fs::read_to_string(dir.path().join("progress.csv")).unwrap();
     assert_eq!(progress.lines().last().unwrap().split(',').next(), Some("750"), "the stop writes its progress row:\n{progress}");
 
-    let mut env = TeacherEnv::new(&world, "A", config.train.seed).unwrap();
-    let mut evaluator = Evaluator::new(&world, "A", &config, dir.path(), true).unwrap().unwrap();
-    let resumed = train_with(&mut env, &config, &TrainOptions { resume: true, ..opts }, Some(&mut evaluator)).unwrap();
+    let mut env = TeacherEnv::new(&world, &config.train, "A", config.train.seed).unwrap();
+    let mut evaluator = Evaluator::new(&world, "A", &config.teacher(None), dir.path(), true).unwrap().unwrap();
+    let resumed = train_with(&mut env, &config.teacher(None), &TrainOptions { resume: true, ..opts }, Some(&mut evaluator)).unwrap();
     assert!(!resumed.stopped_early);
     assert_eq!(resumed.env_steps, 3000);
     assert_eq!(resumed.evaluations.iter().map(|e| e.env_steps).collect::<Vec<_>>(), vec![1500, 2250, 3000]);

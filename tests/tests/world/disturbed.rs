@@ -82,8 +82,9 @@ fn the_crust_is_in_the_grid_and_differs_by_world_seed() {
 #[test]
 fn training_episodes_cycle_through_the_world_levels() {
     use geonav_common::train_env::{TeacherEnv, TrainEnv};
-    let w = world(&["train.world_levels=[\"L0\", \"L2\"]"]);
-    let mut env = TeacherEnv::new(&w, "A", 3).unwrap();
+    let config = Config::load(None, &["train.world_levels=[\"L0\", \"L2\"]".to_string()]).unwrap();
+    let w = World::new(config.clone()).unwrap();
+    let mut env = TeacherEnv::new(&w, &config.train, "A", 3).unwrap();
     let mut obs = vec![0.0; env.obs_dim()];
     let disturbed: Vec<bool> = (0..4)
         .map(|_| {

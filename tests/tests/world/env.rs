@@ -150,8 +150,8 @@ fn a_teacher_env_takes_its_episodes_from_the_task_regions_in_turn() {
     use geonav_common::train_env::{TeacherEnv, TrainEnv};
     let mut config = Config::default();
     config.train.task_regions = vec!["C".into(), "A".into()];
-    let world = World::new(config).unwrap();
-    let mut env = TeacherEnv::new(&world, "B", 4).unwrap();
+    let world = World::new(config.clone()).unwrap();
+    let mut env = TeacherEnv::new(&world, &config.train, "B", 4).unwrap();
     let mut obs = vec![0.0; env.obs_dim()];
     let (c, a) = (world.env_spec("C").unwrap().sampler.area.clone(), world.env_spec("A").unwrap().sampler.area.clone());
     for episode in 0..6 {
@@ -163,7 +163,7 @@ fn a_teacher_env_takes_its_episodes_from_the_task_regions_in_turn() {
     }
 
     let own = default_world();
-    let mut teacher = TeacherEnv::new(own, "B", 4).unwrap();
+    let mut teacher = TeacherEnv::new(own, &Config::default().train, "B", 4).unwrap();
     let mut plain = own.env("B", 4).unwrap();
     let mut obs = vec![0.0; teacher.obs_dim()];
     for _ in 0..3 {
