@@ -24,6 +24,7 @@
 //!   `geonav eval --policy parallel`.
 //! - [`stall_search`]: the controller's search once its descent stalls (an outward spiral
 //!   around its best reading; `baselines.parallel_search`).
+//! - [`searching`]: any policy with that search around it (`geonav eval --policy P+search`).
 
 pub mod afsa;
 pub mod bionic_policy;
@@ -31,6 +32,7 @@ pub mod heading_problem;
 pub mod map_matching;
 pub mod method;
 pub mod parallel_approach;
+pub mod searching;
 pub mod stall_search;
 pub mod trial_flight;
 
@@ -38,4 +40,5 @@ pub use bionic_policy::BionicPolicy;
 pub use map_matching::MapMatching;
 pub use method::Method;
 pub use parallel_approach::ParallelApproach;
+pub use searching::Searching;
 pub use trial_flight::TrialFlight;

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::bail;
-use geonav_baselines::{BionicPolicy, MapMatching, Method, ParallelApproach, TrialFlight};
+use geonav_baselines::{BionicPolicy, MapMatching, Method, ParallelApproach, Searching, TrialFlight};
 use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
@@ -13,7 +13,8 @@ use geonav_common::policy::{Oracle, Policy};
 /// A policy every evaluation command understands: `oracle`, a bionic method (`pso`, `afsa`,
 /// `de`, `ga`, sensing as `baselines.sensing` says; `pso+map` and so on always with map
 /// look-ahead), the map-free parallel-approach controller (`parallel`), the map-matching
-/// navigator (`map_matching`, which reads the map), or a checkpoint path.
+/// navigator (`map_matching`, which reads the map), or a checkpoint path; any of them with
+/// `+search` after it searches once its descent stalls ([`Searching`]).
 #[derive(Clone)]
 pub enum NamedPolicy {
     Oracle(Oracle),
@@ -22,13 +23,18 @@ pub enum NamedPolicy {
     Parallel(ParallelApproach),
     MapMatching(MapMatching),
     Network(NetworkPolicy),
+    Searching(Box<Searching<NamedPolicy>>),
 }
 
 impl NamedPolicy {
     /// A method that decides a heading and a step length (everything but a network): it is
     /// evaluated with actions that name the motion itself ([`geonav_common::World::env_spec_for`]).
     pub fn decides_motions(&self) -> bool {
-        !matches!(self, NamedPolicy::Network(_))
+        match self {
+            NamedPolicy::Network(_) => false,
+            NamedPolicy::Searching(p) => p.inner().decides_motions(),
+            _ => true,
+        }
     }
 }
 
@@ -41,6 +47,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::Parallel(p) => p.name(),
             NamedPolicy::MapMatching(p) => p.name(),
             NamedPolicy::Network(p) => p.name(),
+            NamedPolicy::Searching(p) => p.name(),
         }
     }
 
@@ -52,6 +59,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::Parallel(p) => p.reset(),
             NamedPolicy::MapMatching(p) => p.reset(),
             NamedPolicy::Network(p) => p.reset(),
+            NamedPolicy::Searching(p) => p.reset(),
         }
     }
 
@@ -63,6 +71,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::Parallel(p) => p.act(obs, env),
             NamedPolicy::MapMatching(p) => p.act(obs, env),
             NamedPolicy::Network(p) => p.act(obs, env),
+            NamedPolicy::Searching(p) => p.act(obs, env),
         }
     }
 }
@@ -71,6 +80,10 @@ impl Policy for NamedPolicy {
 pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -> anyhow::Result<NamedPolicy> {
     if name == "oracle" {
         return Ok(NamedPolicy::Oracle(Oracle));
+    }
+    if let Some(inner) = name.strip_suffix("+search") {
+        let inner = policy_by_name(inner, obs_dim, baselines)?;
+        return Ok(NamedPolicy::Searching(Box::new(Searching::new(inner, baselines))));
     }
     if let Some(m) = name.strip_suffix("+map").and_then(Method::from_name) {
         return Ok(NamedPolicy::Bionic(BionicPolicy::new(m, baselines)));
@@ -90,7 +103,7 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     let path = Path::new(name);
     if !path.exists() {
         bail!(
-            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map) and no such checkpoint file or directory"
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map; any with +search) and no such checkpoint file or directory"
         );
     }
     let (net, file) = load_policy(path)?;
