@@ -3,6 +3,7 @@
 //!
 //! # Layout
 //! - [`env`]: env steps per second, grid build and load.
+//! - [`reading`]: one disturbed reading's cost, part by part.
 //! - [`python`]: env steps per second from Python.
 //! - [`td3`]: TD3 updates per second, fresh and from a trained learner's checkpoint.
 //! - [`pendulum`]: TD3 on Pendulum-v1.
@@ -16,6 +17,7 @@ pub mod hostile;
 pub mod leaks;
 pub mod pendulum;
 pub mod python;
+pub mod reading;
 pub mod system;
 pub mod td3;
 pub mod transport;

@@ -474,7 +474,10 @@ impl NavEnv {
             (Some(d), Some(ep)) => d.flown(ep, heading, step_km),
             _ => (heading, step_km),
         };
-        let track_sin_cos = if track == heading { heading_sin_cos } else { track.sin_cos() };
+        let track_sin_cos = match (&spec.disturbances, &s.disturbance) {
+            (Some(d), Some(ep)) if track != heading => d.track_sin_cos(ep, heading_sin_cos),
+            _ => heading_sin_cos,
+        };
         let fix = s.fix.advance(track_sin_cos, flown_km, spec.earth_radius_km);
         let position = fix.pos;
         let cell = if spec.map.contains(position) { spec.grid.locate(position) } else { None };
@@ -500,7 +503,7 @@ impl NavEnv {
             st.values = match (&spec.disturbances, &mut st.disturbance) {
                 (Some(d), Some(ep)) => {
                     d.advance(ep, flown_km);
-                    d.read(ep, position, spec.grid.cell(cell))
+                    d.read_at(ep, &fix, spec.grid.cell(cell))
                 }
                 _ => static_values,
             };

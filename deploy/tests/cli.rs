@@ -91,6 +91,19 @@ fn bench_env_reports_steps_per_second() {
 }
 
 #[test]
+fn bench_reading_times_each_part_of_a_disturbed_reading() {
+    let v = stdout_json(&geonav(&["bench", "reading", "--calls", "2000", "--json", "--set", "world.level=\"L2\""]));
+    let parts: Vec<&str> = v["parts"].as_array().unwrap().iter().map(|p| p["part"].as_str().unwrap()).collect();
+    for part in ["sq_time_terms", "sq_field", "sq_field_one_place", "storm_time", "storm_place", "noise", "components_and_back", "read"] {
+        assert!(parts.contains(&part), "{part} missing from {parts:?}");
+    }
+    assert!(v["parts"].as_array().unwrap().iter().all(|p| p["ns_per_call"].as_f64().unwrap() > 0.0), "{v}");
+    // The ideal world has no reading to take apart, and no call is no figure.
+    assert_clean_error(&geonav(&["bench", "reading", "--calls", "2000"]), "world.level");
+    assert_clean_error(&geonav(&["bench", "reading", "--calls", "0", "--set", "world.level=\"L2\""]), "--calls");
+}
+
+#[test]
 fn field_map_writes_a_png() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("map.png");

@@ -12,13 +12,13 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use super::geomagnetic::GeomagneticFrame;
-use super::sensor::{components, counter_gaussian, parameters};
+use super::sensor::{components_and_trig, counter_gaussian, parameters_near};
 use super::sq_lattice::{SqCalendar, SqLattice, SqNow};
 use super::storm::{StormDraw, StormNow, StormSite};
 use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig};
 use crate::exploration::gaussian;
 use crate::field::{FieldModel, parse_date};
-use crate::geo::LonLat;
+use crate::geo::{Fix, LonLat};
 use crate::grid::Cell;
 use crate::task::{Task, derive_seed};
 
@@ -47,8 +47,9 @@ pub struct EpisodeDisturbance {
     pub storm: Option<StormDraw>,
     /// The magnetometer's bias, north-east-down, nT.
     pub bias_nt: [f64; 3],
-    /// The heading reference's error, radians (the track turns by it).
+    /// The heading reference's error, radians (the track turns by it), and its sine and cosine.
     pub heading_bias: f64,
+    heading_bias_sin_cos: (f64, f64),
     /// The distance moved over the distance commanded, minus 1.
     pub drift: f64,
     /// What the launch point's calibration takes off every reading, [D deg, I deg, B_H nT]
@@ -62,7 +63,7 @@ pub struct EpisodeDisturbance {
 /// the start the vehicle takes off its readings (the diurnal correction of magnetic surveys).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceStation {
-    pub at: LonLat,
+    pub at: Fix,
     /// The external field there at the start, north-east-down, nT.
     pub start_nt: [f64; 3],
     /// The storm's terms of its place, kept since it does not move.
@@ -132,6 +133,7 @@ impl Disturbances {
             storm,
             bias_nt,
             heading_bias,
+            heading_bias_sin_cos: heading_bias.sin_cos(),
             drift,
             calibration: [0.0; 3],
             station: None,
@@ -156,14 +158,15 @@ impl Disturbances {
 
     /// The external field (daily variation and storm) at `p` at the time of `now`,
     /// north-east-down, nT; `site`: `p`'s storm terms if kept.
-    fn external_at(&self, now: &ExternalNow, p: LonLat, site: Option<&StormSite>) -> [f64; 3] {
+    fn external_at(&self, now: &ExternalNow, fix: &Fix, site: Option<&StormSite>) -> [f64; 3] {
+        let p = fix.pos;
         let sq = match (&self.sq, &now.sq) {
             (Some((lattice, _)), Some(t)) => lattice.field_at(t, p.lon, p.lat),
             _ => [0.0; 3],
         };
         let storm = match (&now.storm, site) {
             (Some(s), Some(site)) => s.at(site),
-            (Some(s), None) => s.at(&StormSite::of(&self.cfg.storm, &self.frame, p.lon, p.lat)),
+            (Some(s), None) => s.at(&StormSite::at_fix(&self.cfg.storm, &self.frame, fix)),
             (None, _) => [0.0; 3],
         };
         std::array::from_fn(|k| sq[k] + storm[k])
@@ -178,8 +181,9 @@ impl Disturbances {
         if c.reference_station {
             let storm_site = ep.storm.is_some().then(|| StormSite::of(&self.cfg.storm, &self.frame, p.lon, p.lat));
             let now = self.external_now(ep);
-            let start_nt = self.external_at(&now, p, storm_site.as_ref());
-            ep.station = Some(ReferenceStation { at: p, start_nt, storm_site });
+            let at = Fix::new(p);
+            let start_nt = self.external_at(&now, &at, storm_site.as_ref());
+            ep.station = Some(ReferenceStation { at, start_nt, storm_site });
         }
         if !c.at_start {
             return;
@@ -198,12 +202,18 @@ impl Disturbances {
     /// the heading reference's error), less the reference station's record of the external
     /// field's change and the launch point's calibration.
     pub fn read(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) -> [f64; 3] {
-        let mut b = components(cell.d_deg as f64, cell.i_deg as f64, cell.bh_nt as f64);
+        self.read_at(ep, &Fix::new(p), cell)
+    }
+
+    /// [`Self::read`] at a vehicle's fix, whose latitude's sine and cosine it keeps.
+    pub fn read_at(&self, ep: &mut EpisodeDisturbance, fix: &Fix, cell: Cell) -> [f64; 3] {
+        let (d, i) = (cell.d_deg as f64, cell.i_deg as f64);
+        let (mut b, d_sin_cos, tan_i) = components_and_trig(d, i, cell.bh_nt as f64);
         let now = self.external_now(ep);
-        let external = self.external_at(&now, p, None);
+        let external = self.external_at(&now, fix, None);
         let station = match &ep.station {
             Some(s) => {
-                let there = self.external_at(&now, s.at, s.storm_site.as_ref());
+                let there = self.external_at(&now, &s.at, s.storm_site.as_ref());
                 std::array::from_fn(|k| there[k] - s.start_nt[k])
             }
             None => [0.0; 3],
@@ -214,7 +224,7 @@ impl Disturbances {
             b[k] += external[k] - station[k] + ep.bias_nt[k] + n;
         }
         ep.readings += 1;
-        let mut v = parameters(b);
+        let mut v = parameters_near(b, [d, i], d_sin_cos, tan_i);
         v[0] += ep.heading_bias.to_degrees();
         std::array::from_fn(|k| v[k] - ep.calibration[k])
     }
@@ -236,6 +246,13 @@ impl Disturbances {
     pub fn flown(&self, ep: &EpisodeDisturbance, heading: f64, step_km: f64) -> (f64, f64) {
         // A compass reading `e` too far clockwise puts the true track `e` counter-clockwise.
         (heading + ep.heading_bias, (step_km * (1.0 + ep.drift)).max(0.0))
+    }
+
+    /// The sine and cosine of [`Self::flown`]'s track, from those of the heading (by angle
+    /// addition, the error's own kept per episode).
+    pub fn track_sin_cos(&self, ep: &EpisodeDisturbance, (sh, ch): (f64, f64)) -> (f64, f64) {
+        let (se, ce) = ep.heading_bias_sin_cos;
+        (sh * ce + ch * se, ch * ce - sh * se)
     }
 
     /// The clock after flying `km`.

@@ -8,11 +8,13 @@ use crate::field::shc::Gauss;
 pub struct GeomagneticFrame {
     pole_colat: f64,
     pole_lon: f64,
+    /// The sine and cosine of the pole's latitude, kept: every reading of a storm needs them.
+    pole_lat_sin_cos: (f64, f64),
 }
 
 impl GeomagneticFrame {
     pub fn new(pole_colat: f64, pole_lon: f64) -> Self {
-        Self { pole_colat, pole_lon }
+        Self { pole_colat, pole_lon, pole_lat_sin_cos: (std::f64::consts::FRAC_PI_2 - pole_colat).sin_cos() }
     }
 
     /// The dipole of `g`: the pole where the axis of `-(g10, g11, h11)` meets the northern
@@ -20,7 +22,7 @@ impl GeomagneticFrame {
     pub fn of(g: &Gauss) -> Self {
         let (g10, g11, h11) = (g.g[1][0], g.g[1][1], g.h[1][1]);
         let b0 = (g10 * g10 + g11 * g11 + h11 * h11).sqrt();
-        Self { pole_colat: (-g10 / b0).acos(), pole_lon: (-h11).atan2(-g11) }
+        Self::new((-g10 / b0).acos(), (-h11).atan2(-g11))
     }
 
     /// The pole's geographic colatitude and longitude, degrees.
@@ -38,13 +40,19 @@ impl GeomagneticFrame {
     /// [`Self::latitude_and_north`] as sines and cosines, `[sin lat_m, cos lat_m, sin bearing,
     /// cos bearing]`, without the inverse functions (what a field mapped to the ground needs).
     pub fn latitude_and_north_sines(&self, lon: f64, lat: f64) -> [f64; 4] {
-        let (phi, lat) = (lon.to_radians(), lat.to_radians());
-        let (sl, cl) = lat.sin_cos();
-        let (sp, cp) = (std::f64::consts::FRAC_PI_2 - self.pole_colat).sin_cos();
+        let (sl, cl) = lat.to_radians().sin_cos();
+        self.latitude_and_north_sines_at(lon, sl, cl)
+    }
+
+    /// [`Self::latitude_and_north_sines`] at longitude `lon` (degrees) and the latitude whose
+    /// sine and cosine are `sl` and `cl`, as a vehicle's fix keeps them.
+    pub fn latitude_and_north_sines_at(&self, lon: f64, sl: f64, cl: f64) -> [f64; 4] {
+        let phi = lon.to_radians();
+        let (sp, cp) = self.pole_lat_sin_cos;
         let (sd, cd) = (self.pole_lon - phi).sin_cos();
         let sin_lat_m = (sl * sp + cl * cp * cd).clamp(-1.0, 1.0);
         let (y, x) = (sd * cp, cl * sp - sl * cp * cd);
-        let r = y.hypot(x);
+        let r = (y * y + x * x).sqrt();
         let (sin_b, cos_b) = if r > 0.0 { (y / r, x / r) } else { (0.0, 1.0) };
         [sin_lat_m, (1.0 - sin_lat_m * sin_lat_m).sqrt(), sin_b, cos_b]
     }

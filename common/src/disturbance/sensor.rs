@@ -18,13 +18,53 @@ pub fn counter_gaussian(seed: u64, counter: u64) -> f64 {
 
 /// The field components north, east, down of a grid cell's D (deg), I (deg) and B_H (nT).
 pub fn components(d_deg: f64, i_deg: f64, bh_nt: f64) -> [f64; 3] {
+    components_and_trig(d_deg, i_deg, bh_nt).0
+}
+
+/// [`components`], with the sine and cosine of D and the tangent of I it took.
+pub fn components_and_trig(d_deg: f64, i_deg: f64, bh_nt: f64) -> ([f64; 3], (f64, f64), f64) {
     let (s, c) = d_deg.to_radians().sin_cos();
-    [bh_nt * c, bh_nt * s, bh_nt * i_deg.to_radians().tan()]
+    let tan_i = i_deg.to_radians().tan();
+    ([bh_nt * c, bh_nt * s, bh_nt * tan_i], (s, c), tan_i)
+}
+
+/// D (deg), I (deg) and B_H (nT) of components `b` near a field whose D and I (deg) are
+/// `near`, the sine and cosine of whose D are `d_sin_cos` and the tangent of whose I is
+/// `tan_i` (what [`components`] computed it from): [`parameters`], each angle as the
+/// known one plus its small difference, whose arctangent a short series gives (a tenth of the
+/// cost of `atan2`). Where the difference is not small (a tenth of a radian or more) it is
+/// [`parameters`] itself.
+pub fn parameters_near(b: [f64; 3], near: [f64; 2], (sd, cd): (f64, f64), tan_i: f64) -> [f64; 3] {
+    let h = (b[0] * b[0] + b[1] * b[1]).sqrt();
+    // The horizontal field turned into the known D's frame: along it, and across it to the east.
+    let (along, across) = (b[0] * cd + b[1] * sd, b[1] * cd - b[0] * sd);
+    // tan(I - I_near), from tan I = z / h and tan I_near.
+    let (up, over) = (b[2] - h * tan_i, h + b[2] * tan_i);
+    if along <= 0.0 || over <= 0.0 || across.abs() >= 0.1 * along || up.abs() >= 0.1 * over {
+        return parameters(b);
+    }
+    [near[0] + small_atan(across / along).to_degrees(), near[1] + small_atan(up / over).to_degrees(), h]
+}
+
+/// `atan x` for `|x| < 0.1`, by its series: to `x^9` under 0.01 (what a calibrated sensor's
+/// differences are), to `x^17` above; the first omitted term is under `1e-20 |x|` either way.
+fn small_atan(x: f64) -> f64 {
+    /// `x` times the series' first `TERMS` terms in `x^2`, by Horner's rule.
+    fn series<const TERMS: usize>(x: f64) -> f64 {
+        let x2 = x * x;
+        let mut sum = 0.0;
+        for k in (0..TERMS).rev() {
+            sum = 1.0 / (2 * k + 1) as f64 - x2 * sum;
+        }
+        x * sum
+    }
+    if x.abs() < 0.01 { series::<5>(x) } else { series::<9>(x) }
 }
 
 /// D (deg), I (deg) and B_H (nT) of north, east, down components.
 pub fn parameters(b: [f64; 3]) -> [f64; 3] {
-    let h = b[0].hypot(b[1]);
+    // (A square root, not `hypot`: fields of nT neither overflow nor underflow.)
+    let h = (b[0] * b[0] + b[1] * b[1]).sqrt();
     [b[1].atan2(b[0]).to_degrees(), b[2].atan2(h).to_degrees(), h]
 }
 
@@ -38,6 +78,21 @@ mod tests {
         let back = parameters(components(p[0], p[1], p[2]));
         for k in 0..3 {
             assert!((back[k] - p[k]).abs() < 1e-9 * p[k].abs().max(1.0), "{back:?}");
+        }
+    }
+
+    #[test]
+    fn parameters_near_a_known_field_are_parameters() {
+        // Differences from a known field small (tens of nT) and large (a reversed field, where
+        // the series is not used), with and against the known field's own sines.
+        let near = [-1.2, -52.3, 31_000.0];
+        let (b0, sc, tan_i) = components_and_trig(near[0], near[1], near[2]);
+        for delta in [[0.0, 0.0, 0.0], [35.0, -20.0, 60.0], [-900.0, 700.0, -1500.0], [-2.0 * b0[0], 0.0, 0.0]] {
+            let b: [f64; 3] = std::array::from_fn(|k| b0[k] + delta[k]);
+            let (got, want) = (parameters_near(b, [near[0], near[1]], sc, tan_i), parameters(b));
+            for k in 0..3 {
+                assert!((got[k] - want[k]).abs() < 1e-11 * want[k].abs().max(1.0), "{delta:?}: {got:?} vs {want:?}");
+            }
         }
     }
 

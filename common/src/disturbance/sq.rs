@@ -49,7 +49,9 @@ pub enum DifiError {
     NoHeader,
     #[error("header {0:?}: expected nmax mmax pmin pmax smin smax theta_NGP phi_NGP h N")]
     BadHeader(String),
-    #[error("header {0:?}: at most {MAX_HARMONICS} daily (pmin..pmax) and {MAX_HARMONICS} seasonal (smin..smax) harmonics")]
+    #[error(
+        "header {0:?}: at most {MAX_HARMONICS} daily (pmin..pmax) and {MAX_HARMONICS} seasonal (smin..smax) harmonics, each of order {MAX_HARMONICS} at most"
+    )]
     TooManyHarmonics(String),
     #[error("coefficient row {row}: expected {expected} numbers after n and m")]
     BadRow { row: usize, expected: usize },
@@ -75,7 +77,8 @@ impl SqModel {
         let (nmax, mmax) = (f[0] as usize, f[1] as usize);
         let p_vec: Vec<i32> = (f[2] as i32..=f[3] as i32).collect();
         let s_vec: Vec<i32> = (f[4] as i32..=f[5] as i32).collect();
-        if p_vec.len() > MAX_HARMONICS || s_vec.len() > MAX_HARMONICS {
+        let order = |v: &[i32]| v.iter().map(|k| k.unsigned_abs() as usize).max().unwrap_or(0);
+        if p_vec.len() > MAX_HARMONICS || s_vec.len() > MAX_HARMONICS || order(&p_vec) > MAX_HARMONICS || order(&s_vec) > MAX_HARMONICS {
             return Err(DifiError::TooManyHarmonics(header.into()));
         }
         let n_nm = mmax * (mmax + 2) + (nmax - mmax) * (2 * mmax + 1);
@@ -213,27 +216,33 @@ impl SqModel {
     /// declination (radians) given, as a caller that keeps them per day does.
     pub fn time_terms_given(&self, mjd2000: f64, t_season: f64, declination: f64) -> Vec<f64> {
         let mut out = vec![0.0; self.terms()];
-        self.time_terms_into(mjd2000, t_season, declination, &mut out);
+        let phase = SqPhase { season: (2.0 * std::f64::consts::PI * t_season).sin_cos(), declination: declination.sin_cos() };
+        self.time_terms_into(mjd2000, phase, 1.0, &mut out);
         out
     }
 
-    /// [`Self::time_terms_given`] written into `out` (of [`Self::terms`] numbers), without
-    /// allocating: what an env does at every reading.
-    pub fn time_terms_into(&self, mjd2000: f64, t_season: f64, declination: f64, out: &mut [f64]) {
-        let t_mut = magnetic_universal_time(mjd2000, declination, self.ngp_sin_cos, self.phi_ngp);
-        let two_pi = 2.0 * std::f64::consts::PI;
-        // cos and sin of beta = s a + p b from those of a and b by angle addition: two sines
-        // and cosines a reading instead of one per term.
-        let (mut season_k, mut daily_k) = ([(0.0, 0.0); MAX_HARMONICS], [(0.0, 0.0); MAX_HARMONICS]);
-        let (season_k, daily_k) = (&mut season_k[..self.s_vec.len()], &mut daily_k[..self.p_vec.len()]);
-        multiples(two_pi * t_season, &self.s_vec, season_k);
-        multiples(two_pi / 24.0 * t_mut, &self.p_vec, daily_k);
-        let mut k = 0;
-        for &(cs, ss) in season_k.iter() {
-            for &(cp, sp) in daily_k.iter() {
-                out[k] = cs * cp - ss * sp;
-                out[k + 1] = ss * cp + cs * sp;
-                k += 2;
+    /// [`Self::time_terms_given`] from the season's and the declination's sines and cosines,
+    /// written into `out` (of [`Self::terms`] numbers), without allocating: what an env does at
+    /// every reading.
+    /// Every term is multiplied by `scale` (the F10.7 factor, for a caller that folds it in).
+    pub fn time_terms_into(&self, mjd2000: f64, phase: SqPhase, scale: f64, out: &mut [f64]) {
+        // cos and sin of beta = s a + p b from those of a and b by angle addition: one sine and
+        // cosine a reading (the season's; the daily phase's come as such) instead of one per term.
+        let season = powers(phase.season, &self.s_vec);
+        let daily = powers(daily_phase(mjd2000, phase.declination, self.ngp_sin_cos, self.phi_ngp), &self.p_vec);
+        // A row of terms (one season harmonic, every daily one) is `cs along + ss across`, with
+        // the daily harmonics laid out as the row is, cos then sin: `along = (cp, sp)` and
+        // `across = (-sp, cp)` (a loop the compiler vectorises).
+        let n = 2 * self.p_vec.len();
+        let (mut along, mut across) = ([0.0; 2 * MAX_HARMONICS], [0.0; 2 * MAX_HARMONICS]);
+        for (k, &p) in self.p_vec.iter().enumerate() {
+            let (cp, sp) = signed(daily[p.unsigned_abs() as usize], p);
+            (along[2 * k], along[2 * k + 1], across[2 * k], across[2 * k + 1]) = (cp, sp, -sp, cp);
+        }
+        for (&s, row) in self.s_vec.iter().zip(out.chunks_exact_mut(n)) {
+            let (cs, ss) = signed(season[s.unsigned_abs() as usize], s);
+            for ((o, &a), &b) in row.iter_mut().zip(&along[..n]).zip(&across[..n]) {
+                *o = (cs * a + ss * b) * scale;
             }
         }
     }
@@ -242,14 +251,33 @@ impl SqModel {
 /// The most daily or seasonal harmonics a model may have (DIFI-8 has 5 of each).
 const MAX_HARMONICS: usize = 16;
 
-/// `(cos k x, sin k x)` for each `k` of `ks`, by repeated rotation of `(cos x, sin x)`, into
-/// `out` (as long as `ks`).
-fn multiples(x: f64, ks: &[i32], out: &mut [(f64, f64)]) {
-    let (s, c) = x.sin_cos();
-    for (&k, o) in ks.iter().zip(out) {
-        let step = if k < 0 { (c, -s) } else { (c, s) };
-        *o = (0..k.unsigned_abs()).fold((1.0, 0.0), |(a, b), _| (a * step.0 - b * step.1, b * step.0 + a * step.1));
+/// What the time terms need of the calendar at one time, as `(sin, cos)`: the season's angle
+/// (`2 pi` times the fraction of the year elapsed) and the sun's declination.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SqPhase {
+    pub season: (f64, f64),
+    pub declination: (f64, f64),
+}
+
+/// `(cos n x, sin n x)` for `n` from 0 to the largest `|k|` of `ks` (at most [`MAX_HARMONICS`],
+/// as parsing ensures), by repeated rotation of `(cos x, sin x)`, given as `(sin x, cos x)`.
+#[inline]
+fn powers((s, c): (f64, f64), ks: &[i32]) -> [(f64, f64); MAX_HARMONICS + 1] {
+    let top = ks.iter().map(|k| k.unsigned_abs() as usize).max().unwrap_or(0);
+    let mut out = [(0.0, 0.0); MAX_HARMONICS + 1];
+    out[0] = (1.0, 0.0);
+    for n in 1..=top {
+        let (a, b) = out[n - 1];
+        out[n] = (a * c - b * s, b * c + a * s);
     }
+    out
+}
+
+/// `(cos k x, sin k x)` from `(cos |k| x, sin |k| x)`: for a negative `k` the conjugate, which is
+/// to the bit what rotating by `(cos x, -sin x)` `|k|` times gives.
+#[inline]
+fn signed((c, s): (f64, f64), k: i32) -> (f64, f64) {
+    if k < 0 { (c, -s) } else { (c, s) }
 }
 
 /// 2000-01-01 00:00 UT.
@@ -271,19 +299,34 @@ pub fn year_of(day: f64) -> [f64; 2] {
     [(first - epoch()).num_days() as f64, (next - first).num_days() as f64]
 }
 
+/// The sun's direction seen from the dipole's pole, `(opposite, adjacent)`: the sun's magnetic
+/// longitude from the midnight meridian is `atan2(opposite, adjacent)`. `decl`: the sun's
+/// declination as `(sin, cos)`; the sun's colatitude is its complement.
+fn sun_from_pole(mjd2000: f64, (sin_decl, cos_decl): (f64, f64), ngp_sin_cos: (f64, f64), phi_ngp: f64) -> (f64, f64) {
+    let ut = (mjd2000 - mjd2000.floor()) * 24.0;
+    let phi_s = 15.0 * (12.0 - ut);
+    let dphi = (phi_s - phi_ngp).to_radians();
+    let ((s0, c0), (ss, cs), (sd, cd)) = (ngp_sin_cos, (cos_decl, sin_decl), dphi.sin_cos());
+    (ss * sd, c0 * ss * cd - s0 * cs)
+}
+
 /// Magnetic universal time, hours: the sun's magnetic longitude as an hour of the day, for the
 /// sun's declination `decl` (radians) and a dipole whose north pole is at longitude `phi_ngp`
 /// and at the colatitude whose sine and cosine are `ngp_sin_cos`.
+#[cfg(test)]
 fn magnetic_universal_time(mjd2000: f64, decl: f64, ngp_sin_cos: (f64, f64), phi_ngp: f64) -> f64 {
-    let rad = std::f64::consts::PI / 180.0;
-    let ut = (mjd2000 - mjd2000.floor()) * 24.0;
-    let phi_s = 15.0 * (12.0 - ut);
-    let theta_s = 90.0 - decl / rad;
-    let (ts, dphi) = (theta_s * rad, (phi_s - phi_ngp) * rad);
-    let ((s0, c0), (ss, cs), (sd, cd)) = (ngp_sin_cos, ts.sin_cos(), dphi.sin_cos());
-    let eopp = ss * sd;
-    let eadj = c0 * ss * cd - s0 * cs;
-    12.0 - eopp.atan2(eadj) / rad / 15.0
+    let (opposite, adjacent) = sun_from_pole(mjd2000, decl.sin_cos(), ngp_sin_cos, phi_ngp);
+    12.0 - opposite.atan2(adjacent).to_degrees() / 15.0
+}
+
+/// The daily phase `2 pi MUT / 24` as `(sin, cos)`, without the angle: it is `pi` less the sun's
+/// magnetic longitude `atan2(opposite, adjacent)`, so its cosine and sine are `-adjacent / r`
+/// and `opposite / r`.
+fn daily_phase(mjd2000: f64, decl: (f64, f64), ngp_sin_cos: (f64, f64), phi_ngp: f64) -> (f64, f64) {
+    let (opposite, adjacent) = sun_from_pole(mjd2000, decl, ngp_sin_cos, phi_ngp);
+    let r = (opposite * opposite + adjacent * adjacent).sqrt();
+    // With the sun on the axis the longitude is atan2(0, 0) = 0, as the angle would have it.
+    if r > 0.0 { (opposite / r, -adjacent / r) } else { (0.0, -1.0) }
 }
 
 /// The sun's declination, radians (the low-precision series DIFI uses, after Celestial
@@ -329,7 +372,8 @@ mod tests {
         let m = SqModel::difi8();
         let (mjd2000, season, declination) = (9205.3, 0.2, 0.05);
         let mut out = vec![f64::NAN; m.terms()];
-        m.time_terms_into(mjd2000, season, declination, &mut out);
+        let phase = SqPhase { season: (2.0 * std::f64::consts::PI * season).sin_cos(), declination: f64::sin_cos(declination) };
+        m.time_terms_into(mjd2000, phase, 1.0, &mut out);
         let t_mut = magnetic_universal_time(mjd2000, declination, m.ngp_sin_cos, m.phi_ngp);
         let two_pi = 2.0 * std::f64::consts::PI;
         let mut k = 0;

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use rayon::prelude::*;
 
-use super::sq::{SqModel, sun_declination, year_of};
+use super::sq::{SqModel, SqPhase, sun_declination, year_of};
 
 /// Node spacing, degrees.
 const CELL_DEG: f64 = 0.5;
@@ -26,69 +26,122 @@ const TILES_LON: usize = (360.0 / TILE_DEG) as usize;
 const TILES_LAT: usize = (180.0 / TILE_DEG) as usize;
 /// Time terms a lattice's model may have, at most (DIFI-8 has 50).
 const MAX_TERMS: usize = 64;
+/// The sum against the time terms runs in this many lanes (a multiple of every SIMD width the
+/// blend is compiled for), each node's terms padded with zeros to a multiple of it.
+const LANES: usize = 8;
 
 /// DIFI-8's spatial terms on a global lattice at one altitude, filled tile by tile.
 pub struct SqLattice {
     model: &'static SqModel,
     altitude_km: f64,
     /// Per tile (latitude outer), its `(TILE + 1)^2` nodes' terms, row by row from the
-    /// south-west, each node's as `[x, y, z]` per term. Single precision (7 digits, well under
-    /// the interpolation's error) halves the memory each reading draws from.
+    /// south-west, each node's as its x terms, then its y terms, then its z terms, each
+    /// [`Self::padded`] long. Single precision (7 digits, well under the interpolation's error)
+    /// halves the memory each reading draws from.
     tiles: Vec<OnceLock<Box<[f32]>>>,
+    /// The model's time terms rounded up to a multiple of [`LANES`].
+    padded: usize,
 }
 
 /// What DIFI-8's time terms need of the calendar, per day over a span: the year's first day and
 /// length, and the sun's declination (radians) at midnight, interpolated linearly between
 /// midnights (DIFI's own series is good to about 0.01 degree; the interpolation adds under
-/// 0.001). Outside the span the day's values are computed at each reading.
+/// 0.001). Each day also keeps the sines and cosines of its midnight's season angle and
+/// declination: a reading turns them by the day's elapsed part, an angle under 0.02 radians
+/// whose sine and cosine a short series gives to the last bit or so, instead of calling the
+/// sine twice. Outside the span the day's values are computed at each reading.
 pub struct SqCalendar {
     first_day: f64,
-    /// Per day from `first_day`: `[year's first day, year's length, declination at 00 UT]`;
-    /// one more day than the span, for the last day's interpolation.
-    days: Vec<[f64; 3]>,
+    /// Per day from `first_day`; one more day than the span, for the last day's interpolation.
+    days: Vec<CalendarDay>,
+}
+
+/// One day of a [`SqCalendar`], at its midnight (00 UT).
+#[derive(Clone, Copy, Debug)]
+struct CalendarDay {
+    /// The year's length in days.
+    year_len: f64,
+    declination: f64,
+    /// The midnight's [`SqPhase`].
+    phase: SqPhase,
+}
+
+impl CalendarDay {
+    fn of(day: f64) -> Self {
+        let [year_start, year_len] = year_of(day);
+        let declination = sun_declination(day);
+        let season = (day - year_start) / year_len;
+        let phase = SqPhase { season: (std::f64::consts::TAU * season).sin_cos(), declination: declination.sin_cos() };
+        Self { year_len, declination, phase }
+    }
+}
+
+/// `(sin x, cos x)` of a small angle (|x| under 0.02) by its series: the first omitted terms are
+/// under 1e-19.
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
+    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+    (sin, cos)
+}
+
+/// `(sin (a + b), cos (a + b))` from those of `a` and `b`.
+fn add_angles((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb + ca * sb, ca * cb - sa * sb)
 }
 
 impl SqCalendar {
     /// The calendar of days `first_day..=last_day` (days since 2000-01-01).
     pub fn covering(first_day: f64, last_day: f64) -> Self {
         let (first_day, n) = (first_day.floor(), (last_day.floor() - first_day.floor()).max(0.0) as usize + 2);
-        let days = (0..n)
-            .map(|k| {
-                let day = first_day + k as f64;
-                let [start, len] = year_of(day);
-                [start, len, sun_declination(day)]
-            })
-            .collect();
-        Self { first_day, days }
+        Self { first_day, days: (0..n).map(|k| CalendarDay::of(first_day + k as f64)).collect() }
     }
 
     /// The season (the fraction of the year elapsed) and the sun's declination at `mjd2000`.
+    #[cfg(test)]
     fn at(&self, mjd2000: f64) -> (f64, f64) {
         let day = mjd2000.floor();
+        let (today, tomorrow) = self.day_and_next(day);
+        let [year_start, _] = year_of(day);
+        ((mjd2000 - year_start) / today.year_len, today.declination + (mjd2000 - day) * (tomorrow - today.declination))
+    }
+
+    /// The day holding `day` and the next midnight's declination, from the table or computed.
+    fn day_and_next(&self, day: f64) -> (CalendarDay, f64) {
         let k = day - self.first_day;
-        let (today, tomorrow) = if k >= 0.0 && (k as usize) + 1 < self.days.len() {
-            (self.days[k as usize], self.days[k as usize + 1][2])
+        if k >= 0.0 && (k as usize) + 1 < self.days.len() {
+            (self.days[k as usize], self.days[k as usize + 1].declination)
         } else {
-            let [start, len] = year_of(day);
-            ([start, len, sun_declination(day)], sun_declination(day + 1.0))
-        };
-        let [start, len, declination] = today;
-        ((mjd2000 - start) / len, declination + (mjd2000 - day) * (tomorrow - declination))
+            (CalendarDay::of(day), sun_declination(day + 1.0))
+        }
+    }
+
+    /// The time terms' [`SqPhase`] at `mjd2000`: the midnight's, turned by the day's part.
+    fn phase(&self, mjd2000: f64) -> SqPhase {
+        let day = mjd2000.floor();
+        let (today, tomorrow) = self.day_and_next(day);
+        let elapsed = mjd2000 - day;
+        let season_turn = std::f64::consts::TAU * elapsed / today.year_len;
+        let declination_turn = elapsed * (tomorrow - today.declination);
+        SqPhase {
+            season: add_angles(today.phase.season, small_sin_cos(season_turn)),
+            declination: add_angles(today.phase.declination, small_sin_cos(declination_turn)),
+        }
     }
 }
 
-/// DIFI-8's time terms at one time, with its F10.7 factor folded in (the first `len` of
-/// `terms`).
+/// DIFI-8's time terms at one time, with its F10.7 factor folded in, zeros past the model's.
 pub struct SqNow {
     terms: [f64; MAX_TERMS],
-    len: usize,
 }
 
 impl SqLattice {
     /// An empty lattice of DIFI-8 at `altitude_km`.
     pub fn difi8(altitude_km: f64) -> Self {
-        assert!(SqModel::difi8().terms() <= MAX_TERMS, "the compiled-in DIFI-8 has at most MAX_TERMS time terms");
-        Self { model: SqModel::difi8(), altitude_km, tiles: (0..TILES_LON * TILES_LAT).map(|_| OnceLock::new()).collect() }
+        let model = SqModel::difi8();
+        let padded = model.terms().div_ceil(LANES) * LANES;
+        assert!(padded <= MAX_TERMS, "the compiled-in DIFI-8 has at most MAX_TERMS time terms, padded");
+        Self { model, altitude_km, tiles: (0..TILES_LON * TILES_LAT).map(|_| OnceLock::new()).collect(), padded }
     }
 
     /// The process's one lattice of DIFI-8 at `altitude_km`, shared by every world of the
@@ -117,13 +170,11 @@ impl SqLattice {
 
     /// The time terms at `mjd2000` for solar flux `f107`, through a `calendar`.
     pub fn now(&self, calendar: &SqCalendar, mjd2000: f64, f107: f64) -> SqNow {
-        let (season, declination) = calendar.at(mjd2000);
         let w = self.model.wolf_factor(f107);
         let len = self.model.terms();
         let mut terms = [0.0; MAX_TERMS];
-        self.model.time_terms_into(mjd2000, season, declination, &mut terms[..len]);
-        terms[..len].iter_mut().for_each(|t| *t *= w);
-        SqNow { terms, len }
+        self.model.time_terms_into(mjd2000, calendar.phase(mjd2000), w, &mut terms[..len]);
+        SqNow { terms }
     }
 
     /// The Sq field at a point at the time of `now`, geodetic north-east-down, nT (see
@@ -134,17 +185,11 @@ impl SqLattice {
         let (u, v) = ((lon - tx as f64 * TILE_DEG) / CELL_DEG, (lat - ty as f64 * TILE_DEG) / CELL_DEG);
         let (i, j) = ((u as usize).min(TILE - 1), (v as usize).min(TILE - 1));
         let (fu, fv) = (u - i as f64, v - j as f64);
-        let n3 = 3 * self.model.terms();
+        let n3 = 3 * self.padded;
         let node = |a: usize, b: usize| &tile[((b * (TILE + 1)) + a) * n3..][..n3];
         let w = [(1.0 - fu) * (1.0 - fv), fu * (1.0 - fv), (1.0 - fu) * fv, fu * fv];
-        // Blend the corners' terms, then sum them against the time terms.
-        let mut blend = [0.0; 3 * MAX_TERMS];
-        blend_corners(w, [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)], &mut blend[..n3]);
-        let mut b = [0.0; 3];
-        for (t, g) in now.terms[..now.len].iter().zip(blend[..n3].chunks_exact(3)) {
-            (0..3).for_each(|m| b[m] += t * g[m]);
-        }
-        b
+        let corners = [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)];
+        blend_and_sum(w, corners, &now.terms[..self.padded])
     }
 
     /// The Sq field at a point and time as an env reads it: [`Self::now`] through a calendar
@@ -155,18 +200,25 @@ impl SqLattice {
 
     /// A point as degrees east of 180 W and north of 90 S, and the tile holding it.
     fn locate(lon_deg: f64, lat_deg: f64) -> ((f64, f64), (usize, usize)) {
-        let (lon, lat) = ((lon_deg + 180.0).rem_euclid(360.0), (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9));
+        // `rem_euclid` (a division) only where it changes something.
+        let lon = match lon_deg + 180.0 {
+            east if (0.0..360.0).contains(&east) => east,
+            east => east.rem_euclid(360.0),
+        };
+        let lat = (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9);
         ((lon, lat), (((lon / TILE_DEG) as usize).min(TILES_LON - 1), ((lat / TILE_DEG) as usize).min(TILES_LAT - 1)))
     }
 
     fn tile(&self, tx: usize, ty: usize) -> &[f32] {
         self.tiles[ty * TILES_LON + tx].get_or_init(|| {
             let (lon0, lat0) = (tx as f64 * TILE_DEG - 180.0, ty as f64 * TILE_DEG - 90.0);
-            let mut terms = Vec::with_capacity((TILE + 1) * (TILE + 1) * 3 * self.model.terms());
-            for b in 0..=TILE {
-                for a in 0..=TILE {
-                    let (lon, lat) = (lon0 + a as f64 * CELL_DEG, lat0 + b as f64 * CELL_DEG);
-                    terms.extend(self.model.spatial_terms(lon, lat, self.altitude_km).iter().flatten().map(|&v| v as f32));
+            let n3 = 3 * self.padded;
+            let mut terms = vec![0.0f32; (TILE + 1) * (TILE + 1) * n3];
+            for (k, node) in terms.chunks_exact_mut(n3).enumerate() {
+                let (a, b) = (k % (TILE + 1), k / (TILE + 1));
+                let (lon, lat) = (lon0 + a as f64 * CELL_DEG, lat0 + b as f64 * CELL_DEG);
+                for (j, g) in self.model.spatial_terms(lon, lat, self.altitude_km).iter().enumerate() {
+                    (0..3).for_each(|m| node[m * self.padded + j] = g[m] as f32);
                 }
             }
             terms.into_boxed_slice()
@@ -174,16 +226,35 @@ impl SqLattice {
     }
 }
 
-/// `out[k] = sum_c w[c] corners[c][k]`, in double precision: a loop compiled for several
-/// instruction sets, the best one the CPU has picked at run time (the `multiversion` crate; the
-/// workspace itself targets the baseline x86-64). Each sum is the same additions in the same
-/// order on every target, so every target gives the same bits.
+/// `sum_j t[j] (sum_c w[c] corners[c][m][j])` for each component `m`: the corners' terms blended
+/// and summed against the time terms `t` (as long as one component's terms, zeros past the
+/// model's), in double precision. Each component's sum runs in [`LANES`] partial sums, added in
+/// a fixed tree at the end: a loop compiled for several instruction sets, the best one the CPU
+/// has picked at run time (the `multiversion` crate; the workspace itself targets the baseline
+/// x86-64). Every target makes the same additions in the same order, so every target gives the
+/// same bits.
+/// (Written without closures: a closure is compiled for the baseline target, not the function's.)
 #[multiversion::multiversion(targets = "simd")]
-fn blend_corners(w: [f64; 4], corners: [&[f32]; 4], out: &mut [f64]) {
-    let [c0, c1, c2, c3] = corners.map(|c| &c[..out.len()]);
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
+fn blend_and_sum(w: [f64; 4], corners: [&[f32]; 4], t: &[f64]) -> [f64; 3] {
+    let n = t.len();
+    let mut out = [0.0; 3];
+    let mut blended = [0.0f64; MAX_TERMS];
+    for (m, o) in out.iter_mut().enumerate() {
+        let (c0, c1, c2, c3) = (&corners[0][m * n..][..n], &corners[1][m * n..][..n], &corners[2][m * n..][..n], &corners[3][m * n..][..n]);
+        let blended = &mut blended[..n];
+        for k in 0..n {
+            blended[k] = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
+        }
+        let mut lanes = [0.0f64; LANES];
+        for (tk, bk) in t.chunks_exact(LANES).zip(blended.chunks_exact(LANES)) {
+            for l in 0..LANES {
+                lanes[l] += tk[l] * bk[l];
+            }
+        }
+        let [a, b, c, d, e, f, g, h] = lanes;
+        *o = ((a + b) + (c + d)) + ((e + f) + (g + h));
     }
+    out
 }
 
 #[cfg(test)]
@@ -236,7 +307,7 @@ mod tests {
     }
 
     #[test]
-    fn the_calendar_keeps_the_suns_declination_within_a_thousandth_of_a_degree_and_the_season_exact() {
+    fn the_calendar_keeps_the_suns_declination_within_a_thousandth_of_a_degree_and_the_season_and_its_sines_exact() {
         // 2025 and the turn into 2026 inside the span, the rest of 2026 outside it.
         let calendar = SqCalendar::covering(9131.0, 9500.0);
         let mut worst: f64 = 0.0;
@@ -245,6 +316,12 @@ mod tests {
             let (season, declination) = calendar.at(t);
             assert_eq!(season, super::super::sq::season(t), "at {t}");
             worst = worst.max((declination - sun_declination(t)).abs());
+            // The phase turned from midnight is the angles' own sine and cosine, to rounding.
+            let phase = calendar.phase(t);
+            let (season_sc, declination_sc) = ((std::f64::consts::TAU * season).sin_cos(), declination.sin_cos());
+            for (got, want) in [(phase.season, season_sc), (phase.declination, declination_sc)] {
+                assert!((got.0 - want.0).abs() < 1e-14 && (got.1 - want.1).abs() < 1e-14, "at {t}: {got:?} vs {want:?}");
+            }
         }
         eprintln!("the calendar's declination: at most {:.5} degrees off the series", worst.to_degrees());
         assert!(worst.to_degrees() < 0.001, "{} degrees", worst.to_degrees());

@@ -16,6 +16,7 @@ use rand_pcg::Pcg64Mcg;
 
 use super::geomagnetic::GeomagneticFrame;
 use crate::config::StormConfig;
+use crate::geo::Fix;
 
 /// Bays per storm, at most.
 pub const MAX_BAYS: usize = 6;
@@ -95,7 +96,15 @@ pub struct StormSite {
 
 impl StormSite {
     pub fn of(cfg: &StormConfig, frame: &GeomagneticFrame, lon: f64, lat: f64) -> Self {
-        let [sin_lat_m, cos_lat_m, sin_bearing, cos_bearing] = frame.latitude_and_north_sines(lon, lat);
+        Self::from_sines(cfg, frame.latitude_and_north_sines(lon, lat))
+    }
+
+    /// The site of a vehicle's fix, from the sine and cosine of its latitude that the fix keeps.
+    pub fn at_fix(cfg: &StormConfig, frame: &GeomagneticFrame, fix: &Fix) -> Self {
+        Self::from_sines(cfg, frame.latitude_and_north_sines_at(fix.pos.lon, fix.sin_lat, fix.cos_lat))
+    }
+
+    fn from_sines(cfg: &StormConfig, [sin_lat_m, cos_lat_m, sin_bearing, cos_bearing]: [f64; 4]) -> Self {
         // Bays reach full size poleward of the configured magnetic latitude (without bays the
         // reach multiplies zero).
         let bay_reach = if cfg.bay_nt > 0.0 {

@@ -29,6 +29,18 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// What one disturbed reading costs, part by part (Sq's time terms and its field, the storm,
+    /// the noise, the conversion to components and back, the whole reading), ns per call on one
+    /// thread: where a disturbed env step's extra time goes. Needs a level, e.g.
+    /// `--set world.level=L2`.
+    Reading {
+        /// Calls to time per part.
+        #[arg(long, default_value_t = 2_000_000)]
+        calls: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Env steps per second from Python (`geonav.NavEnv`, one call per step, and
     /// `geonav.NavVectorEnv`, one call per N steps): runs `python -m geonav.bench` with an
     /// interpreter that has the geonav package installed (docs/python.md).
@@ -213,6 +225,7 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
     let source = global.source();
     match args.what {
         BenchCommand::Env { steps, suite, no_build, json } => geonav_bench::env::env(&source, steps, &suite, no_build, json),
+        BenchCommand::Reading { calls, json } => geonav_bench::reading::reading(&source, calls, json),
         BenchCommand::Python { python, steps, num_envs, suite, json } => {
             geonav_bench::python::python(&python, steps, num_envs, &suite, json)
         }
