@@ -112,7 +112,7 @@ pub fn reading(source: &ConfigSource, calls: u64, json: bool) -> anyhow::Result<
         "components_and_back",
         time(calls, |k| parameters(components(cells[k].d_deg as f64, cells[k].i_deg as f64, cells[k].bh_nt as f64))),
     );
-    let episodes: Vec<_> = (0..40)
+    let mut episodes: Vec<_> = (0..40)
         .map(|k| {
             let task = Task { start: places[100 * k], goal: places[100 * k + 1], heading: k as f64 };
             let mut ep = disturbances.episode(&task);
@@ -120,7 +120,6 @@ pub fn reading(source: &ConfigSource, calls: u64, json: bool) -> anyhow::Result<
             ep
         })
         .collect();
-    let mut episodes = episodes;
     part(
         "read",
         time(calls, |k| {

@@ -24,6 +24,13 @@ impl LonLat {
     }
 }
 
+/// `(sin (a + b), cos (a + b))` from `(sin a, cos a)` and `(sin b, cos b)`: two angles added
+/// without a call to the sine.
+#[inline]
+pub fn add_angles((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb + ca * sb, ca * cb - sa * sb)
+}
+
 /// Wraps an angle in radians to (-pi, pi].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {

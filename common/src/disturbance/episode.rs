@@ -18,7 +18,7 @@ use super::storm::{StormDraw, StormNow, StormSite};
 use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig};
 use crate::exploration::gaussian;
 use crate::field::{FieldModel, parse_date};
-use crate::geo::{Fix, LonLat};
+use crate::geo::{Fix, LonLat, add_angles};
 use crate::grid::Cell;
 use crate::task::{Task, derive_seed};
 
@@ -178,10 +178,10 @@ impl Disturbances {
     /// and taken off every later reading. Does nothing when both are off.
     pub fn calibrate(&self, ep: &mut EpisodeDisturbance, p: LonLat, cell: Cell) {
         let c = &self.cfg.calibration;
+        let at = Fix::new(p);
         if c.reference_station {
-            let storm_site = ep.storm.is_some().then(|| StormSite::of(&self.cfg.storm, &self.frame, p.lon, p.lat));
+            let storm_site = ep.storm.is_some().then(|| StormSite::at_fix(&self.cfg.storm, &self.frame, &at));
             let now = self.external_now(ep);
-            let at = Fix::new(p);
             let start_nt = self.external_at(&now, &at, storm_site.as_ref());
             ep.station = Some(ReferenceStation { at, start_nt, storm_site });
         }
@@ -190,7 +190,7 @@ impl Disturbances {
         }
         let mut sum = [0.0; 3];
         for _ in 0..c.readings {
-            let v = self.read(ep, p, cell);
+            let v = self.read_at(ep, &at, cell);
             (0..3).for_each(|k| sum[k] += v[k]);
         }
         let surveyed = cell.params();
@@ -250,9 +250,8 @@ impl Disturbances {
 
     /// The sine and cosine of [`Self::flown`]'s track, from those of the heading (by angle
     /// addition, the error's own kept per episode).
-    pub fn track_sin_cos(&self, ep: &EpisodeDisturbance, (sh, ch): (f64, f64)) -> (f64, f64) {
-        let (se, ce) = ep.heading_bias_sin_cos;
-        (sh * ce + ch * se, ch * ce - sh * se)
+    pub fn track_sin_cos(&self, ep: &EpisodeDisturbance, heading_sin_cos: (f64, f64)) -> (f64, f64) {
+        add_angles(heading_sin_cos, ep.heading_bias_sin_cos)
     }
 
     /// The clock after flying `km`.

@@ -16,6 +16,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rayon::prelude::*;
 
 use super::sq::{SqModel, SqPhase, sun_declination, year_of};
+use crate::geo::add_angles;
 
 /// Node spacing, degrees.
 const CELL_DEG: f64 = 0.5;
@@ -83,11 +84,6 @@ fn small_sin_cos(x: f64) -> (f64, f64) {
     let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
     let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
     (sin, cos)
-}
-
-/// `(sin (a + b), cos (a + b))` from those of `a` and `b`.
-fn add_angles((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
-    (sa * cb + ca * sb, ca * cb - sa * sb)
 }
 
 impl SqCalendar {
