@@ -9,6 +9,13 @@
 //! below half the best it entered with; then it hands back to the descent, which starts a fresh
 //! fit there. The env ends the episode when the vehicle passes the goal, so the spiral only
 //! has to pass within the goal region.
+//!
+//! "F as read" is the mean of the last `window` readings, at the mean of their dead-reckoned
+//! places (`baselines.parallel_search_window`; 1, the default, is each reading itself). A
+//! window keeps a noisy sensor's lucky low reading from setting a best that the descent then
+//! seems unable to beat.
+
+use std::collections::VecDeque;
 
 use geonav_common::geo::wrap_angle;
 
@@ -35,9 +42,13 @@ pub enum SearchAdvice {
 pub struct StallSearch {
     stall_steps: u32,
     spacing_km: f64,
+    window: usize,
+    /// The last `window` readings' F and dead-reckoned places, oldest first.
+    recent: VecDeque<(f64, [f64; 2])>,
     /// Dead-reckoned position since the start, km east and north.
     position: [f64; 2],
     best_f: f64,
+    reference_f: f64,
     best_at: [f64; 2],
     /// Readings since F last fell below `PROGRESS` of its best.
     since_progress: u32,
@@ -67,13 +78,38 @@ impl Spiral {
 }
 
 impl StallSearch {
-    pub fn new(stall_steps: u32, spacing_km: f64) -> Self {
-        Self { stall_steps, spacing_km, position: [0.0; 2], best_f: f64::INFINITY, best_at: [0.0; 2], since_progress: 0, spiral: None }
+    /// A search that reads F as the mean of the last `window` readings (at least 1).
+    pub fn new(stall_steps: u32, spacing_km: f64, window: usize) -> Self {
+        let window = window.max(1);
+        Self {
+            stall_steps,
+            spacing_km,
+            window,
+            recent: VecDeque::with_capacity(window),
+            position: [0.0; 2],
+            best_f: f64::INFINITY,
+            reference_f: f64::INFINITY,
+            best_at: [0.0; 2],
+            since_progress: 0,
+            spiral: None,
+        }
     }
 
     /// Forgets the episode.
     pub fn reset(&mut self) {
-        *self = Self::new(self.stall_steps, self.spacing_km);
+        *self = Self::new(self.stall_steps, self.spacing_km, self.window);
+    }
+
+    /// The mean of the window's readings and of their places (each reading itself, to the bit,
+    /// for a window of one).
+    fn smoothed(&mut self, f: f64) -> (f64, [f64; 2]) {
+        if self.recent.len() == self.window {
+            self.recent.pop_front();
+        }
+        self.recent.push_back((f, self.position));
+        let n = self.recent.len() as f64;
+        let (sum_f, sum_at) = self.recent.iter().fold((0.0, [0.0; 2]), |(s, a), (f, at)| (s + f, [a[0] + at[0], a[1] + at[1]]));
+        (sum_f / n, [sum_at[0] / n, sum_at[1] / n])
     }
 
     /// Whether the spiral is being flown.
@@ -88,22 +124,34 @@ impl StallSearch {
     }
 
     /// F as read now, with the vehicle's `heading` and its largest turn `max_yaw`.
-    pub fn observe(&mut self, f: f64, heading: f64, max_yaw: f64) -> SearchAdvice {
+    pub fn observe(&mut self, reading: f64, heading: f64, max_yaw: f64) -> SearchAdvice {
+        let (f, at) = self.smoothed(reading);
         if let Some(spiral) = &self.spiral {
             if f < FOUND * spiral.entry_best {
                 self.spiral = None;
-                (self.best_f, self.best_at, self.since_progress) = (f, self.position, 0);
+                (self.best_f, self.best_at, self.since_progress, self.reference_f) = (f, at, 0, f);
                 return SearchAdvice::Restart;
             }
             return self.fly(heading, max_yaw);
         }
+        if std::env::var_os("GEONAV_CUMULATIVE").is_some() {
+            if f < self.best_f {
+                (self.best_f, self.best_at) = (f, at);
+            }
+            if self.best_f < PROGRESS * self.reference_f {
+                (self.since_progress, self.reference_f) = (0, self.best_f);
+            } else {
+                self.since_progress += 1;
+            }
+        } else {
         if f < PROGRESS * self.best_f {
             self.since_progress = 0;
         } else {
             self.since_progress += 1;
         }
         if f < self.best_f {
-            (self.best_f, self.best_at) = (f, self.position);
+            (self.best_f, self.best_at) = (f, at);
+        }
         }
         // A stall is also a place: a descent still under way (whose progress the noise may
         // hide) has left its best reading far behind.
@@ -144,7 +192,7 @@ mod tests {
 
     #[test]
     fn a_falling_f_is_left_to_the_descent() {
-        let mut s = StallSearch::new(3, 2.0);
+        let mut s = StallSearch::new(3, 2.0, 1);
         for k in 0..20 {
             assert_eq!(s.observe(100.0 * 0.8f64.powi(k), 0.0, 1.0), SearchAdvice::Descend);
             s.moved(0.0, 1.0);
@@ -155,7 +203,7 @@ mod tests {
     #[test]
     fn a_stall_starts_a_spiral_around_the_best_point_that_grows_by_its_spacing_a_turn() {
         let (spacing, max_yaw) = (2.0, std::f64::consts::PI);
-        let mut s = StallSearch::new(3, spacing);
+        let mut s = StallSearch::new(3, spacing, 1);
         // Best F at (5, 0), then F stays high: the third reading without progress starts it.
         s.moved(0.0, 5.0);
         assert_eq!(s.observe(1.0, 0.0, max_yaw), SearchAdvice::Descend);
@@ -180,8 +228,36 @@ mod tests {
     }
 
     #[test]
+    fn a_window_keeps_one_lucky_low_reading_from_stalling_a_descent() {
+        // F falls 15% a reading, each reading progress, but the third reads 0.3 of its true
+        // value (noise). Read one by one, that reading is a best the descent needs eight more
+        // readings to beat by 10%: a stall of five. Averaged over four, it never waits over two.
+        let f = |k: i32| 100.0 * 0.85f64.powi(k) * if k == 2 { 0.3 } else { 1.0 };
+        let stalls = |window: usize| {
+            let mut s = StallSearch::new(5, 2.0, window);
+            (0..40).any(|k| {
+                let advice = s.observe(f(k), 0.0, 1.0);
+                s.moved(0.0, 0.1);
+                advice != SearchAdvice::Descend
+            })
+        };
+        assert!(stalls(1), "read one by one, the lucky reading stalls the descent");
+        assert!(!stalls(4), "over four readings, it does not");
+    }
+
+    #[test]
+    fn a_window_of_one_is_each_reading_itself() {
+        let mut s = StallSearch::new(3, 2.0, 1);
+        for k in 0..10 {
+            s.moved(0.3, 0.7);
+            let reading = 1.0 / (k as f64 + 0.37);
+            assert_eq!(s.smoothed(reading), (reading, s.position), "reading {k}");
+        }
+    }
+
+    #[test]
     fn a_reading_below_half_the_best_ends_the_search() {
-        let mut s = StallSearch::new(1, 2.0);
+        let mut s = StallSearch::new(1, 2.0, 1);
         assert_eq!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Descend);
         assert!(matches!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Fly { .. }));
         assert!(matches!(s.observe(0.6, 0.0, 1.0), SearchAdvice::Fly { .. }), "0.6 of the best is not yet found");

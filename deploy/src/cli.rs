@@ -36,10 +36,12 @@ pub struct Cli {
 #[derive(Args, Debug, Clone)]
 pub struct GlobalArgs {
     /// A TOML config file (see docs/config.md); unknown keys are errors. Repeatable: each file
-    /// is a layer over the ones before (e.g. `--config configs/tuned.toml --config mine.toml`).
+    /// is a layer over the ones before (e.g. `--config configs/tuned.toml --config mine.toml`),
+    /// before or after the subcommand.
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Vec<std::path::PathBuf>,
-    /// Override one config key, e.g. `--set reward.alpha=20` (repeatable).
+    /// Override one config key, e.g. `--set reward.alpha=20` (repeatable, before or after the
+    /// subcommand: every one counts, in the order given).
     #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Debug logging (or set RUST_LOG).
@@ -72,6 +74,51 @@ impl GlobalArgs {
     pub fn world(&self) -> anyhow::Result<World> {
         World::new(self.config()?).context("setting up the world")
     }
+}
+
+impl Cli {
+    /// Parses the command line as clap does, then keeps every `--config` and `--set` given.
+    /// Clap keeps a global option's values from one level only: those after the subcommand
+    /// replace those before it, so `geonav --set a=1 eval --set b=2` would lose `a=1` without
+    /// a word. Here every occurrence counts, in the order typed: each a layer over the ones
+    /// before, the same as when all of them follow the subcommand.
+    pub fn parse_keeping_every_layer<I, T>(args: I) -> Self
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
+        let mut cli = Self::parse_from(&args);
+        let files = occurrences(&args, "--config");
+        cli.global.config = keep_every(std::mem::take(&mut cli.global.config), files.into_iter().map(Into::into).collect());
+        let overrides: Vec<String> = occurrences(&args, "--set").into_iter().filter_map(|v| v.into_string().ok()).collect();
+        cli.global.overrides = keep_every(std::mem::take(&mut cli.global.overrides), overrides);
+        cli
+    }
+}
+
+/// The values of every `NAME VALUE` and `NAME=VALUE` in `args`, in order (none after `--`).
+fn occurrences(args: &[std::ffi::OsString], name: &str) -> Vec<std::ffi::OsString> {
+    let mut out = Vec::new();
+    let mut it = args.iter().skip(1);
+    while let Some(arg) = it.next() {
+        let Some(text) = arg.to_str() else { continue };
+        if text == "--" {
+            break;
+        }
+        if text == name {
+            out.extend(it.next().cloned());
+        } else if let Some(value) = text.strip_prefix(name).and_then(|rest| rest.strip_prefix('=')) {
+            out.push(value.into());
+        }
+    }
+    out
+}
+
+/// `typed` (every occurrence on the line) where clap's `parsed` values are the last of them, as
+/// when some were given before the subcommand and replaced; else `parsed`.
+fn keep_every<T: PartialEq>(parsed: Vec<T>, typed: Vec<T>) -> Vec<T> {
+    if typed.len() > parsed.len() && typed.ends_with(&parsed) { typed } else { parsed }
 }
 
 #[derive(Subcommand, Debug)]
@@ -127,4 +174,34 @@ pub enum Command {
     /// Write a policy in another framework's layout (`--format torch`: PyTorch's `nn.Linear`
     /// names and `[out, in]` weights, with the observation and motion settings of --config).
     Export(ExportArgs),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_config_and_set_counts_before_and_after_the_subcommand_in_the_order_typed() {
+        let cli = Cli::parse_keeping_every_layer([
+            "geonav", "--config", "a.toml", "--set", "world.level=L2", "eval", "--policy", "oracle", "--suite", "unknown",
+            "--config=b.toml", "--set", "report.tasks=5", "--set=train.seed=3",
+        ]);
+        assert_eq!(cli.global.config, [std::path::PathBuf::from("a.toml"), "b.toml".into()]);
+        assert_eq!(cli.global.overrides, ["world.level=L2", "report.tasks=5", "train.seed=3"]);
+        // One side only: as clap gives them.
+        for args in [
+            &["geonav", "--set", "a.b=1", "--set", "c.d=2", "eval", "--policy", "oracle", "--suite", "A"][..],
+            &["geonav", "eval", "--policy", "oracle", "--suite", "A", "--set", "a.b=1", "--set", "c.d=2"][..],
+        ] {
+            let cli = Cli::parse_keeping_every_layer(args.iter().copied());
+            assert_eq!(cli.global.overrides, ["a.b=1", "c.d=2"], "{args:?}");
+            assert!(cli.global.config.is_empty());
+        }
+    }
+
+    #[test]
+    fn a_nested_subcommands_layers_count_too() {
+        let cli = Cli::parse_keeping_every_layer(["geonav", "--set", "a.b=1", "bench", "env", "--set", "world.level=L2"]);
+        assert_eq!(cli.global.overrides, ["a.b=1", "world.level=L2"]);
+    }
 }

@@ -6,10 +6,9 @@ mod commands;
 
 use std::process::ExitCode;
 
-use clap::Parser;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
+    let args = cli::Cli::parse_keeping_every_layer(std::env::args_os());
     init_logging(args.global.verbose);
     let result = match args.command {
         cli::Command::Field(a) => commands::field::run(&args.global, a),

@@ -73,6 +73,9 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).
     pub parallel_search_spacing_km: f64,
+    /// Parallel-approach controller and `P+search`: the search reads F as the mean of this many
+    /// last readings, at the mean of their places (1: each reading itself, the default).
+    pub parallel_search_window: u32,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
     /// Map-matching navigator: how well it knows its launch point, km (1 sigma).
@@ -116,6 +119,7 @@ impl Default for BaselinesConfig {
             parallel_search: false,
             parallel_search_stall_steps: 45,
             parallel_search_spacing_km: 6.0,
+            parallel_search_window: 1,
             map_matching_particles: 1000,
             map_matching_start_sigma_km: 1.0,
             map_matching_reading_sigma_nt: 15.0,
@@ -221,6 +225,9 @@ impl BaselinesConfig {
                 "baselines.parallel_search_spacing_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
                 self.parallel_search_spacing_km
             )));
+        }
+        if !(1..=64).contains(&self.parallel_search_window) {
+            return Err(ConfigError::Invalid(format!("baselines.parallel_search_window must be 1..=64, got {}", self.parallel_search_window)));
         }
         if !(10..=100_000).contains(&self.map_matching_particles) {
             return Err(ConfigError::Invalid(format!(

@@ -245,6 +245,8 @@ mod tests {
             "baselines.parallel_trust=-1.0",
             "baselines.parallel_search_stall_steps=0",
             "baselines.parallel_search_spacing_km=0.0",
+            "baselines.parallel_search_window=0",
+            "baselines.parallel_search_window=65",
         ] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
             assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");
