@@ -48,7 +48,6 @@ pub struct StallSearch {
     /// Dead-reckoned position since the start, km east and north.
     position: [f64; 2],
     best_f: f64,
-    reference_f: f64,
     best_at: [f64; 2],
     /// Readings since F last fell below `PROGRESS` of its best.
     since_progress: u32,
@@ -88,7 +87,6 @@ impl StallSearch {
             recent: VecDeque::with_capacity(window),
             position: [0.0; 2],
             best_f: f64::INFINITY,
-            reference_f: f64::INFINITY,
             best_at: [0.0; 2],
             since_progress: 0,
             spiral: None,
@@ -129,21 +127,11 @@ impl StallSearch {
         if let Some(spiral) = &self.spiral {
             if f < FOUND * spiral.entry_best {
                 self.spiral = None;
-                (self.best_f, self.best_at, self.since_progress, self.reference_f) = (f, at, 0, f);
+                (self.best_f, self.best_at, self.since_progress) = (f, at, 0);
                 return SearchAdvice::Restart;
             }
             return self.fly(heading, max_yaw);
         }
-        if std::env::var_os("GEONAV_CUMULATIVE").is_some() {
-            if f < self.best_f {
-                (self.best_f, self.best_at) = (f, at);
-            }
-            if self.best_f < PROGRESS * self.reference_f {
-                (self.since_progress, self.reference_f) = (0, self.best_f);
-            } else {
-                self.since_progress += 1;
-            }
-        } else {
         if f < PROGRESS * self.best_f {
             self.since_progress = 0;
         } else {
@@ -151,7 +139,6 @@ impl StallSearch {
         }
         if f < self.best_f {
             (self.best_f, self.best_at) = (f, at);
-        }
         }
         // A stall is also a place: a descent still under way (whose progress the noise may
         // hide) has left its best reading far behind.

@@ -183,8 +183,20 @@ mod tests {
     #[test]
     fn every_config_and_set_counts_before_and_after_the_subcommand_in_the_order_typed() {
         let cli = Cli::parse_keeping_every_layer([
-            "geonav", "--config", "a.toml", "--set", "world.level=L2", "eval", "--policy", "oracle", "--suite", "unknown",
-            "--config=b.toml", "--set", "report.tasks=5", "--set=train.seed=3",
+            "geonav",
+            "--config",
+            "a.toml",
+            "--set",
+            "world.level=L2",
+            "eval",
+            "--policy",
+            "oracle",
+            "--suite",
+            "unknown",
+            "--config=b.toml",
+            "--set",
+            "report.tasks=5",
+            "--set=train.seed=3",
         ]);
         assert_eq!(cli.global.config, [std::path::PathBuf::from("a.toml"), "b.toml".into()]);
         assert_eq!(cli.global.overrides, ["world.level=L2", "report.tasks=5", "train.seed=3"]);

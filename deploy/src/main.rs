@@ -6,7 +6,6 @@ mod commands;
 
 use std::process::ExitCode;
 
-
 fn main() -> ExitCode {
     let args = cli::Cli::parse_keeping_every_layer(std::env::args_os());
     init_logging(args.global.verbose);

@@ -73,8 +73,9 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).
     pub parallel_search_spacing_km: f64,
-    /// Parallel-approach controller and `P+search`: the search reads F as the mean of this many
-    /// last readings, at the mean of their places (1: each reading itself, the default).
+    /// Parallel-approach controller and `--policy P+search`: the search reads F as the mean of
+    /// this many last readings (1-64), at the mean of their dead-reckoned places (1: each
+    /// reading itself, the default).
     pub parallel_search_window: u32,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
@@ -227,7 +228,10 @@ impl BaselinesConfig {
             )));
         }
         if !(1..=64).contains(&self.parallel_search_window) {
-            return Err(ConfigError::Invalid(format!("baselines.parallel_search_window must be 1..=64, got {}", self.parallel_search_window)));
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_window must be 1..=64, got {}",
+                self.parallel_search_window
+            )));
         }
         if !(10..=100_000).contains(&self.map_matching_particles) {
             return Err(ConfigError::Invalid(format!(
