@@ -91,6 +91,24 @@ fn bench_env_reports_steps_per_second() {
 }
 
 #[test]
+fn bench_env_beside_the_ideal_world_times_both_in_turn() {
+    let rounds = |level: &str| {
+        let v = stdout_json(&geonav(&["bench", "env", "--steps", "3000", "--no-build", "--json", "--beside-ideal", "2", "--set", level]));
+        let b = &v["beside_ideal"];
+        let (min, median, max) = (b["share_min"].as_f64().unwrap(), b["share_median"].as_f64().unwrap(), b["share_max"].as_f64().unwrap());
+        assert!(0.0 < min && min <= median && median <= max, "{b}");
+        let rounds = b["rounds"].as_array().unwrap().clone();
+        assert_eq!(rounds.len(), 2, "{b}");
+        rounds.iter().map(|r| (r["episodes"].as_u64().unwrap(), r["ideal_episodes"].as_u64().unwrap())).collect::<Vec<_>>()
+    };
+    // The ideal world of an ideal config is that world: the same seeded steps end the same
+    // episodes. Beside L2 it is another world, whose vehicle the same actions move elsewhere.
+    assert!(rounds("world.level=\"L0\"").iter().all(|(own, ideal)| own == ideal));
+    assert!(rounds("world.level=\"L2\"").iter().all(|(own, ideal)| own != ideal));
+    assert_clean_error(&geonav(&["bench", "env", "--steps", "10", "--no-build", "--beside-ideal", "0"]), "--beside-ideal");
+}
+
+#[test]
 fn bench_reading_times_each_part_of_a_disturbed_reading() {
     let v = stdout_json(&geonav(&["bench", "reading", "--calls", "2000", "--json", "--set", "world.level=\"L2\""]));
     let parts: Vec<&str> = v["parts"].as_array().unwrap().iter().map(|p| p["part"].as_str().unwrap()).collect();

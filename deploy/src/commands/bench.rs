@@ -25,6 +25,11 @@ pub enum BenchCommand {
         /// Skip timing a fresh grid build (it takes seconds).
         #[arg(long)]
         no_build: bool,
+        /// Also time the ideal world (this config with `world.level = "L0"` over it) for this
+        /// many rounds, in turn with this config's, and print this config's rate as a share of
+        /// the ideal world's, round by round (e.g. with `--set world.level=L2`).
+        #[arg(long, value_name = "ROUNDS")]
+        beside_ideal: Option<u32>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -224,7 +229,9 @@ pub enum BenchCommand {
 pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
     let source = global.source();
     match args.what {
-        BenchCommand::Env { steps, suite, no_build, json } => geonav_bench::env::env(&source, steps, &suite, no_build, json),
+        BenchCommand::Env { steps, suite, no_build, beside_ideal, json } => {
+            geonav_bench::env::env(&source, steps, &suite, no_build, beside_ideal, json)
+        }
         BenchCommand::Reading { calls, json } => geonav_bench::reading::reading(&source, calls, json),
         BenchCommand::Python { python, steps, num_envs, suite, json } => {
             geonav_bench::python::python(&python, steps, num_envs, &suite, json)
