@@ -8,8 +8,6 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use geonav_common::config::ConfigSource;
-use geonav_common::field::FieldModel;
-use geonav_common::grid::{Grid, GridSpec};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -24,8 +22,11 @@ struct EnvBench {
     grid_cells: usize,
     grid_bytes: usize,
     grid_load_s: f64,
-    /// Seconds for a fresh parallel build of the whole grid (not cached), if timed.
+    /// Seconds for a fresh parallel build of the whole grid (not cached), if timed: the main
+    /// field, and the crust's synthesis and interpolation when the world adds one.
     grid_build_s: Option<f64>,
+    /// Whether the grid holds the crust (`world.lithosphere` or `world.anomalies` on).
+    grid_crust: bool,
     grid_build_threads: usize,
     /// With `--beside-ideal`: the rounds, in turn, and the shares.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -115,10 +116,8 @@ pub fn env(
     let (map, _) = world.suite_area(suite)?;
     let (grid, origin) = world.grid(map)?;
     let grid_build_s = (!no_build).then(|| {
-        let spec = GridSpec::new(world.model(), map, world.config().grid.cell_deg);
-        let model: &FieldModel = world.model();
         let t = Instant::now();
-        black_box(Grid::build(spec, model));
+        black_box(world.build_grid(map));
         t.elapsed().as_secs_f64()
     });
     let mut env = world.env(suite, 1)?;
@@ -135,6 +134,7 @@ pub fn env(
         grid_load_s: if origin.rebuilt_because.is_none() { origin.seconds } else { f64::NAN },
         grid_build_s,
         grid_build_threads: rayon::current_num_threads(),
+        grid_crust: grid.spec().crust.is_some(),
         beside_ideal,
     };
     if json {
@@ -146,7 +146,8 @@ pub fn env(
         );
         println!("grid: {} cells, {:.1} MiB, cache load {:.3} s", r.grid_cells, r.grid_bytes as f64 / 1048576.0, r.grid_load_s);
         if let Some(b) = grid_build_s {
-            println!("grid: fresh build {b:.2} s on {} threads", r.grid_build_threads);
+            let what = if r.grid_crust { "the main field and the crust" } else { "the main field" };
+            println!("grid: fresh build of {what} {b:.2} s on {} threads", r.grid_build_threads);
         }
         if let Some(b) = &r.beside_ideal {
             for (k, (round, share)) in b.rounds.iter().zip(&b.shares).enumerate() {

@@ -82,18 +82,31 @@ impl World {
         if let Some((_, g, o)) = grids.iter().find(|(b, _, _)| *b == bounds) {
             return Ok((g.clone(), o.clone()));
         }
-        let world = &self.config.world;
-        let spec = GridSpec::new(&self.model, bounds, self.config.grid.cell_deg).with_crust(Crust::key(world));
-        let build = || match &spec.crust {
-            None => Grid::build(spec.clone(), &self.model),
-            Some(_) => {
-                let crust = Crust::new(world, bounds, self.model.altitude_km());
-                Grid::build_with(spec.clone(), &self.model, Some(&|lon, lat| crust.at(lon, lat)))
-            }
-        };
+        let spec = self.grid_spec(bounds);
+        let build = || self.build_grid(bounds);
         let (grid, origin) = grid_cache::load_or_build_with(&self.config.grid.cache_dir(), &spec, &build)?;
         grids.push((bounds, grid.clone(), origin.clone()));
         Ok((grid, origin))
+    }
+
+    /// The spec of the grid over `bounds`: the main field, and the crust's key when the world
+    /// adds one.
+    fn grid_spec(&self, bounds: Bounds) -> GridSpec {
+        GridSpec::new(&self.model, bounds, self.config.grid.cell_deg).with_crust(Crust::key(&self.config.world))
+    }
+
+    /// Builds the grid over `bounds` afresh, without the cache: the main field, plus the crust
+    /// (synthesised for it) when the world adds one. What a first use costs, as
+    /// `geonav bench env` times it.
+    pub fn build_grid(&self, bounds: Bounds) -> Grid {
+        let spec = self.grid_spec(bounds);
+        match &spec.crust {
+            None => Grid::build(spec, &self.model),
+            Some(_) => {
+                let crust = Crust::new(&self.config.world, bounds, self.model.altitude_km());
+                Grid::build_with(spec, &self.model, Some(&|lon, lat| crust.at(lon, lat)))
+            }
+        }
     }
 
     /// The map bounds and task area of a suite.

@@ -94,6 +94,7 @@ fn bench_env_reports_steps_per_second() {
 fn bench_env_beside_the_ideal_world_times_both_in_turn() {
     let rounds = |level: &str| {
         let v = stdout_json(&geonav(&["bench", "env", "--steps", "3000", "--no-build", "--json", "--beside-ideal", "2", "--set", level]));
+        assert_eq!(v["grid_crust"].as_bool().unwrap(), level.contains("L2"), "{v}");
         let b = &v["beside_ideal"];
         let (min, median, max) = (b["share_min"].as_f64().unwrap(), b["share_median"].as_f64().unwrap(), b["share_max"].as_f64().unwrap());
         assert!(0.0 < min && min <= median && median <= max, "{b}");
