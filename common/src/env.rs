@@ -27,7 +27,7 @@ use crate::geo::{Fix, LonLat, wrap_angle};
 use crate::gradient_estimate::GradientEstimate;
 use crate::grid::{CellIndex, Grid};
 use crate::objective::Objective;
-use crate::observation::{GradientAdvice, Observation, ObservationEncoder};
+use crate::observation::{GradientAdvice, Observation, ObservationEncoder, PreviousReading};
 use crate::parallel_rule::{ParallelDecision, ParallelRule};
 use crate::region::Bounds;
 use crate::reward::{Transition, reward};
@@ -177,6 +177,9 @@ pub struct NavState {
     pub true_values: [f64; 3],
     /// The disturbed world's draws and clock (`None` in the ideal world).
     pub disturbance: Option<EpisodeDisturbance>,
+    /// The reading before this one and the step commanded since (kept only with
+    /// `observation.history`; otherwise the start's reading).
+    pub previous: PreviousReading,
 }
 
 /// What the vehicle itself measures, and nothing else: the field where it is, its heading, the
@@ -289,6 +292,7 @@ impl NavEnv {
             truth,
             true_values: static_values,
             disturbance,
+            previous: PreviousReading { values, step_km: 0.0 },
         }
     }
 
@@ -351,6 +355,9 @@ impl NavEnv {
     #[inline]
     pub fn observe(&self) -> Observation {
         let s = &self.state;
+        if self.spec.encoder.wants_history() {
+            return self.spec.encoder.encode_with_history(s.values, s.objective.target, s.heading.sin_cos(), &s.previous);
+        }
         self.spec.encoder.encode_advised(s.values, s.objective.target, s.heading.sin_cos(), &self.gradient_advice())
     }
 
@@ -492,6 +499,9 @@ impl NavEnv {
         if advised {
             st.estimate.moved(heading, step_km);
         }
+        if spec.encoder.wants_history() {
+            st.previous = PreviousReading { values: st.values, step_km };
+        }
         if let Some(cell) = cell {
             st.cell = cell;
             let static_values = spec.grid.cell(cell).params();
@@ -532,6 +542,8 @@ impl NavEnv {
         let st = &self.state;
         let obs = if advised {
             spec.encoder.encode_advised(st.values, st.objective.target, heading_sin_cos, &self.gradient_advice())
+        } else if spec.encoder.wants_history() {
+            spec.encoder.encode_with_history(st.values, st.objective.target, heading_sin_cos, &st.previous)
         } else {
             spec.encoder.encode_with_heading(st.values, st.objective.target, heading_sin_cos)
         };

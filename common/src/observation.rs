@@ -5,11 +5,15 @@
 
 use crate::config::{ObservationConfig, ObservationMode};
 
-/// The longest observation of any mode (`direction_heading` with the gradient estimate).
+/// The longest observation of any mode (`direction_heading` with the gradient estimate or the
+/// history).
 pub const MAX_OBS_DIM: usize = 14;
 
 /// Values the gradient estimate adds (`observation.gradient_estimate`).
 pub const GRADIENT_ADVICE_DIM: usize = 5;
+
+/// Values the previous reading adds (`observation.history`).
+pub const HISTORY_DIM: usize = 5;
 
 /// Lengths below this fraction of the longest step read as it (log of 0 is not a number).
 const MIN_LENGTH_FRACTION: f64 = 1e-3;
@@ -61,8 +65,19 @@ pub struct ObservationEncoder {
     inv_gap_scale: [f64; 3],
     log_gap_max: f64,
     gradient_estimate: bool,
-    /// Lengths of the gradient advice are divided by this (the longest step, km).
+    history: bool,
+    /// Lengths of the gradient advice and of the history's step are divided by this (the
+    /// longest step, km).
     inv_length_scale: f64,
+}
+
+/// The previous reading and the step flown since, for `observation.history`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreviousReading {
+    /// [D deg, I deg, B_H nT] as read then.
+    pub values: [f64; 3],
+    /// The step commanded since, km (0 at the start: the previous reading is the current one).
+    pub step_km: f64,
 }
 
 impl ObservationEncoder {
@@ -75,6 +90,7 @@ impl ObservationEncoder {
             inv_gap_scale: cfg.gap_scale.map(|s| 1.0 / s),
             log_gap_max: cfg.log_gap_max.unwrap_or(f64::INFINITY),
             gradient_estimate: cfg.gradient_estimate,
+            history: cfg.history,
             inv_length_scale: 1.0 / max_step_km,
         }
     }
@@ -84,10 +100,17 @@ impl ObservationEncoder {
         self.gradient_estimate
     }
 
+    /// Whether observations carry the previous reading (the env must keep it).
+    pub fn wants_history(&self) -> bool {
+        self.history
+    }
+
     /// The length of every observation of this mode.
     pub fn dim(&self) -> usize {
         let advice = if self.gradient_estimate { GRADIENT_ADVICE_DIM } else { 0 };
+        let history = if self.history { HISTORY_DIM } else { 0 };
         advice
+            + history
             + match self.mode {
                 ObservationMode::Strict => 6,
                 ObservationMode::Heading | ObservationMode::GapsHeading => 8,
@@ -127,6 +150,10 @@ impl ObservationEncoder {
         if self.gradient_estimate {
             let log_length = (MIN_LENGTH_FRACTION.ln() as f32, 0.0);
             b.extend([(0.0, 1.0), unit, unit, log_length, log_length]);
+        }
+        if self.history {
+            let log_gap_max = if self.log_gap_max.is_finite() { self.log_gap_max } else { self.largest_log_gap() };
+            b.extend([unit, unit, unit, (MIN_GAP_NORM.ln() as f32, log_gap_max as f32), (MIN_LENGTH_FRACTION.ln() as f32, 0.0)]);
         }
         b
     }
@@ -179,12 +206,7 @@ impl ObservationEncoder {
                 }
             }
             ObservationMode::DirectionHeading => {
-                let gaps = [0, 1, 2].map(|i| (target[i] - current[i]) * self.inv_gap_scale[i]);
-                let norm = (gaps[0] * gaps[0] + gaps[1] * gaps[1] + gaps[2] * gaps[2]).sqrt();
-                for i in 0..3 {
-                    v[3 + i] = if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 };
-                }
-                v[6] = norm.max(MIN_GAP_NORM).ln().min(self.log_gap_max) as f32;
+                self.gap_direction_and_log_norm(current, target, &mut v[3..7]);
                 v[7] = c as f32;
                 v[8] = s as f32;
             }
@@ -207,6 +229,39 @@ impl ObservationEncoder {
             a[4] = log_length(advice.path_km);
         }
         Observation { values: v, len: self.dim() as u8 }
+    }
+
+    /// As [`ObservationEncoder::encode_with_heading`], with the previous reading (used only
+    /// with `observation.history`). Its five values, after the nine of `direction_heading`: the
+    /// unit vector of the previous reading's scaled gaps to `target` and the log of their norm,
+    /// then the log of the step since, as a fraction of the longest step within [1e-3, 1].
+    #[inline]
+    pub fn encode_with_history(
+        &self,
+        current: [f64; 3],
+        target: [f64; 3],
+        heading_sin_cos: (f64, f64),
+        previous: &PreviousReading,
+    ) -> Observation {
+        let mut o = self.encode_with_heading(current, target, heading_sin_cos);
+        if self.history {
+            let h = &mut o.values[9..9 + HISTORY_DIM];
+            self.gap_direction_and_log_norm(previous.values, target, &mut h[..4]);
+            h[4] = (previous.step_km * self.inv_length_scale).clamp(MIN_LENGTH_FRACTION, 1.0).ln() as f32;
+        }
+        o
+    }
+
+    /// The unit vector of the scaled gaps from `current` to `target` and the log of their norm
+    /// (floored at [`MIN_GAP_NORM`], capped at `observation.log_gap_max`), into `out[..4]`.
+    #[inline]
+    fn gap_direction_and_log_norm(&self, current: [f64; 3], target: [f64; 3], out: &mut [f32]) {
+        let gaps = [0, 1, 2].map(|i| (target[i] - current[i]) * self.inv_gap_scale[i]);
+        let norm = (gaps[0] * gaps[0] + gaps[1] * gaps[1] + gaps[2] * gaps[2]).sqrt();
+        for i in 0..3 {
+            out[i] = if norm > 0.0 { (gaps[i] / norm) as f32 } else { 0.0 };
+        }
+        out[3] = norm.max(MIN_GAP_NORM).ln().min(self.log_gap_max) as f32;
     }
 }
 
@@ -247,17 +302,44 @@ mod tests {
     }
 
     #[test]
+    fn the_history_appends_the_previous_readings_gaps_and_the_step_since() {
+        let cfg = ObservationConfig { mode: ObservationMode::DirectionHeading, history: true, ..Default::default() };
+        let e = ObservationEncoder::new(&cfg, 50.0);
+        let (cur, prev, tgt) = ([1.0, -48.0, 33_000.0], [0.9, -48.3, 32_900.0], [1.21, -47.52, 33_232.0]);
+        let plain = ObservationEncoder::new(&ObservationConfig { history: false, ..cfg.clone() }, 50.0).encode(cur, tgt, 0.3);
+        let o = e.encode_with_history(cur, tgt, f64::sin_cos(0.3), &PreviousReading { values: prev, step_km: 5.0 });
+        assert_eq!(o.dim(), 14);
+        assert_eq!(o.as_slice()[..9], plain.as_slice()[..9], "the first nine are direction_heading's");
+        let of_previous = ObservationEncoder::new(&ObservationConfig { history: false, ..cfg }, 50.0).encode(prev, tgt, 0.3);
+        assert_eq!(o.as_slice()[9..13], of_previous.as_slice()[3..7], "the previous reading's gap direction and log norm");
+        assert!((o.as_slice()[13] - 0.1f32.ln()).abs() < 1e-6, "5 km of 50");
+        let still = e.encode_with_history(cur, tgt, f64::sin_cos(0.3), &PreviousReading { values: cur, step_km: 0.0 });
+        assert_eq!(still.as_slice()[9..13], still.as_slice()[3..7]);
+        assert!((still.as_slice()[13] - 1e-3f32.ln()).abs() < 1e-6, "no step reads as the floor");
+    }
+
+    #[test]
     fn every_value_lies_within_its_bounds_and_every_bound_is_finite() {
         let (cur, tgt) = ([1.0, -48.0, 33_000.0], [1.9, -45.0, 35_000.0]);
         let advice = GradientAdvice { step_km: Some([30.0, -400.0]), path_km: 0.01 };
         for mode in [ObservationMode::Strict, ObservationMode::Heading, ObservationMode::GapsHeading, ObservationMode::DirectionHeading] {
-            for (gradient_estimate, log_gap_max) in [(false, Some(1.25)), (mode == ObservationMode::DirectionHeading, None)] {
-                let cfg = ObservationConfig { mode, gradient_estimate, log_gap_max, ..Default::default() };
+            let direction = mode == ObservationMode::DirectionHeading;
+            for (gradient_estimate, history, log_gap_max) in
+                [(false, false, Some(1.25)), (direction, false, None), (false, direction, None), (false, direction, Some(1.25))]
+            {
+                let cfg = ObservationConfig { mode, gradient_estimate, history, log_gap_max, ..Default::default() };
                 let e = ObservationEncoder::new(&cfg, 50.0);
                 let bounds = e.bounds();
                 assert_eq!(bounds.len(), e.dim(), "{mode:?}");
+                let encode = |cur: [f64; 3], tgt: [f64; 3], heading: f64| {
+                    if history {
+                        e.encode_with_history(cur, tgt, f64::sin_cos(heading), &PreviousReading { values: tgt, step_km: 1e6 })
+                    } else {
+                        e.encode_advised(cur, tgt, f64::sin_cos(heading), &advice)
+                    }
+                };
                 for heading in [0.0, 2.0, -2.5] {
-                    let o = e.encode_advised(cur, tgt, f64::sin_cos(heading), &advice);
+                    let o = encode(cur, tgt, heading);
                     for (v, (lo, hi)) in o.as_slice().iter().zip(&bounds) {
                         assert!(lo <= v && v <= hi, "{mode:?}: {v} outside [{lo}, {hi}]");
                     }
@@ -266,9 +348,16 @@ mod tests {
                 // The field's extremes, as current and as target, stay within them too.
                 let [d, i, h] = FIELD_RANGE;
                 for (cur, tgt) in [([d[0], i[0], h[0]], [d[1], i[1], h[1]]), ([d[1], i[1], h[1]], [d[0], i[0], h[0]])] {
-                    let o = e.encode_advised(cur, tgt, f64::sin_cos(1.0), &advice);
+                    let o = encode(cur, tgt, 1.0);
                     for (v, (lo, hi)) in o.as_slice().iter().zip(&bounds) {
                         assert!(lo <= v && v <= hi, "{mode:?} at the extremes: {v} outside [{lo}, {hi}]");
+                    }
+                    if history {
+                        // The previous reading at the other extreme, the longest step beyond.
+                        let o = e.encode_with_history(cur, tgt, f64::sin_cos(1.0), &PreviousReading { values: cur, step_km: 1e6 });
+                        for (v, (lo, hi)) in o.as_slice().iter().zip(&bounds) {
+                            assert!(lo <= v && v <= hi, "{mode:?}, history at the extremes: {v} outside [{lo}, {hi}]");
+                        }
                     }
                 }
             }

@@ -41,6 +41,13 @@ pub struct ObservationConfig {
     /// the field's gradients fitted to the vehicle's own readings along its dead-reckoned path
     /// (docs/learning.md#the-gradient-estimate-as-input). Not the paper's.
     pub gradient_estimate: bool,
+    /// `direction_heading` only, and not with `gradient_estimate`: append the previous
+    /// reading (five values: the unit vector of its scaled gaps and the log of their norm, as
+    /// the first nine encode the current one, and the log of the step flown since, as commanded,
+    /// as a fraction of the longest step). With the heading, along which that step was flown,
+    /// it is a finite difference of the field along the track: a one-step memory. Not the
+    /// paper's.
+    pub history: bool,
 }
 
 impl Default for ObservationConfig {
@@ -52,6 +59,7 @@ impl Default for ObservationConfig {
             gap_scale: [0.21, 0.48, 232.0],
             log_gap_max: None,
             gradient_estimate: false,
+            history: false,
         }
     }
 }

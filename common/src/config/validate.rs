@@ -198,6 +198,14 @@ impl EnvConfig {
         if o.gradient_estimate && o.mode != ObservationMode::DirectionHeading {
             return bad(format!("observation.gradient_estimate applies only to mode \"direction_heading\", not {:?}", o.mode));
         }
+        if o.history && o.mode != ObservationMode::DirectionHeading {
+            return bad(format!("observation.history applies only to mode \"direction_heading\", not {:?}", o.mode));
+        }
+        if o.history && o.gradient_estimate {
+            return bad(
+                "observation.history and observation.gradient_estimate cannot both be on (an observation holds at most 14 values)".into()
+            );
+        }
         let on_controller =
             self.motion.yaw_reference == YawReference::Controller && self.motion.step_reference == StepReference::Controller;
         if self.motion.controller_residual != ControllerResidual::Always && !on_controller {
@@ -233,6 +241,15 @@ mod tests {
         assert_eq!(Config::load(None, &scale_free).unwrap().observation.log_gap_max, Some(1.25));
         let err = Config::load(None, &["observation.gradient_estimate=true".into()]).unwrap_err().to_string();
         assert!(err.contains("gradient_estimate") && err.contains("direction_heading"), "{err}");
+        let err = Config::load(None, &["observation.history=true".into()]).unwrap_err().to_string();
+        assert!(err.contains("history") && err.contains("direction_heading"), "{err}");
+        let both = [
+            "observation.mode=\"direction_heading\"".into(),
+            "observation.history=true".into(),
+            "observation.gradient_estimate=true".into(),
+        ];
+        let err = Config::load(None, &both).unwrap_err().to_string();
+        assert!(err.contains("history") && err.contains("gradient_estimate"), "{err}");
         let err = Config::load(None, &["motion.yaw_reference=\"advice\"".into()]).unwrap_err().to_string();
         assert!(err.contains("yaw_reference") && err.contains("gradient_estimate"), "{err}");
         let err = Config::load(None, &["motion.step_reference=\"advice\"".into()]).unwrap_err().to_string();

@@ -171,3 +171,44 @@ fn a_teacher_env_takes_its_episodes_from_the_task_regions_in_turn() {
         assert_eq!(obs, plain.reset(None).unwrap().as_slice());
     }
 }
+
+#[test]
+fn the_history_is_the_previous_reading_and_the_step_since() {
+    // With `observation.history`, every step's last five values are the previous observation's
+    // gap direction and log norm, then the log of the commanded step's share of the longest;
+    // at reset they are the start's own reading and the floor of the log. In a disturbed
+    // world too, where the readings carry noise.
+    for level in ["L0", "L2"] {
+        let world = World::new(
+            Config::load(
+                None,
+                &["observation.mode=\"direction_heading\"".into(), "observation.history=true".into(), format!("world.level=\"{level}\"")],
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        let mut env = world.env("unknown", 4).unwrap();
+        assert_eq!(env.obs_dim(), 14);
+        let first = env.reset(Some(4)).unwrap().as_slice().to_vec();
+        assert_eq!(first[9..13], first[3..7], "{level}: at reset the previous reading is the start's");
+        assert!((first[13] - 1e-3f32.ln()).abs() < 1e-6, "{level}: {first:?}");
+        let mut before = first;
+        let mut moved = 0;
+        for k in 0..40 {
+            let a = [((k * 37 % 17) as f32 / 8.5) - 1.0, ((k * 11 % 13) as f32 / 6.5) - 1.0];
+            let step_km = env.step_km_of(a);
+            let s = env.step(a);
+            if s.terminated || s.truncated {
+                before = env.reset(None).unwrap().as_slice().to_vec();
+                continue;
+            }
+            let now = s.obs.as_slice().to_vec();
+            assert_eq!(now[9..13], before[3..7], "{level}, step {k}: the previous reading's gaps");
+            let fraction = (step_km / world.config().motion.max_step_km).clamp(1e-3, 1.0);
+            assert!((now[13] - fraction.ln() as f32).abs() < 1e-6, "{level}, step {k}: {} vs {fraction}", now[13]);
+            moved += usize::from(now[3..7] != now[9..13]);
+            before = now;
+        }
+        assert!(moved > 10, "{level}: the reading changes as the vehicle moves ({moved} of 40 steps)");
+    }
+}
