@@ -354,11 +354,21 @@ impl NavEnv {
     /// The current observation.
     #[inline]
     pub fn observe(&self) -> Observation {
-        let s = &self.state;
-        if self.spec.encoder.wants_history() {
-            return self.spec.encoder.encode_with_history(s.values, s.objective.target, s.heading.sin_cos(), &s.previous);
+        self.encode(self.state.heading.sin_cos())
+    }
+
+    /// The observation of the current state with the heading's `(sin, cos)`: the gradient
+    /// estimate's advice or the previous reading appended where the encoder wants them.
+    #[inline]
+    fn encode(&self, heading_sin_cos: (f64, f64)) -> Observation {
+        let (s, encoder) = (&self.state, &self.spec.encoder);
+        if encoder.wants_gradient_advice() {
+            encoder.encode_advised(s.values, s.objective.target, heading_sin_cos, &self.gradient_advice())
+        } else if encoder.wants_history() {
+            encoder.encode_with_history(s.values, s.objective.target, heading_sin_cos, &s.previous)
+        } else {
+            encoder.encode_with_heading(s.values, s.objective.target, heading_sin_cos)
         }
-        self.spec.encoder.encode_advised(s.values, s.objective.target, s.heading.sin_cos(), &self.gradient_advice())
     }
 
     /// The gradient estimate's advice at the current reading (empty unless
@@ -539,14 +549,7 @@ impl NavEnv {
         let transition = Transition { f_before, f_after: st.f, heading, lambda_prime, step_fraction, step_km, success, out_of_map };
         let r = reward(&spec.reward, &transition);
         let outcome = st.outcome;
-        let st = &self.state;
-        let obs = if advised {
-            spec.encoder.encode_advised(st.values, st.objective.target, heading_sin_cos, &self.gradient_advice())
-        } else if spec.encoder.wants_history() {
-            spec.encoder.encode_with_history(st.values, st.objective.target, heading_sin_cos, &st.previous)
-        } else {
-            spec.encoder.encode_with_heading(st.values, st.objective.target, heading_sin_cos)
-        };
+        let obs = self.encode(heading_sin_cos);
         Step {
             obs,
             reward: r,

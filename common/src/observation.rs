@@ -137,23 +137,21 @@ impl ObservationEncoder {
             })
             .collect();
         let unit = (-1.0, 1.0);
+        // The log of the gaps' norm (floored, capped) and of a length's share of the longest step.
+        let log_gap_max = if self.log_gap_max.is_finite() { self.log_gap_max } else { self.largest_log_gap() };
+        let log_gap = (MIN_GAP_NORM.ln() as f32, log_gap_max as f32);
+        let log_length = (MIN_LENGTH_FRACTION.ln() as f32, 0.0);
         let mut b = match self.mode {
             ObservationMode::Strict => [values.clone(), values].concat(),
             ObservationMode::Heading => [values.clone(), values, vec![unit; 2]].concat(),
             ObservationMode::GapsHeading => [values, gaps, vec![unit; 2]].concat(),
-            ObservationMode::DirectionHeading => {
-                let log_gap_max = if self.log_gap_max.is_finite() { self.log_gap_max } else { self.largest_log_gap() };
-                let log_gap = (MIN_GAP_NORM.ln() as f32, log_gap_max as f32);
-                [values, vec![unit; 3], vec![log_gap], vec![unit; 2]].concat()
-            }
+            ObservationMode::DirectionHeading => [values, vec![unit; 3], vec![log_gap], vec![unit; 2]].concat(),
         };
         if self.gradient_estimate {
-            let log_length = (MIN_LENGTH_FRACTION.ln() as f32, 0.0);
             b.extend([(0.0, 1.0), unit, unit, log_length, log_length]);
         }
         if self.history {
-            let log_gap_max = if self.log_gap_max.is_finite() { self.log_gap_max } else { self.largest_log_gap() };
-            b.extend([unit, unit, unit, (MIN_GAP_NORM.ln() as f32, log_gap_max as f32), (MIN_LENGTH_FRACTION.ln() as f32, 0.0)]);
+            b.extend([unit, unit, unit, log_gap, log_length]);
         }
         b
     }
@@ -216,7 +214,6 @@ impl ObservationEncoder {
             v[7] = s as f32;
         }
         if self.gradient_estimate {
-            let log_length = |km: f64| (km * self.inv_length_scale).clamp(MIN_LENGTH_FRACTION, 1.0).ln() as f32;
             let a = &mut v[9..9 + GRADIENT_ADVICE_DIM];
             if let Some([dx, dy]) = advice.step_km {
                 let length = dx.hypot(dy);
@@ -224,9 +221,9 @@ impl ObservationEncoder {
                 a[0] = 1.0;
                 a[1] = (ux * c + uy * s) as f32;
                 a[2] = (c * uy - s * ux) as f32;
-                a[3] = log_length(length);
+                a[3] = self.log_length(length);
             }
-            a[4] = log_length(advice.path_km);
+            a[4] = self.log_length(advice.path_km);
         }
         Observation { values: v, len: self.dim() as u8 }
     }
@@ -247,9 +244,16 @@ impl ObservationEncoder {
         if self.history {
             let h = &mut o.values[9..9 + HISTORY_DIM];
             self.gap_direction_and_log_norm(previous.values, target, &mut h[..4]);
-            h[4] = (previous.step_km * self.inv_length_scale).clamp(MIN_LENGTH_FRACTION, 1.0).ln() as f32;
+            h[4] = self.log_length(previous.step_km);
         }
         o
+    }
+
+    /// The log of `km` as a fraction of the longest step, within [1e-3, 1] (everything beyond
+    /// one step reads as one step).
+    #[inline]
+    fn log_length(&self, km: f64) -> f32 {
+        (km * self.inv_length_scale).clamp(MIN_LENGTH_FRACTION, 1.0).ln() as f32
     }
 
     /// The unit vector of the scaled gaps from `current` to `target` and the log of their norm

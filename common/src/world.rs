@@ -83,7 +83,7 @@ impl World {
             return Ok((g.clone(), o.clone()));
         }
         let spec = self.grid_spec(bounds);
-        let build = || self.build_grid(bounds);
+        let build = || self.build(spec.clone(), bounds);
         let (grid, origin) = grid_cache::load_or_build_with(&self.config.grid.cache_dir(), &spec, &build)?;
         grids.push((bounds, grid.clone(), origin.clone()));
         Ok((grid, origin))
@@ -99,7 +99,11 @@ impl World {
     /// (synthesised for it) when the world adds one. What a first use costs, as
     /// `geonav bench env` times it.
     pub fn build_grid(&self, bounds: Bounds) -> Grid {
-        let spec = self.grid_spec(bounds);
+        self.build(self.grid_spec(bounds), bounds)
+    }
+
+    /// Builds the grid of `spec` (over `bounds`), the crust synthesised when it names one.
+    fn build(&self, spec: GridSpec, bounds: Bounds) -> Grid {
         match &spec.crust {
             None => Grid::build(spec, &self.model),
             Some(_) => {
