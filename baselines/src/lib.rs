@@ -25,9 +25,11 @@
 //! - [`stall_search`]: the controller's search once its descent stalls (an outward spiral
 //!   around its best reading; `baselines.parallel_search`).
 //! - [`searching`]: any policy with that search around it (`geonav eval --policy P+search`).
+//! - [`handover`]: one policy, then another from the first's stall on (`--policy 'A>B'`).
 
 pub mod afsa;
 pub mod bionic_policy;
+pub mod handover;
 pub mod heading_problem;
 pub mod map_matching;
 pub mod method;
@@ -37,6 +39,7 @@ pub mod stall_search;
 pub mod trial_flight;
 
 pub use bionic_policy::BionicPolicy;
+pub use handover::Handover;
 pub use map_matching::MapMatching;
 pub use method::Method;
 pub use parallel_approach::ParallelApproach;

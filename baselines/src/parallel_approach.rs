@@ -36,9 +36,7 @@ pub struct ParallelApproach {
 
 impl ParallelApproach {
     pub fn new(cfg: &BaselinesConfig) -> Self {
-        let search = cfg.parallel_search.then(|| {
-            StallSearch::new(cfg.parallel_search_stall_steps, cfg.parallel_search_spacing_km, cfg.parallel_search_window as usize)
-        });
+        let search = cfg.parallel_search.then(|| StallSearch::from_config(cfg));
         Self { rule: ParallelRule::new(cfg), estimate: GradientEstimate::new(cfg.parallel_memory_km), commanded_km: 0.0, search }
     }
 

@@ -27,11 +27,7 @@ pub struct Searching<P> {
 
 impl<P> Searching<P> {
     pub fn new(inner: P, cfg: &BaselinesConfig) -> Self {
-        Self {
-            inner,
-            search: StallSearch::new(cfg.parallel_search_stall_steps, cfg.parallel_search_spacing_km, cfg.parallel_search_window as usize),
-            commanded_km: 0.0,
-        }
+        Self { inner, search: StallSearch::from_config(cfg), commanded_km: 0.0 }
     }
 
     /// The policy inside.

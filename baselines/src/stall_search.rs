@@ -17,6 +17,7 @@
 
 use std::collections::VecDeque;
 
+use geonav_common::config::BaselinesConfig;
 use geonav_common::geo::wrap_angle;
 
 /// A reading must fall below this share of the best to count as progress.
@@ -77,6 +78,11 @@ impl Spiral {
 }
 
 impl StallSearch {
+    /// The search of `baselines.parallel_search_*`.
+    pub fn from_config(cfg: &BaselinesConfig) -> Self {
+        Self::new(cfg.parallel_search_stall_steps, cfg.parallel_search_spacing_km, cfg.parallel_search_window as usize)
+    }
+
     /// A search that reads F as the mean of the last `window` readings (at least 1).
     pub fn new(stall_steps: u32, spacing_km: f64, window: usize) -> Self {
         let window = window.max(1);

@@ -56,6 +56,14 @@ fn eval_oracle_json_has_the_documented_keys() {
 }
 
 #[test]
+fn eval_hands_over_from_one_policy_to_another_and_names_both() {
+    let v = stdout_json(&geonav(&["eval", "--policy", "parallel>oracle", "--suite", "unknown", "--tasks", "50", "--seed", "3", "--json"]));
+    assert_eq!(v["policy"], "parallel>oracle");
+    assert!(v["sr_permille"].as_f64().unwrap() >= 900.0, "{v}");
+    assert_clean_error(&geonav(&["eval", "--policy", "parallel>nobody", "--suite", "A"]), "unknown policy \"nobody\"");
+}
+
+#[test]
 fn observe_shows_long_tasks_leave_the_training_range_of_the_log_gap_and_the_cap_holds_them() {
     let log_gap = |suite: &str, extra: &[&str]| {
         let mut args = vec![

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::bail;
-use geonav_baselines::{BionicPolicy, MapMatching, Method, ParallelApproach, Searching, TrialFlight};
+use geonav_baselines::{BionicPolicy, Handover, MapMatching, Method, ParallelApproach, Searching, TrialFlight};
 use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
@@ -14,7 +14,8 @@ use geonav_common::policy::{Oracle, Policy};
 /// `de`, `ga`, sensing as `baselines.sensing` says; `pso+map` and so on always with map
 /// look-ahead), the map-free parallel-approach controller (`parallel`), the map-matching
 /// navigator (`map_matching`, which reads the map), or a checkpoint path; any of them with
-/// `+search` after it searches once its descent stalls ([`Searching`]).
+/// `+search` after it searches once its descent stalls ([`Searching`]); and `A>B`, which flies
+/// `A` until its descent stalls and `B` from there ([`Handover`]).
 #[derive(Clone)]
 pub enum NamedPolicy {
     Oracle(Oracle),
@@ -24,6 +25,7 @@ pub enum NamedPolicy {
     MapMatching(MapMatching),
     Network(NetworkPolicy),
     Searching(Box<Searching<NamedPolicy>>),
+    Handover(Box<Handover<NamedPolicy, NamedPolicy>>),
 }
 
 impl NamedPolicy {
@@ -33,6 +35,9 @@ impl NamedPolicy {
         match self {
             NamedPolicy::Network(_) => false,
             NamedPolicy::Searching(p) => p.inner().decides_motions(),
+            // A network's own motion references: the first policy's motions are turned into
+            // actions under them (`NavEnv::action_for`).
+            NamedPolicy::Handover(p) => p.first().decides_motions() && p.then().decides_motions(),
             _ => true,
         }
     }
@@ -48,6 +53,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::MapMatching(p) => p.name(),
             NamedPolicy::Network(p) => p.name(),
             NamedPolicy::Searching(p) => p.name(),
+            NamedPolicy::Handover(p) => p.name(),
         }
     }
 
@@ -60,6 +66,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::MapMatching(p) => p.reset(),
             NamedPolicy::Network(p) => p.reset(),
             NamedPolicy::Searching(p) => p.reset(),
+            NamedPolicy::Handover(p) => p.reset(),
         }
     }
 
@@ -72,6 +79,7 @@ impl Policy for NamedPolicy {
             NamedPolicy::MapMatching(p) => p.act(obs, env),
             NamedPolicy::Network(p) => p.act(obs, env),
             NamedPolicy::Searching(p) => p.act(obs, env),
+            NamedPolicy::Handover(p) => p.act(obs, env),
         }
     }
 }
@@ -80,6 +88,10 @@ impl Policy for NamedPolicy {
 pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -> anyhow::Result<NamedPolicy> {
     if name == "oracle" {
         return Ok(NamedPolicy::Oracle(Oracle));
+    }
+    if let Some((first, then)) = name.split_once('>') {
+        let (first, then) = (policy_by_name(first, obs_dim, baselines)?, policy_by_name(then, obs_dim, baselines)?);
+        return Ok(NamedPolicy::Handover(Box::new(Handover::new(first, then, baselines))));
     }
     if let Some(inner) = name.strip_suffix("+search") {
         let inner = policy_by_name(inner, obs_dim, baselines)?;
@@ -103,7 +115,7 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     let path = Path::new(name);
     if !path.exists() {
         bail!(
-            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map; any with +search) and no such checkpoint file or directory"
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map; any with +search; A>B) and no such checkpoint file or directory"
         );
     }
     let (net, file) = load_policy(path)?;

@@ -19,6 +19,7 @@ use crate::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
 use crate::field_map::{LabelledRegion, draw_field_map};
 use crate::trajectories::{TaskPaths, draw_trajectories};
 use anyhow::Context;
+use geonav_baselines::{Handover, ParallelApproach};
 use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
@@ -53,6 +54,9 @@ const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
 /// PSO+map), so that the section costs minutes, not a quarter of an hour.
 const ASSESS_LEAVES_OUT: [&str; 6] = ["AFSA", "DE", "GA", "AFSA+map", "DE+map", "GA+map"];
 
+/// The student after the controller's descent (`report.handover_trust`).
+pub const HANDOVER: &str = "Parallel>TD3-STEPD";
+
 /// Labelled policies, in table order.
 pub type Methods = Vec<(String, NamedPolicy)>;
 
@@ -66,7 +70,13 @@ pub fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Resul
     let mut others = Vec::new();
     let student = run_dir.join("student");
     if student.join(geonav_common::nn::network_file::POLICY_FILE).is_file() {
-        others.push(("TD3-STEPD".to_string(), policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
+        let p = policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?;
+        if let Some(trust) = config.report.handover_trust {
+            let first = BaselinesConfig { parallel_trust: trust, parallel_search: false, ..config.baselines.clone() };
+            let handover = Handover::new(NamedPolicy::Parallel(ParallelApproach::new(&first)), p.clone(), &config.baselines);
+            others.push((HANDOVER.to_string(), NamedPolicy::Handover(Box::new(handover))));
+        }
+        others.insert(0, ("TD3-STEPD".to_string(), p));
     }
     others.extend(built_in_methods(config, obs_dim)?);
     Ok((teachers, others))
@@ -374,6 +384,14 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
          particle filter over the field map with dead reckoning from a known launch point, steering to the goal it \
          located on the map (it reads the map; beyond the paper). Oracle: straight at the goal from the true positions."
     );
+    if let Some(trust) = config.report.handover_trust {
+        let _ = writeln!(
+            s,
+            "\n{HANDOVER}: the parallel controller (trust region {trust}) until its descent stalls \
+             (`baselines.parallel_search_stall_steps` steps without F falling below 0.9 of its best, near its best reading), \
+             then the student from there to the end (`report.handover_trust`; beyond the paper)."
+        );
+    }
     let _ = writeln!(s, "\n## Fig. 5.2 in numbers: the unknown region\n");
     fig_5_2_table(&mut s, &r.evaluations);
     let _ = writeln!(s, "\n## Beyond the paper: long-distance tasks (200-500 km) in the unknown region\n");

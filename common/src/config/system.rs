@@ -318,6 +318,12 @@ pub struct ReportConfig {
     /// levels L0-L4 and at L2 with each source alone; `geonav assess` for every bionic method);
     /// 0 leaves it out.
     pub assess_tasks: usize,
+    /// Also score the student flown after the parallel controller's descent, from the
+    /// descent's first stall on (`Parallel>TD3-STEPD`, `geonav eval --policy 'parallel>STUDENT'`),
+    /// with the controller's trust region (`baselines.parallel_trust`) at this value in it;
+    /// absent: not scored. Not the paper's. The `robust` preset sets 0.03
+    /// (docs/experiments/2026-12-21-handover.md).
+    pub handover_trust: Option<f64>,
 }
 
 /// The report's suite seed (`report.seed`).
@@ -325,7 +331,7 @@ pub const REPORT_SEED: u64 = 314_159;
 
 impl Default for ReportConfig {
     fn default() -> Self {
-        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100 }
+        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100, handover_trust: None }
     }
 }
 
@@ -336,6 +342,11 @@ impl ReportConfig {
                 "report.tasks must be positive and report.trajectories at most 9, got {} and {}",
                 self.tasks, self.trajectories
             )));
+        }
+        if let Some(t) = self.handover_trust
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(ConfigError::Invalid(format!("report.handover_trust must be positive, got {t}")));
         }
         Ok(())
     }
