@@ -61,6 +61,34 @@ fn eval_hands_over_from_one_policy_to_another_and_names_both() {
     assert_eq!(v["policy"], "parallel>oracle");
     assert!(v["sr_permille"].as_f64().unwrap() >= 900.0, "{v}");
     assert_clean_error(&geonav(&["eval", "--policy", "parallel>nobody", "--suite", "A"]), "unknown policy \"nobody\"");
+    // Keys in a name are that policy's: a tiny trust region takes more, shorter steps.
+    let steps = |policy: &str| {
+        let v = stdout_json(&geonav(&["eval", "--policy", policy, "--suite", "unknown", "--tasks", "50", "--seed", "3", "--json"]));
+        v["tnt_steps"].as_f64().unwrap()
+    };
+    assert!(steps("parallel{parallel_trust=0.03}>oracle") > steps("parallel>oracle") + 5.0);
+    // The stall test is the first policy's, with its keys: one that cannot fire keeps it alone.
+    let scores = |policy: &str| {
+        let v = stdout_json(&geonav(&[
+            "eval",
+            "--policy",
+            policy,
+            "--suite",
+            "unknown",
+            "--tasks",
+            "50",
+            "--seed",
+            "3",
+            "--set",
+            "world.level=\"L2\"",
+            "--json",
+        ]));
+        [v["sr_permille"].as_f64().unwrap(), v["spl_permille"].as_f64().unwrap(), v["tnt_steps"].as_f64().unwrap()]
+    };
+    assert_eq!(scores("parallel{parallel_search_stall_steps=1000}>oracle"), scores("parallel"));
+    assert_ne!(scores("parallel>oracle"), scores("parallel"), "at L2 the descent stalls on some of these tasks");
+    assert_clean_error(&geonav(&["eval", "--policy", "parallel{parallel_trusst=0.03}", "--suite", "A"]), "parallel_trusst");
+    assert_clean_error(&geonav(&["eval", "--policy", "parallel{parallel_trust=-1.0}>oracle", "--suite", "A"]), "parallel_trust");
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use geonav_baselines::{BionicPolicy, Handover, MapMatching, Method, ParallelApproach, Searching, TrialFlight};
 use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::nn::network_file::load_policy;
@@ -84,17 +84,36 @@ impl Policy for NamedPolicy {
     }
 }
 
-/// Resolves `--policy`: a built-in name or a checkpoint whose observation size must be `obs_dim`.
-pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -> anyhow::Result<NamedPolicy> {
+/// Resolves `--policy`: a built-in name or a checkpoint whose observation size must be `obs_dim`,
+/// with `baselines` (whose step lengths `max_step_km` bounds) for the methods that read them.
+/// `A>B` hands over from `A` to `B` at `A`'s first stall (the stall test with `A`'s keys);
+/// `P+search` searches around `P`; and `P{key=value,...}` lays `[baselines]` keys over
+/// `baselines` for everything in `P` (`parallel{parallel_trust=0.03}`,
+/// `parallel+search{parallel_search_stall_steps=25}`).
+pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig, max_step_km: f64) -> anyhow::Result<NamedPolicy> {
     if name == "oracle" {
         return Ok(NamedPolicy::Oracle(Oracle));
     }
+    let by_name = |n: &str, b: &BaselinesConfig| policy_by_name(n, obs_dim, b, max_step_km);
+    let keyed = |n: &str| -> anyhow::Result<Option<(String, BaselinesConfig)>> {
+        match n.strip_suffix('}').and_then(|n| n.rsplit_once('{')) {
+            Some((inner, keys)) => {
+                Ok(Some((inner.to_string(), baselines.with_keys(keys, max_step_km).with_context(|| format!("policy {n:?}"))?)))
+            }
+            None => Ok(None),
+        }
+    };
     if let Some((first, then)) = name.split_once('>') {
-        let (first, then) = (policy_by_name(first, obs_dim, baselines)?, policy_by_name(then, obs_dim, baselines)?);
-        return Ok(NamedPolicy::Handover(Box::new(Handover::new(first, then, baselines))));
+        // The stall test watches the first policy's descent, with its keys.
+        let stall = keyed(first)?.map_or_else(|| baselines.clone(), |(_, b)| b);
+        let (first, then) = (by_name(first, baselines)?, by_name(then, baselines)?);
+        return Ok(NamedPolicy::Handover(Box::new(Handover::new(first, then, &stall))));
+    }
+    if let Some((inner, b)) = keyed(name)? {
+        return by_name(&inner, &b);
     }
     if let Some(inner) = name.strip_suffix("+search") {
-        let inner = policy_by_name(inner, obs_dim, baselines)?;
+        let inner = by_name(inner, baselines)?;
         return Ok(NamedPolicy::Searching(Box::new(Searching::new(inner, baselines))));
     }
     if let Some(m) = name.strip_suffix("+map").and_then(Method::from_name) {
@@ -115,7 +134,7 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig) -
     let path = Path::new(name);
     if !path.exists() {
         bail!(
-            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map; any with +search; A>B) and no such checkpoint file or directory"
+            "unknown policy {name:?}: not a built-in policy (oracle, parallel, map_matching, pso, afsa, de, ga, pso+map, afsa+map, de+map, ga+map; any with +search or {{key=value,...}}; A>B) and no such checkpoint file or directory"
         );
     }
     let (net, file) = load_policy(path)?;

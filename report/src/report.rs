@@ -19,8 +19,7 @@ use crate::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
 use crate::field_map::{LabelledRegion, draw_field_map};
 use crate::trajectories::{TaskPaths, draw_trajectories};
 use anyhow::Context;
-use geonav_baselines::{Handover, ParallelApproach};
-use geonav_common::config::{BaselinesConfig, Sensing};
+use geonav_common::config::{BaselinesConfig, Sensing, with_student};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
 use geonav_common::policy::Policy;
@@ -54,9 +53,6 @@ const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
 /// PSO+map), so that the section costs minutes, not a quarter of an hour.
 const ASSESS_LEAVES_OUT: [&str; 6] = ["AFSA", "DE", "GA", "AFSA+map", "DE+map", "GA+map"];
 
-/// The student after the controller's descent (`report.handover_trust`).
-pub const HANDOVER: &str = "Parallel>TD3-STEPD";
-
 /// Labelled policies, in table order.
 pub type Methods = Vec<(String, NamedPolicy)>;
 
@@ -65,16 +61,20 @@ pub fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Resul
     let mut teachers = Vec::new();
     for (label, dir) in teacher_dirs(run_dir, config) {
         let p = geonav_learner::evaluation::teacher_policy(&dir, config.train.teacher);
-        teachers.push((label, policy_by_name(p.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?));
+        teachers.push((
+            label,
+            policy_by_name(p.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines, config.motion.max_step_km)?,
+        ));
     }
     let mut others = Vec::new();
     let student = run_dir.join("student");
     if student.join(geonav_common::nn::network_file::POLICY_FILE).is_file() {
-        let p = policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines)?;
-        if let Some(trust) = config.report.handover_trust {
-            let first = BaselinesConfig { parallel_trust: trust, parallel_search: false, ..config.baselines.clone() };
-            let handover = Handover::new(NamedPolicy::Parallel(ParallelApproach::new(&first)), p.clone(), &config.baselines);
-            others.push((HANDOVER.to_string(), NamedPolicy::Handover(Box::new(handover))));
+        let p = policy_by_name(student.to_str().context("path is not UTF-8")?, obs_dim, &config.baselines, config.motion.max_step_km)?;
+        if let Some(expression) = &config.report.composite_policy {
+            let student = student.to_str().context("path is not UTF-8")?;
+            let composite = policy_by_name(&with_student(expression, student), obs_dim, &config.baselines, config.motion.max_step_km)
+                .with_context(|| format!("report.composite_policy {expression:?}"))?;
+            others.push((with_student(expression, "TD3-STEPD"), composite));
         }
         others.insert(0, ("TD3-STEPD".to_string(), p));
     }
@@ -94,11 +94,11 @@ pub fn built_in_methods(config: &Config, obs_dim: usize) -> anyhow::Result<Metho
         .map(|n| (n.to_string(), &map_free))
         .chain(["afsa", "de", "ga", "pso"].into_iter().map(|n| (format!("{n}+map"), &config.baselines)))
     {
-        let p = policy_by_name(&name, obs_dim, baselines)?;
+        let p = policy_by_name(&name, obs_dim, baselines, config.motion.max_step_km)?;
         out.push((p.name(), p));
     }
     for (label, name) in [("Parallel", "parallel"), ("MapMatch+map", "map_matching"), ("Oracle", "oracle")] {
-        out.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines)?));
+        out.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines, config.motion.max_step_km)?));
     }
     Ok(out)
 }
@@ -384,12 +384,14 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
          particle filter over the field map with dead reckoning from a known launch point, steering to the goal it \
          located on the map (it reads the map; beyond the paper). Oracle: straight at the goal from the true positions."
     );
-    if let Some(trust) = config.report.handover_trust {
+    if let Some(expression) = &config.report.composite_policy {
         let _ = writeln!(
             s,
-            "\n{HANDOVER}: the parallel controller (trust region {trust}) until its descent stalls \
-             (`baselines.parallel_search_stall_steps` steps without F falling below 0.9 of its best, near its best reading), \
-             then the student from there to the end (`report.handover_trust`; beyond the paper)."
+            "\n{}: the student within a policy of its own (`report.composite_policy`; beyond the paper): `A>B` flies `A` \
+             until its descent stalls (`baselines.parallel_search_stall_steps` readings without F falling below 0.9 of its \
+             best, near its best reading) and `B` from there; `P+search` searches around `P` once it stalls; \
+             `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md).",
+            with_student(expression, "TD3-STEPD")
         );
     }
     let _ = writeln!(s, "\n## Fig. 5.2 in numbers: the unknown region\n");

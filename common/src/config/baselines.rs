@@ -167,6 +167,30 @@ pub enum TrialStep {
 }
 
 impl BaselinesConfig {
+    /// These keys with `keys` laid over them: `key=value` pairs separated by commas, each key a
+    /// field of `[baselines]` and each value TOML (`parallel_trust=0.03,parallel_search=true`),
+    /// the result validated as the config's own section is.
+    pub fn with_keys(&self, keys: &str, max_step_km: f64) -> Result<Self, ConfigError> {
+        let invalid = |m: String| ConfigError::Invalid(m);
+        let mut table = toml::Table::try_from(self).map_err(|e| invalid(format!("[baselines]: {e}")))?;
+        for item in keys.split(',').map(str::trim).filter(|i| !i.is_empty()) {
+            let (key, value) = item.split_once('=').ok_or_else(|| invalid(format!("baselines key {item:?}: expected key=value")))?;
+            let key = key.trim();
+            if !table.contains_key(key) {
+                return Err(invalid(format!("unknown baselines key {key:?} (see docs/config.md, [baselines])")));
+            }
+            let value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+                .ok()
+                .and_then(|mut t| t.remove("v"))
+                .ok_or_else(|| invalid(format!("baselines.{key}: {:?} is not a TOML value", value.trim())))?;
+            table.insert(key.to_string(), value);
+        }
+        let out: Self =
+            toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| invalid(format!("baselines keys {keys:?}: {e}")))?;
+        out.validate(max_step_km)?;
+        Ok(out)
+    }
+
     pub fn validate(&self, max_step_km: f64) -> Result<(), ConfigError> {
         if !(self.step_km > 0.0 && self.step_km <= max_step_km) {
             return Err(ConfigError::Invalid(format!(
@@ -258,5 +282,30 @@ impl BaselinesConfig {
             )));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_in_a_policy_name_are_laid_over_the_section_and_checked_as_it_is() {
+        let b = BaselinesConfig::default();
+        let set = b.with_keys("parallel_trust=0.03, parallel_search=true", 50.0).unwrap();
+        assert_eq!((set.parallel_trust, set.parallel_search), (0.03, true));
+        assert_eq!(BaselinesConfig { parallel_trust: b.parallel_trust, parallel_search: b.parallel_search, ..set }, b);
+        assert_eq!(b.with_keys("", 50.0).unwrap(), b);
+        for (keys, named) in [
+            ("parallel_trusst=0.03", "parallel_trusst"),
+            ("parallel_trust", "expected key=value"),
+            ("parallel_trust=abc", "not a TOML value"),
+            ("parallel_trust=\"0.03\"", "parallel_trust"),
+            ("parallel_trust=-1.0", "parallel_trust"),
+            ("parallel_probe_km=60.0", "parallel_probe_km"),
+        ] {
+            let err = b.with_keys(keys, 50.0).unwrap_err().to_string();
+            assert!(err.contains(named), "{keys}: {err}");
+        }
     }
 }

@@ -318,12 +318,29 @@ pub struct ReportConfig {
     /// levels L0-L4 and at L2 with each source alone; `geonav assess` for every bionic method);
     /// 0 leaves it out.
     pub assess_tasks: usize,
-    /// Also score the student flown after the parallel controller's descent, from the
-    /// descent's first stall on (`Parallel>TD3-STEPD`, `geonav eval --policy 'parallel>STUDENT'`),
-    /// with the controller's trust region (`baselines.parallel_trust`) at this value in it;
-    /// absent: not scored. Not the paper's. The `robust` preset sets 0.03
+    /// Also score the student within this policy expression (`geonav eval --policy`'s syntax,
+    /// the word `student` standing for the run's student), labelled with `TD3-STEPD` for it;
+    /// absent: not scored. Not the paper's. The `robust` preset flies the controller's descent
+    /// first and the student from its first stall on
     /// (docs/experiments/2026-12-21-handover.md).
-    pub handover_trust: Option<f64>,
+    pub composite_policy: Option<String>,
+}
+
+/// The policy a segment of a `--policy` expression (between `>`s) names, before its
+/// `+search` and its `{key=value,...}`.
+pub fn policy_base(segment: &str) -> &str {
+    let end = segment.find(['{']).unwrap_or(segment.len());
+    let base = &segment[..end];
+    base.strip_suffix("+search").unwrap_or(base).trim()
+}
+
+/// `expression` with every segment that names `student` naming `replacement` instead.
+pub fn with_student(expression: &str, replacement: &str) -> String {
+    let segments: Vec<String> = expression
+        .split('>')
+        .map(|segment| if policy_base(segment) == "student" { segment.replacen("student", replacement, 1) } else { segment.to_string() })
+        .collect();
+    segments.join(">")
 }
 
 /// The report's suite seed (`report.seed`).
@@ -331,7 +348,7 @@ pub const REPORT_SEED: u64 = 314_159;
 
 impl Default for ReportConfig {
     fn default() -> Self {
-        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100, handover_trust: None }
+        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100, composite_policy: None }
     }
 }
 
@@ -343,11 +360,29 @@ impl ReportConfig {
                 self.tasks, self.trajectories
             )));
         }
-        if let Some(t) = self.handover_trust
-            && !(t.is_finite() && t > 0.0)
+        if let Some(p) = &self.composite_policy
+            && !p.split('>').any(|segment| policy_base(segment) == "student")
         {
-            return Err(ConfigError::Invalid(format!("report.handover_trust must be positive, got {t}")));
+            return Err(ConfigError::Invalid(format!("report.composite_policy {p:?} names no `student` (e.g. \"parallel>student\")")));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod composite_tests {
+    use super::*;
+
+    #[test]
+    fn the_word_student_names_the_run_s_student_in_every_segment_and_only_there() {
+        assert_eq!(with_student("parallel>student", "r/student"), "parallel>r/student");
+        assert_eq!(
+            with_student("parallel{parallel_trust=0.03}>student>parallel+search", "TD3-STEPD"),
+            "parallel{parallel_trust=0.03}>TD3-STEPD>parallel+search"
+        );
+        assert_eq!(with_student("student+search{parallel_search_stall_steps=25}", "S"), "S+search{parallel_search_stall_steps=25}");
+        assert_eq!(with_student("results/student/x>oracle", "S"), "results/student/x>oracle");
+        assert_eq!(policy_base("parallel{parallel_trust=0.03}+search"), "parallel");
+        assert_eq!(policy_base("parallel+search{parallel_trust=0.03}"), "parallel");
     }
 }

@@ -264,8 +264,7 @@ mod tests {
             "baselines.parallel_search_spacing_km=0.0",
             "baselines.parallel_search_window=0",
             "baselines.parallel_search_window=65",
-            "report.handover_trust=0.0",
-            "report.handover_trust=-0.03",
+            "report.composite_policy=\"parallel>oracle\"",
         ] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
             assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");

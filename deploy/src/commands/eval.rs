@@ -44,7 +44,7 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
     if args.tasks == 0 {
         bail!("--tasks must be at least 1");
     }
-    let prototype = policy_by_name(&args.policy, spec.obs_dim(), &world.config().baselines)?;
+    let prototype = policy_by_name(&args.policy, spec.obs_dim(), &world.config().baselines, world.config().motion.max_step_km)?;
     let spec = if prototype.decides_motions() { world.env_spec_for(&args.suite, true)? } else { spec };
     let tasks = world.tasks(&spec, args.seed, args.tasks)?;
     if args.excess {

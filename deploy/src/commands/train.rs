@@ -102,7 +102,12 @@ pub fn run(global: &GlobalArgs, args: TrainArgs) -> anyhow::Result<()> {
     let eval = if eval_tasks > 0 {
         let spec = world.env_spec(&args.region)?;
         let chosen = teacher_policy(&out_dir, config.train.teacher);
-        let policy = policy_by_name(chosen.to_str().context("output path is not UTF-8")?, spec.obs_dim(), &config.baselines)?;
+        let policy = policy_by_name(
+            chosen.to_str().context("output path is not UTF-8")?,
+            spec.obs_dim(),
+            &config.baselines,
+            config.motion.max_step_km,
+        )?;
         let tasks = world.tasks(&spec, 0, eval_tasks)?;
         Some(SuiteSummary::new(&args.region, &format!("TD3 {mode_name}"), &evaluate(&spec, &tasks, || policy.clone())))
     } else {
