@@ -178,6 +178,7 @@ fn field_map_writes_a_png() {
 fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "E"]), "unknown suite \"E\"");
     assert_clean_error(&geonav(&["eval", "--policy", "nobody", "--suite", "A"]), "unknown policy");
+    assert_clean_error(&geonav(&["report", "results/some-run", "--out", "elsewhere"]), "--out elsewhere");
     assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-95"]), "latitude -95");
     assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-20", "--date", "2025-02-30"]), "2025-02-30");
     assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-20", "--date", "2031-01-01"]), "2031-01-01");

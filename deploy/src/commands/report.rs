@@ -36,6 +36,14 @@ pub fn run(global: &GlobalArgs, args: ReportArgs) -> anyhow::Result<()> {
         write_report(run_dir, &config)
     };
     if let [one] = args.runs.as_slice() {
+        // A single run's report goes into the run: an `--out` would be silently ignored.
+        if let Some(out) = &args.out {
+            anyhow::bail!(
+                "--out {} is the directory of a report over several runs; the report of one run is written into {}",
+                out.display(),
+                one.display()
+            );
+        }
         let r = report_one(one)?;
         if args.json {
             println!("{}", serde_json::to_string(&r)?);
