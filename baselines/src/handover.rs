@@ -44,11 +44,6 @@ impl<A, B> Handover<A, B> {
     pub fn then(&self) -> &B {
         &self.then
     }
-
-    /// Whether the second policy has taken over in this episode.
-    pub fn handed_over(&self) -> bool {
-        self.handed_over
-    }
 }
 
 impl<A: Policy, B: Policy> Policy for Handover<A, B> {
@@ -68,13 +63,7 @@ impl<A: Policy, B: Policy> Policy for Handover<A, B> {
         if self.handed_over {
             return self.then.act(obs, env);
         }
-        let m = env.measurement();
-        if m.steps == 0 {
-            self.stall.reset();
-        } else {
-            self.stall.moved(m.heading, self.commanded_km);
-        }
-        match self.stall.observe(m.objective.value(m.values), m.heading, env.spec().max_yaw) {
+        match self.stall.watch(env, self.commanded_km) {
             SearchAdvice::Descend | SearchAdvice::Restart => {
                 let action = self.first.act(obs, env);
                 self.commanded_km = env.step_km_of(action);

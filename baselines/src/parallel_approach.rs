@@ -66,14 +66,11 @@ impl Policy for ParallelApproach {
         } else {
             // The heading now is the one the last step was flown along.
             self.estimate.moved(m.heading, self.commanded_km);
-            if let Some(s) = &mut self.search {
-                s.moved(m.heading, self.commanded_km);
-            }
         }
         self.estimate.observe(m.values);
         let max_yaw = env.spec().max_yaw;
         let advice = match &mut self.search {
-            Some(s) => s.observe(m.objective.value(m.values), m.heading, max_yaw),
+            Some(s) => s.watch(env, self.commanded_km),
             None => SearchAdvice::Descend,
         };
         if advice == SearchAdvice::Restart {

@@ -48,14 +48,7 @@ impl<P: Policy> Policy for Searching<P> {
     }
 
     fn act(&mut self, obs: &Observation, env: &NavEnv) -> [f32; 2] {
-        let m = env.measurement();
-        if m.steps == 0 {
-            self.search.reset();
-        } else {
-            // The heading now is the one the last step was flown along.
-            self.search.moved(m.heading, self.commanded_km);
-        }
-        let action = match self.search.observe(m.objective.value(m.values), m.heading, env.spec().max_yaw) {
+        let action = match self.search.watch(env, self.commanded_km) {
             SearchAdvice::Fly { yaw, step_km } => env.action_for(yaw, step_km),
             SearchAdvice::Descend => self.inner.act(obs, env),
             SearchAdvice::Restart => {

@@ -17,6 +17,7 @@
 
 use std::collections::VecDeque;
 
+use geonav_common::NavEnv;
 use geonav_common::config::BaselinesConfig;
 use geonav_common::geo::wrap_angle;
 
@@ -125,6 +126,19 @@ impl StallSearch {
     pub fn moved(&mut self, heading: f64, km: f64) {
         self.position[0] += km * heading.cos();
         self.position[1] += km * heading.sin();
+    }
+
+    /// The env's reading as the search sees it: at an episode's first reading it starts afresh,
+    /// at every later one the vehicle has flown `commanded_km` along the heading it has now;
+    /// then [`Self::observe`] of F as read.
+    pub fn watch(&mut self, env: &NavEnv, commanded_km: f64) -> SearchAdvice {
+        let m = env.measurement();
+        if m.steps == 0 {
+            self.reset();
+        } else {
+            self.moved(m.heading, commanded_km);
+        }
+        self.observe(m.objective.value(m.values), m.heading, env.spec().max_yaw)
     }
 
     /// F as read now, with the vehicle's `heading` and its largest turn `max_yaw`.

@@ -3,29 +3,17 @@
 //! controller's descent cannot leave. Handed to the oracle there, every stalled task ends at
 //! its goal; with a stall test that never fires, the handover is the controller itself.
 
-use std::path::Path;
+mod common;
 
 use geonav_baselines::{Handover, ParallelApproach};
+use geonav_common::World;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
 use geonav_common::policy::Oracle;
-use geonav_common::{Config, World};
 
 #[test]
 fn the_second_policy_takes_over_where_the_first_stalls_and_only_there() {
-    let tuned = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/tuned.toml"));
-    let sets: Vec<String> = [
-        "world.level=\"L2\"",
-        "world.sq.enabled=false",
-        "world.storm.enabled=false",
-        "world.sensor.noise_nt=0",
-        "world.sensor.bias_nt=0",
-        "world.sensor.heading_bias_deg=0",
-        "world.sensor.drift_percent=0",
-    ]
-    .map(String::from)
-    .to_vec();
-    let config = Config::load(Some(tuned), &sets).unwrap();
+    let config = common::l2_read_exactly();
     let world = World::new(config.clone()).unwrap();
     let spec = world.env_spec_for("unknown", true).unwrap();
     // Development tasks (seed 77), not the report's.

@@ -3,28 +3,16 @@
 //! plain descent cannot leave (docs/experiments/2026-12-20-calibration.md, section 4); and the
 //! same search around a policy that has none (`Searching`, `--policy P+search`).
 
-use std::path::Path;
+mod common;
 
 use geonav_baselines::{ParallelApproach, Searching};
+use geonav_common::World;
 use geonav_common::evaluate::evaluate;
 use geonav_common::metrics::SuiteSummary;
-use geonav_common::{Config, World};
 
 #[test]
 fn searching_once_the_descent_stalls_reaches_goals_that_the_anomalies_hide_from_the_descent() {
-    let tuned = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/tuned.toml"));
-    let sets: Vec<String> = [
-        "world.level=\"L2\"",
-        "world.sq.enabled=false",
-        "world.storm.enabled=false",
-        "world.sensor.noise_nt=0",
-        "world.sensor.bias_nt=0",
-        "world.sensor.heading_bias_deg=0",
-        "world.sensor.drift_percent=0",
-    ]
-    .map(String::from)
-    .to_vec();
-    let config = Config::load(Some(tuned), &sets).unwrap();
+    let config = common::l2_read_exactly();
     let world = World::new(config.clone()).unwrap();
     let spec = world.env_spec("unknown").unwrap();
     // Development tasks (seed 77), not the report's.

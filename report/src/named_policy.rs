@@ -105,9 +105,11 @@ pub fn policy_by_name(name: &str, obs_dim: usize, baselines: &BaselinesConfig, m
     };
     if let Some((first, then)) = name.split_once('>') {
         // The stall test watches the first policy's descent, with its keys.
-        let stall = keyed(first)?.map_or_else(|| baselines.clone(), |(_, b)| b);
-        let (first, then) = (by_name(first, baselines)?, by_name(then, baselines)?);
-        return Ok(NamedPolicy::Handover(Box::new(Handover::new(first, then, &stall))));
+        let (first, stall) = match keyed(first)? {
+            Some((inner, b)) => (by_name(&inner, &b)?, b),
+            None => (by_name(first, baselines)?, baselines.clone()),
+        };
+        return Ok(NamedPolicy::Handover(Box::new(Handover::new(first, by_name(then, baselines)?, &stall))));
     }
     if let Some((inner, b)) = keyed(name)? {
         return by_name(&inner, &b);

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::ConfigError;
+use super::load::toml_value;
 
 /// `[baselines]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -179,10 +180,8 @@ impl BaselinesConfig {
             if !table.contains_key(key) {
                 return Err(invalid(format!("unknown baselines key {key:?} (see docs/config.md, [baselines])")));
             }
-            let value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
-                .ok()
-                .and_then(|mut t| t.remove("v"))
-                .ok_or_else(|| invalid(format!("baselines.{key}: {:?} is not a TOML value", value.trim())))?;
+            let value =
+                toml_value(value.trim()).ok_or_else(|| invalid(format!("baselines.{key}: {:?} is not a TOML value", value.trim())))?;
             table.insert(key.to_string(), value);
         }
         let out: Self =

@@ -154,6 +154,11 @@ fn merge(base: &mut toml::Table, top: toml::Table) {
     }
 }
 
+/// `raw` read as one TOML value (`0.03`, `true`, `"map_free"`, `[1, 2]`), if it is one.
+pub(super) fn toml_value(raw: &str) -> Option<toml::Value> {
+    toml::from_str::<toml::Table>(&format!("v = {raw}")).ok().and_then(|mut t| t.remove("v"))
+}
+
 /// Sets `a.b.c = value` in a TOML table. The value is parsed as TOML (numbers, booleans, arrays,
 /// quoted strings) and taken as a bare string when it does not parse.
 fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError> {
@@ -163,10 +168,7 @@ fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError
         return Err(ConfigError::BadOverride(item.to_string()));
     }
     let raw = raw.trim();
-    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let value = toml_value(raw).unwrap_or_else(|| toml::Value::String(raw.to_string()));
     let parts: Vec<&str> = key.split('.').collect();
     let mut node = table;
     for part in &parts[..parts.len() - 1] {

@@ -329,7 +329,7 @@ pub struct ReportConfig {
 /// The policy a segment of a `--policy` expression (between `>`s) names, before its
 /// `+search` and its `{key=value,...}`.
 pub fn policy_base(segment: &str) -> &str {
-    let end = segment.find(['{']).unwrap_or(segment.len());
+    let end = segment.find('{').unwrap_or(segment.len());
     let base = &segment[..end];
     base.strip_suffix("+search").unwrap_or(base).trim()
 }
