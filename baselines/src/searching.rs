@@ -1,9 +1,10 @@
 //! Any policy with the stall search of [`crate::stall_search`] around it (`geonav eval
 //! --policy P+search`): the policy flies until F, as read, stops falling near its best reading;
 //! then the search's outward spiral around that reading flies until a reading falls below half
-//! that best, and the policy starts afresh from there. This gives a policy without a memory of
-//! its best reading (a learned student) what `baselines.parallel_search` gives the controller,
-//! where the field's small-scale anomalies make local minima of F (docs/baselines.md).
+//! that best (`baselines.parallel_search_found`), and the policy starts afresh from there. This
+//! gives a policy without a memory of its best reading (a learned student) what
+//! `baselines.parallel_search` gives the controller, where the field's small-scale anomalies
+//! make local minima of F (docs/baselines.md).
 //!
 //! The search reads only what the vehicle does: F of its readings against the goal it was
 //! told, its compass heading, and its own dead reckoning of the steps it commanded.

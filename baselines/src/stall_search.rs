@@ -10,6 +10,17 @@
 //! fit there. The env ends the episode when the vehicle passes the goal, so the spiral only
 //! has to pass within the goal region.
 //!
+//! `baselines.parallel_search_found` is the share of the entry best a reading must fall below
+//! to end the spiral (0.5, the default, is "half"; docs/baselines.md says what 1.0 gives).
+//!
+//! `baselines.parallel_search_jump_km`, if positive, replaces the spiral by a jump: the vehicle
+//! flies that far from the best reading, each stall in a new direction (the arrival heading
+//! turned by the golden angle once more each time), and descends afresh from there whatever F
+//! reads (a reading below `parallel_search_found` of the best on the way ends the jump early).
+//! Around a trap most of the ground descends to the goal (`geonav field basins`), so a fresh
+//! descent from a few kilometres away is a better bet than waiting for a reading below the
+//! trap's.
+//!
 //! "F as read" is the mean of the last `window` readings, at the mean of their dead-reckoned
 //! places (`baselines.parallel_search_window`; 1, the default, is each reading itself). A
 //! window keeps a noisy sensor's lucky low reading from setting a best that the descent then
@@ -23,10 +34,14 @@ use geonav_common::geo::wrap_angle;
 
 /// A reading must fall below this share of the best to count as progress.
 const PROGRESS: f64 = 0.9;
-/// A reading below this share of the best the spiral entered with ends the search.
+/// A reading below this share of the best the spiral entered with ends the search, unless
+/// `baselines.parallel_search_found` says otherwise.
 const FOUND: f64 = 0.5;
 /// A stall is within this many spacings of the best reading.
 const STALL_RADIUS: f64 = 5.0;
+/// The turn between one jump's direction and the next, radians: the golden angle, so that the
+/// directions spread around the circle without repeating.
+const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 
 /// What the controller should do at this reading.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +60,14 @@ pub struct StallSearch {
     stall_steps: u32,
     spacing_km: f64,
     window: usize,
+    /// A reading below this share of the spiral's entry best ends it.
+    found: f64,
+    /// The jump's length, km (0: the spiral instead).
+    jump_km: f64,
+    /// Jumps flown this episode.
+    jumps: u32,
+    /// Where the jump under way ends, and the best F it began with.
+    jump: Option<([f64; 2], f64)>,
     /// The last `window` readings' F and dead-reckoned places, oldest first.
     recent: VecDeque<(f64, [f64; 2])>,
     /// Dead-reckoned position since the start, km east and north.
@@ -82,6 +105,18 @@ impl StallSearch {
     /// The search of `baselines.parallel_search_*`.
     pub fn from_config(cfg: &BaselinesConfig) -> Self {
         Self::new(cfg.parallel_search_stall_steps, cfg.parallel_search_spacing_km, cfg.parallel_search_window as usize)
+            .ending(cfg.parallel_search_found)
+            .jumping(cfg.parallel_search_jump_km)
+    }
+
+    /// This search, its spirals ended by a reading below `found` of the entry best.
+    pub fn ending(self, found: f64) -> Self {
+        Self { found, ..self }
+    }
+
+    /// This search, jumping `jump_km` from a stall instead of a spiral (0: the spiral).
+    pub fn jumping(self, jump_km: f64) -> Self {
+        Self { jump_km, ..self }
     }
 
     /// A search that reads F as the mean of the last `window` readings (at least 1).
@@ -91,6 +126,10 @@ impl StallSearch {
             stall_steps,
             spacing_km,
             window,
+            found: FOUND,
+            jump_km: 0.0,
+            jumps: 0,
+            jump: None,
             recent: VecDeque::with_capacity(window),
             position: [0.0; 2],
             best_f: f64::INFINITY,
@@ -102,7 +141,7 @@ impl StallSearch {
 
     /// Forgets the episode.
     pub fn reset(&mut self) {
-        *self = Self::new(self.stall_steps, self.spacing_km, self.window);
+        *self = Self::new(self.stall_steps, self.spacing_km, self.window).ending(self.found).jumping(self.jump_km);
     }
 
     /// The mean of the window's readings and of their places (each reading itself, to the bit,
@@ -117,9 +156,9 @@ impl StallSearch {
         (sum_f / n, [sum_at[0] / n, sum_at[1] / n])
     }
 
-    /// Whether the spiral is being flown.
+    /// Whether the spiral or a jump is being flown.
     pub fn searching(&self) -> bool {
-        self.spiral.is_some()
+        self.spiral.is_some() || self.jump.is_some()
     }
 
     /// The vehicle flew `km` along `heading` (radians from east, counter-clockwise).
@@ -144,8 +183,17 @@ impl StallSearch {
     /// F as read now, with the vehicle's `heading` and its largest turn `max_yaw`.
     pub fn observe(&mut self, reading: f64, heading: f64, max_yaw: f64) -> SearchAdvice {
         let (f, at) = self.smoothed(reading);
+        if let Some((target, entry_best)) = self.jump {
+            let arrived = (target[0] - self.position[0]).hypot(target[1] - self.position[1]) < 0.5;
+            if arrived || f < self.found * entry_best {
+                self.jump = None;
+                (self.best_f, self.best_at, self.since_progress) = (f, at, 0);
+                return SearchAdvice::Restart;
+            }
+            return Self::toward(target, self.position, heading, max_yaw);
+        }
         if let Some(spiral) = &self.spiral {
-            if f < FOUND * spiral.entry_best {
+            if f < self.found * spiral.entry_best {
                 self.spiral = None;
                 (self.best_f, self.best_at, self.since_progress) = (f, at, 0);
                 return SearchAdvice::Restart;
@@ -167,8 +215,26 @@ impl StallSearch {
             return SearchAdvice::Descend;
         }
         self.since_progress = 0;
+        if self.jump_km > 0.0 {
+            self.jumps += 1;
+            let direction = heading + self.jumps as f64 * GOLDEN_ANGLE;
+            let target = [self.best_at[0] + self.jump_km * direction.cos(), self.best_at[1] + self.jump_km * direction.sin()];
+            self.jump = Some((target, self.best_f));
+            return Self::toward(target, self.position, heading, max_yaw);
+        }
         self.spiral = Some(Spiral { centre: self.best_at, theta: 0.0, entry_best: self.best_f });
         self.fly(heading, max_yaw)
+    }
+
+    /// Toward `target` from `position`: turning in place while it lies beyond the yaw limit.
+    fn toward(target: [f64; 2], position: [f64; 2], heading: f64, max_yaw: f64) -> SearchAdvice {
+        let (dx, dy) = (target[0] - position[0], target[1] - position[1]);
+        let yaw = wrap_angle(dy.atan2(dx) - heading);
+        if yaw.abs() > max_yaw {
+            SearchAdvice::Fly { yaw: yaw.signum() * max_yaw, step_km: 0.0 }
+        } else {
+            SearchAdvice::Fly { yaw, step_km: dx.hypot(dy) }
+        }
     }
 
     /// Toward the spiral's next waypoint not yet reached: turning in place while it lies beyond
@@ -184,12 +250,7 @@ impl StallSearch {
             }
             spiral.advance(spacing);
         };
-        let yaw = wrap_angle(dy.atan2(dx) - heading);
-        if yaw.abs() > max_yaw {
-            SearchAdvice::Fly { yaw: yaw.signum() * max_yaw, step_km: 0.0 }
-        } else {
-            SearchAdvice::Fly { yaw, step_km: dx.hypot(dy) }
-        }
+        Self::toward([self.position[0] + dx, self.position[1] + dy], self.position, heading, max_yaw)
     }
 }
 
@@ -271,5 +332,57 @@ mod tests {
         assert_eq!(s.observe(0.4, 0.0, 1.0), SearchAdvice::Restart);
         assert!(!s.searching());
         assert_eq!(s.observe(0.3, 0.0, 1.0), SearchAdvice::Descend);
+    }
+
+    #[test]
+    fn found_sets_the_share_of_the_entry_best_that_ends_the_search() {
+        let mut s = StallSearch::new(1, 2.0, 1).ending(1.0);
+        assert_eq!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Descend);
+        assert!(matches!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Fly { .. }));
+        assert!(matches!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Fly { .. }), "the entry best itself is not below it");
+        assert_eq!(s.observe(0.95, 0.0, 1.0), SearchAdvice::Restart, "below the entry best ends it");
+        s.reset();
+        assert_eq!(s.found, 1.0, "a reset keeps the setting");
+    }
+
+    #[test]
+    fn a_jump_flies_its_length_from_the_best_reading_then_descends_afresh_in_a_new_direction_each_time() {
+        let (jump, max_yaw) = (20.0, std::f64::consts::PI);
+        let mut s = StallSearch::new(2, 6.0, 1).jumping(jump);
+        let mut heading = 0.0;
+        let mut landings = Vec::new();
+        for _ in 0..3 {
+            // A stall where the descent is: F stays put.
+            let mut advice = SearchAdvice::Descend;
+            while advice == SearchAdvice::Descend {
+                advice = s.observe(1.0, heading, max_yaw);
+            }
+            let from = s.best_at;
+            // Fly the jump as advised; F high all the way, so only arriving ends it.
+            let mut steps = 0;
+            while let SearchAdvice::Fly { yaw, step_km } = advice {
+                heading = wrap_angle(heading + yaw);
+                s.moved(heading, step_km.min(8.0));
+                advice = s.observe(1.0, heading, max_yaw);
+                steps += 1;
+                assert!(steps < 20, "the jump ends");
+            }
+            assert_eq!(advice, SearchAdvice::Restart);
+            let landed = [s.position[0] - from[0], s.position[1] - from[1]];
+            assert!((landed[0].hypot(landed[1]) - jump).abs() < 0.5, "landed {landed:?} from the best reading");
+            landings.push(landed[1].atan2(landed[0]));
+        }
+        let apart = |a: f64, b: f64| wrap_angle(a - b).abs();
+        assert!(apart(landings[0], landings[1]) > 0.5 && apart(landings[1], landings[2]) > 0.5, "new directions: {landings:?}");
+    }
+
+    #[test]
+    fn a_low_reading_on_the_way_ends_a_jump_early() {
+        let mut s = StallSearch::new(1, 6.0, 1).jumping(20.0);
+        assert_eq!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Descend);
+        assert!(matches!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Fly { .. }));
+        s.moved(0.0, 5.0);
+        assert_eq!(s.observe(0.4, 0.0, 1.0), SearchAdvice::Restart, "below half the best it left");
+        assert!(!s.searching());
     }
 }

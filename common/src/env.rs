@@ -250,17 +250,14 @@ impl NavEnv {
         let cell = grid.locate_clamped(task.start);
         let static_values = grid.cell(cell).params();
         let surveyed = grid.cell(grid.locate_clamped(task.goal)).params();
-        // Sampled tasks always have non-zero gaps; a hand-made task without one gets unit gaps.
-        let objective_of =
-            |values: [f64; 3], target: [f64; 3]| Objective::new(values, target).unwrap_or(Objective { target, inv_gap: [1.0; 3] });
-        let truth = objective_of(static_values, surveyed);
+        let truth = Objective::or_unit_gaps(static_values, surveyed);
         let (values, objective, disturbance) = match &spec.disturbances {
             None => (static_values, truth, None),
             Some(d) => {
                 let mut ep = d.episode(&task);
                 d.calibrate(&mut ep, task.start, grid.cell(cell));
                 let values = d.read(&mut ep, task.start, grid.cell(cell));
-                (values, objective_of(values, d.told_goal(surveyed, task.goal)), Some(ep))
+                (values, Objective::or_unit_gaps(values, d.told_goal(surveyed, task.goal)), Some(ep))
             }
         };
         let (fix, goal) = (Fix::new(task.start), Fix::new(task.goal));

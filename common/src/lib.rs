@@ -6,6 +6,8 @@
 //! - [`grid`]: the field precomputed over the map, with per-cell gradients.
 //! - [`grid_cache`]: the grid's on-disk cache (versioned, checksummed, atomic, memory-mapped).
 //! - [`atomic_file`]: crash-safe file replacement (temp file, fsync, rename).
+//! - [`basin_census`]: the landscape of F around a task's goal (success islands, traps, the
+//!   ground a descent succeeds from), for `geonav field basins`.
 //! - [`geo`]: positions, great-circle motion and headings on the sphere.
 //! - [`region`]: lon/lat rectangles and the areas tasks are drawn from.
 //! - [`task`]: navigation tasks and seeded task suites.
@@ -35,6 +37,7 @@
 //!   with its backward pass, Adam, and fused kernels (Candle, CPU).
 
 pub mod atomic_file;
+pub mod basin_census;
 pub mod config;
 pub mod disturbance;
 pub mod env;

@@ -39,6 +39,12 @@ impl Objective {
         Some(Self { target, inv_gap })
     }
 
+    /// [`Self::new`], or unit gaps where some gap is zero: sampled tasks always have non-zero
+    /// gaps, a hand-made task without one still gets an objective.
+    pub fn or_unit_gaps(start: [f64; 3], target: [f64; 3]) -> Self {
+        Self::new(start, target).unwrap_or(Self { target, inv_gap: [1.0; 3] })
+    }
+
     /// Normalised remaining gaps `(B_i^T - B_i) / (B_i^T - B_i^0)`: 1 at the start, 0 at the goal.
     #[inline]
     pub fn scaled_gaps(&self, values: [f64; 3]) -> [f64; 3] {

@@ -56,6 +56,62 @@ fn eval_oracle_json_has_the_documented_keys() {
 }
 
 #[test]
+fn eval_episodes_writes_each_task_once_and_agrees_with_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("episodes.jsonl");
+    let args = ["eval", "--policy", "parallel", "--suite", "unknown", "--tasks", "60", "--seed", "3", "--set", "world.level=L2", "--json"];
+    let plain = stdout_json(&geonav(&args));
+    let v = stdout_json(&geonav(&[&args[..], &["--episodes", file.to_str().unwrap()]].concat()));
+    assert_eq!(v, plain, "--episodes changes nothing of the summary");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("one JSON object a line")).collect();
+    assert_eq!(lines.len(), 60);
+    for (i, line) in lines.iter().enumerate() {
+        assert_eq!(line["task"], i, "{line}");
+        for key in ["start", "goal", "straight_km", "outcome", "success", "spl", "tnt_steps", "ne_km", "path_km"] {
+            assert!(line.get(key).is_some(), "key {key} missing in {line}");
+        }
+        assert!(line["start"]["lon"].is_f64() && line["goal"]["lat"].is_f64(), "{line}");
+    }
+    let successes = lines.iter().filter(|l| l["success"] == true).count();
+    assert_eq!(successes as u64, v["outcomes"]["success"].as_u64().unwrap());
+    assert!(successes < 60, "at L2 some of 60 tasks fail, so the lines tell tasks apart: {successes}");
+    let nowhere = dir.path().join("no/such/dir/episodes.jsonl");
+    assert_clean_error(
+        &geonav(&["eval", "--policy", "oracle", "--suite", "A", "--tasks", "5", "--episodes", nowhere.to_str().unwrap()]),
+        "--episodes",
+    );
+}
+
+#[test]
+fn field_basins_counts_traps_in_the_anomalies_and_none_without() {
+    let basins = |level: &str| {
+        stdout_json(&geonav(&[
+            "field",
+            "basins",
+            "--suite",
+            "unknown",
+            "--tasks",
+            "40",
+            "--seed",
+            "3",
+            "--set",
+            &format!("world.level={level}"),
+            "--json",
+        ]))
+    };
+    let (ideal, l2) = (basins("L0"), basins("L2"));
+    for key in ["success_km2", "goal_island_km2", "success_islands", "traps", "descent_km2", "descent_share"] {
+        assert!(l2[key]["median"].is_f64(), "key {key} missing in {l2}");
+    }
+    assert_eq!(l2["tasks"], 40);
+    let mean = |v: &serde_json::Value, key: &str| v[key]["mean"].as_f64().unwrap();
+    assert!(mean(&l2, "traps") > mean(&ideal, "traps") + 0.3, "L2 {l2} against L0 {ideal}");
+    assert!(mean(&l2, "descent_share") < mean(&ideal, "descent_share") - 0.1, "L2 {l2} against L0 {ideal}");
+    assert_clean_error(&geonav(&["field", "basins", "--radius-km", "0"]), "--radius-km");
+}
+
+#[test]
 fn eval_hands_over_from_one_policy_to_another_and_names_both() {
     let v = stdout_json(&geonav(&["eval", "--policy", "parallel>oracle", "--suite", "unknown", "--tasks", "50", "--seed", "3", "--json"]));
     assert_eq!(v["policy"], "parallel>oracle");

@@ -65,8 +65,8 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: when its descent stalls (F, as read, has not fallen below
     /// 0.9 of its best for `parallel_search_stall_steps` steps), fly an outward spiral around
     /// the best point, `parallel_search_spacing_km` between turns, until a reading falls below
-    /// half that best; then descend again from there with a fresh fit. Not the paper's; off
-    /// by default.
+    /// `parallel_search_found` of that best (half, by default); then descend again from there
+    /// with a fresh fit. Not the paper's; off by default.
     pub parallel_search: bool,
     /// Parallel-approach controller: steps without a 10% fall of F that make a stall
     /// (`parallel_search` only).
@@ -78,6 +78,13 @@ pub struct BaselinesConfig {
     /// this many last readings (1-64), at the mean of their dead-reckoned places (1: each
     /// reading itself, the default).
     pub parallel_search_window: u32,
+    /// Parallel-approach controller and `--policy P+search`: a reading below this share of the
+    /// best F the spiral began with ends the search (0.5, the default: half; within 0..=1).
+    pub parallel_search_found: f64,
+    /// Parallel-approach controller and `--policy P+search`: if positive, a stall is followed
+    /// not by the spiral but by a jump of this many km from the best reading, each stall in a
+    /// new direction, and a fresh descent from where it lands (0, the default: the spiral).
+    pub parallel_search_jump_km: f64,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
     /// Map-matching navigator: how well it knows its launch point, km (1 sigma).
@@ -122,6 +129,8 @@ impl Default for BaselinesConfig {
             parallel_search_stall_steps: 45,
             parallel_search_spacing_km: 6.0,
             parallel_search_window: 1,
+            parallel_search_found: 0.5,
+            parallel_search_jump_km: 0.0,
             map_matching_particles: 1000,
             map_matching_start_sigma_km: 1.0,
             map_matching_reading_sigma_nt: 15.0,
@@ -254,6 +263,18 @@ impl BaselinesConfig {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_search_window must be 1..=64, got {}",
                 self.parallel_search_window
+            )));
+        }
+        if !(self.parallel_search_found > 0.0 && self.parallel_search_found <= 1.0) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_found must be within 0..=1 (a share of the best), got {}",
+                self.parallel_search_found
+            )));
+        }
+        if !(self.parallel_search_jump_km >= 0.0 && self.parallel_search_jump_km <= 500.0) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_jump_km must be within 0..=500 (0: the spiral), got {}",
+                self.parallel_search_jump_km
             )));
         }
         if !(10..=100_000).contains(&self.map_matching_particles) {

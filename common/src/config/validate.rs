@@ -264,6 +264,9 @@ mod tests {
             "baselines.parallel_search_spacing_km=0.0",
             "baselines.parallel_search_window=0",
             "baselines.parallel_search_window=65",
+            "baselines.parallel_search_found=0.0",
+            "baselines.parallel_search_found=1.5",
+            "baselines.parallel_search_jump_km=-1.0",
             "report.composite_policy=\"parallel>oracle\"",
         ] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();

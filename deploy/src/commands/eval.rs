@@ -1,12 +1,15 @@
 //! `geonav eval`: a policy on a seeded suite, with the same JSON keys for every policy.
 
+use std::path::{Path, PathBuf};
+
 use clap::Args;
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use geonav_common::env::EnvSpec;
 use geonav_common::evaluate::{evaluate, evaluate_traced};
 use geonav_common::excess_path::{ExcessMeans, ExcessPath};
-use geonav_common::metrics::SuiteSummary;
+use geonav_common::geo::LonLat;
+use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
 use geonav_common::policy::Policy;
 use geonav_common::task::Task;
 use geonav_report::named_policy::{NamedPolicy, policy_by_name};
@@ -36,6 +39,12 @@ pub struct EvalArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write every task's episode to FILE, one JSON object a line, in the suite's order:
+    /// `task`, `start` and `goal` (`lon`, `lat`, degrees), `straight_km`, `outcome`, `success`,
+    /// `spl`, `tnt_steps`, `ne_km`, `path_km`, `heading_mae_deg`, `heading_rmse_deg`,
+    /// `episodic_return`. Replaces FILE atomically.
+    #[arg(long, value_name = "FILE")]
+    pub episodes: Option<PathBuf>,
 }
 
 pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
@@ -51,6 +60,9 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
         return eval_with_excess(&args, &spec, &tasks, &prototype);
     }
     let episodes = evaluate(&spec, &tasks, || prototype.clone());
+    if let Some(path) = &args.episodes {
+        write_episodes(path, &tasks, &episodes)?;
+    }
     let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
@@ -71,6 +83,9 @@ fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Ta
     }
     let traced = evaluate_traced(spec, tasks, || prototype.clone());
     let episodes: Vec<_> = traced.iter().map(|(m, _)| *m).collect();
+    if let Some(path) = &args.episodes {
+        write_episodes(path, tasks, &episodes)?;
+    }
     let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
     let decomposed: Vec<ExcessPath> = traced
         .iter()
@@ -89,6 +104,25 @@ fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Ta
             e.episodes, e.straight_km, e.path_km, e.excess_km, e.heading_km, e.overshoot_km, e.final_gap_km, e.steps, e.short_steps
         );
     }
+    Ok(())
+}
+
+/// `--episodes FILE`: each task with its episode's metrics, one JSON line each.
+fn write_episodes(path: &Path, tasks: &[Task], episodes: &[EpisodeMetrics]) -> anyhow::Result<()> {
+    #[derive(serde::Serialize)]
+    struct Line<'a> {
+        task: usize,
+        start: LonLat,
+        goal: LonLat,
+        #[serde(flatten)]
+        metrics: &'a EpisodeMetrics,
+    }
+    let mut out = Vec::new();
+    for (task, (t, metrics)) in tasks.iter().zip(episodes).enumerate() {
+        serde_json::to_writer(&mut out, &Line { task, start: t.start, goal: t.goal, metrics })?;
+        out.push(b'\n');
+    }
+    geonav_common::atomic_file::replace_file(path, &out).with_context(|| format!("--episodes {}", path.display()))?;
     Ok(())
 }
 

@@ -1,9 +1,10 @@
-//! `geonav field` and `geonav field map`.
+//! `geonav field`, `geonav field map` and `geonav field basins`.
 
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
+use geonav_common::basin_census::{BasinCensus, BasinSummary, census};
 use geonav_common::disturbance::parts::{Moment, field_parts};
 use geonav_common::field::{FieldModel, parse_date};
 use geonav_report::field_map::{LabelledRegion, draw_anomaly_map, draw_field_map};
@@ -14,7 +15,7 @@ use crate::cli::GlobalArgs;
 #[command(args_conflicts_with_subcommands = true)]
 pub struct FieldArgs {
     #[command(subcommand)]
-    pub map: Option<FieldCommand>,
+    pub command: Option<FieldCommand>,
     /// Longitude, degrees east (-180..360).
     #[arg(long, allow_negative_numbers = true)]
     pub lon: Option<f64>,
@@ -56,11 +57,38 @@ pub enum FieldCommand {
         #[arg(long)]
         anomaly: bool,
     },
+    /// The landscape of the referee's F around each task's goal, on the grid's cells (it reads
+    /// the map): the area where F < zeta (success) and its islands, the traps (local minima of F
+    /// short of success), and the area from which a steepest descent succeeds. Spread over
+    /// the suite's tasks; `--set world.level=L2` for a disturbed world's static field.
+    Basins {
+        /// The suite (`unknown`, `long`, a training region, ...).
+        #[arg(long, default_value = "unknown")]
+        suite: String,
+        /// Number of tasks.
+        #[arg(long, default_value_t = 1000)]
+        tasks: usize,
+        /// Suite seed (the tasks of `geonav eval --seed`).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// The disc around the goal that is counted, km.
+        #[arg(long, default_value_t = 30.0)]
+        radius_km: f64,
+        /// A trap is a local minimum with F below this many times zeta.
+        #[arg(long, default_value_t = 10.0)]
+        trap_factor: f64,
+        /// Print one JSON object (each quantity's mean, min, q1, median, q3, max).
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(global: &GlobalArgs, args: FieldArgs) -> anyhow::Result<()> {
     let config = global.config()?;
-    if let Some(FieldCommand::Map { out, atlantic, anomaly }) = args.map {
+    if let Some(FieldCommand::Basins { suite, tasks, seed, radius_km, trap_factor, json }) = args.command {
+        return basins(config, &suite, tasks, seed, radius_km, trap_factor, json);
+    }
+    if let Some(FieldCommand::Map { out, atlantic, anomaly }) = args.command {
         let world = geonav_common::World::new(config)?;
         let c = world.config();
         let (map, regions): (_, Vec<LabelledRegion>) = if atlantic {
@@ -117,6 +145,50 @@ pub fn run(global: &GlobalArgs, args: FieldArgs) -> anyhow::Result<()> {
                 println!("  {name:<12} X {:>8.2} nT  Y {:>8.2} nT  Z {:>8.2} nT", p.x_nt, p.y_nt, p.z_nt);
             }
         }
+    }
+    Ok(())
+}
+
+/// `geonav field basins`.
+fn basins(
+    config: geonav_common::config::Config,
+    suite: &str,
+    tasks: usize,
+    seed: u64,
+    radius_km: f64,
+    trap_factor: f64,
+    json: bool,
+) -> anyhow::Result<()> {
+    if tasks == 0 {
+        bail!("--tasks must be at least 1");
+    }
+    if !(radius_km > 0.0 && radius_km <= 500.0) {
+        bail!("--radius-km must be within 0..=500, got {radius_km}");
+    }
+    if !(trap_factor >= 1.0 && trap_factor.is_finite()) {
+        bail!("--trap-factor must be at least 1 and finite, got {trap_factor}");
+    }
+    let world = geonav_common::World::new(config)?;
+    let spec = world.env_spec(suite)?;
+    let suite_tasks = world.tasks(&spec, seed, tasks)?;
+    let censuses: Vec<BasinCensus> =
+        suite_tasks.iter().map(|t| census(&spec.grid, t, spec.reward.zeta, radius_km, trap_factor, spec.earth_radius_km)).collect();
+    let summary = BasinSummary::of(&censuses, radius_km, trap_factor);
+    if json {
+        println!("{}", serde_json::to_string(&summary)?);
+        return Ok(());
+    }
+    println!("F around the goal, suite {suite} ({tasks} tasks, seed {seed}), within {radius_km} km; zeta {}", spec.reward.zeta);
+    println!("  {:<34} {:>9} {:>9} {:>9} {:>9}", "quantity", "mean", "q1", "median", "q3");
+    for (name, d) in [
+        ("success area (F < zeta), km2", &summary.success_km2),
+        ("the goal's island, km2", &summary.goal_island_km2),
+        ("islands of success", &summary.success_islands),
+        (&*format!("traps (minima, F < {trap_factor} zeta)"), &summary.traps),
+        ("area a descent succeeds from, km2", &summary.descent_km2),
+        ("its share of the disc", &summary.descent_share),
+    ] {
+        println!("  {name:<34} {:>9.3} {:>9.3} {:>9.3} {:>9.3}", d.mean, d.q1, d.median, d.q3);
     }
     Ok(())
 }
