@@ -16,7 +16,7 @@
 
 use geonav_common::config::BaselinesConfig;
 use geonav_common::env::NavEnv;
-use geonav_common::gradient_estimate::GradientEstimate;
+use geonav_common::gradient_estimate::{GradientEstimate, Memory};
 use geonav_common::observation::Observation;
 use geonav_common::parallel_rule::ParallelRule;
 use geonav_common::policy::Policy;
@@ -37,7 +37,7 @@ pub struct ParallelApproach {
 impl ParallelApproach {
     pub fn new(cfg: &BaselinesConfig) -> Self {
         let search = cfg.parallel_search.then(|| StallSearch::from_config(cfg));
-        Self { rule: ParallelRule::new(cfg), estimate: GradientEstimate::new(cfg.parallel_memory_km), commanded_km: 0.0, search }
+        Self { rule: ParallelRule::new(cfg), estimate: GradientEstimate::new(Memory::of(cfg)), commanded_km: 0.0, search }
     }
 
     /// The current gradient estimate (for tests and diagnostics).
@@ -78,6 +78,7 @@ impl Policy for ParallelApproach {
             self.estimate.clear();
             self.estimate.observe(m.values);
         }
+        self.estimate.scale_memory_to_goal(&m.objective, m.values);
         let (yaw, step_km) = match advice {
             SearchAdvice::Fly { yaw, step_km } => (yaw, step_km),
             SearchAdvice::Restart | SearchAdvice::Descend => {

@@ -24,7 +24,7 @@ use rand_pcg::Pcg64Mcg;
 use crate::config::{ControllerResidual, EnvConfig, RewardConfig, RewardMode, StepReference, YawReference};
 use crate::disturbance::{Disturbances, EpisodeDisturbance};
 use crate::geo::{Fix, LonLat, wrap_angle};
-use crate::gradient_estimate::GradientEstimate;
+use crate::gradient_estimate::{GradientEstimate, Memory};
 use crate::grid::{CellIndex, Grid};
 use crate::objective::Objective;
 use crate::observation::{GradientAdvice, Observation, ObservationEncoder, PreviousReading};
@@ -57,9 +57,9 @@ pub struct EnvSpec {
     pub controller_residual: ControllerResidual,
     /// The parallel-approach controller the `"controller"` references follow.
     pub parallel: ParallelRule,
-    /// With `observation.gradient_estimate`, the env's estimate forgets a reading over this
-    /// much path, km (`baselines.parallel_memory_km`, as the controller's).
-    pub gradient_memory_km: f64,
+    /// With `observation.gradient_estimate`, how the env's estimate forgets
+    /// (`baselines.parallel_memory_km` and `parallel_memory_share`, as the controller's).
+    pub gradient_memory: Memory,
     /// The disturbed world (`None`: the ideal world, read without error).
     pub disturbances: Option<Arc<Disturbances>>,
 }
@@ -82,7 +82,7 @@ impl EnvSpec {
             step_reference: config.motion.step_reference,
             controller_residual: config.motion.controller_residual,
             parallel: ParallelRule::new(&config.baselines),
-            gradient_memory_km: config.baselines.parallel_memory_km,
+            gradient_memory: Memory::of(&config.baselines),
             disturbances: None,
         }
     }
@@ -266,7 +266,7 @@ impl NavEnv {
             RewardMode::Shaped => truth.parallel_approach_heading(static_values, &grid.gradient(cell)),
             _ => None,
         };
-        let mut estimate = GradientEstimate::new(spec.gradient_memory_km);
+        let mut estimate = GradientEstimate::new(spec.gradient_memory);
         if spec.encoder.wants_gradient_advice() {
             estimate.observe(values);
         }
@@ -528,6 +528,7 @@ impl NavEnv {
             st.f = st.truth.value(static_values);
             if advised {
                 st.estimate.observe(st.values);
+                st.estimate.scale_memory_to_goal(&st.objective, st.values);
             }
         }
         let (distance_km, bearing) = fix.range_and_heading(&st.goal, spec.earth_radius_km);

@@ -4,6 +4,10 @@
 //! vehicle's own headings and step lengths). Weights forget by distance flown: a reading taken
 //! `memory_km` of path ago weighs `1/e` of a new one, so the plane follows a field whose
 //! gradient turns over hundreds of kilometres, and creeping steps near the goal forget nothing.
+//! Optionally ([`Memory::share`], [`GradientEstimate::scale_memory_to_goal`]) the memory is a
+//! share of the distance to the goal that the fit itself predicts: a plane over the last few
+//! kilometres near a goal among small-scale anomalies, where the field bends within a few steps,
+//! and over a long path far from one, where they are small against the gaps.
 //!
 //! This is recursive least squares with exponential forgetting, kept as weighted sums: the
 //! centred normal equations are solved in closed form (a 2 x 2 system shared by the three
@@ -12,14 +16,42 @@
 //! a learned policy the same estimate. It allocates nothing and is `Copy`.
 
 use crate::grid::Gradient;
+use crate::objective::Objective;
 
 /// Readings whose positions span less than this ratio of eigenvalues are collinear: the
 /// gradient across the line is unknown.
 const MIN_SPREAD_RATIO: f64 = 1e-6;
 
+/// The shortest memory [`GradientEstimate::scale_memory_to_goal`] sets, km: about a grid cell.
+const MIN_MEMORY_KM: f64 = 1.0;
+
+/// How a [`GradientEstimate`] forgets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Memory {
+    /// A reading weighs `1/e` after this much path, km (with `share`, the longest memory).
+    pub km: f64,
+    /// If positive, the memory is this share of the distance to the goal the fit predicts (its
+    /// Gauss-Newton step), within 1 km ..= `km` (0: `km` always).
+    pub share: f64,
+}
+
+impl Memory {
+    /// Forgetting over `km` of path always.
+    pub fn km(km: f64) -> Self {
+        Self { km, share: 0.0 }
+    }
+
+    /// `[baselines]`' `parallel_memory_km` and `parallel_memory_share`.
+    pub fn of(cfg: &crate::config::BaselinesConfig) -> Self {
+        Self { km: cfg.parallel_memory_km, share: cfg.parallel_memory_share }
+    }
+}
+
 /// The running fit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GradientEstimate {
+    memory: Memory,
+    /// The memory now, km: `memory.km`, or with `memory.share` as last scaled.
     memory_km: f64,
     /// Path flown since the first reading, km.
     path_km: f64,
@@ -39,10 +71,11 @@ pub struct GradientEstimate {
 }
 
 impl GradientEstimate {
-    /// An empty fit that forgets with the scale `memory_km` (km of path).
-    pub fn new(memory_km: f64) -> Self {
+    /// An empty fit that forgets as `memory` says.
+    pub fn new(memory: Memory) -> Self {
         Self {
-            memory_km,
+            memory,
+            memory_km: memory.km,
             path_km: 0.0,
             position: [0.0; 2],
             origin: [0.0; 3],
@@ -57,7 +90,25 @@ impl GradientEstimate {
 
     /// Forgets every reading (a new episode).
     pub fn clear(&mut self) {
-        *self = Self::new(self.memory_km);
+        *self = Self::new(self.memory);
+    }
+
+    /// With [`Memory::share`], sets the memory to that share of the distance to `objective`'s
+    /// goal that the fit predicts at the reading `values` (the Gauss-Newton step's length),
+    /// within 1 km ..= [`Memory::km`], for the moves that follow; unchanged while the fit has
+    /// no gradient. Without a share, nothing.
+    pub fn scale_memory_to_goal(&mut self, objective: &Objective, values: [f64; 3]) {
+        if self.memory.share <= 0.0 {
+            return;
+        }
+        if let Some([dx, dy]) = self.gradient().and_then(|g| objective.gauss_newton_step(values, &g)) {
+            self.memory_km = (self.memory.share * dx.hypot(dy)).clamp(MIN_MEMORY_KM, self.memory.km);
+        }
+    }
+
+    /// The memory now, km.
+    pub fn memory_km(&self) -> f64 {
+        self.memory_km
     }
 
     /// Readings taken so far.
@@ -161,12 +212,12 @@ mod tests {
 
     #[test]
     fn collinear_readings_give_no_gradient_and_an_l_gives_the_exact_one() {
-        let mut e = GradientEstimate::new(100.0);
+        let mut e = GradientEstimate::new(Memory::km(100.0));
         fly(&mut e, &[(0.3, 3.0)], 0.0);
         assert!(e.gradient().is_none(), "two readings");
         fly(&mut e, &[(0.3, 3.0)], 0.0);
         assert!(e.gradient().is_none(), "three readings on a line");
-        let mut e = GradientEstimate::new(100.0);
+        let mut e = GradientEstimate::new(Memory::km(100.0));
         fly(&mut e, &[(0.3, 3.0), (0.3 + std::f64::consts::FRAC_PI_2, 3.0)], 0.0);
         let g = e.gradient().expect("an L spans the plane");
         for i in 0..3 {
@@ -181,7 +232,7 @@ mod tests {
         // A zigzag of 5 km legs; readings rounded to 1 km cells. The error (relative to the
         // gradient's norm) shrinks as the spread of the readings grows.
         let error = |legs: usize| {
-            let mut e = GradientEstimate::new(1e9);
+            let mut e = GradientEstimate::new(Memory::km(1e9));
             let moves: Vec<(f64, f64)> = (0..legs).map(|k| (if k % 2 == 0 { 0.4 } else { 1.6 }, 5.0)).collect();
             fly(&mut e, &moves, 1.0);
             let g = e.gradient().unwrap();
@@ -202,7 +253,7 @@ mod tests {
         // 200 km with one gradient, then 200 km with another: a short memory ends near the
         // new gradient, an unbounded one stays between the two.
         let run = |memory: f64| {
-            let mut e = GradientEstimate::new(memory);
+            let mut e = GradientEstimate::new(Memory::km(memory));
             let mut base = [0.0; 3];
             e.observe(base);
             for k in 0..80 {
@@ -220,5 +271,34 @@ mod tests {
         let (short, long) = (run(30.0), run(1e9));
         assert!((short[0] - 3.0).abs() < 0.3 && (short[1] + 2.0).abs() < 0.3, "memory 30 km: {short:?}");
         assert!((long[0] - 3.0).abs() > 1.0, "unbounded memory: {long:?}");
+    }
+
+    #[test]
+    fn a_memory_shared_with_the_distance_to_the_goal_shortens_as_the_goal_nears() {
+        // A linear field and a goal 40 km east of the start: the fit's Gauss-Newton step is the
+        // distance left, and the memory a quarter of it, within 1 km ..= 100 km.
+        let goal = linear([40.0, 0.0]);
+        let objective = Objective::or_unit_gaps(linear([0.0, 0.0]), goal);
+        let mut e = GradientEstimate::new(Memory { km: 100.0, share: 0.25 });
+        let mut p = fly(&mut e, &[(0.0, 2.0), (std::f64::consts::FRAC_PI_2, 2.0)], 0.0);
+        assert_eq!(e.memory_km(), 100.0, "not scaled yet");
+        for (heading, km) in [(0.0, 0.0), (0.0, 20.0), (0.0, 19.0)] {
+            if km > 0.0 {
+                e.moved(heading, km);
+                p[0] += km;
+                e.observe(linear(p));
+            }
+            e.scale_memory_to_goal(&objective, linear(p));
+            let left = (goal_distance(p) * 0.25).clamp(1.0, 100.0);
+            assert!((e.memory_km() - left).abs() < 1e-6 * left, "at {p:?}: {} km, want {left}", e.memory_km());
+        }
+        let mut without = GradientEstimate::new(Memory::km(100.0));
+        fly(&mut without, &[(0.0, 2.0), (std::f64::consts::FRAC_PI_2, 2.0)], 0.0);
+        without.scale_memory_to_goal(&objective, linear(p));
+        assert_eq!(without.memory_km(), 100.0, "no share, no change");
+    }
+
+    fn goal_distance(p: [f64; 2]) -> f64 {
+        (40.0 - p[0]).hypot(p[1])
     }
 }

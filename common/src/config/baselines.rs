@@ -59,6 +59,12 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: its gradient fit forgets a reading over this much path, km
     /// (weight 1/e).
     pub parallel_memory_km: f64,
+    /// Parallel-approach controller: if positive, its fit's memory is this share of the
+    /// distance to the goal that the fit predicts (its Gauss-Newton step), within 1 km ..=
+    /// `parallel_memory_km`, set at every reading: a plane over the last few kilometres near the
+    /// goal, where small-scale anomalies bend the field within a few steps, and over a long path
+    /// far from it (0, the default: `parallel_memory_km` always). Not the paper's.
+    pub parallel_memory_share: f64,
     /// Parallel-approach controller: a step is at most this many times the path flown so far
     /// (and at least `parallel_probe_km`), so it never extrapolates its fit far beyond its base.
     pub parallel_trust: f64,
@@ -124,6 +130,7 @@ impl Default for BaselinesConfig {
             afsa_try_number: 5,
             parallel_probe_km: 1.0,
             parallel_memory_km: 100.0,
+            parallel_memory_share: 0.0,
             parallel_trust: 0.2,
             parallel_search: false,
             parallel_search_stall_steps: 45,
@@ -227,6 +234,12 @@ impl BaselinesConfig {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_probe_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
                 self.parallel_probe_km
+            )));
+        }
+        if !(self.parallel_memory_share >= 0.0 && self.parallel_memory_share <= 100.0) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_memory_share must be within 0..=100 (0: off), got {}",
+                self.parallel_memory_share
             )));
         }
         if !(self.parallel_memory_km > 0.0 && self.parallel_memory_km.is_finite()) {
