@@ -99,6 +99,13 @@ pub fn built_in_methods(config: &Config, obs_dim: usize) -> anyhow::Result<Metho
     }
     for (label, name) in [("Parallel", "parallel"), ("MapMatch+map", "map_matching"), ("Oracle", "oracle")] {
         out.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines, config.motion.max_step_km)?));
+        if name == "parallel"
+            && let Some(expression) = &config.report.map_free_policy
+        {
+            let p = policy_by_name(expression, obs_dim, &map_free, config.motion.max_step_km)
+                .with_context(|| format!("report.map_free_policy {expression:?}"))?;
+            out.push((expression.clone(), p));
+        }
     }
     Ok(out)
 }
@@ -392,6 +399,14 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
              best, near its best reading) and `B` from there; `P+search` searches around `P` once it stalls; \
              `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md).",
             with_student(expression, "TD3-STEPD")
+        );
+    }
+    if let Some(expression) = &config.report.map_free_policy {
+        let _ = writeln!(
+            s,
+            "\n{expression}: a map-free method of its own (`report.map_free_policy`; beyond the paper), the bar the \
+             disturbed-world targets' leads are measured against: `P+search` searches once the descent stalls, \
+             `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md)."
         );
     }
     let _ = writeln!(s, "\n## Fig. 5.2 in numbers: the unknown region\n");

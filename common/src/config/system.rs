@@ -324,7 +324,17 @@ pub struct ReportConfig {
     /// first and the student from its first stall on
     /// (docs/experiments/2026-12-21-handover.md).
     pub composite_policy: Option<String>,
+    /// Also score this map-free policy expression (`geonav eval --policy`'s syntax, every
+    /// segment `parallel` or a bionic method, flown without a map), labelled with the expression
+    /// itself: the strongest map-free method, which the disturbed-world targets' leads are
+    /// measured against; absent: not scored. Not the paper's. The `robust` preset's is the
+    /// jumping controller with its memory a share of the predicted distance
+    /// (docs/experiments/2026-12-22-memory-share.md).
+    pub map_free_policy: Option<String>,
 }
+
+/// The policies a `report.map_free_policy` segment may name: they read no map.
+pub const MAP_FREE_POLICIES: [&str; 5] = ["parallel", "afsa", "de", "ga", "pso"];
 
 /// The policy a segment of a `--policy` expression (between `>`s) names, before its
 /// `+search` and its `{key=value,...}`.
@@ -348,7 +358,7 @@ pub const REPORT_SEED: u64 = 314_159;
 
 impl Default for ReportConfig {
     fn default() -> Self {
-        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100, composite_policy: None }
+        Self { tasks: 1000, seed: REPORT_SEED, trajectories: 9, assess_tasks: 100, composite_policy: None, map_free_policy: None }
     }
 }
 
@@ -364,6 +374,14 @@ impl ReportConfig {
             && !p.split('>').any(|segment| policy_base(segment) == "student")
         {
             return Err(ConfigError::Invalid(format!("report.composite_policy {p:?} names no `student` (e.g. \"parallel>student\")")));
+        }
+        if let Some(p) = &self.map_free_policy
+            && let Some(segment) = p.split('>').find(|segment| !MAP_FREE_POLICIES.contains(&policy_base(segment)))
+        {
+            return Err(ConfigError::Invalid(format!(
+                "report.map_free_policy {p:?}: {:?} is not map-free (each segment one of {MAP_FREE_POLICIES:?})",
+                policy_base(segment)
+            )));
         }
         Ok(())
     }

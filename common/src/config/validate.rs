@@ -269,6 +269,8 @@ mod tests {
             "baselines.parallel_search_found=1.5",
             "baselines.parallel_search_jump_km=-1.0",
             "report.composite_policy=\"parallel>oracle\"",
+            "report.map_free_policy=\"parallel>oracle\"",
+            "report.map_free_policy=\"student\"",
         ] {
             let err = Config::load(None, &[bad.into()]).unwrap_err().to_string();
             assert!(err.contains(bad.split('=').next().unwrap()), "{bad}: {err}");
