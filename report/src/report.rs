@@ -97,15 +97,14 @@ pub fn built_in_methods(config: &Config, obs_dim: usize) -> anyhow::Result<Metho
         let p = policy_by_name(&name, obs_dim, baselines, config.motion.max_step_km)?;
         out.push((p.name(), p));
     }
-    for (label, name) in [("Parallel", "parallel"), ("MapMatch+map", "map_matching"), ("Oracle", "oracle")] {
+    out.push(("Parallel".to_string(), policy_by_name("parallel", obs_dim, &config.baselines, config.motion.max_step_km)?));
+    if let Some(expression) = &config.report.map_free_policy {
+        let p = policy_by_name(expression, obs_dim, &map_free, config.motion.max_step_km)
+            .with_context(|| format!("report.map_free_policy {expression:?}"))?;
+        out.push((expression.clone(), p));
+    }
+    for (label, name) in [("MapMatch+map", "map_matching"), ("Oracle", "oracle")] {
         out.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines, config.motion.max_step_km)?));
-        if name == "parallel"
-            && let Some(expression) = &config.report.map_free_policy
-        {
-            let p = policy_by_name(expression, obs_dim, &map_free, config.motion.max_step_km)
-                .with_context(|| format!("report.map_free_policy {expression:?}"))?;
-            out.push((expression.clone(), p));
-        }
     }
     Ok(out)
 }

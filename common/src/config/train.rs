@@ -45,8 +45,9 @@ pub struct TrainConfig {
     /// World levels the training episodes are drawn from, in turn with the regions (every env
     /// of `geonav train` and of every actor, and the distiller's rollouts, round by round):
     /// each level's `[world]` as `world.level` would set it, keeping `world.seed`, `goal`,
-    /// `speed_kmh`, `start_dates` and `[world.calibration]`. Empty: the config's own world alone. Validation and
-    /// selection stay in the config's own world (`world.level`), on their own seeds.
+    /// `speed_kmh`, `start_dates` and `[world.calibration]`. Empty: the config's own world
+    /// alone. Validation and selection stay in the config's own world (`world.level`), on their
+    /// own seeds.
     pub world_levels: Vec<crate::config::WorldLevel>,
     /// A candidate replaces the best policy only if its SPL leads by more than this many
     /// standard errors of the paired per-task differences on the same validation tasks (0: any
