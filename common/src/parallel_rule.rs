@@ -10,9 +10,11 @@
 //! Gauss-Newton step of F on the estimated gradients (the paper's parallel-approach heading
 //! lambda'), as long as that step, capped at `trust` times the path the fit rests on (a plane
 //! fitted over a few kilometres is not good for 50); where the direction lies beyond the yaw
-//! limit it turns in place (a step of length zero), as the straight-line oracle does.
+//! limit it turns in place (a step of length zero), as the straight-line oracle does, or with
+//! `baselines.parallel_wide_turn = "flying"` turns by the limit and flies the step's projection
+//! on the new heading.
 
-use crate::config::BaselinesConfig;
+use crate::config::{BaselinesConfig, WideTurn};
 use crate::geo::wrap_angle;
 use crate::gradient_estimate::GradientEstimate;
 use crate::objective::Objective;
@@ -24,6 +26,8 @@ pub struct ParallelRule {
     pub probe_km: f64,
     /// A step is at most this many times the path flown so far (and at least `probe_km`).
     pub trust: f64,
+    /// A turn beyond the yaw limit: in place, or flying the step's projection.
+    pub wide_turn: WideTurn,
 }
 
 /// One decision: the turn from the heading (radians, within the yaw limit) and the step, km.
@@ -37,7 +41,7 @@ pub struct ParallelDecision {
 
 impl ParallelRule {
     pub fn new(cfg: &BaselinesConfig) -> Self {
-        Self { probe_km: cfg.parallel_probe_km, trust: cfg.parallel_trust }
+        Self { probe_km: cfg.parallel_probe_km, trust: cfg.parallel_trust, wide_turn: cfg.parallel_wide_turn }
     }
 
     /// The decision at the reading `values` with `heading`, for `objective`, given the estimate
@@ -57,12 +61,65 @@ impl ParallelRule {
             return ParallelDecision { yaw, step_km: self.probe_km, probing: true };
         };
         let yaw = wrap_angle(dy.atan2(dx) - heading);
-        if yaw.abs() > max_yaw {
-            ParallelDecision { yaw: yaw.signum() * max_yaw, step_km: 0.0, probing: false }
-        } else {
-            // A plane fitted over a short path is not trusted far beyond it.
-            let trusted_km = (self.trust * estimate.path_km()).max(self.probe_km);
-            ParallelDecision { yaw, step_km: dx.hypot(dy).min(trusted_km), probing: false }
+        // A plane fitted over a short path is not trusted far beyond it.
+        let trusted_km = (self.trust * estimate.path_km()).max(self.probe_km);
+        let step_km = dx.hypot(dy).min(trusted_km);
+        if yaw.abs() <= max_yaw {
+            return ParallelDecision { yaw, step_km, probing: false };
+        }
+        let step_km = match self.wide_turn {
+            WideTurn::InPlace => 0.0,
+            // The step's projection on the heading the largest turn gives.
+            WideTurn::Flying => step_km * (yaw.abs() - max_yaw).cos().max(0.0),
+        };
+        ParallelDecision { yaw: yaw.signum() * max_yaw, step_km, probing: false }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gradient_estimate::Memory;
+
+    /// A linear field: D, I and B_H change by these amounts per km east and north.
+    const GRADIENT: [[f64; 2]; 3] = [[0.004, -0.002], [0.001, 0.012], [-1.5, 6.0]];
+
+    fn field(p: [f64; 2]) -> [f64; 3] {
+        let base = [0.5, -45.0, 30_000.0];
+        std::array::from_fn(|i| base[i] + GRADIENT[i][0] * p[0] + GRADIENT[i][1] * p[1])
+    }
+
+    /// The rule's decision at the end of an L of readings (10 km east, then 10 km north) for a
+    /// goal at `goal`, heading north, with a yaw limit of 90 degrees.
+    fn decide(wide_turn: WideTurn, goal: [f64; 2]) -> ParallelDecision {
+        let rule = ParallelRule { probe_km: 1.0, trust: 10.0, wide_turn };
+        let mut e = GradientEstimate::new(Memory::km(1e9));
+        e.observe(field([0.0, 0.0]));
+        e.moved(0.0, 10.0);
+        e.observe(field([10.0, 0.0]));
+        e.moved(std::f64::consts::FRAC_PI_2, 10.0);
+        let at = field([10.0, 10.0]);
+        e.observe(at);
+        let objective = Objective::or_unit_gaps(field([0.0, 0.0]), field(goal));
+        rule.decide(&e, &objective, at, std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)
+    }
+
+    #[test]
+    fn a_turn_beyond_the_limit_is_flown_in_place_or_along_the_steps_projection() {
+        // The goal 10 km south-west of the vehicle, heading north: 135 degrees to the left.
+        let goal = [10.0 - 10.0 * 0.5f64.sqrt(), 10.0 - 10.0 * 0.5f64.sqrt()];
+        let in_place = decide(WideTurn::InPlace, goal);
+        assert!((in_place.yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-9 && in_place.step_km == 0.0, "{in_place:?}");
+        let flying = decide(WideTurn::Flying, goal);
+        assert!((flying.yaw - in_place.yaw).abs() < 1e-9, "{flying:?}");
+        let projection = 10.0 * std::f64::consts::FRAC_PI_4.cos();
+        assert!((flying.step_km - projection).abs() < 1e-6, "{} km, want {projection}", flying.step_km);
+        // Within the limit both fly the whole step; straight behind, both turn in place.
+        for wide_turn in [WideTurn::InPlace, WideTurn::Flying] {
+            let ahead = decide(wide_turn, [10.0, 20.0]);
+            assert!(ahead.yaw.abs() < 1e-9 && (ahead.step_km - 10.0).abs() < 1e-6, "{ahead:?}");
+            let behind = decide(wide_turn, [10.0, 0.0]);
+            assert!(behind.step_km.abs() < 1e-6, "{behind:?}");
         }
     }
 }

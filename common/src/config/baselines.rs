@@ -68,6 +68,13 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: a step is at most this many times the path flown so far
     /// (and at least `parallel_probe_km`), so it never extrapolates its fit far beyond its base.
     pub parallel_trust: f64,
+    /// Parallel-approach controller: what it does when the direction of its Gauss-Newton step
+    /// lies beyond the yaw limit (`motion.max_yaw_deg`): `"in_place"`, turn by the limit with a
+    /// step of length zero (as the straight-line oracle does), or `"flying"`, turn by the limit
+    /// and fly the step's projection on the new heading (`L cos(excess)`, zero only for a
+    /// direction straight behind). A turn in place costs a step of the episode's budget and
+    /// moves nothing. Not the paper's.
+    pub parallel_wide_turn: WideTurn,
     /// Parallel-approach controller: when its descent stalls (F, as read, has not fallen below
     /// 0.9 of its best for `parallel_search_stall_steps` steps), fly an outward spiral around
     /// the best point, `parallel_search_spacing_km` between turns, until a reading falls below
@@ -132,6 +139,7 @@ impl Default for BaselinesConfig {
             parallel_memory_km: 100.0,
             parallel_memory_share: 0.0,
             parallel_trust: 0.2,
+            parallel_wide_turn: WideTurn::InPlace,
             parallel_search: false,
             parallel_search_stall_steps: 45,
             parallel_search_spacing_km: 6.0,
@@ -181,6 +189,18 @@ pub enum TrialStep {
     Fixed,
     /// `step_km * sqrt(F / F at the start)`, within `trial_min_step_km ..= step_km`.
     ByF,
+}
+
+/// What the parallel-approach controller does with a turn beyond the yaw limit
+/// (`baselines.parallel_wide_turn`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WideTurn {
+    /// Turn by the limit in place: a step of length zero.
+    #[default]
+    InPlace,
+    /// Turn by the limit and fly the step's projection on the new heading. Not the paper's.
+    Flying,
 }
 
 impl BaselinesConfig {
