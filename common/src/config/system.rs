@@ -328,8 +328,9 @@ pub struct ReportConfig {
     /// segment `parallel` or a bionic method, flown without a map), labelled with the expression
     /// itself: the strongest map-free method, which the disturbed-world targets' leads are
     /// measured against; absent: not scored. Not the paper's. The `robust` preset's is the
-    /// jumping controller with its memory a share of the predicted distance
-    /// (docs/experiments/2026-12-22-memory-share.md).
+    /// jumping controller with its memory a share of the predicted distance, turning while it
+    /// flies (docs/experiments/2026-12-22-memory-share.md,
+    /// docs/experiments/2026-12-22-wide-turn.md).
     pub map_free_policy: Option<String>,
 }
 
