@@ -188,13 +188,7 @@ impl GradientEstimate {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const TRUE: Gradient = [[0.004, -0.002], [0.001, 0.012], [-1.5, 6.0]];
-
-    fn linear(p: [f64; 2]) -> [f64; 3] {
-        let b0 = [0.5, -45.0, 30_000.0];
-        [0, 1, 2].map(|i| b0[i] + TRUE[i][0] * p[0] + TRUE[i][1] * p[1])
-    }
+    use crate::linear_field::{GRADIENT as TRUE, at as linear};
 
     fn fly(e: &mut GradientEstimate, moves: &[(f64, f64)], quantum: f64) -> [f64; 2] {
         let mut p = [0.0, 0.0];

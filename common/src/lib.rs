@@ -15,6 +15,7 @@
 //! - [`gradient_estimate`]: the field's local gradients fitted online to the vehicle's own
 //!   readings along its dead-reckoned path (no map).
 //! - [`parallel_rule`]: the map-free parallel-approach controller's turn and step from that fit.
+//! - `linear_field` (tests only): a linear field that those three's tests share.
 //! - [`reward`]: the sparse, extrinsic and shaped rewards.
 //! - [`observation`]: what the agent observes, normalised by global constants.
 //! - [`env`]: the navigation MDP (`reset`, `step`).
@@ -50,6 +51,8 @@ pub mod geo;
 pub mod gradient_estimate;
 pub mod grid;
 pub mod grid_cache;
+#[cfg(test)]
+mod linear_field;
 pub mod metrics;
 pub mod nn;
 pub mod objective;

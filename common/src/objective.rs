@@ -135,9 +135,8 @@ mod tests {
     #[test]
     fn on_a_linear_field_lambda_prime_points_at_the_goal() {
         // B(x, y) = B0 + G [x, y] (x east, y north, km); goal 30 km away at 40 degrees.
-        let grad: Gradient = [[0.004, -0.002], [0.001, 0.012], [-1.5, 6.0]];
-        let b0 = [0.5, -45.0, 30_000.0];
-        let at = |x: f64, y: f64| [0, 1, 2].map(|i| b0[i] + grad[i][0] * x + grad[i][1] * y);
+        let grad = crate::linear_field::GRADIENT;
+        let at = |x: f64, y: f64| crate::linear_field::at([x, y]);
         let h = 40f64.to_radians();
         let (gx, gy) = (30.0 * h.cos(), 30.0 * h.sin());
         let o = Objective::new(at(0.0, 0.0), at(gx, gy)).unwrap();

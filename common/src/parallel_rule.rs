@@ -80,14 +80,7 @@ impl ParallelRule {
 mod tests {
     use super::*;
     use crate::gradient_estimate::Memory;
-
-    /// A linear field: D, I and B_H change by these amounts per km east and north.
-    const GRADIENT: [[f64; 2]; 3] = [[0.004, -0.002], [0.001, 0.012], [-1.5, 6.0]];
-
-    fn field(p: [f64; 2]) -> [f64; 3] {
-        let base = [0.5, -45.0, 30_000.0];
-        std::array::from_fn(|i| base[i] + GRADIENT[i][0] * p[0] + GRADIENT[i][1] * p[1])
-    }
+    use crate::linear_field::at as field;
 
     /// The rule's decision at the end of an L of readings (10 km east, then 10 km north) for a
     /// goal at `goal`, heading north, with a yaw limit of 90 degrees.
