@@ -25,11 +25,17 @@
 //! places (`baselines.parallel_search_window`; 1, the default, is each reading itself). A
 //! window keeps a noisy sensor's lucky low reading from setting a best that the descent then
 //! seems unable to beat.
+//!
+//! `baselines.parallel_search_jump_from = "best"` starts every jump from the lowest F read so
+//! far in the episode instead of from the trap that stalled (monotonic basin hopping: a descent
+//! that ends in a worse trap than one already seen is abandoned, and the vehicle flies back
+//! past the best one), the directions turning by the golden angle about the first jump's, so
+//! that the jumps from one place spread around it.
 
 use std::collections::VecDeque;
 
 use geonav_common::NavEnv;
-use geonav_common::config::BaselinesConfig;
+use geonav_common::config::{BaselinesConfig, JumpFrom};
 use geonav_common::geo::wrap_angle;
 
 /// A reading must fall below this share of the best to count as progress.
@@ -64,8 +70,14 @@ pub struct StallSearch {
     found: f64,
     /// The jump's length, km (0: the spiral instead).
     jump_km: f64,
+    /// Where the jumps start.
+    jump_from: JumpFrom,
     /// Jumps flown this episode.
     jumps: u32,
+    /// The first jump's direction, radians (`JumpFrom::Best`: the later ones turn about it).
+    jump_base: Option<f64>,
+    /// The lowest F read this episode and where.
+    episode_best: (f64, [f64; 2]),
     /// Where the jump under way ends, and the best F it began with.
     jump: Option<([f64; 2], f64)>,
     /// The last `window` readings' F and dead-reckoned places, oldest first.
@@ -107,6 +119,12 @@ impl StallSearch {
         Self::new(cfg.parallel_search_stall_steps, cfg.parallel_search_spacing_km, cfg.parallel_search_window as usize)
             .ending(cfg.parallel_search_found)
             .jumping(cfg.parallel_search_jump_km)
+            .jumping_from(cfg.parallel_search_jump_from)
+    }
+
+    /// This search, its jumps starting from `from`.
+    pub fn jumping_from(self, from: JumpFrom) -> Self {
+        Self { jump_from: from, ..self }
     }
 
     /// This search, its spirals ended by a reading below `found` of the entry best.
@@ -128,7 +146,10 @@ impl StallSearch {
             window,
             found: FOUND,
             jump_km: 0.0,
+            jump_from: JumpFrom::Trap,
             jumps: 0,
+            jump_base: None,
+            episode_best: (f64::INFINITY, [0.0; 2]),
             jump: None,
             recent: VecDeque::with_capacity(window),
             position: [0.0; 2],
@@ -141,7 +162,8 @@ impl StallSearch {
 
     /// Forgets the episode.
     pub fn reset(&mut self) {
-        *self = Self::new(self.stall_steps, self.spacing_km, self.window).ending(self.found).jumping(self.jump_km);
+        *self =
+            Self::new(self.stall_steps, self.spacing_km, self.window).ending(self.found).jumping(self.jump_km).jumping_from(self.jump_from);
     }
 
     /// The mean of the window's readings and of their places (each reading itself, to the bit,
@@ -183,6 +205,9 @@ impl StallSearch {
     /// F as read now, with the vehicle's `heading` and its largest turn `max_yaw`.
     pub fn observe(&mut self, reading: f64, heading: f64, max_yaw: f64) -> SearchAdvice {
         let (f, at) = self.smoothed(reading);
+        if f < self.episode_best.0 {
+            self.episode_best = (f, at);
+        }
         if let Some((target, entry_best)) = self.jump {
             let arrived = (target[0] - self.position[0]).hypot(target[1] - self.position[1]) < 0.5;
             if arrived || f < self.found * entry_best {
@@ -217,9 +242,13 @@ impl StallSearch {
         self.since_progress = 0;
         if self.jump_km > 0.0 {
             self.jumps += 1;
-            let direction = heading + self.jumps as f64 * GOLDEN_ANGLE;
-            let target = [self.best_at[0] + self.jump_km * direction.cos(), self.best_at[1] + self.jump_km * direction.sin()];
-            self.jump = Some((target, self.best_f));
+            let turn = self.jumps as f64 * GOLDEN_ANGLE;
+            let ((origin_f, origin), direction) = match self.jump_from {
+                JumpFrom::Trap => ((self.best_f, self.best_at), heading + turn),
+                JumpFrom::Best => (self.episode_best, *self.jump_base.get_or_insert(heading) + turn),
+            };
+            let target = [origin[0] + self.jump_km * direction.cos(), origin[1] + self.jump_km * direction.sin()];
+            self.jump = Some((target, origin_f));
             return Self::toward(target, self.position, heading, max_yaw);
         }
         self.spiral = Some(Spiral { centre: self.best_at, theta: 0.0, entry_best: self.best_f });
@@ -384,5 +413,46 @@ mod tests {
         s.moved(0.0, 5.0);
         assert_eq!(s.observe(0.4, 0.0, 1.0), SearchAdvice::Restart, "below half the best it left");
         assert!(!s.searching());
+    }
+
+    /// Stalls at a reading of `f` where the vehicle is, then flies the jump as advised (F high
+    /// all the way, so only arriving ends it): where it landed.
+    fn stall_and_jump(s: &mut StallSearch, f: f64, heading: &mut f64) -> [f64; 2] {
+        let mut advice = SearchAdvice::Descend;
+        while advice == SearchAdvice::Descend {
+            advice = s.observe(f, *heading, std::f64::consts::PI);
+        }
+        let mut steps = 0;
+        while let SearchAdvice::Fly { yaw, step_km } = advice {
+            *heading = wrap_angle(*heading + yaw);
+            s.moved(*heading, step_km.min(8.0));
+            advice = s.observe(f.max(1.0), *heading, std::f64::consts::PI);
+            steps += 1;
+            assert!(steps < 40, "the jump ends");
+        }
+        assert_eq!(advice, SearchAdvice::Restart);
+        s.position
+    }
+
+    #[test]
+    fn jumps_from_the_best_start_where_f_was_lowest_not_at_a_worse_trap() {
+        let jump = 20.0;
+        let mut heading = 0.0;
+        for (from, want_origin) in [(JumpFrom::Trap, None), (JumpFrom::Best, Some([0.0, 0.0]))] {
+            let mut s = StallSearch::new(2, 6.0, 1).jumping(jump).jumping_from(from);
+            // The first trap, at the start, F = 1; the jump lands 20 km away, where the next
+            // descent stalls in a worse trap (F = 3).
+            let first = stall_and_jump(&mut s, 1.0, &mut heading);
+            assert!((first[0].hypot(first[1]) - jump).abs() < 0.5, "{from:?}: landed at {first:?}");
+            let second = stall_and_jump(&mut s, 3.0, &mut heading);
+            let origin = want_origin.unwrap_or(first);
+            let from_origin = (second[0] - origin[0]).hypot(second[1] - origin[1]);
+            assert!((from_origin - jump).abs() < 0.5, "{from:?}: the second jump landed {from_origin:.1} km from {origin:?}");
+            if from == JumpFrom::Best {
+                // Both jumps from the same place, in directions the golden angle apart.
+                let turn = wrap_angle(second[1].atan2(second[0]) - first[1].atan2(first[0])).abs();
+                assert!((turn - GOLDEN_ANGLE).abs() < 0.05, "turned {turn}");
+            }
+        }
     }
 }

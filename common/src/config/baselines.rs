@@ -98,6 +98,11 @@ pub struct BaselinesConfig {
     /// not by the spiral but by a jump of this many km from the best reading, each stall in a
     /// new direction, and a fresh descent from where it lands (0, the default: the spiral).
     pub parallel_search_jump_km: f64,
+    /// Parallel-approach controller and `--policy P+search`, with a jump: where each jump
+    /// starts, `"trap"` (the best reading of the descent that stalled, the default) or `"best"`
+    /// (the lowest F read so far in the episode, wherever it was: the vehicle flies back towards
+    /// it and on past it, in a new direction each time; monotonic basin hopping). Not the paper's.
+    pub parallel_search_jump_from: JumpFrom,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
     /// Map-matching navigator: how well it knows its launch point, km (1 sigma).
@@ -146,6 +151,7 @@ impl Default for BaselinesConfig {
             parallel_search_window: 1,
             parallel_search_found: 0.5,
             parallel_search_jump_km: 0.0,
+            parallel_search_jump_from: JumpFrom::Trap,
             map_matching_particles: 1000,
             map_matching_start_sigma_km: 1.0,
             map_matching_reading_sigma_nt: 15.0,
@@ -201,6 +207,17 @@ pub enum WideTurn {
     InPlace,
     /// Turn by the limit and fly the step's projection on the new heading. Not the paper's.
     Flying,
+}
+
+/// Where the stall search's jumps start (`baselines.parallel_search_jump_from`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JumpFrom {
+    /// The best reading of the descent that stalled.
+    #[default]
+    Trap,
+    /// The lowest F read so far in the episode. Not the paper's.
+    Best,
 }
 
 impl BaselinesConfig {

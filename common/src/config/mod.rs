@@ -35,7 +35,7 @@ pub mod td3;
 pub mod train;
 pub mod validate;
 pub mod world;
-pub use baselines::{BaselinesConfig, Sensing, TrialFitness, TrialStep, WideTurn};
+pub use baselines::{BaselinesConfig, JumpFrom, Sensing, TrialFitness, TrialStep, WideTurn};
 pub use distill::{DistillConfig, StudentSelection};
 pub use dqn::DqnConfig;
 pub use env::EnvConfig;
