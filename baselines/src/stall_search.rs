@@ -376,28 +376,14 @@ mod tests {
 
     #[test]
     fn a_jump_flies_its_length_from_the_best_reading_then_descends_afresh_in_a_new_direction_each_time() {
-        let (jump, max_yaw) = (20.0, std::f64::consts::PI);
+        let jump = 20.0;
         let mut s = StallSearch::new(2, 6.0, 1).jumping(jump);
         let mut heading = 0.0;
         let mut landings = Vec::new();
         for _ in 0..3 {
             // A stall where the descent is: F stays put.
-            let mut advice = SearchAdvice::Descend;
-            while advice == SearchAdvice::Descend {
-                advice = s.observe(1.0, heading, max_yaw);
-            }
-            let from = s.best_at;
-            // Fly the jump as advised; F high all the way, so only arriving ends it.
-            let mut steps = 0;
-            while let SearchAdvice::Fly { yaw, step_km } = advice {
-                heading = wrap_angle(heading + yaw);
-                s.moved(heading, step_km.min(8.0));
-                advice = s.observe(1.0, heading, max_yaw);
-                steps += 1;
-                assert!(steps < 20, "the jump ends");
-            }
-            assert_eq!(advice, SearchAdvice::Restart);
-            let landed = [s.position[0] - from[0], s.position[1] - from[1]];
+            let (from, to) = stall_and_jump(&mut s, 1.0, &mut heading);
+            let landed = [to[0] - from[0], to[1] - from[1]];
             assert!((landed[0].hypot(landed[1]) - jump).abs() < 0.5, "landed {landed:?} from the best reading");
             landings.push(landed[1].atan2(landed[0]));
         }
@@ -416,22 +402,24 @@ mod tests {
     }
 
     /// Stalls at a reading of `f` where the vehicle is, then flies the jump as advised (F high
-    /// all the way, so only arriving ends it): where it landed.
-    fn stall_and_jump(s: &mut StallSearch, f: f64, heading: &mut f64) -> [f64; 2] {
+    /// all the way, so only arriving ends it): the stalled descent's best point and where the
+    /// jump landed.
+    fn stall_and_jump(s: &mut StallSearch, f: f64, heading: &mut f64) -> ([f64; 2], [f64; 2]) {
         let mut advice = SearchAdvice::Descend;
         while advice == SearchAdvice::Descend {
             advice = s.observe(f, *heading, std::f64::consts::PI);
         }
+        let from = s.best_at;
         let mut steps = 0;
         while let SearchAdvice::Fly { yaw, step_km } = advice {
             *heading = wrap_angle(*heading + yaw);
             s.moved(*heading, step_km.min(8.0));
             advice = s.observe(f.max(1.0), *heading, std::f64::consts::PI);
             steps += 1;
-            assert!(steps < 40, "the jump ends");
+            assert!(steps < 20, "the jump ends");
         }
         assert_eq!(advice, SearchAdvice::Restart);
-        s.position
+        (from, s.position)
     }
 
     #[test]
@@ -442,9 +430,9 @@ mod tests {
             let mut s = StallSearch::new(2, 6.0, 1).jumping(jump).jumping_from(from);
             // The first trap, at the start, F = 1; the jump lands 20 km away, where the next
             // descent stalls in a worse trap (F = 3).
-            let first = stall_and_jump(&mut s, 1.0, &mut heading);
+            let (_, first) = stall_and_jump(&mut s, 1.0, &mut heading);
             assert!((first[0].hypot(first[1]) - jump).abs() < 0.5, "{from:?}: landed at {first:?}");
-            let second = stall_and_jump(&mut s, 3.0, &mut heading);
+            let (_, second) = stall_and_jump(&mut s, 3.0, &mut heading);
             let origin = want_origin.unwrap_or(first);
             let from_origin = (second[0] - origin[0]).hypot(second[1] - origin[1]);
             assert!((from_origin - jump).abs() < 0.5, "{from:?}: the second jump landed {from_origin:.1} km from {origin:?}");
