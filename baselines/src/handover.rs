@@ -5,6 +5,9 @@
 //! local minima; there a policy that steers by another rule than the descent (a learned
 //! student) can leave it, where a search around it or the descent itself would not.
 //!
+//! As it hands over it tells `B` the lowest F read so far, and where ([`Policy::take_over`]):
+//! a search with `baselines.parallel_search_jump_from = "episode"` starts its jumps there.
+//!
 //! Like the search, the handover reads only what the vehicle does: F of its readings against
 //! the goal it was told, its compass heading, and its own dead reckoning of the steps it
 //! commanded.
@@ -12,7 +15,7 @@
 use geonav_common::NavEnv;
 use geonav_common::config::BaselinesConfig;
 use geonav_common::observation::Observation;
-use geonav_common::policy::Policy;
+use geonav_common::policy::{HandedOver, Policy};
 
 use crate::stall_search::{SearchAdvice, StallSearch};
 
@@ -59,6 +62,13 @@ impl<A: Policy, B: Policy> Policy for Handover<A, B> {
         self.handed_over = false;
     }
 
+    /// A chain within a chain: the stall test and the policy flying first learn what was read
+    /// before, and hand it on with their own readings.
+    fn take_over(&mut self, handed: HandedOver) {
+        self.stall.take_over(handed);
+        self.first.take_over(handed);
+    }
+
     fn act(&mut self, obs: &Observation, env: &NavEnv) -> [f32; 2] {
         if self.handed_over {
             return self.then.act(obs, env);
@@ -73,6 +83,7 @@ impl<A: Policy, B: Policy> Policy for Handover<A, B> {
             SearchAdvice::Fly { .. } => {
                 self.handed_over = true;
                 self.then.reset();
+                self.then.take_over(self.stall.handed_on());
                 self.then.act(obs, env)
             }
         }

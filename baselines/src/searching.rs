@@ -12,7 +12,7 @@
 use geonav_common::NavEnv;
 use geonav_common::config::BaselinesConfig;
 use geonav_common::observation::Observation;
-use geonav_common::policy::Policy;
+use geonav_common::policy::{HandedOver, Policy};
 
 use crate::stall_search::{SearchAdvice, StallSearch};
 
@@ -46,6 +46,11 @@ impl<P: Policy> Policy for Searching<P> {
         self.inner.reset();
         self.search.reset();
         self.commanded_km = 0.0;
+    }
+
+    fn take_over(&mut self, handed: HandedOver) {
+        self.search.take_over(handed);
+        self.inner.take_over(handed);
     }
 
     fn act(&mut self, obs: &Observation, env: &NavEnv) -> [f32; 2] {

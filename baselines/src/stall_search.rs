@@ -30,13 +30,18 @@
 //! far in the episode instead of from the trap that stalled (monotonic basin hopping: a descent
 //! that ends in a worse trap than one already seen is abandoned, and the vehicle flies back
 //! past the best one), the directions turning by the golden angle about the first jump's, so
-//! that the jumps from one place spread around it.
+//! that the jumps from one place spread around it. `"episode"` does the same from the lowest F
+//! read in the episode by this search or by the stages of a chain (`A>B`) before it, which each
+//! stage hands on as it hands over ([`StallSearch::take_over`], [`StallSearch::handed_on`]):
+//! without it a chain's last stage starts its basin hopping from its own first reading, however
+//! much lower an earlier stage read.
 
 use std::collections::VecDeque;
 
 use geonav_common::NavEnv;
 use geonav_common::config::{BaselinesConfig, JumpFrom};
 use geonav_common::geo::wrap_angle;
+use geonav_common::policy::HandedOver;
 
 /// A reading must fall below this share of the best to count as progress.
 const PROGRESS: f64 = 0.9;
@@ -76,8 +81,11 @@ pub struct StallSearch {
     jumps: u32,
     /// The first jump's direction, radians (`JumpFrom::Best`: the later ones turn about it).
     jump_base: Option<f64>,
-    /// The lowest F read this episode and where.
+    /// The lowest F this search has read this episode and where.
     episode_best: (f64, [f64; 2]),
+    /// The lowest F the stages of a chain before this search read, and where (this search's
+    /// frame).
+    handed: (f64, [f64; 2]),
     /// Where the jump under way ends, and the best F it began with.
     jump: Option<([f64; 2], f64)>,
     /// The last `window` readings' F and dead-reckoned places, oldest first.
@@ -150,6 +158,7 @@ impl StallSearch {
             jumps: 0,
             jump_base: None,
             episode_best: (f64::INFINITY, [0.0; 2]),
+            handed: (f64::INFINITY, [0.0; 2]),
             jump: None,
             recent: VecDeque::with_capacity(window),
             position: [0.0; 2],
@@ -176,6 +185,27 @@ impl StallSearch {
         let n = self.recent.len() as f64;
         let (sum_f, sum_at) = self.recent.iter().fold((0.0, [0.0; 2]), |(s, a), (f, at)| (s + f, [a[0] + at[0], a[1] + at[1]]));
         (sum_f / n, [sum_at[0] / n, sum_at[1] / n])
+    }
+
+    /// What the stages before this one in a chain read: kept if lower than what earlier
+    /// hand-overs told.
+    pub fn take_over(&mut self, handed: HandedOver) {
+        if handed.lowest_f < self.handed.0 {
+            let [east, north] = handed.lowest_at_km;
+            self.handed = (handed.lowest_f, [self.position[0] + east, self.position[1] + north]);
+        }
+    }
+
+    /// The lowest F read so far in the episode, by this search or before it as handed over, and
+    /// where from the vehicle now: what a chain tells the stage that takes over from here.
+    pub fn handed_on(&self) -> HandedOver {
+        let (lowest_f, at) = self.lowest();
+        HandedOver { lowest_f, lowest_at_km: [at[0] - self.position[0], at[1] - self.position[1]] }
+    }
+
+    /// The lower of this search's lowest F and the handed one, and where.
+    fn lowest(&self) -> (f64, [f64; 2]) {
+        if self.handed.0 < self.episode_best.0 { self.handed } else { self.episode_best }
     }
 
     /// Whether the spiral or a jump is being flown.
@@ -246,6 +276,7 @@ impl StallSearch {
             let ((origin_f, origin), direction) = match self.jump_from {
                 JumpFrom::Trap => ((self.best_f, self.best_at), heading + turn),
                 JumpFrom::Best => (self.episode_best, *self.jump_base.get_or_insert(heading) + turn),
+                JumpFrom::Episode => (self.lowest(), *self.jump_base.get_or_insert(heading) + turn),
             };
             let target = [origin[0] + self.jump_km * direction.cos(), origin[1] + self.jump_km * direction.sin()];
             self.jump = Some((target, origin_f));
@@ -420,6 +451,41 @@ mod tests {
         }
         assert_eq!(advice, SearchAdvice::Restart);
         (from, s.position)
+    }
+
+    #[test]
+    fn jumps_from_the_episode_start_where_a_stage_before_read_lowest() {
+        let jump = 20.0;
+        // An earlier stage read F = 0.5 ten km west and five north of where this search takes
+        // over; this search reads 1 and stalls where it is.
+        let handed = HandedOver { lowest_f: 0.5, lowest_at_km: [-10.0, 5.0] };
+        for (from, origin) in [(JumpFrom::Best, [0.0, 0.0]), (JumpFrom::Episode, [-10.0, 5.0])] {
+            let mut s = StallSearch::new(2, 6.0, 1).jumping(jump).jumping_from(from);
+            s.take_over(handed);
+            let (_, landed) = stall_and_jump(&mut s, 1.0, &mut 0.0);
+            let from_origin = (landed[0] - origin[0]).hypot(landed[1] - origin[1]);
+            assert!((from_origin - jump).abs() < 0.5, "{from:?}: landed {from_origin:.1} km from {origin:?}");
+        }
+    }
+
+    #[test]
+    fn hands_on_the_lowest_reading_so_far_from_where_the_vehicle_is_now() {
+        let close = |h: HandedOver, f: f64, at: [f64; 2]| {
+            h.lowest_f == f && (h.lowest_at_km[0] - at[0]).abs() < 1e-9 && (h.lowest_at_km[1] - at[1]).abs() < 1e-9
+        };
+        let mut s = StallSearch::new(5, 6.0, 1);
+        s.take_over(HandedOver { lowest_f: 0.5, lowest_at_km: [-10.0, 0.0] });
+        s.take_over(HandedOver { lowest_f: 0.9, lowest_at_km: [3.0, 3.0] });
+        s.observe(0.7, 0.0, 1.0);
+        s.moved(std::f64::consts::FRAC_PI_2, 4.0);
+        let h = s.handed_on();
+        assert!(close(h, 0.5, [-10.0, -4.0]), "the lowest handed, not the higher one nor its own: {h:?}");
+        s.observe(0.2, 0.0, 1.0);
+        s.moved(0.0, 1.0);
+        let h = s.handed_on();
+        assert!(close(h, 0.2, [-1.0, 0.0]), "its own reading, once lower: {h:?}");
+        s.reset();
+        assert_eq!(s.handed_on().lowest_f, f64::INFINITY, "a new episode forgets");
     }
 
     #[test]

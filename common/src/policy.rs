@@ -13,6 +13,17 @@ pub trait Policy {
     fn reset(&mut self) {}
     /// The action for the current step, in [-1, 1]^2.
     fn act(&mut self, obs: &Observation, env: &NavEnv) -> [f32; 2];
+    /// Called when this policy takes over in a chain (`A>B`), after [`Self::reset`] and before
+    /// its first action, with what the stages before it read. Most policies ignore it.
+    fn take_over(&mut self, _handed: HandedOver) {}
+}
+
+/// What a policy taking over in a chain is told of the episode so far: the lowest F read, and
+/// where, km east and north of the vehicle now by its dead reckoning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandedOver {
+    pub lowest_f: f64,
+    pub lowest_at_km: [f64; 2],
 }
 
 /// Steers straight at the goal using the true positions: the upper bound in every table and the
@@ -45,5 +56,9 @@ impl<P: Policy + ?Sized> Policy for Box<P> {
 
     fn act(&mut self, obs: &Observation, env: &NavEnv) -> [f32; 2] {
         (**self).act(obs, env)
+    }
+
+    fn take_over(&mut self, handed: HandedOver) {
+        (**self).take_over(handed)
     }
 }

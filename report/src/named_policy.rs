@@ -8,7 +8,7 @@ use geonav_baselines::{BionicPolicy, Handover, MapMatching, Method, ParallelAppr
 use geonav_common::config::{BaselinesConfig, Sensing};
 use geonav_common::nn::network_file::load_policy;
 use geonav_common::nn::policy::NetworkPolicy;
-use geonav_common::policy::{Oracle, Policy};
+use geonav_common::policy::{HandedOver, Oracle, Policy};
 
 /// A policy every evaluation command understands: `oracle`, a bionic method (`pso`, `afsa`,
 /// `de`, `ga`, sensing as `baselines.sensing` says; `pso+map` and so on always with map
@@ -80,6 +80,19 @@ impl Policy for NamedPolicy {
             NamedPolicy::Network(p) => p.act(obs, env),
             NamedPolicy::Searching(p) => p.act(obs, env),
             NamedPolicy::Handover(p) => p.act(obs, env),
+        }
+    }
+
+    fn take_over(&mut self, handed: HandedOver) {
+        match self {
+            NamedPolicy::Oracle(p) => p.take_over(handed),
+            NamedPolicy::Bionic(p) => p.take_over(handed),
+            NamedPolicy::TrialFlight(p) => p.take_over(handed),
+            NamedPolicy::Parallel(p) => p.take_over(handed),
+            NamedPolicy::MapMatching(p) => p.take_over(handed),
+            NamedPolicy::Network(p) => p.take_over(handed),
+            NamedPolicy::Searching(p) => p.take_over(handed),
+            NamedPolicy::Handover(p) => p.take_over(handed),
         }
     }
 }

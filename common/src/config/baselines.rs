@@ -100,8 +100,10 @@ pub struct BaselinesConfig {
     pub parallel_search_jump_km: f64,
     /// Parallel-approach controller and `--policy P+search`, with a jump: where each jump
     /// starts, `"trap"` (the best reading of the descent that stalled, the default) or `"best"`
-    /// (the lowest F read so far in the episode, wherever it was: the vehicle flies back towards
-    /// it and on past it, in a new direction each time; monotonic basin hopping). Not the paper's.
+    /// (the lowest F this search has read, wherever it was: the vehicle flies back towards it and
+    /// on past it, in a new direction each time; monotonic basin hopping) or `"episode"` (as
+    /// `"best"`, counting in a chain `A>B` the readings of the stages before it too). Not the
+    /// paper's.
     pub parallel_search_jump_from: JumpFrom,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
@@ -216,8 +218,12 @@ pub enum JumpFrom {
     /// The best reading of the descent that stalled.
     #[default]
     Trap,
-    /// The lowest F read so far in the episode. Not the paper's.
+    /// The lowest F this search has read: in the whole episode for a policy alone, since its
+    /// stage took over in a chain (`A>B`). Not the paper's.
     Best,
+    /// The lowest F read so far in the episode, by this search or, in a chain, by the stages
+    /// before it (what each stage hands on as it hands over). Not the paper's.
+    Episode,
 }
 
 impl BaselinesConfig {
