@@ -68,15 +68,7 @@ pub enum SearchAdvice {
 /// The stall detector, the dead reckoning and the spiral.
 #[derive(Clone, Debug)]
 pub struct StallSearch {
-    stall_steps: u32,
-    spacing_km: f64,
-    window: usize,
-    /// A reading below this share of the spiral's entry best ends it.
-    found: f64,
-    /// The jump's length, km (0: the spiral instead).
-    jump_km: f64,
-    /// Where the jumps start.
-    jump_from: JumpFrom,
+    settings: Settings,
     /// Jumps flown this episode.
     jumps: u32,
     /// The first jump's direction, radians (`JumpFrom::Best`: the later ones turn about it).
@@ -97,6 +89,21 @@ pub struct StallSearch {
     /// Readings since F last fell below `PROGRESS` of its best.
     since_progress: u32,
     spiral: Option<Spiral>,
+}
+
+/// What a [`StallSearch`] keeps from one episode to the next.
+#[derive(Clone, Copy, Debug)]
+struct Settings {
+    stall_steps: u32,
+    spacing_km: f64,
+    /// Readings F as read is the mean of (at least 1).
+    window: usize,
+    /// A reading below this share of the spiral's entry best ends it.
+    found: f64,
+    /// The jump's length, km (0: the spiral instead).
+    jump_km: f64,
+    /// Where the jumps start.
+    jump_from: JumpFrom,
 }
 
 /// An outward spiral `r = spacing * theta / 2 pi` around `centre`.
@@ -131,36 +138,39 @@ impl StallSearch {
     }
 
     /// This search, its jumps starting from `from`.
-    pub fn jumping_from(self, from: JumpFrom) -> Self {
-        Self { jump_from: from, ..self }
+    pub fn jumping_from(mut self, from: JumpFrom) -> Self {
+        self.settings.jump_from = from;
+        self
     }
 
     /// This search, its spirals ended by a reading below `found` of the entry best.
-    pub fn ending(self, found: f64) -> Self {
-        Self { found, ..self }
+    pub fn ending(mut self, found: f64) -> Self {
+        self.settings.found = found;
+        self
     }
 
     /// This search, jumping `jump_km` from a stall instead of a spiral (0: the spiral).
-    pub fn jumping(self, jump_km: f64) -> Self {
-        Self { jump_km, ..self }
+    pub fn jumping(mut self, jump_km: f64) -> Self {
+        self.settings.jump_km = jump_km;
+        self
     }
 
     /// A search that reads F as the mean of the last `window` readings (at least 1).
     pub fn new(stall_steps: u32, spacing_km: f64, window: usize) -> Self {
         let window = window.max(1);
+        Self::afresh(Settings { stall_steps, spacing_km, window, found: FOUND, jump_km: 0.0, jump_from: JumpFrom::Trap })
+    }
+
+    /// A search of `settings` at an episode's start.
+    fn afresh(settings: Settings) -> Self {
         Self {
-            stall_steps,
-            spacing_km,
-            window,
-            found: FOUND,
-            jump_km: 0.0,
-            jump_from: JumpFrom::Trap,
+            settings,
             jumps: 0,
             jump_base: None,
             episode_best: (f64::INFINITY, [0.0; 2]),
             handed: (f64::INFINITY, [0.0; 2]),
             jump: None,
-            recent: VecDeque::with_capacity(window),
+            recent: VecDeque::with_capacity(settings.window),
             position: [0.0; 2],
             best_f: f64::INFINITY,
             best_at: [0.0; 2],
@@ -171,14 +181,13 @@ impl StallSearch {
 
     /// Forgets the episode.
     pub fn reset(&mut self) {
-        *self =
-            Self::new(self.stall_steps, self.spacing_km, self.window).ending(self.found).jumping(self.jump_km).jumping_from(self.jump_from);
+        *self = Self::afresh(self.settings);
     }
 
     /// The mean of the window's readings and of their places (each reading itself, to the bit,
     /// for a window of one).
     fn smoothed(&mut self, f: f64) -> (f64, [f64; 2]) {
-        if self.recent.len() == self.window {
+        if self.recent.len() == self.settings.window {
             self.recent.pop_front();
         }
         self.recent.push_back((f, self.position));
@@ -240,7 +249,7 @@ impl StallSearch {
         }
         if let Some((target, entry_best)) = self.jump {
             let arrived = (target[0] - self.position[0]).hypot(target[1] - self.position[1]) < 0.5;
-            if arrived || f < self.found * entry_best {
+            if arrived || f < self.settings.found * entry_best {
                 self.jump = None;
                 (self.best_f, self.best_at, self.since_progress) = (f, at, 0);
                 return SearchAdvice::Restart;
@@ -248,7 +257,7 @@ impl StallSearch {
             return Self::toward(target, self.position, heading, max_yaw);
         }
         if let Some(spiral) = &self.spiral {
-            if f < self.found * spiral.entry_best {
+            if f < self.settings.found * spiral.entry_best {
                 self.spiral = None;
                 (self.best_f, self.best_at, self.since_progress) = (f, at, 0);
                 return SearchAdvice::Restart;
@@ -265,20 +274,21 @@ impl StallSearch {
         }
         // A stall is also a place: a descent still under way (whose progress the noise may
         // hide) has left its best reading far behind.
-        let near_best = (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.spacing_km;
-        if self.since_progress < self.stall_steps || !near_best {
+        let near_best =
+            (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.settings.spacing_km;
+        if self.since_progress < self.settings.stall_steps || !near_best {
             return SearchAdvice::Descend;
         }
         self.since_progress = 0;
-        if self.jump_km > 0.0 {
+        if self.settings.jump_km > 0.0 {
             self.jumps += 1;
             let turn = self.jumps as f64 * GOLDEN_ANGLE;
-            let ((origin_f, origin), direction) = match self.jump_from {
+            let ((origin_f, origin), direction) = match self.settings.jump_from {
                 JumpFrom::Trap => ((self.best_f, self.best_at), heading + turn),
                 JumpFrom::Best => (self.episode_best, *self.jump_base.get_or_insert(heading) + turn),
                 JumpFrom::Episode => (self.lowest(), *self.jump_base.get_or_insert(heading) + turn),
             };
-            let target = [origin[0] + self.jump_km * direction.cos(), origin[1] + self.jump_km * direction.sin()];
+            let target = [origin[0] + self.settings.jump_km * direction.cos(), origin[1] + self.settings.jump_km * direction.sin()];
             self.jump = Some((target, origin_f));
             return Self::toward(target, self.position, heading, max_yaw);
         }
@@ -300,7 +310,7 @@ impl StallSearch {
     /// Toward the spiral's next waypoint not yet reached: turning in place while it lies beyond
     /// the yaw limit.
     fn fly(&mut self, heading: f64, max_yaw: f64) -> SearchAdvice {
-        let spacing = self.spacing_km;
+        let spacing = self.settings.spacing_km;
         let spiral = self.spiral.as_mut().expect("flying a spiral");
         let (dx, dy) = loop {
             let w = spiral.waypoint(spacing);
@@ -402,7 +412,7 @@ mod tests {
         assert!(matches!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Fly { .. }), "the entry best itself is not below it");
         assert_eq!(s.observe(0.95, 0.0, 1.0), SearchAdvice::Restart, "below the entry best ends it");
         s.reset();
-        assert_eq!(s.found, 1.0, "a reset keeps the setting");
+        assert_eq!(s.settings.found, 1.0, "a reset keeps the setting");
     }
 
     #[test]
