@@ -50,6 +50,7 @@ impl<P: Policy> Policy for Searching<P> {
 
     fn take_over(&mut self, handed: HandedOver) {
         self.search.take_over(handed);
+        self.search.jump_at_once();
         self.inner.take_over(handed);
     }
 

@@ -34,7 +34,9 @@
 //! read in the episode by this search or by the stages of a chain (`A>B`) before it, which each
 //! stage hands on as it hands over ([`StallSearch::take_over`], [`StallSearch::handed_on`]):
 //! without it a chain's last stage starts its basin hopping from its own first reading, however
-//! much lower an earlier stage read.
+//! much lower an earlier stage read. `baselines.parallel_search_jump_on_take_over` makes a
+//! search that takes over in a chain jump at its first reading ([`StallSearch::jump_at_once`]):
+//! the stage before it has just stalled there.
 
 use std::collections::VecDeque;
 
@@ -78,6 +80,8 @@ pub struct StallSearch {
     /// The lowest F the stages of a chain before this search read, and where (this search's
     /// frame).
     handed: (f64, [f64; 2]),
+    /// The next reading jumps, whatever the stall test says.
+    jump_next: bool,
     /// Where the jump under way ends, and the best F it began with.
     jump: Option<([f64; 2], f64)>,
     /// The last `window` readings' F and dead-reckoned places, oldest first.
@@ -104,6 +108,8 @@ struct Settings {
     jump_km: f64,
     /// Where the jumps start.
     jump_from: JumpFrom,
+    /// Whether [`StallSearch::jump_at_once`] makes the next reading jump.
+    jump_on_take_over: bool,
 }
 
 /// An outward spiral `r = spacing * theta / 2 pi` around `centre`.
@@ -135,6 +141,13 @@ impl StallSearch {
             .ending(cfg.parallel_search_found)
             .jumping(cfg.parallel_search_jump_km)
             .jumping_from(cfg.parallel_search_jump_from)
+            .jumping_on_take_over(cfg.parallel_search_jump_on_take_over)
+    }
+
+    /// This search, jumping at once as it takes over in a chain if `on` (with a jump length).
+    pub fn jumping_on_take_over(mut self, on: bool) -> Self {
+        self.settings.jump_on_take_over = on;
+        self
     }
 
     /// This search, its jumps starting from `from`.
@@ -158,7 +171,15 @@ impl StallSearch {
     /// A search that reads F as the mean of the last `window` readings (at least 1).
     pub fn new(stall_steps: u32, spacing_km: f64, window: usize) -> Self {
         let window = window.max(1);
-        Self::afresh(Settings { stall_steps, spacing_km, window, found: FOUND, jump_km: 0.0, jump_from: JumpFrom::Trap })
+        Self::afresh(Settings {
+            stall_steps,
+            spacing_km,
+            window,
+            found: FOUND,
+            jump_km: 0.0,
+            jump_from: JumpFrom::Trap,
+            jump_on_take_over: false,
+        })
     }
 
     /// A search of `settings` at an episode's start.
@@ -169,6 +190,7 @@ impl StallSearch {
             jump_base: None,
             episode_best: (f64::INFINITY, [0.0; 2]),
             handed: (f64::INFINITY, [0.0; 2]),
+            jump_next: false,
             jump: None,
             recent: VecDeque::with_capacity(settings.window),
             position: [0.0; 2],
@@ -203,6 +225,12 @@ impl StallSearch {
             let [east, north] = handed.lowest_at_km;
             self.handed = (handed.lowest_f, [self.position[0] + east, self.position[1] + north]);
         }
+    }
+
+    /// Called as this search's policy takes over in a chain: with
+    /// `parallel_search_jump_on_take_over` and a jump length, the next reading jumps.
+    pub fn jump_at_once(&mut self) {
+        self.jump_next = self.settings.jump_on_take_over && self.settings.jump_km > 0.0;
     }
 
     /// The lowest F read so far in the episode, by this search or before it as handed over, and
@@ -276,7 +304,8 @@ impl StallSearch {
         // hide) has left its best reading far behind.
         let near_best =
             (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.settings.spacing_km;
-        if self.since_progress < self.settings.stall_steps || !near_best {
+        let jump_now = std::mem::take(&mut self.jump_next) && self.settings.jump_km > 0.0;
+        if !jump_now && (self.since_progress < self.settings.stall_steps || !near_best) {
             return SearchAdvice::Descend;
         }
         self.since_progress = 0;
@@ -475,6 +504,33 @@ mod tests {
             let (_, landed) = stall_and_jump(&mut s, 1.0, &mut 0.0);
             let from_origin = (landed[0] - origin[0]).hypot(landed[1] - origin[1]);
             assert!((from_origin - jump).abs() < 0.5, "{from:?}: landed {from_origin:.1} km from {origin:?}");
+        }
+    }
+
+    #[test]
+    fn taking_over_jumps_at_the_first_reading_only_when_asked_and_with_a_jump() {
+        let handed = HandedOver { lowest_f: 0.5, lowest_at_km: [-10.0, 5.0] };
+        for (on, jump_km, jumps) in [(false, 20.0, false), (true, 20.0, true), (true, 0.0, false)] {
+            let mut s = StallSearch::new(15, 6.0, 1).jumping(jump_km).jumping_from(JumpFrom::Episode).jumping_on_take_over(on);
+            s.take_over(handed);
+            s.jump_at_once();
+            let advice = s.observe(1.0, 0.0, std::f64::consts::PI);
+            assert_eq!(matches!(advice, SearchAdvice::Fly { .. }), jumps, "asked {on}, jump {jump_km} km: {advice:?}");
+            if jumps {
+                // Toward a point 20 km from the handed lowest reading, which is 11.2 km away.
+                let SearchAdvice::Fly { step_km, .. } = advice else { unreachable!() };
+                assert!((20.0 - 11.2..=20.0 + 11.2).contains(&step_km), "{step_km} km");
+                // And only once: flown to its end, the jump hands back to a descent, which waits
+                // out its stall test again.
+                let (mut advice, mut heading) = (advice, 0.0);
+                while let SearchAdvice::Fly { yaw, step_km } = advice {
+                    heading = wrap_angle(heading + yaw);
+                    s.moved(heading, step_km);
+                    advice = s.observe(1.0, heading, std::f64::consts::PI);
+                }
+                assert_eq!(advice, SearchAdvice::Restart);
+                assert_eq!(s.observe(1.0, heading, std::f64::consts::PI), SearchAdvice::Descend);
+            }
         }
     }
 

@@ -105,6 +105,10 @@ pub struct BaselinesConfig {
     /// `"best"`, counting in a chain `A>B` the readings of the stages before it too). Not the
     /// paper's.
     pub parallel_search_jump_from: JumpFrom,
+    /// `--policy P+search` taking over in a chain (`A>B+search`), with a jump: `true` jumps at
+    /// its first reading, since the stage before it has just stalled there, instead of
+    /// descending afresh until its own stall test fires (`false`, the default). Not the paper's.
+    pub parallel_search_jump_on_take_over: bool,
     /// Map-matching navigator: particles of its filter.
     pub map_matching_particles: usize,
     /// Map-matching navigator: how well it knows its launch point, km (1 sigma).
@@ -154,6 +158,7 @@ impl Default for BaselinesConfig {
             parallel_search_found: 0.5,
             parallel_search_jump_km: 0.0,
             parallel_search_jump_from: JumpFrom::Trap,
+            parallel_search_jump_on_take_over: false,
             map_matching_particles: 1000,
             map_matching_start_sigma_km: 1.0,
             map_matching_reading_sigma_nt: 15.0,
