@@ -304,7 +304,8 @@ impl StallSearch {
         // hide) has left its best reading far behind.
         let near_best =
             (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.settings.spacing_km;
-        let jump_now = std::mem::take(&mut self.jump_next) && self.settings.jump_km > 0.0;
+        // `jump_at_once` sets it only for a search that jumps.
+        let jump_now = std::mem::take(&mut self.jump_next);
         if !jump_now && (self.since_progress < self.settings.stall_steps || !near_best) {
             return SearchAdvice::Descend;
         }
