@@ -144,7 +144,7 @@ pub struct Step {
 }
 
 /// The state of the current episode; read by privileged policies (oracle, baselines).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct NavState {
     pub task: Task,
     pub position: LonLat,
@@ -459,7 +459,7 @@ impl NavEnv {
     /// Stepping an episode that has ended returns its last state again with zero reward.
     pub fn step(&mut self, action: [f32; 2]) -> Step {
         let spec = &*self.spec;
-        let s = self.state;
+        let s = &self.state;
         if s.outcome != Outcome::Running {
             return Step {
                 obs: self.observe(),

@@ -13,7 +13,7 @@ use rand_pcg::Pcg64Mcg;
 
 use super::geomagnetic::GeomagneticFrame;
 use super::sensor::{components_and_trig, counter_gaussian, parameters_near};
-use super::sq_lattice::{SqCalendar, SqLattice, SqNow};
+use super::sq_lattice::{SqCalendar, SqLattice, SqNow, SqPlace};
 use super::storm::{StormDraw, StormNow, StormSite};
 use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig};
 use crate::exploration::gaussian;
@@ -36,7 +36,7 @@ pub struct Disturbances {
 }
 
 /// One task's draws and its clock.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct EpisodeDisturbance {
     seed: u64,
     /// UT at the start, days since 2000-01-01 00:00.
@@ -61,13 +61,20 @@ pub struct EpisodeDisturbance {
 
 /// A magnetometer left at the launch point, whose record of the external field's change since
 /// the start the vehicle takes off its readings (the diurnal correction of magnetic surveys).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceStation {
     pub at: Fix,
     /// The external field there at the start, north-east-down, nT.
     pub start_nt: [f64; 3],
-    /// The storm's terms of its place, kept since it does not move.
-    storm_site: Option<StormSite>,
+    /// The terms of its place, kept since it does not move: the storm's, and Sq's blended.
+    site: StationSite,
+}
+
+/// What a place that does not move keeps for the external field there.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct StationSite {
+    storm: Option<StormSite>,
+    sq: Option<SqPlace>,
 }
 
 /// The external field's parts that depend on the time alone, at one reading's time: shared by
@@ -157,14 +164,15 @@ impl Disturbances {
     }
 
     /// The external field (daily variation and storm) at `p` at the time of `now`,
-    /// north-east-down, nT; `site`: `p`'s storm terms if kept.
-    fn external_at(&self, now: &ExternalNow, fix: &Fix, site: Option<&StormSite>) -> [f64; 3] {
+    /// north-east-down, nT; `site`: `p`'s terms, those kept.
+    fn external_at(&self, now: &ExternalNow, fix: &Fix, site: &StationSite) -> [f64; 3] {
         let p = fix.pos;
-        let sq = match (&self.sq, &now.sq) {
-            (Some((lattice, _)), Some(t)) => lattice.field_at(t, p.lon, p.lat),
+        let sq = match (&self.sq, &now.sq, &site.sq) {
+            (Some((lattice, _)), Some(t), Some(place)) => lattice.field_of(t, place),
+            (Some((lattice, _)), Some(t), None) => lattice.field_at(t, p.lon, p.lat),
             _ => [0.0; 3],
         };
-        let storm = match (&now.storm, site) {
+        let storm = match (&now.storm, site.storm.as_ref()) {
             (Some(s), Some(site)) => s.at(site),
             (Some(s), None) => s.at(&StormSite::at_fix(&self.cfg.storm, &self.frame, fix)),
             (None, _) => [0.0; 3],
@@ -180,10 +188,13 @@ impl Disturbances {
         let c = &self.cfg.calibration;
         let at = Fix::new(p);
         if c.reference_station {
-            let storm_site = ep.storm.is_some().then(|| StormSite::at_fix(&self.cfg.storm, &self.frame, &at));
+            let site = StationSite {
+                storm: ep.storm.is_some().then(|| StormSite::at_fix(&self.cfg.storm, &self.frame, &at)),
+                sq: self.sq.as_ref().map(|(lattice, _)| lattice.place(p.lon, p.lat)),
+            };
             let now = self.external_now(ep);
-            let start_nt = self.external_at(&now, &at, storm_site.as_ref());
-            ep.station = Some(ReferenceStation { at, start_nt, storm_site });
+            let start_nt = self.external_at(&now, &at, &site);
+            ep.station = Some(ReferenceStation { at, start_nt, site });
         }
         if !c.at_start {
             return;
@@ -210,10 +221,10 @@ impl Disturbances {
         let (d, i) = (cell.d_deg as f64, cell.i_deg as f64);
         let (mut b, d_sin_cos, tan_i) = components_and_trig(d, i, cell.bh_nt as f64);
         let now = self.external_now(ep);
-        let external = self.external_at(&now, fix, None);
+        let external = self.external_at(&now, fix, &StationSite::default());
         let station = match &ep.station {
             Some(s) => {
-                let there = self.external_at(&now, &s.at, s.storm_site.as_ref());
+                let there = self.external_at(&now, &s.at, &s.site);
                 std::array::from_fn(|k| there[k] - s.start_nt[k])
             }
             None => [0.0; 3],

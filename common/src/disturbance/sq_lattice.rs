@@ -9,7 +9,9 @@
 //! tile (those over a map at once, [`SqLattice::prepare`]), and shared by every env of the
 //! world. The time terms need the sun's declination, a 16-term series; the world's
 //! [`SqCalendar`] keeps it per day and interpolates. The error of the whole against direct
-//! evaluation is measured by a test below.
+//! evaluation is measured by a test below. A place that does not move (a reference station)
+//! keeps its blended terms ([`SqLattice::place`]), so that reading it at a new time is only the
+//! sum against the time terms.
 
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -176,6 +178,29 @@ impl SqLattice {
     /// The Sq field at a point at the time of `now`, geodetic north-east-down, nT (see
     /// [`SqModel::field`]).
     pub fn field_at(&self, now: &SqNow, lon_deg: f64, lat_deg: f64) -> [f64; 3] {
+        let mut blended = [0.0; 3 * MAX_TERMS];
+        let blended = &mut blended[..3 * self.padded];
+        self.blend_into(lon_deg, lat_deg, blended);
+        sum_against(blended, &now.terms[..self.padded])
+    }
+
+    /// The spatial terms at a point that does not move (a reference station), blended from
+    /// its nodes once: [`Self::field_of`] of them at any time is [`Self::field_at`] there, to
+    /// the bit, without the blend.
+    pub fn place(&self, lon_deg: f64, lat_deg: f64) -> SqPlace {
+        let mut blended = vec![0.0; 3 * self.padded];
+        self.blend_into(lon_deg, lat_deg, &mut blended);
+        SqPlace { blended: blended.into() }
+    }
+
+    /// The Sq field at a [`SqPlace`] at the time of `now`.
+    pub fn field_of(&self, now: &SqNow, place: &SqPlace) -> [f64; 3] {
+        sum_against(&place.blended, &now.terms[..self.padded])
+    }
+
+    /// The four nodes' terms around a point, blended bilinearly, into `out` (each component's
+    /// [`Self::padded`] terms in turn).
+    fn blend_into(&self, lon_deg: f64, lat_deg: f64, out: &mut [f64]) {
         let ((lon, lat), (tx, ty)) = Self::locate(lon_deg, lat_deg);
         let tile = self.tile(tx, ty);
         let (u, v) = ((lon - tx as f64 * TILE_DEG) / CELL_DEG, (lat - ty as f64 * TILE_DEG) / CELL_DEG);
@@ -184,8 +209,7 @@ impl SqLattice {
         let n3 = 3 * self.padded;
         let node = |a: usize, b: usize| &tile[((b * (TILE + 1)) + a) * n3..][..n3];
         let w = [(1.0 - fu) * (1.0 - fv), fu * (1.0 - fv), (1.0 - fu) * fv, fu * fv];
-        let corners = [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)];
-        blend_and_sum(w, corners, &now.terms[..self.padded])
+        blend(w, [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)], out);
     }
 
     /// The Sq field at a point and time as an env reads it: [`Self::now`] through a calendar
@@ -222,27 +246,38 @@ impl SqLattice {
     }
 }
 
-/// `sum_j t[j] (sum_c w[c] corners[c][m][j])` for each component `m`: the corners' terms blended
-/// and summed against the time terms `t` (as long as one component's terms, zeros past the
-/// model's), in double precision. Each component's sum runs in [`LANES`] partial sums, added in
-/// a fixed tree at the end: a loop compiled for several instruction sets, the best one the CPU
-/// has picked at run time (the `multiversion` crate; the workspace itself targets the baseline
-/// x86-64). Every target makes the same additions in the same order, so every target gives the
-/// same bits.
+/// A point's spatial terms, blended from its nodes once ([`SqLattice::place`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SqPlace {
+    blended: Arc<[f64]>,
+}
+
+/// `sum_c w[c] corners[c][k]` for every term `k`, in double precision, into `out`.
+/// Compiled for several instruction sets, the best one the CPU has picked at run time (the
+/// `multiversion` crate; the workspace itself targets the baseline x86-64). Every target makes
+/// the same products and additions in the same order (nothing is fused), so every target gives
+/// the same bits.
 /// (Written without closures: a closure is compiled for the baseline target, not the function's.)
 #[multiversion::multiversion(targets = "simd")]
-fn blend_and_sum(w: [f64; 4], corners: [&[f32]; 4], t: &[f64]) -> [f64; 3] {
+fn blend(w: [f64; 4], corners: [&[f32]; 4], out: &mut [f64]) {
+    let n = out.len();
+    let (c0, c1, c2, c3) = (&corners[0][..n], &corners[1][..n], &corners[2][..n], &corners[3][..n]);
+    for k in 0..n {
+        out[k] = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
+    }
+}
+
+/// `sum_j t[j] blended[m][j]` for each component `m` (`blended` holds each component's terms in
+/// turn, as long as `t`, zeros past the model's). Each component's sum runs in [`LANES`] partial
+/// sums, added in a fixed tree at the end, the same on every target (as [`blend`]).
+#[multiversion::multiversion(targets = "simd")]
+fn sum_against(blended: &[f64], t: &[f64]) -> [f64; 3] {
     let n = t.len();
     let mut out = [0.0; 3];
-    let mut blended = [0.0f64; MAX_TERMS];
     for (m, o) in out.iter_mut().enumerate() {
-        let (c0, c1, c2, c3) = (&corners[0][m * n..][..n], &corners[1][m * n..][..n], &corners[2][m * n..][..n], &corners[3][m * n..][..n]);
-        let blended = &mut blended[..n];
-        for k in 0..n {
-            blended[k] = w[0] * c0[k] as f64 + w[1] * c1[k] as f64 + w[2] * c2[k] as f64 + w[3] * c3[k] as f64;
-        }
+        let b = &blended[m * n..][..n];
         let mut lanes = [0.0f64; LANES];
-        for (tk, bk) in t.chunks_exact(LANES).zip(blended.chunks_exact(LANES)) {
+        for (tk, bk) in t.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
             for l in 0..LANES {
                 lanes[l] += tk[l] * bk[l];
             }
@@ -321,6 +356,25 @@ mod tests {
         }
         eprintln!("the calendar's declination: at most {:.5} degrees off the series", worst.to_degrees());
         assert!(worst.to_degrees() < 0.001, "{} degrees", worst.to_degrees());
+    }
+
+    #[test]
+    fn a_kept_place_reads_what_the_lattice_reads_there_to_the_bit() {
+        let lattice = SqLattice::difi8(0.0);
+        let calendar = SqCalendar::covering(9131.0, 9200.0);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let mut largest: f64 = 0.0;
+        for _ in 0..50 {
+            let (x, y) = (rng.random_range(105.0..125.0), rng.random_range(-35.0..-10.0));
+            let place = lattice.place(x, y);
+            for _ in 0..4 {
+                let now = lattice.now(&calendar, rng.random_range(9131.0..9200.0), 150.0);
+                let (kept, read) = (lattice.field_of(&now, &place), lattice.field_at(&now, x, y));
+                largest = read.iter().fold(largest, |m, v| m.max(v.abs()));
+                assert_eq!(kept.map(f64::to_bits), read.map(f64::to_bits), "at {x} {y}");
+            }
+        }
+        assert!(largest > 10.0, "the field read is tens of nT at some time ({largest})");
     }
 
     #[test]

@@ -40,7 +40,7 @@ fn the_clock_runs_with_the_distance_flown() {
     let mut env = NavEnv::new(spec, 0).unwrap();
     env.reset_to(task);
     let step = env.step([0.0, 0.0]);
-    let ep = env.state().disturbance.expect("a disturbed world draws per episode");
+    let ep = env.state().disturbance.as_ref().expect("a disturbed world draws per episode");
     assert!((ep.elapsed_h - step.info.step_km / 10.0).abs() < 1e-12, "{} h after {} km", ep.elapsed_h, step.info.step_km);
 }
 
