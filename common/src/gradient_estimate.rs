@@ -22,7 +22,8 @@ use crate::objective::Objective;
 /// gradient across the line is unknown.
 const MIN_SPREAD_RATIO: f64 = 1e-6;
 
-/// The shortest memory [`GradientEstimate::scale_memory_to_goal`] sets, km: about a grid cell.
+/// The shortest memory [`GradientEstimate::scale_memory_to_goal`] sets unless told otherwise
+/// ([`Memory::min_km`]), km: about a grid cell.
 const MIN_MEMORY_KM: f64 = 1.0;
 
 /// How a [`GradientEstimate`] forgets.
@@ -31,19 +32,23 @@ pub struct Memory {
     /// A reading weighs `1/e` after this much path, km (with `share`, the longest memory).
     pub km: f64,
     /// If positive, the memory is this share of the distance to the goal the fit predicts (its
-    /// Gauss-Newton step), within 1 km ..= `km` (0: `km` always).
+    /// Gauss-Newton step), within `min_km` ..= `km` (0: `km` always).
     pub share: f64,
+    /// With `share`, the shortest memory, km (1 km unless set: about a grid cell). A longer
+    /// one keeps a noisy sensor's readings from making the plane near the goal.
+    pub min_km: f64,
 }
 
 impl Memory {
     /// Forgetting over `km` of path always.
     pub fn km(km: f64) -> Self {
-        Self { km, share: 0.0 }
+        Self { km, share: 0.0, min_km: MIN_MEMORY_KM }
     }
 
-    /// `[baselines]`' `parallel_memory_km` and `parallel_memory_share`.
+    /// `[baselines]`' `parallel_memory_km`, `parallel_memory_share` and
+    /// `parallel_memory_min_km`.
     pub fn of(cfg: &crate::config::BaselinesConfig) -> Self {
-        Self { km: cfg.parallel_memory_km, share: cfg.parallel_memory_share }
+        Self { km: cfg.parallel_memory_km, share: cfg.parallel_memory_share, min_km: cfg.parallel_memory_min_km }
     }
 }
 
@@ -95,14 +100,15 @@ impl GradientEstimate {
 
     /// With [`Memory::share`], sets the memory to that share of the distance to `objective`'s
     /// goal that the fit predicts at the reading `values` (the Gauss-Newton step's length),
-    /// within 1 km ..= [`Memory::km`], for the moves that follow; unchanged while the fit has
+    /// within [`Memory::min_km`] ..= [`Memory::km`], for the moves that follow; unchanged while the fit has
     /// no gradient. Without a share, nothing.
     pub fn scale_memory_to_goal(&mut self, objective: &Objective, values: [f64; 3]) {
         if self.memory.share <= 0.0 {
             return;
         }
         if let Some([dx, dy]) = self.gradient().and_then(|g| objective.gauss_newton_step(values, &g)) {
-            self.memory_km = (self.memory.share * dx.hypot(dy)).clamp(MIN_MEMORY_KM, self.memory.km);
+            let longest = self.memory.km;
+            self.memory_km = (self.memory.share * dx.hypot(dy)).clamp(self.memory.min_km.min(longest), longest);
         }
     }
 
@@ -273,7 +279,7 @@ mod tests {
         // distance left, and the memory a quarter of it, within 1 km ..= 100 km.
         let goal = linear([40.0, 0.0]);
         let objective = Objective::or_unit_gaps(linear([0.0, 0.0]), goal);
-        let mut e = GradientEstimate::new(Memory { km: 100.0, share: 0.25 });
+        let mut e = GradientEstimate::new(Memory { share: 0.25, ..Memory::km(100.0) });
         let mut p = fly(&mut e, &[(0.0, 2.0), (std::f64::consts::FRAC_PI_2, 2.0)], 0.0);
         assert_eq!(e.memory_km(), 100.0, "not scaled yet");
         for (heading, km) in [(0.0, 0.0), (0.0, 20.0), (0.0, 19.0)] {
@@ -290,6 +296,29 @@ mod tests {
         fly(&mut without, &[(0.0, 2.0), (std::f64::consts::FRAC_PI_2, 2.0)], 0.0);
         without.scale_memory_to_goal(&objective, linear(p));
         assert_eq!(without.memory_km(), 100.0, "no share, no change");
+    }
+
+    #[test]
+    fn a_shared_memory_shortens_no_further_than_its_minimum() {
+        // As above, flown to some 2 km from the goal: a quarter of the distance left is under
+        // 1 km, so the memory is the minimum, 1 km unless set, 3 km when set to 3.
+        let goal = linear([40.0, 0.0]);
+        let objective = Objective::or_unit_gaps(linear([0.0, 0.0]), goal);
+        let memory_near_the_goal = |memory: Memory| {
+            let mut e = GradientEstimate::new(memory);
+            let mut p = fly(&mut e, &[(0.0, 2.0), (std::f64::consts::FRAC_PI_2, 2.0)], 0.0);
+            for km in [20.0, 17.0] {
+                e.moved(0.0, km);
+                p[0] += km;
+                e.observe(linear(p));
+                e.scale_memory_to_goal(&objective, linear(p));
+            }
+            assert!(goal_distance(p) < 4.0, "within 4 km of the goal: {p:?}");
+            e.memory_km()
+        };
+        let shared = Memory { share: 0.25, ..Memory::km(100.0) };
+        assert_eq!(memory_near_the_goal(shared), 1.0);
+        assert_eq!(memory_near_the_goal(Memory { min_km: 3.0, ..shared }), 3.0);
     }
 
     fn goal_distance(p: [f64; 2]) -> f64 {

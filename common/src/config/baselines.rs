@@ -60,11 +60,16 @@ pub struct BaselinesConfig {
     /// (weight 1/e).
     pub parallel_memory_km: f64,
     /// Parallel-approach controller: if positive, its fit's memory is this share of the
-    /// distance to the goal that the fit predicts (its Gauss-Newton step), within 1 km ..=
-    /// `parallel_memory_km`, set at every reading: a plane over the last few kilometres near the
+    /// distance to the goal that the fit predicts (its Gauss-Newton step), within
+    /// `parallel_memory_min_km` ..= `parallel_memory_km`, set at every reading: a plane over the last few kilometres near the
     /// goal, where small-scale anomalies bend the field within a few steps, and over a long path
     /// far from it (0, the default: `parallel_memory_km` always). Not the paper's.
     pub parallel_memory_share: f64,
+    /// Parallel-approach controller: with `parallel_memory_share`, the shortest memory its fit
+    /// is given, km (1, the default: about a grid cell). Near the goal a noisy sensor's
+    /// readings over a kilometre or so make a plane of noise; a longer minimum averages them
+    /// (docs/baselines.md). Not the paper's.
+    pub parallel_memory_min_km: f64,
     /// Parallel-approach controller: a step is at most this many times the path flown so far
     /// (and at least `parallel_probe_km`), so it never extrapolates its fit far beyond its base.
     pub parallel_trust: f64,
@@ -149,6 +154,7 @@ impl Default for BaselinesConfig {
             parallel_probe_km: 1.0,
             parallel_memory_km: 100.0,
             parallel_memory_share: 0.0,
+            parallel_memory_min_km: 1.0,
             parallel_trust: 0.2,
             parallel_wide_turn: WideTurn::InPlace,
             parallel_search: false,
@@ -294,6 +300,12 @@ impl BaselinesConfig {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_memory_km must be positive and finite, got {}",
                 self.parallel_memory_km
+            )));
+        }
+        if !(self.parallel_memory_min_km > 0.0 && self.parallel_memory_min_km <= self.parallel_memory_km) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_memory_min_km must be positive and at most baselines.parallel_memory_km ({}), got {}",
+                self.parallel_memory_km, self.parallel_memory_min_km
             )));
         }
         if !(self.trial_min_step_km > 0.0 && self.trial_min_step_km <= self.step_km) {
