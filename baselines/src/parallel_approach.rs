@@ -11,8 +11,10 @@
 //! below it.
 //!
 //! It reads only [`geonav_common::env::Measurement`]: the field where it is, its heading, the
-//! task's objective. Its position is its own dead reckoning from the headings and step lengths
-//! it commanded.
+//! task's objective, and the spread of the readings it took at its launch point to calibrate,
+//! by which `baselines.parallel_probe_km_per_nt` lengthens a noisy sensor's probes
+//! ([`ParallelRule::for_launch_spread`]). Its position is its own dead reckoning from the
+//! headings and step lengths it commanded.
 
 use geonav_common::config::BaselinesConfig;
 use geonav_common::env::NavEnv;
@@ -26,6 +28,8 @@ use crate::stall_search::{SearchAdvice, StallSearch};
 /// The controller and its running estimate.
 #[derive(Clone, Debug)]
 pub struct ParallelApproach {
+    /// The rule as configured, and as this episode flies it ([`ParallelRule::for_launch_spread`]).
+    configured: ParallelRule,
     rule: ParallelRule,
     estimate: GradientEstimate,
     /// The step length commanded last, km (applied at the next reading).
@@ -37,7 +41,8 @@ pub struct ParallelApproach {
 impl ParallelApproach {
     pub fn new(cfg: &BaselinesConfig) -> Self {
         let search = cfg.parallel_search.then(|| StallSearch::from_config(cfg));
-        Self { rule: ParallelRule::new(cfg), estimate: GradientEstimate::new(Memory::of(cfg)), commanded_km: 0.0, search }
+        let rule = ParallelRule::new(cfg);
+        Self { configured: rule, rule, estimate: GradientEstimate::new(Memory::of(cfg)), commanded_km: 0.0, search }
     }
 
     /// The current gradient estimate (for tests and diagnostics).
@@ -63,6 +68,7 @@ impl Policy for ParallelApproach {
         let m = env.measurement();
         if m.steps == 0 {
             self.reset();
+            self.rule = self.configured.for_launch_spread(m.launch_spread);
         } else {
             // The heading now is the one the last step was flown along.
             self.estimate.moved(m.heading, self.commanded_km);

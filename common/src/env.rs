@@ -194,6 +194,10 @@ pub struct Measurement {
     pub heading: f64,
     /// Steps taken in this episode.
     pub steps: u32,
+    /// The standard deviations of [D deg, I deg, B_H nT] over the readings the vehicle took at
+    /// its launch point to calibrate (`world.calibration.at_start` with two readings or more):
+    /// its own measure of its sensor's noise. `None` without them.
+    pub launch_spread: Option<[f64; 3]>,
 }
 
 /// One navigation environment. Cheap to create: the grid is shared.
@@ -297,7 +301,13 @@ impl NavEnv {
     #[inline]
     pub fn measurement(&self) -> Measurement {
         let s = &self.state;
-        Measurement { values: s.values, objective: s.objective, heading: s.heading, steps: s.steps }
+        Measurement {
+            values: s.values,
+            objective: s.objective,
+            heading: s.heading,
+            steps: s.steps,
+            launch_spread: s.disturbance.as_ref().and_then(|d| d.launch_spread),
+        }
     }
 
     /// The step length, km, that `action` moves (as [`NavEnv::step`] decodes it).

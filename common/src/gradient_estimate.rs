@@ -100,8 +100,8 @@ impl GradientEstimate {
 
     /// With [`Memory::share`], sets the memory to that share of the distance to `objective`'s
     /// goal that the fit predicts at the reading `values` (the Gauss-Newton step's length),
-    /// within [`Memory::min_km`] ..= [`Memory::km`], for the moves that follow; unchanged while the fit has
-    /// no gradient. Without a share, nothing.
+    /// within [`Memory::min_km`] ..= [`Memory::km`], for the moves that follow; unchanged while
+    /// the fit has no gradient. Without a share, nothing.
     pub fn scale_memory_to_goal(&mut self, objective: &Objective, values: [f64; 3]) {
         if self.memory.share <= 0.0 {
             return;

@@ -19,11 +19,15 @@ use crate::geo::wrap_angle;
 use crate::gradient_estimate::GradientEstimate;
 use crate::objective::Objective;
 
-/// The rule's two parameters (`baselines.parallel_probe_km`, `baselines.parallel_trust`).
+/// The rule's parameters (`baselines.parallel_probe_km`, `baselines.parallel_trust`,
+/// `baselines.parallel_wide_turn`, `baselines.parallel_probe_km_per_nt`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParallelRule {
     /// Each of the two probing steps, km.
     pub probe_km: f64,
+    /// If positive, [`Self::for_launch_spread`] lengthens the probes to this many km per nT of
+    /// the spread of B_H the vehicle read at its launch point.
+    pub probe_km_per_nt: f64,
     /// A step is at most this many times the path flown so far (and at least `probe_km`).
     pub trust: f64,
     /// A turn beyond the yaw limit: in place, or flying the step's projection.
@@ -41,7 +45,26 @@ pub struct ParallelDecision {
 
 impl ParallelRule {
     pub fn new(cfg: &BaselinesConfig) -> Self {
-        Self { probe_km: cfg.parallel_probe_km, trust: cfg.parallel_trust, wide_turn: cfg.parallel_wide_turn }
+        Self {
+            probe_km: cfg.parallel_probe_km,
+            probe_km_per_nt: cfg.parallel_probe_km_per_nt,
+            trust: cfg.parallel_trust,
+            wide_turn: cfg.parallel_wide_turn,
+        }
+    }
+
+    /// The rule for an episode whose launch calibration read the standard deviations `spread`
+    /// of [D deg, I deg, B_H nT] ([`crate::env::Measurement::launch_spread`]): with
+    /// `probe_km_per_nt`, probes of at least that many km per nT of B_H's, so that a noisier
+    /// sensor's first plane spans more field change than noise. Unchanged without a spread or
+    /// without the setting.
+    pub fn for_launch_spread(&self, spread: Option<[f64; 3]>) -> Self {
+        match spread {
+            Some([_, _, bh_nt]) if self.probe_km_per_nt > 0.0 => {
+                Self { probe_km: self.probe_km.max(self.probe_km_per_nt * bh_nt), ..*self }
+            }
+            _ => *self,
+        }
     }
 
     /// The decision at the reading `values` with `heading`, for `objective`, given the estimate
@@ -82,10 +105,21 @@ mod tests {
     use crate::gradient_estimate::Memory;
     use crate::linear_field::at as field;
 
+    #[test]
+    fn probes_lengthen_with_the_launch_spread_only_when_asked() {
+        let rule = ParallelRule { probe_km: 1.0, probe_km_per_nt: 0.0, trust: 0.2, wide_turn: WideTurn::InPlace };
+        let spread = Some([0.03, 0.03, 15.0]);
+        assert_eq!(rule.for_launch_spread(spread), rule, "off by default");
+        let scaled = ParallelRule { probe_km_per_nt: 0.3, ..rule };
+        assert!((scaled.for_launch_spread(spread).probe_km - 4.5).abs() < 1e-12);
+        assert_eq!(scaled.for_launch_spread(Some([0.0, 0.0, 1.0])).probe_km, 1.0, "never shorter than configured");
+        assert_eq!(scaled.for_launch_spread(None), scaled, "no calibration, no change");
+    }
+
     /// The rule's decision at the end of an L of readings (10 km east, then 10 km north) for a
     /// goal at `goal`, heading north, with a yaw limit of 90 degrees.
     fn decide(wide_turn: WideTurn, goal: [f64; 2]) -> ParallelDecision {
-        let rule = ParallelRule { probe_km: 1.0, trust: 10.0, wide_turn };
+        let rule = ParallelRule { probe_km: 1.0, probe_km_per_nt: 0.0, trust: 10.0, wide_turn };
         let mut e = GradientEstimate::new(Memory::km(1e9));
         e.observe(field([0.0, 0.0]));
         e.moved(0.0, 10.0);

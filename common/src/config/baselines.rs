@@ -56,14 +56,21 @@ pub struct BaselinesConfig {
     pub afsa_try_number: usize,
     /// Parallel-approach controller: the length of each of its two probing steps, km.
     pub parallel_probe_km: f64,
+    /// Parallel-approach controller: if positive, its probing steps are at least this many km
+    /// per nT of the standard deviation of B_H over the launch calibration's readings
+    /// (`world.calibration.at_start` with two readings or more; nothing without them), so that
+    /// a noisier sensor probes farther (0, the default: `parallel_probe_km` always;
+    /// docs/baselines.md). Not the paper's.
+    pub parallel_probe_km_per_nt: f64,
     /// Parallel-approach controller: its gradient fit forgets a reading over this much path, km
     /// (weight 1/e).
     pub parallel_memory_km: f64,
     /// Parallel-approach controller: if positive, its fit's memory is this share of the
     /// distance to the goal that the fit predicts (its Gauss-Newton step), within
-    /// `parallel_memory_min_km` ..= `parallel_memory_km`, set at every reading: a plane over the last few kilometres near the
-    /// goal, where small-scale anomalies bend the field within a few steps, and over a long path
-    /// far from it (0, the default: `parallel_memory_km` always). Not the paper's.
+    /// `parallel_memory_min_km` ..= `parallel_memory_km`, set at every reading: a plane over the
+    /// last few kilometres near the goal, where small-scale anomalies bend the field within a
+    /// few steps, and over a long path far from it (0, the default: `parallel_memory_km`
+    /// always). Not the paper's.
     pub parallel_memory_share: f64,
     /// Parallel-approach controller: with `parallel_memory_share`, the shortest memory its fit
     /// is given, km (1, the default: about a grid cell). Near the goal a noisy sensor's
@@ -152,6 +159,7 @@ impl Default for BaselinesConfig {
             afsa_crowding: 0.618,
             afsa_try_number: 5,
             parallel_probe_km: 1.0,
+            parallel_probe_km_per_nt: 0.0,
             parallel_memory_km: 100.0,
             parallel_memory_share: 0.0,
             parallel_memory_min_km: 1.0,
@@ -300,6 +308,12 @@ impl BaselinesConfig {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_memory_km must be positive and finite, got {}",
                 self.parallel_memory_km
+            )));
+        }
+        if !(self.parallel_probe_km_per_nt >= 0.0 && self.parallel_probe_km_per_nt.is_finite()) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_probe_km_per_nt must be 0 (off) or positive and finite, got {}",
+                self.parallel_probe_km_per_nt
             )));
         }
         if !(self.parallel_memory_min_km > 0.0 && self.parallel_memory_min_km <= self.parallel_memory_km) {

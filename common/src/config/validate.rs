@@ -260,6 +260,7 @@ mod tests {
             "baselines.parallel_probe_km=60.0",
             "baselines.parallel_memory_km=0.0",
             "baselines.parallel_memory_share=-1.0",
+            "baselines.parallel_probe_km_per_nt=-1.0",
             "baselines.parallel_memory_min_km=0.0",
             "baselines.parallel_memory_min_km=101.0",
             "baselines.parallel_trust=-1.0",

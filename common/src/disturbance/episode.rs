@@ -57,6 +57,9 @@ pub struct EpisodeDisturbance {
     pub calibration: [f64; 3],
     /// The reference station at the launch point (`world.calibration.reference_station`).
     pub station: Option<ReferenceStation>,
+    /// The standard deviations of [D deg, I deg, B_H nT] over the launch calibration's readings
+    /// (two or more), as the vehicle itself measures its sensor's noise.
+    pub launch_spread: Option<[f64; 3]>,
 }
 
 /// A magnetometer left at the launch point, whose record of the external field's change since
@@ -144,6 +147,7 @@ impl Disturbances {
             drift,
             calibration: [0.0; 3],
             station: None,
+            launch_spread: None,
         }
     }
 
@@ -199,13 +203,17 @@ impl Disturbances {
         if !c.at_start {
             return;
         }
-        let mut sum = [0.0; 3];
+        let (mut sum, mut sum_sq) = ([0.0; 3], [0.0; 3]);
         for _ in 0..c.readings {
             let v = self.read_at(ep, &at, cell);
             (0..3).for_each(|k| sum[k] += v[k]);
+            (0..3).for_each(|k| sum_sq[k] += v[k] * v[k]);
         }
         let surveyed = cell.params();
-        ep.calibration = std::array::from_fn(|k| sum[k] / c.readings as f64 - surveyed[k]);
+        let n = c.readings as f64;
+        ep.calibration = std::array::from_fn(|k| sum[k] / n - surveyed[k]);
+        ep.launch_spread =
+            (c.readings >= 2).then(|| std::array::from_fn(|k| ((sum_sq[k] - sum[k] * sum[k] / n) / (n - 1.0)).max(0.0).sqrt()));
     }
 
     /// What the vehicle reads at `p` over the static `cell`: the static field plus the external
@@ -327,6 +335,28 @@ mod tests {
         assert!((later[0] - there.d_deg as f64).abs() < 1e-3 && (later[1] - there.i_deg as f64).abs() < 1e-3, "{later:?}");
         assert!((later[2] - there.bh_nt as f64).abs() < 0.5, "{later:?}");
         assert!((raw[2] - there.bh_nt as f64).abs() > 5.0 || (raw[0] - there.d_deg as f64).abs() > 0.1, "uncalibrated {raw:?}");
+    }
+
+    #[test]
+    fn the_launch_calibration_measures_the_sensors_noise() {
+        // Noise alone, 15 nT a component: over 400 readings at the launch point B_H's spread is
+        // the noise (its horizontal share), D's that over B_H; with one reading there is none.
+        let mut world = WorldLevel::L3.config();
+        world.sq.enabled = false;
+        world.storm.enabled = false;
+        world.sensor = SensorConfig { noise_nt: 15.0, ..SensorConfig::default() };
+        let cell = Cell { d_deg: -1.0, i_deg: -50.0, bh_nt: 30_000.0, f_nt: 0.0 };
+        let mut spread = |readings: u32| {
+            world.calibration = CalibrationConfig { at_start: true, readings, reference_station: false };
+            let d = Disturbances::new(&world, &FieldConfig::default()).unwrap().unwrap();
+            let mut ep = d.episode(&task());
+            d.calibrate(&mut ep, task().start, cell);
+            ep.launch_spread
+        };
+        let [d_deg, _, bh_nt] = spread(400).expect("a spread from 400 readings");
+        assert!((bh_nt - 15.0).abs() < 2.0, "B_H spread {bh_nt} nT");
+        assert!((d_deg.to_radians() * 30_000.0 - 15.0).abs() < 2.0, "D spread {d_deg} degrees");
+        assert_eq!(spread(1), None);
     }
 
     #[test]
