@@ -221,6 +221,53 @@ fn with_the_yaw_from_the_advice_a_zero_turn_follows_it_and_the_oracle_is_still_s
     assert!((env.step([0.0, 0.0]).info.step_km - length).abs() < 1e-9, "a1 = 0 flies the advised length");
 }
 
+/// The zero action: with the controller references, the controller itself.
+struct Zero;
+
+impl Policy for Zero {
+    fn name(&self) -> String {
+        "zero".into()
+    }
+    fn act(&mut self, _: &geonav_common::observation::Observation, _: &NavEnv) -> [f32; 2] {
+        [0.0, 0.0]
+    }
+}
+
+#[test]
+fn with_probes_scaled_by_the_launch_spread_the_zero_action_still_flies_the_parallel_controller() {
+    // A noisy sensor calibrated at launch and `parallel_probe_km_per_nt`: the env's controller
+    // reference lengthens its probes as the baseline does, so the zero action and the
+    // controller still fly the same path, and its first probe is longer than configured.
+    use geonav_baselines::ParallelApproach;
+    use geonav_common::config::{CalibrationConfig, SensorConfig, WorldConfig};
+    use geonav_common::disturbance::Disturbances;
+    let (mut config, plain) = controller_referenced_spec();
+    config.baselines.parallel_probe_km_per_nt = 0.5;
+    config.world = WorldConfig {
+        sensor: SensorConfig { noise_nt: 15.0, ..SensorConfig::default() },
+        calibration: CalibrationConfig { at_start: true, readings: 16, reference_station: false },
+        ..WorldConfig::default()
+    };
+    config.validate().unwrap();
+    let mut spec = EnvSpec::new(&config, "linear", plain.grid.clone(), plain.map, plain.sampler.clone());
+    spec.disturbances = Disturbances::new(&config.world, &config.field).unwrap().map(Arc::new);
+    assert!(spec.disturbances.is_some(), "a noisy sensor is a disturbed world");
+    let spec = Arc::new(spec);
+    let mut env = NavEnv::new(spec.clone(), 0).unwrap();
+    for task in spec.sampler.suite(&spec.grid, 5, 10).unwrap() {
+        let (_, zero_path) = run_episode(&mut env, &mut Zero, task, true);
+        let mut controller = ParallelApproach::new(&config.baselines);
+        env.reset_to(task);
+        let first_probe_km = env.step_km_of(controller.act(&env.observe(), &env));
+        let (_, controller_path) = run_episode(&mut env, &mut ParallelApproach::new(&config.baselines), task, true);
+        assert!(first_probe_km > 4.0, "15 nT of noise at 0.5 km per nT: a first probe of {first_probe_km} km");
+        assert_eq!(zero_path.len(), controller_path.len(), "the same number of steps");
+        for (a, b) in zero_path.iter().zip(&controller_path) {
+            assert!((a.lon - b.lon).abs() < 1e-9 && (a.lat - b.lat).abs() < 1e-9, "zero action at {a:?}, controller at {b:?}");
+        }
+    }
+}
+
 #[test]
 fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_and_the_oracle_still_arrives() {
     use geonav_baselines::ParallelApproach;
@@ -231,15 +278,6 @@ fn with_the_controller_references_the_zero_action_flies_the_parallel_controller_
     let tasks = spec.sampler.suite(&spec.grid, 5, 50).unwrap();
 
     // The zero action, step for step, is the controller (which keeps an estimate of its own).
-    struct Zero;
-    impl Policy for Zero {
-        fn name(&self) -> String {
-            "zero".into()
-        }
-        fn act(&mut self, _: &geonav_common::observation::Observation, _: &NavEnv) -> [f32; 2] {
-            [0.0, 0.0]
-        }
-    }
     let mut env = NavEnv::new(spec.clone(), 0).unwrap();
     let mut successes = 0;
     for task in &tasks {

@@ -353,7 +353,10 @@ impl NavEnv {
         let wants_controller = spec.yaw_reference == YawReference::Controller || spec.step_reference == StepReference::Controller;
         let controller = (wants_controller && spec.encoder.wants_gradient_advice()).then(|| {
             let s = &self.state;
-            spec.parallel.decide(&s.estimate, &s.objective, s.values, s.heading, spec.max_yaw)
+            // The controller as the baseline flies it, its probes lengthened by the launch
+            // calibration's spread where `baselines.parallel_probe_km_per_nt` asks.
+            let rule = spec.parallel.for_launch_spread(s.disturbance.as_ref().and_then(|d| d.launch_spread));
+            rule.decide(&s.estimate, &s.objective, s.values, s.heading, spec.max_yaw)
         });
         Reference { advice, controller }
     }
