@@ -92,6 +92,9 @@ pub struct StallSearch {
     best_at: [f64; 2],
     /// Readings since F last fell below `PROGRESS` of its best.
     since_progress: u32,
+    /// The stall test now: `Settings::stall_steps`, or shorter by the episode's launch spread
+    /// ([`Self::watch`]).
+    stall_steps: u32,
     spiral: Option<Spiral>,
 }
 
@@ -99,6 +102,8 @@ pub struct StallSearch {
 #[derive(Clone, Copy, Debug)]
 struct Settings {
     stall_steps: u32,
+    /// nT-steps of the stall test by the launch spread (0: off).
+    stall_nt_steps: f64,
     spacing_km: f64,
     /// Readings F as read is the mean of (at least 1).
     window: usize,
@@ -142,6 +147,24 @@ impl StallSearch {
             .jumping(cfg.parallel_search_jump_km)
             .jumping_from(cfg.parallel_search_jump_from)
             .jumping_on_take_over(cfg.parallel_search_jump_on_take_over)
+            .stalling_by_noise(cfg.parallel_search_stall_nt_steps)
+    }
+
+    /// This search, its stall test `nt_steps` over the launch calibration's B_H spread (nT)
+    /// steps, at most the configured one (0: the configured one always).
+    pub fn stalling_by_noise(mut self, nt_steps: f64) -> Self {
+        self.settings.stall_nt_steps = nt_steps;
+        self
+    }
+
+    /// The stall test for an episode whose launch calibration read a B_H spread of `bh_nt`.
+    fn stall_steps_for(settings: &Settings, spread: Option<[f64; 3]>) -> u32 {
+        match spread {
+            Some([_, _, bh_nt]) if settings.stall_nt_steps > 0.0 && bh_nt > 0.0 => {
+                ((settings.stall_nt_steps / bh_nt).round().max(1.0) as u32).min(settings.stall_steps)
+            }
+            _ => settings.stall_steps,
+        }
     }
 
     /// This search, jumping at once as it takes over in a chain if `on` (with a jump length).
@@ -173,6 +196,7 @@ impl StallSearch {
         let window = window.max(1);
         Self::afresh(Settings {
             stall_steps,
+            stall_nt_steps: 0.0,
             spacing_km,
             window,
             found: FOUND,
@@ -197,6 +221,7 @@ impl StallSearch {
             best_f: f64::INFINITY,
             best_at: [0.0; 2],
             since_progress: 0,
+            stall_steps: settings.stall_steps,
             spiral: None,
         }
     }
@@ -266,6 +291,8 @@ impl StallSearch {
         } else {
             self.moved(m.heading, commanded_km);
         }
+        // Set at every reading: a stage that takes over mid-episode watches from there on.
+        self.stall_steps = Self::stall_steps_for(&self.settings, m.launch_spread);
         self.observe(m.objective.value(m.values), m.heading, env.spec().max_yaw)
     }
 
@@ -306,7 +333,7 @@ impl StallSearch {
             (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.settings.spacing_km;
         // `jump_at_once` sets it only for a search that jumps.
         let jump_now = std::mem::take(&mut self.jump_next);
-        if !jump_now && (self.since_progress < self.settings.stall_steps || !near_best) {
+        if !jump_now && (self.since_progress < self.stall_steps || !near_best) {
             return SearchAdvice::Descend;
         }
         self.since_progress = 0;
@@ -357,6 +384,25 @@ impl StallSearch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_noisy_launch_shortens_the_stall_test_only_when_asked() {
+        let spread = |bh_nt: f64| Some([0.01, 0.01, bh_nt]);
+        let off = StallSearch::new(25, 2.0, 1).settings;
+        assert_eq!(StallSearch::stall_steps_for(&off, spread(5.0)), 25, "off by default");
+        let on = StallSearch::new(25, 2.0, 1).stalling_by_noise(25.0).settings;
+        assert_eq!(StallSearch::stall_steps_for(&on, spread(5.0)), 5);
+        assert_eq!(StallSearch::stall_steps_for(&on, spread(15.0)), 2);
+        assert_eq!(StallSearch::stall_steps_for(&on, spread(500.0)), 1, "one step at least");
+        assert_eq!(StallSearch::stall_steps_for(&on, spread(0.5)), 25, "never longer than configured");
+        assert_eq!(StallSearch::stall_steps_for(&on, None), 25, "no calibration, no change");
+        // The shorter test stalls a flat F as soon as it says.
+        let mut s = StallSearch::new(25, 2.0, 1).stalling_by_noise(25.0);
+        s.stall_steps = StallSearch::stall_steps_for(&s.settings, spread(5.0));
+        let advice: Vec<_> = (0..7).map(|_| s.observe(100.0, 0.0, 0.5)).collect();
+        assert!(advice[..5].iter().all(|a| *a == SearchAdvice::Descend), "{advice:?}");
+        assert!(advice[5..].iter().any(|a| *a != SearchAdvice::Descend), "{advice:?}");
+    }
 
     #[test]
     fn a_falling_f_is_left_to_the_descent() {

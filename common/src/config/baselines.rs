@@ -96,6 +96,14 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller: steps without a 10% fall of F that make a stall
     /// (`parallel_search` only).
     pub parallel_search_stall_steps: u32,
+    /// Parallel-approach controller, `--policy P+search` and a chain's stages (`A>B`): if
+    /// positive, a stall test shortened by the sensor's noise that the launch calibration
+    /// measured: with a B_H spread of s nT, a stall is this many nT-steps over s steps without
+    /// progress (at least 1), never more than `parallel_search_stall_steps`. A noisier sensor's
+    /// descent meets its traps sooner and hides its progress longer, so the next stage takes
+    /// over sooner. Without a spread (no `world.calibration.at_start`, or one reading) it has
+    /// no effect. 0, the default: off. Not the paper's.
+    pub parallel_search_stall_nt_steps: f64,
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).
     pub parallel_search_spacing_km: f64,
@@ -167,6 +175,7 @@ impl Default for BaselinesConfig {
             parallel_wide_turn: WideTurn::InPlace,
             parallel_search: false,
             parallel_search_stall_steps: 45,
+            parallel_search_stall_nt_steps: 0.0,
             parallel_search_spacing_km: 6.0,
             parallel_search_window: 1,
             parallel_search_found: 0.5,
@@ -338,6 +347,12 @@ impl BaselinesConfig {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_search_stall_steps must be 1..=1000, got {}",
                 self.parallel_search_stall_steps
+            )));
+        }
+        if !(self.parallel_search_stall_nt_steps >= 0.0 && self.parallel_search_stall_nt_steps.is_finite()) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_stall_nt_steps must be 0 (off) or positive and finite, got {}",
+                self.parallel_search_stall_nt_steps
             )));
         }
         if !(self.parallel_search_spacing_km > 0.0 && self.parallel_search_spacing_km <= max_step_km) {
