@@ -301,13 +301,12 @@ impl NavEnv {
     #[inline]
     pub fn measurement(&self) -> Measurement {
         let s = &self.state;
-        Measurement {
-            values: s.values,
-            objective: s.objective,
-            heading: s.heading,
-            steps: s.steps,
-            launch_spread: s.disturbance.as_ref().and_then(|d| d.launch_spread),
-        }
+        Measurement { values: s.values, objective: s.objective, heading: s.heading, steps: s.steps, launch_spread: self.launch_spread() }
+    }
+
+    /// The launch calibration's spread of readings this episode ([`Measurement::launch_spread`]).
+    fn launch_spread(&self) -> Option<[f64; 3]> {
+        self.state.disturbance.as_ref().and_then(|d| d.launch_spread)
     }
 
     /// The step length, km, that `action` moves (as [`NavEnv::step`] decodes it).
@@ -355,7 +354,7 @@ impl NavEnv {
             let s = &self.state;
             // The controller as the baseline flies it, its probes lengthened by the launch
             // calibration's spread where `baselines.parallel_probe_km_per_nt` asks.
-            let rule = spec.parallel.for_launch_spread(s.disturbance.as_ref().and_then(|d| d.launch_spread));
+            let rule = spec.parallel.for_launch_spread(self.launch_spread());
             rule.decide(&s.estimate, &s.objective, s.values, s.heading, spec.max_yaw)
         });
         Reference { advice, controller }

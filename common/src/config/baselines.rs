@@ -319,12 +319,7 @@ impl BaselinesConfig {
                 self.parallel_memory_km
             )));
         }
-        if !(self.parallel_probe_km_per_nt >= 0.0 && self.parallel_probe_km_per_nt.is_finite()) {
-            return Err(ConfigError::Invalid(format!(
-                "baselines.parallel_probe_km_per_nt must be 0 (off) or positive and finite, got {}",
-                self.parallel_probe_km_per_nt
-            )));
-        }
+        off_or_positive("parallel_probe_km_per_nt", self.parallel_probe_km_per_nt)?;
         if !(self.parallel_memory_min_km > 0.0 && self.parallel_memory_min_km <= self.parallel_memory_km) {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_memory_min_km must be positive and at most baselines.parallel_memory_km ({}), got {}",
@@ -349,12 +344,7 @@ impl BaselinesConfig {
                 self.parallel_search_stall_steps
             )));
         }
-        if !(self.parallel_search_stall_nt_steps >= 0.0 && self.parallel_search_stall_nt_steps.is_finite()) {
-            return Err(ConfigError::Invalid(format!(
-                "baselines.parallel_search_stall_nt_steps must be 0 (off) or positive and finite, got {}",
-                self.parallel_search_stall_nt_steps
-            )));
-        }
+        off_or_positive("parallel_search_stall_nt_steps", self.parallel_search_stall_nt_steps)?;
         if !(self.parallel_search_spacing_km > 0.0 && self.parallel_search_spacing_km <= max_step_km) {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_search_spacing_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
@@ -404,6 +394,15 @@ impl BaselinesConfig {
             )));
         }
         Ok(())
+    }
+}
+
+/// `baselines.<key>`, a setting that is 0 (off) or positive and finite.
+fn off_or_positive(key: &str, value: f64) -> Result<(), ConfigError> {
+    if value >= 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid(format!("baselines.{key} must be 0 (off) or positive and finite, got {value}")))
     }
 }
 

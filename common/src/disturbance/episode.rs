@@ -206,8 +206,10 @@ impl Disturbances {
         let (mut sum, mut sum_sq) = ([0.0; 3], [0.0; 3]);
         for _ in 0..c.readings {
             let v = self.read_at(ep, &at, cell);
-            (0..3).for_each(|k| sum[k] += v[k]);
-            (0..3).for_each(|k| sum_sq[k] += v[k] * v[k]);
+            for k in 0..3 {
+                sum[k] += v[k];
+                sum_sq[k] += v[k] * v[k];
+            }
         }
         let surveyed = cell.params();
         let n = c.readings as f64;
