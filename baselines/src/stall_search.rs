@@ -104,6 +104,8 @@ struct Settings {
     stall_steps: u32,
     /// nT-steps of the stall test by the launch spread (0: off).
     stall_nt_steps: f64,
+    /// The shortest stall test the launch spread makes (at least 1).
+    stall_min_steps: u32,
     spacing_km: f64,
     /// Readings F as read is the mean of (at least 1).
     window: usize,
@@ -147,13 +149,15 @@ impl StallSearch {
             .jumping(cfg.parallel_search_jump_km)
             .jumping_from(cfg.parallel_search_jump_from)
             .jumping_on_take_over(cfg.parallel_search_jump_on_take_over)
-            .stalling_by_noise(cfg.parallel_search_stall_nt_steps)
+            .stalling_by_noise(cfg.parallel_search_stall_nt_steps, cfg.parallel_search_stall_min_steps)
     }
 
     /// This search, its stall test `nt_steps` over the launch calibration's B_H spread (nT)
-    /// steps, at most the configured one (0: the configured one always).
-    pub fn stalling_by_noise(mut self, nt_steps: f64) -> Self {
+    /// steps, at least `min_steps` (and 1) and at most the configured one (`nt_steps` 0: the
+    /// configured one always).
+    pub fn stalling_by_noise(mut self, nt_steps: f64, min_steps: u32) -> Self {
         self.settings.stall_nt_steps = nt_steps;
+        self.settings.stall_min_steps = min_steps.clamp(1, self.settings.stall_steps.max(1));
         self
     }
 
@@ -161,7 +165,7 @@ impl StallSearch {
     fn stall_steps_for(settings: &Settings, spread: Option<[f64; 3]>) -> u32 {
         match spread {
             Some([_, _, bh_nt]) if settings.stall_nt_steps > 0.0 && bh_nt > 0.0 => {
-                ((settings.stall_nt_steps / bh_nt).round().max(1.0) as u32).min(settings.stall_steps)
+                ((settings.stall_nt_steps / bh_nt).round().min(f64::from(settings.stall_steps)) as u32).max(settings.stall_min_steps)
             }
             _ => settings.stall_steps,
         }
@@ -197,6 +201,7 @@ impl StallSearch {
         Self::afresh(Settings {
             stall_steps,
             stall_nt_steps: 0.0,
+            stall_min_steps: 1,
             spacing_km,
             window,
             found: FOUND,
@@ -390,14 +395,21 @@ mod tests {
         let spread = |bh_nt: f64| Some([0.01, 0.01, bh_nt]);
         let off = StallSearch::new(25, 2.0, 1).settings;
         assert_eq!(StallSearch::stall_steps_for(&off, spread(5.0)), 25, "off by default");
-        let on = StallSearch::new(25, 2.0, 1).stalling_by_noise(25.0).settings;
+        let on = StallSearch::new(25, 2.0, 1).stalling_by_noise(25.0, 1).settings;
         assert_eq!(StallSearch::stall_steps_for(&on, spread(5.0)), 5);
         assert_eq!(StallSearch::stall_steps_for(&on, spread(15.0)), 2);
         assert_eq!(StallSearch::stall_steps_for(&on, spread(500.0)), 1, "one step at least");
         assert_eq!(StallSearch::stall_steps_for(&on, spread(0.5)), 25, "never longer than configured");
         assert_eq!(StallSearch::stall_steps_for(&on, None), 25, "no calibration, no change");
+        // With a shortest test, a quiet sensor waits the longest and a noisy one the shortest.
+        let floored = StallSearch::new(35, 2.0, 1).stalling_by_noise(100.0, 25).settings;
+        assert_eq!(StallSearch::stall_steps_for(&floored, spread(1.0)), 35);
+        assert_eq!(StallSearch::stall_steps_for(&floored, spread(3.5)), 29);
+        assert_eq!(StallSearch::stall_steps_for(&floored, spread(5.0)), 25);
+        assert_eq!(StallSearch::stall_steps_for(&floored, spread(15.0)), 25);
+        assert_eq!(StallSearch::stall_steps_for(&floored, None), 35, "no calibration, no change");
         // The shorter test stalls a flat F as soon as it says.
-        let mut s = StallSearch::new(25, 2.0, 1).stalling_by_noise(25.0);
+        let mut s = StallSearch::new(25, 2.0, 1).stalling_by_noise(25.0, 1);
         s.stall_steps = StallSearch::stall_steps_for(&s.settings, spread(5.0));
         let advice: Vec<_> = (0..7).map(|_| s.observe(100.0, 0.0, 0.5)).collect();
         assert!(advice[..5].iter().all(|a| *a == SearchAdvice::Descend), "{advice:?}");

@@ -99,11 +99,20 @@ pub struct BaselinesConfig {
     /// Parallel-approach controller, `--policy P+search` and a chain's stages (`A>B`): if
     /// positive, a stall test shortened by the sensor's noise that the launch calibration
     /// measured: with a B_H spread of s nT, a stall is this many nT-steps over s steps without
-    /// progress (at least 1), never more than `parallel_search_stall_steps`. A noisier sensor's
+    /// progress (at least `parallel_search_stall_min_steps`, 1 by default), never more than
+    /// `parallel_search_stall_steps`. A noisier sensor's
     /// descent meets its traps sooner and hides its progress longer, so the next stage takes
     /// over sooner. Without a spread (no `world.calibration.at_start`, or one reading) it has
     /// no effect. 0, the default: off. Not the paper's.
     pub parallel_search_stall_nt_steps: f64,
+    /// With `parallel_search_stall_nt_steps`: the shortest stall test the noise makes, steps
+    /// (1, the default). Above 1, the rule lengthens a quiet sensor's test instead of only
+    /// shortening a noisy one's: with `parallel_search_stall_steps = 35`,
+    /// `parallel_search_stall_nt_steps = 60` and this at 25, a B_H spread of 1 nT (L1) waits
+    /// 35 readings and one of 2.4 nT or more (L2's 5 nT, L3's 15) 25. At most
+    /// `parallel_search_stall_steps`.
+    /// Not the paper's.
+    pub parallel_search_stall_min_steps: u32,
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).
     pub parallel_search_spacing_km: f64,
@@ -176,6 +185,7 @@ impl Default for BaselinesConfig {
             parallel_search: false,
             parallel_search_stall_steps: 45,
             parallel_search_stall_nt_steps: 0.0,
+            parallel_search_stall_min_steps: 1,
             parallel_search_spacing_km: 6.0,
             parallel_search_window: 1,
             parallel_search_found: 0.5,
@@ -345,6 +355,12 @@ impl BaselinesConfig {
             )));
         }
         off_or_positive("parallel_search_stall_nt_steps", self.parallel_search_stall_nt_steps)?;
+        if !(1..=self.parallel_search_stall_steps).contains(&self.parallel_search_stall_min_steps) {
+            return Err(ConfigError::Invalid(format!(
+                "baselines.parallel_search_stall_min_steps must be within 1..=baselines.parallel_search_stall_steps ({}), got {}",
+                self.parallel_search_stall_steps, self.parallel_search_stall_min_steps
+            )));
+        }
         if !(self.parallel_search_spacing_km > 0.0 && self.parallel_search_spacing_km <= max_step_km) {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_search_spacing_km must be within 0..=motion.max_step_km ({max_step_km}), got {}",
