@@ -68,10 +68,15 @@ fn eval_episodes_writes_each_task_once_and_agrees_with_the_summary() {
     assert_eq!(lines.len(), 60);
     for (i, line) in lines.iter().enumerate() {
         assert_eq!(line["task"], i, "{line}");
-        for key in ["start", "goal", "straight_km", "outcome", "success", "spl", "tnt_steps", "ne_km", "path_km"] {
+        for key in ["start", "goal", "end", "straight_km", "outcome", "success", "spl", "tnt_steps", "ne_km", "path_km"] {
             assert!(line.get(key).is_some(), "key {key} missing in {line}");
         }
         assert!(line["start"]["lon"].is_f64() && line["goal"]["lat"].is_f64(), "{line}");
+        // Where the vehicle ended is NE away from the goal (great circle, the env's radius).
+        let at = |p: &serde_json::Value| serde_json::from_value::<geonav_common::geo::LonLat>(p.clone()).unwrap();
+        let km = geonav_common::geo::distance_km(at(&line["end"]), at(&line["goal"]), geonav_common::geo::EARTH_RADIUS_KM);
+        let ne = line["ne_km"].as_f64().unwrap();
+        assert!((km - ne).abs() < 1e-6 * ne.max(1.0), "end {km} km from the goal, NE {ne}: {line}");
     }
     let successes = lines.iter().filter(|l| l["success"] == true).count();
     assert_eq!(successes as u64, v["outcomes"]["success"].as_u64().unwrap());

@@ -40,7 +40,8 @@ pub struct EvalArgs {
     #[arg(long)]
     pub json: bool,
     /// Also write every task's episode to FILE, one JSON object a line, in the suite's order:
-    /// `task`, `start` and `goal` (`lon`, `lat`, degrees), `straight_km`, `outcome`, `success`,
+    /// `task`, `start`, `goal` and `end` (where the vehicle was at the episode's end: `lon`,
+    /// `lat`, degrees), `straight_km`, `outcome`, `success`,
     /// `spl`, `tnt_steps`, `ne_km`, `path_km`, `heading_mae_deg`, `heading_rmse_deg`,
     /// `episodic_return`. Replaces FILE atomically.
     #[arg(long, value_name = "FILE")]
@@ -59,10 +60,14 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> anyhow::Result<()> {
     if args.excess {
         return eval_with_excess(&args, &spec, &tasks, &prototype);
     }
-    let episodes = evaluate(&spec, &tasks, || prototype.clone());
-    if let Some(path) = &args.episodes {
-        write_episodes(path, &tasks, &episodes)?;
-    }
+    let episodes = match &args.episodes {
+        Some(path) => {
+            let traced = evaluate_traced(&spec, &tasks, || prototype.clone());
+            write_episodes(path, &tasks, &traced)?;
+            traced.into_iter().map(|(m, _)| m).collect()
+        }
+        None => evaluate(&spec, &tasks, || prototype.clone()),
+    };
     let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
@@ -84,7 +89,7 @@ fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Ta
     let traced = evaluate_traced(spec, tasks, || prototype.clone());
     let episodes: Vec<_> = traced.iter().map(|(m, _)| *m).collect();
     if let Some(path) = &args.episodes {
-        write_episodes(path, tasks, &episodes)?;
+        write_episodes(path, tasks, &traced)?;
     }
     let summary = SuiteSummary::new(&args.suite, &prototype.name(), &episodes);
     let decomposed: Vec<ExcessPath> = traced
@@ -107,19 +112,22 @@ fn eval_with_excess(args: &EvalArgs, spec: &std::sync::Arc<EnvSpec>, tasks: &[Ta
     Ok(())
 }
 
-/// `--episodes FILE`: each task with its episode's metrics, one JSON line each.
-fn write_episodes(path: &Path, tasks: &[Task], episodes: &[EpisodeMetrics]) -> anyhow::Result<()> {
+/// `--episodes FILE`: each task with its episode's metrics and where the vehicle ended, one
+/// JSON line each.
+fn write_episodes(path: &Path, tasks: &[Task], episodes: &[(EpisodeMetrics, Vec<LonLat>)]) -> anyhow::Result<()> {
     #[derive(serde::Serialize)]
     struct Line<'a> {
         task: usize,
         start: LonLat,
         goal: LonLat,
+        end: LonLat,
         #[serde(flatten)]
         metrics: &'a EpisodeMetrics,
     }
     let mut out = Vec::new();
-    for (task, (t, metrics)) in tasks.iter().zip(episodes).enumerate() {
-        serde_json::to_writer(&mut out, &Line { task, start: t.start, goal: t.goal, metrics })?;
+    for (task, (t, (metrics, visited))) in tasks.iter().zip(episodes).enumerate() {
+        let end = visited.last().copied().unwrap_or(t.start);
+        serde_json::to_writer(&mut out, &Line { task, start: t.start, goal: t.goal, end, metrics })?;
         out.push(b'\n');
     }
     geonav_common::atomic_file::replace_file(path, &out).with_context(|| format!("--episodes {}", path.display()))?;
