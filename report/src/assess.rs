@@ -12,12 +12,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use geonav_common::config::{GoalKnowledge, WorldConfig, WorldLevel};
+use geonav_common::config::{GoalKnowledge, WorldConfig, WorldLevel, with_student};
 use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
 use crate::level_curves::{LevelPanel, LevelSeries, draw_level_curves};
-use crate::report::{Methods, score};
+use crate::report::{COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, score};
 
 /// What to assess.
 #[derive(Clone, Debug)]
@@ -52,6 +52,10 @@ pub struct Assessment {
     pub suites: Vec<String>,
     pub cells: Vec<AssessCell>,
     pub breakdown: Vec<AssessCell>,
+    /// The policy expressions behind rows of a short name (`report.composite_policy`,
+    /// `report.map_free_policy`), as `(row, expression)`.
+    #[serde(default)]
+    pub expressions: Vec<(String, String)>,
 }
 
 /// The L2 world with one source alone, by name: the crust (WMMHR), the small-scale anomalies,
@@ -111,6 +115,15 @@ pub fn assess(config: &Config, methods: &Methods, opts: &AssessOptions) -> anyho
             breakdown.extend(score_world(&c, &name, methods, opts)?);
         }
     }
+    let report = &config.report;
+    let expressions = [
+        (COMPOSITE_LABEL, report.composite_policy.as_ref().map(|e| with_student(e, "TD3-STEPD"))),
+        (MAP_FREE_LABEL, report.map_free_policy.clone()),
+    ]
+    .into_iter()
+    .filter(|(label, _)| methods.iter().any(|(l, _)| l == label))
+    .filter_map(|(label, expression)| Some((label.to_string(), expression?)))
+    .collect();
     Ok(Assessment {
         tasks: opts.tasks,
         seed: opts.seed,
@@ -118,6 +131,7 @@ pub fn assess(config: &Config, methods: &Methods, opts: &AssessOptions) -> anyho
         suites: opts.suites.clone(),
         cells,
         breakdown,
+        expressions,
     })
 }
 
@@ -184,6 +198,9 @@ pub fn markdown(a: &Assessment) -> String {
         "Every method on the same {} tasks per suite (seed {}) at every world level; `+map` methods read the field map.\n",
         a.tasks, a.seed
     );
+    for (row, expression) in &a.expressions {
+        let _ = writeln!(out, "{row}: `{expression}`.\n");
+    }
     let grid = |out: &mut String, cells: &[AssessCell], worlds: &[String], suite: &str| {
         let _ = writeln!(out, "| method | {} |", worlds.join(" | "));
         let _ = writeln!(out, "|---|{}", "---|".repeat(worlds.len()));
@@ -219,6 +236,36 @@ pub fn markdown(a: &Assessment) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rows_of_a_short_name_say_their_expression_under_the_intro() {
+        let cell = |method: &str| AssessCell {
+            method: method.into(),
+            world: "L2".into(),
+            suite: "unknown".into(),
+            sr_permille: 900.0,
+            spl_permille: 400.0,
+            ne_km: 5.0,
+            heading_mae_deg: 30.0,
+        };
+        let expression = "parallel+search{parallel_search_jump_km=25}";
+        let a = Assessment {
+            tasks: 10,
+            seed: 1,
+            levels: vec!["L2".into()],
+            suites: vec!["unknown".into()],
+            cells: vec![cell(MAP_FREE_LABEL), cell("Oracle")],
+            breakdown: Vec::new(),
+            expressions: vec![(MAP_FREE_LABEL.into(), expression.into())],
+        };
+        let md = markdown(&a);
+        assert!(md.contains(&format!("{MAP_FREE_LABEL}: `{expression}`.")), "{md}");
+        assert!(md.contains(&format!("| {MAP_FREE_LABEL} | 900 / 400 / 5.0 |")), "{md}");
+        // An assessment written before the expressions were kept still reads.
+        let mut old: serde_json::Value = serde_json::to_value(&a).unwrap();
+        old.as_object_mut().unwrap().remove("expressions");
+        assert!(serde_json::from_value::<Assessment>(old).unwrap().expressions.is_empty());
+    }
 
     #[test]
     fn levels_keep_the_world_keys_that_are_not_theirs_and_sources_stand_alone() {

@@ -1,11 +1,11 @@
 //! The impact assessment's figure: SR and NE of every method against the world level, a
-//! column per suite.
+//! column per suite, and one legend for every panel in a column of its own at the right, so
+//! that no label hides a curve.
 
 use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::curves::draw_legend;
 use crate::font::{FAMILY, ensure_font};
 use crate::png_file::draw_png;
 use crate::{FigureError, draw_err};
@@ -23,17 +23,30 @@ pub struct LevelPanel {
     pub series: Vec<LevelSeries>,
 }
 
+/// The legend's column, pixels.
+const LEGEND_WIDTH: u32 = 300;
+
 /// Draws `panels` (a row of SR panels over a row of NE panels, `columns` wide) against the
-/// levels named `levels`.
+/// levels named `levels`, each method in the same colour in every panel.
 pub fn draw_level_curves(out: &Path, title: &str, levels: &[String], panels: &[LevelPanel], columns: usize) -> Result<(), FigureError> {
     ensure_font()?;
     let err = draw_err(out);
     let rows = panels.len().div_ceil(columns.max(1));
-    draw_png(out, (800 * columns as u32, 560 * rows as u32 + 50), |root| {
+    let plots_width = 800 * columns as u32;
+    draw_png(out, (plots_width + LEGEND_WIDTH, 560 * rows as u32 + 50), |root| {
         root.fill(&WHITE).map_err(&err)?;
         let (top, body) = root.split_vertically(50);
         top.draw(&Text::new(title.to_string(), (14, 12), (FAMILY, 24).into_font())).map_err(&err)?;
-        for (area, panel) in body.split_evenly((rows, columns)).iter().zip(panels) {
+        let (plots, legend) = body.split_horizontally(plots_width);
+        // Every panel has the same methods in the same order, so one legend serves them all.
+        let methods: Vec<&str> = panels.first().map(|p| p.series.iter().map(|s| s.method.as_str()).collect()).unwrap_or_default();
+        for (i, method) in methods.iter().enumerate() {
+            let (colour, y) = (Palette99::pick(i).to_rgba(), 60 + 26 * i as i32);
+            legend.draw(&PathElement::new(vec![(10, y), (40, y)], colour.stroke_width(3))).map_err(&err)?;
+            legend.draw(&Circle::new((25, y), 4, colour.filled())).map_err(&err)?;
+            legend.draw(&Text::new(method.to_string(), (48, y - 9), (FAMILY, 16).into_font())).map_err(&err)?;
+        }
+        for (area, panel) in plots.split_evenly((rows, columns)).iter().zip(panels) {
             let y_max = panel.series.iter().flat_map(|s| s.values.iter().flatten()).fold(1.0f64, |a, b| a.max(*b)) * 1.05;
             let mut chart = ChartBuilder::on(area)
                 .caption(&panel.title, (FAMILY, 20))
@@ -59,13 +72,8 @@ pub fn draw_level_curves(out: &Path, title: &str, levels: &[String], panels: &[L
                 chart
                     .draw_series(PointSeries::of_element(points.iter().copied(), 4, colour.filled(), &|c, s, st| Circle::new(c, s, st)))
                     .map_err(&err)?;
-                chart
-                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                    .map_err(&err)?
-                    .label(s.method.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+                chart.draw_series(LineSeries::new(points, colour.stroke_width(2))).map_err(&err)?;
             }
-            draw_legend(&mut chart, out)?;
         }
         Ok(())
     })

@@ -45,6 +45,10 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
     out
 }
 
+/// The row of `report.composite_policy` (the student within a chain) in every table.
+pub const COMPOSITE_LABEL: &str = "TD3-STEPD chain";
+/// The row of `report.map_free_policy` (the map-free bar) in every table.
+pub const MAP_FREE_LABEL: &str = "Map-free bar";
 /// The methods Fig. 5.3 draws (all of them go into `fig5_3_trajectories_all.png`): the
 /// student, the map-free controller, a bionic method without a map, and the oracle.
 const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
@@ -74,7 +78,7 @@ pub fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Resul
             let student = student.to_str().context("path is not UTF-8")?;
             let composite = policy_by_name(&with_student(expression, student), obs_dim, &config.baselines, config.motion.max_step_km)
                 .with_context(|| format!("report.composite_policy {expression:?}"))?;
-            others.push((with_student(expression, "TD3-STEPD"), composite));
+            others.push((COMPOSITE_LABEL.to_string(), composite));
         }
         others.insert(0, ("TD3-STEPD".to_string(), p));
     }
@@ -101,7 +105,7 @@ pub fn built_in_methods(config: &Config, obs_dim: usize) -> anyhow::Result<Metho
     if let Some(expression) = &config.report.map_free_policy {
         let p = policy_by_name(expression, obs_dim, &map_free, config.motion.max_step_km)
             .with_context(|| format!("report.map_free_policy {expression:?}"))?;
-        out.push((expression.clone(), p));
+        out.push((MAP_FREE_LABEL.to_string(), p));
     }
     for (label, name) in [("MapMatch+map", "map_matching"), ("Oracle", "oracle")] {
         out.push((label.to_string(), policy_by_name(name, obs_dim, &config.baselines, config.motion.max_step_km)?));
@@ -393,7 +397,7 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     if let Some(expression) = &config.report.composite_policy {
         let _ = writeln!(
             s,
-            "\n{}: the student within a policy of its own (`report.composite_policy`; beyond the paper): `A>B` flies `A` \
+            "\n{COMPOSITE_LABEL}: `{}`, the student within a policy of its own (`report.composite_policy`; beyond the paper): `A>B` flies `A` \
              until its descent stalls (`baselines.parallel_search_stall_steps` readings without F falling below 0.9 of its \
              best, near its best reading) and `B` from there; `P+search` searches around `P` once it stalls; \
              `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md).",
@@ -403,7 +407,7 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
     if let Some(expression) = &config.report.map_free_policy {
         let _ = writeln!(
             s,
-            "\n{expression}: a map-free method of its own (`report.map_free_policy`; beyond the paper), the bar the \
+            "\n{MAP_FREE_LABEL}: `{expression}`, a map-free method of its own (`report.map_free_policy`; beyond the paper), the bar the \
              disturbed-world targets' leads are measured against: `P+search` searches once the descent stalls, \
              `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md)."
         );
