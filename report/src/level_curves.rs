@@ -26,6 +26,30 @@ pub struct LevelPanel {
 /// The legend's column, pixels.
 const LEGEND_WIDTH: u32 = 300;
 
+/// Series colours, well apart for the dozen methods a report has (matplotlib's `tab10`, then
+/// black and three light ones); more methods than these take Palette99's.
+const COLOURS: [(u8, u8, u8); 14] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+    (0, 0, 0),
+    (174, 199, 232),
+    (255, 187, 120),
+    (152, 223, 138),
+];
+
+/// The colour of the `i`-th method.
+fn colour(i: usize) -> RGBAColor {
+    COLOURS.get(i).map_or_else(|| Palette99::pick(i).to_rgba(), |&(r, g, b)| RGBColor(r, g, b).to_rgba())
+}
+
 /// Draws `panels` (a row of SR panels over a row of NE panels, `columns` wide) against the
 /// levels named `levels`, each method in the same colour in every panel.
 pub fn draw_level_curves(out: &Path, title: &str, levels: &[String], panels: &[LevelPanel], columns: usize) -> Result<(), FigureError> {
@@ -41,7 +65,7 @@ pub fn draw_level_curves(out: &Path, title: &str, levels: &[String], panels: &[L
         // Every panel has the same methods in the same order, so one legend serves them all.
         let methods: Vec<&str> = panels.first().map(|p| p.series.iter().map(|s| s.method.as_str()).collect()).unwrap_or_default();
         for (i, method) in methods.iter().enumerate() {
-            let (colour, y) = (Palette99::pick(i).to_rgba(), 60 + 26 * i as i32);
+            let (colour, y) = (colour(i), 60 + 26 * i as i32);
             legend.draw(&PathElement::new(vec![(10, y), (40, y)], colour.stroke_width(3))).map_err(&err)?;
             legend.draw(&Circle::new((25, y), 4, colour.filled())).map_err(&err)?;
             legend.draw(&Text::new(method.to_string(), (48, y - 9), (FAMILY, 16).into_font())).map_err(&err)?;
@@ -67,7 +91,7 @@ pub fn draw_level_curves(out: &Path, title: &str, levels: &[String], panels: &[L
                 .draw()
                 .map_err(&err)?;
             for (i, s) in panel.series.iter().enumerate() {
-                let colour = Palette99::pick(i).to_rgba();
+                let colour = colour(i);
                 let points: Vec<(f64, f64)> = s.values.iter().enumerate().filter_map(|(k, v)| v.map(|v| (k as f64, v))).collect();
                 chart
                     .draw_series(PointSeries::of_element(points.iter().copied(), 4, colour.filled(), &|c, s, st| Circle::new(c, s, st)))
