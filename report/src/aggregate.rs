@@ -266,6 +266,7 @@ mod tests {
             headline_episodes: vec![EpisodeScores { method: "TD3-STEPD".into(), suite: "unknown".into(), success, spl }],
             dqn_study: None,
             assessment: None,
+            targets: Vec::new(),
         }
     }
 

@@ -9,6 +9,7 @@
 //! - [`results`]: what a report holds, shared by [`report`] and [`aggregate`].
 //! - [`aggregate`]: the report over several runs (seeds): ranges, IQM, bootstrap intervals.
 //! - [`assess`]: the impact assessment, every method at every world level (`geonav assess`).
+//! - [`targets`]: the disturbed world's targets, for a report with a chain and a map-free bar.
 //! - [`dqn_study`]: the paper's §2.3 study, DQN trained and untrained.
 //! - Figures: [`field_map`] (Fig. 3-2), [`curves`] (Fig. 5.1), [`box_plots`] (Fig. 5.2),
 //!   [`trajectories`] (Fig. 5.3), [`level_curves`] (the assessment's SR and NE against the
@@ -28,6 +29,7 @@ pub mod named_policy;
 mod png_file;
 pub mod report;
 pub mod results;
+pub mod targets;
 pub mod time_series;
 pub mod trajectories;
 

@@ -167,6 +167,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     } else {
         None
     };
+    let targets = crate::targets::score_targets(config, &all, rc.tasks, rc.seed)?;
     let r = ReportResults {
         run,
         tasks_per_suite: rc.tasks,
@@ -179,6 +180,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
         headline_episodes: tables.headline_episodes,
         dqn_study,
         assessment,
+        targets,
     };
     for (name, text) in [("results.json", serde_json::to_string_pretty(&r)?), ("report.md", markdown(&r, config, run_dir))] {
         let path = run_dir.join(name);
@@ -429,6 +431,10 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
             config.world.level.name()
         );
         s.push_str(&crate::assess::markdown(a));
+    }
+    if !r.targets.is_empty() {
+        let _ = writeln!(s, "\n## The disturbed world's targets\n");
+        s.push_str(&crate::targets::markdown(&r.targets, r.tasks_per_suite, r.suite_seed));
     }
     let _ = writeln!(s, "\n## Figures\n");
     for f in &r.figures {

@@ -54,6 +54,9 @@ pub struct ReportResults {
     /// The impact assessment (`report.assess_tasks` above 0): every method at every world level.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub assessment: Option<crate::assess::Assessment>,
+    /// The disturbed world's targets, for a config with a chain and a map-free bar.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub targets: Vec<crate::targets::TargetRow>,
 }
 
 /// A markdown table: a row per method, an SR and an SPL column per suite of `suites`, with the
