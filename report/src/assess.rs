@@ -12,12 +12,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use geonav_common::config::{GoalKnowledge, WorldConfig, WorldLevel, with_student};
+use geonav_common::config::{GoalKnowledge, WorldConfig, WorldLevel};
 use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
 use crate::level_curves::{LevelPanel, LevelSeries, draw_level_curves};
-use crate::report::{COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, score};
+use crate::report::{COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, composite_shown, score};
 
 /// What to assess.
 #[derive(Clone, Debug)]
@@ -115,15 +115,11 @@ pub fn assess(config: &Config, methods: &Methods, opts: &AssessOptions) -> anyho
             breakdown.extend(score_world(&c, &name, methods, opts)?);
         }
     }
-    let report = &config.report;
-    let expressions = [
-        (COMPOSITE_LABEL, report.composite_policy.as_ref().map(|e| with_student(e, "TD3-STEPD"))),
-        (MAP_FREE_LABEL, report.map_free_policy.clone()),
-    ]
-    .into_iter()
-    .filter(|(label, _)| methods.iter().any(|(l, _)| l == label))
-    .filter_map(|(label, expression)| Some((label.to_string(), expression?)))
-    .collect();
+    let expressions = [(COMPOSITE_LABEL, composite_shown(config)), (MAP_FREE_LABEL, config.report.map_free_policy.clone())]
+        .into_iter()
+        .filter(|(label, _)| methods.iter().any(|(l, _)| l == label))
+        .filter_map(|(label, expression)| Some((label.to_string(), expression?)))
+        .collect();
     Ok(Assessment {
         tasks: opts.tasks,
         seed: opts.seed,

@@ -49,6 +49,12 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
 pub const COMPOSITE_LABEL: &str = "TD3-STEPD chain";
 /// The row of `report.map_free_policy` (the map-free bar) in every table.
 pub const MAP_FREE_LABEL: &str = "Map-free bar";
+
+/// `report.composite_policy` as the tables show it under [`COMPOSITE_LABEL`]: the student named
+/// as its own row is.
+pub fn composite_shown(config: &Config) -> Option<String> {
+    config.report.composite_policy.as_ref().map(|e| with_student(e, "TD3-STEPD"))
+}
 /// The methods Fig. 5.3 draws (all of them go into `fig5_3_trajectories_all.png`): the
 /// student, the map-free controller, a bionic method without a map, and the oracle.
 const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
@@ -396,14 +402,13 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
          particle filter over the field map with dead reckoning from a known launch point, steering to the goal it \
          located on the map (it reads the map; beyond the paper). Oracle: straight at the goal from the true positions."
     );
-    if let Some(expression) = &config.report.composite_policy {
+    if let Some(expression) = composite_shown(config) {
         let _ = writeln!(
             s,
-            "\n{COMPOSITE_LABEL}: `{}`, the student within a policy of its own (`report.composite_policy`; beyond the paper): `A>B` flies `A` \
+            "\n{COMPOSITE_LABEL}: `{expression}`, the student within a policy of its own (`report.composite_policy`; beyond the paper): `A>B` flies `A` \
              until its descent stalls (`baselines.parallel_search_stall_steps` readings without F falling below 0.9 of its \
              best, near its best reading) and `B` from there; `P+search` searches around `P` once it stalls; \
-             `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md).",
-            with_student(expression, "TD3-STEPD")
+             `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md)."
         );
     }
     if let Some(expression) = &config.report.map_free_policy {

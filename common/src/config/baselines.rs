@@ -100,9 +100,8 @@ pub struct BaselinesConfig {
     /// positive, a stall test shortened by the sensor's noise that the launch calibration
     /// measured: with a B_H spread of s nT, a stall is this many nT-steps over s steps without
     /// progress (at least `parallel_search_stall_min_steps`, 1 by default), never more than
-    /// `parallel_search_stall_steps`. A noisier sensor's
-    /// descent meets its traps sooner and hides its progress longer, so the next stage takes
-    /// over sooner. Without a spread (no `world.calibration.at_start`, or one reading) it has
+    /// `parallel_search_stall_steps`. A noisier sensor's descent meets its traps sooner and
+    /// hides its progress longer, so the next stage takes over sooner. Without a spread (no `world.calibration.at_start`, or one reading) it has
     /// no effect. 0, the default: off. Not the paper's.
     pub parallel_search_stall_nt_steps: f64,
     /// With `parallel_search_stall_nt_steps`: the shortest stall test the noise makes, steps
@@ -110,8 +109,7 @@ pub struct BaselinesConfig {
     /// shortening a noisy one's: with `parallel_search_stall_steps = 35`,
     /// `parallel_search_stall_nt_steps = 60` and this at 25, a B_H spread of 1 nT (L1) waits
     /// 35 readings and one of 2.4 nT or more (L2's 5 nT, L3's 15) 25. At most
-    /// `parallel_search_stall_steps`.
-    /// Not the paper's.
+    /// `parallel_search_stall_steps`. Not the paper's.
     pub parallel_search_stall_min_steps: u32,
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).

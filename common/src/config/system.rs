@@ -320,15 +320,15 @@ pub struct ReportConfig {
     pub assess_tasks: usize,
     /// Also score the student within this policy expression (`geonav eval --policy`'s syntax,
     /// the word `student` standing for the run's student), in the row `TD3-STEPD chain` of every
-    /// table (the expression itself is written under the table); absent: not scored. Not the paper's. The `robust` preset flies the controller's descent
-    /// first and the student from its first stall on
-    /// (docs/experiments/2026-12-21-handover.md).
+    /// table (the expression itself is written under the table); absent: not scored. Not the
+    /// paper's. The `robust` preset flies the controller's descent first and the student from
+    /// its first stall on (docs/experiments/2026-12-21-handover.md).
     pub composite_policy: Option<String>,
     /// Also score this map-free policy expression (`geonav eval --policy`'s syntax, every
     /// segment `parallel` or a bionic method, flown without a map), in the row `Map-free bar` of
     /// every table (the expression itself is written under the table): the strongest map-free
-    /// method, which the disturbed-world targets' leads are
-    /// measured against; absent: not scored. Not the paper's. The `robust` preset's is the
+    /// method, which the disturbed-world targets' leads are measured against; absent: not
+    /// scored. Not the paper's. The `robust` preset's is the
     /// jumping controller with its memory a share of the predicted distance, turning while it
     /// flies (docs/experiments/2026-12-22-memory-share.md,
     /// docs/experiments/2026-12-22-wide-turn.md).
