@@ -173,7 +173,7 @@ pub fn write_report(run_dir: &Path, config: &Config) -> anyhow::Result<ReportRes
     } else {
         None
     };
-    let targets = crate::targets::score_targets(config, &all, rc.tasks, rc.seed)?;
+    let targets = crate::targets::score_targets(config, &all, &tables.evaluations, rc.tasks, rc.seed)?;
     let r = ReportResults {
         run,
         tasks_per_suite: rc.tasks,

@@ -5,13 +5,15 @@
 //! over the strongest map-free method scored here (the bar and the parallel controller) at L2
 //! and L3 (at least 50 per mille). The bionic methods without a map are far behind both and are
 //! not scored again. Each level is the config's world at that level (`Config::at_world_level`,
-//! which keeps its calibration), on the report's tasks and seed; docs/disturbed-world.md says
-//! where the numbers come from.
+//! which keeps its calibration), on the report's tasks and seed; the level that is the config's
+//! own world takes the report's tables as they are. docs/disturbed-world.md says where the
+//! numbers come from.
 
 use std::fmt::Write as _;
 
 use anyhow::Context;
 use geonav_common::config::WorldLevel;
+use geonav_common::metrics::SuiteSummary;
 use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
@@ -39,8 +41,10 @@ impl TargetRow {
 }
 
 /// The targets for `methods` (the report's, the chain and the rivals among them), on `n`
-/// tasks of suite seed `seed`; empty if the chain or the bar is not among them.
-pub fn score_targets(config: &Config, methods: &Methods, n: usize, seed: u64) -> anyhow::Result<Vec<TargetRow>> {
+/// tasks of suite seed `seed`; empty if the chain or the bar is not among them. `known`: the
+/// report's own evaluations (in the config's world, on the same tasks), taken as they are at
+/// the level that is the config's world rather than scored again.
+pub fn score_targets(config: &Config, methods: &Methods, known: &[SuiteSummary], n: usize, seed: u64) -> anyhow::Result<Vec<TargetRow>> {
     let find = |label: &str| methods.iter().find(|(l, _)| l == label);
     let (Some(chain), Some(_)) = (find(COMPOSITE_LABEL), find(MAP_FREE_LABEL)) else {
         return Ok(Vec::new());
@@ -48,26 +52,26 @@ pub fn score_targets(config: &Config, methods: &Methods, n: usize, seed: u64) ->
     let rivals: Vec<_> = MAP_FREE_RIVALS.iter().filter_map(|r| find(r)).collect();
     let mut rows = Vec::new();
     for level in [WorldLevel::L1, WorldLevel::L2, WorldLevel::L3] {
-        let world = World::new(config.at_world_level(level)).with_context(|| format!("setting up world {}", level.name()))?;
+        let at_level = config.at_world_level(level);
+        let known_here = if at_level.world == config.world { known } else { &[] };
+        let world = World::new(at_level).with_context(|| format!("setting up world {}", level.name()))?;
         let sr = |label: &str, policy: &crate::named_policy::NamedPolicy, suite: &str| -> anyhow::Result<(f64, f64)> {
+            if let Some(s) = known_here.iter().find(|s| s.policy == label && s.suite == suite) {
+                return Ok((s.sr_permille, s.spl_permille));
+            }
             let (s, _) = score(&world, suite, label, policy, n, seed)?;
             Ok((s.sr_permille, s.spl_permille))
         };
         let (unknown_sr, unknown_spl) = sr(&chain.0, &chain.1, "unknown")?;
         let l = level.name();
-        match level {
-            WorldLevel::L1 => {
-                let (long_sr, _) = sr(&chain.0, &chain.1, "long")?;
-                rows.push(TargetRow::new("L1 unknown SR", unknown_sr, 990.0, String::new()));
+        if matches!(level, WorldLevel::L1 | WorldLevel::L2) {
+            let (long_sr, _) = sr(&chain.0, &chain.1, "long")?;
+            let [unknown_asked, long_asked] = if level == WorldLevel::L1 { [990.0, 950.0] } else { [950.0, 850.0] };
+            rows.push(TargetRow::new(&format!("{l} unknown SR"), unknown_sr, unknown_asked, String::new()));
+            if level == WorldLevel::L1 {
                 rows.push(TargetRow::new("L1 unknown SPL", unknown_spl, 900.0, String::new()));
-                rows.push(TargetRow::new("L1 long SR", long_sr, 950.0, String::new()));
             }
-            WorldLevel::L2 => {
-                let (long_sr, _) = sr(&chain.0, &chain.1, "long")?;
-                rows.push(TargetRow::new("L2 unknown SR", unknown_sr, 950.0, String::new()));
-                rows.push(TargetRow::new("L2 long SR", long_sr, 850.0, String::new()));
-            }
-            _ => {}
+            rows.push(TargetRow::new(&format!("{l} long SR"), long_sr, long_asked, String::new()));
         }
         if matches!(level, WorldLevel::L2 | WorldLevel::L3) {
             let mut best: Option<(f64, &str)> = None;
@@ -118,7 +122,7 @@ mod tests {
         let named = |name: &str| policy_by_name(name, obs_dim, &config.baselines, config.motion.max_step_km).unwrap();
         // The oracle stands in for the chain and the controller for the bar: 4 tasks a suite.
         let methods: Methods = vec![(COMPOSITE_LABEL.into(), named("oracle")), (MAP_FREE_LABEL.into(), named("parallel"))];
-        let rows = score_targets(&config, &methods, 4, 11).unwrap();
+        let rows = score_targets(&config, &methods, &[], 4, 11).unwrap();
         let targets: Vec<&str> = rows.iter().map(|r| r.target.as_str()).collect();
         assert_eq!(
             targets,
@@ -137,7 +141,26 @@ mod tests {
         let lead = &rows[5];
         assert!(lead.note.starts_with("1000 against ") && lead.note.ends_with("(Map-free bar)"), "{lead:?}");
         assert_eq!(lead.met, lead.measured >= 50.0);
-        assert!(score_targets(&config, &methods[..1].to_vec(), 4, 11).unwrap().is_empty(), "no bar, no targets");
+        assert!(score_targets(&config, &methods[..1].to_vec(), &[], 4, 11).unwrap().is_empty(), "no bar, no targets");
+    }
+
+    #[test]
+    fn the_level_that_is_the_config_s_world_takes_the_report_s_own_evaluations() {
+        let config = Config::default().at_world_level(WorldLevel::L2);
+        let obs_dim = World::new(config.clone()).unwrap().env_spec("unknown").unwrap().obs_dim();
+        let named = |name: &str| policy_by_name(name, obs_dim, &config.baselines, config.motion.max_step_km).unwrap();
+        let methods: Methods = vec![(COMPOSITE_LABEL.into(), named("oracle")), (MAP_FREE_LABEL.into(), named("parallel"))];
+        // What the report measured in its own world (L2): marked by an SR no oracle scores.
+        let known = |suite: &str, sr: f64| {
+            let (mut s, _) = score(&World::new(config.clone()).unwrap(), suite, COMPOSITE_LABEL, &methods[0].1, 2, 11).unwrap();
+            s.sr_permille = sr;
+            s
+        };
+        let rows = score_targets(&config, &methods, &[known("unknown", 123.0), known("long", 456.0)], 4, 11).unwrap();
+        let measured = |target: &str| rows.iter().find(|r| r.target == target).unwrap().measured;
+        assert_eq!((measured("L2 unknown SR"), measured("L2 long SR")), (123.0, 456.0), "{rows:?}");
+        // The other levels are other worlds: scored afresh.
+        assert_eq!((measured("L1 unknown SR"), measured("L1 long SR")), (1000.0, 1000.0), "{rows:?}");
     }
 
     #[test]

@@ -101,8 +101,9 @@ pub struct BaselinesConfig {
     /// measured: with a B_H spread of s nT, a stall is this many nT-steps over s steps without
     /// progress (at least `parallel_search_stall_min_steps`, 1 by default), never more than
     /// `parallel_search_stall_steps`. A noisier sensor's descent meets its traps sooner and
-    /// hides its progress longer, so the next stage takes over sooner. Without a spread (no `world.calibration.at_start`, or one reading) it has
-    /// no effect. 0, the default: off. Not the paper's.
+    /// hides its progress longer, so the next stage takes over sooner. Without a spread (no
+    /// `world.calibration.at_start`, or one reading) it has no effect. 0, the default: off. Not
+    /// the paper's.
     pub parallel_search_stall_nt_steps: f64,
     /// With `parallel_search_stall_nt_steps`: the shortest stall test the noise makes, steps
     /// (1, the default). Above 1, the rule lengthens a quiet sensor's test instead of only
