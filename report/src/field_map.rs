@@ -1,5 +1,7 @@
 //! The paper's Fig. 3-2: total intensity F over the map, with the training regions drawn and
-//! labelled, and a colour bar in nT; and the same map of the anomaly, F minus the main field's.
+//! labelled, and a colour bar in nT; and the same map of the anomaly, F minus the main field's,
+//! its colours spanning the central 98% of its values about zero (a few local anomalies of
+//! hundreds of nT would otherwise leave the tens of nT between them one colour).
 
 use std::path::Path;
 
@@ -21,7 +23,7 @@ pub struct LabelledRegion<'a> {
 
 /// Draws F over `grid` (which covers `map`) with `regions` outlined, to a PNG at `out`.
 pub fn draw_field_map(out: &Path, grid: &Grid, map: Bounds, regions: &[LabelledRegion<'_>], title: &str) -> Result<(), FigureError> {
-    draw_map(out, map, regions, title, "F (nT)", &|p| grid.cell(grid.locate_clamped(p)).f_nt as f64)
+    draw_map(out, map, regions, title, "F (nT)", ColourRange::Full, &|p| grid.cell(grid.locate_clamped(p)).f_nt as f64)
 }
 
 /// Draws the anomaly over `grid`: its F at each node minus the main field's F there (`model`).
@@ -33,11 +35,24 @@ pub fn draw_anomaly_map(
     regions: &[LabelledRegion<'_>],
     title: &str,
 ) -> Result<(), FigureError> {
-    draw_map(out, map, regions, title, "dF (nT)", &|p| {
+    draw_map(out, map, regions, title, "dF (nT), 98%", ColourRange::Symmetric { share: ANOMALY_SHARE }, &|p| {
         let c = grid.locate_clamped(p);
         let node = grid.position(c);
         grid.cell(c).f_nt as f64 - model.at_unchecked(node.lon, node.lat).f_nt
     })
+}
+
+/// The share of the anomaly's values its colours span: the rest, the strongest, saturate.
+const ANOMALY_SHARE: f64 = 0.98;
+
+/// The values a map's colours span.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ColourRange {
+    /// From the least value to the greatest.
+    Full,
+    /// From `-a` to `a`, `a` the magnitude that `share` of the values stay within; the values
+    /// beyond take the end colours.
+    Symmetric { share: f64 },
 }
 
 /// Draws `value` over `map` with `regions` outlined and a colour bar captioned `bar_caption`.
@@ -47,6 +62,7 @@ fn draw_map(
     regions: &[LabelledRegion<'_>],
     title: &str,
     bar_caption: &str,
+    range: ColourRange,
     value: &dyn Fn(LonLat) -> f64,
 ) -> Result<(), FigureError> {
     ensure_font()?;
@@ -56,8 +72,9 @@ fn draw_map(
         let (main, bar) = root.split_horizontally(1060);
 
         let raster = Raster::sample(value, map, 450, 250);
-        let (cols, dlon, dlat, lo, hi) = (raster.cols, raster.dlon, raster.dlat, raster.lo, raster.hi);
-        let colour = |v: f64| ViridisRGB::get_color_normalized(v, lo, hi.max(lo + 1e-9));
+        let (cols, dlon, dlat) = (raster.cols, raster.dlon, raster.dlat);
+        let [lo, hi] = raster.span(range);
+        let colour = |v: f64| ViridisRGB::get_color_normalized(v.clamp(lo, hi), lo, hi.max(lo + 1e-9));
 
         let mut chart = ChartBuilder::on(&main)
             .caption(title, (FAMILY, 26))
@@ -126,6 +143,23 @@ impl Raster {
         let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         Self { values, cols, dlon, dlat, lo, hi }
     }
+
+    /// The values the colours span, as `range` asks.
+    fn span(&self, range: ColourRange) -> [f64; 2] {
+        match range {
+            ColourRange::Full => [self.lo, self.hi],
+            ColourRange::Symmetric { share } => {
+                let mut magnitudes: Vec<f64> = self.values.iter().map(|v| v.abs()).filter(|v| v.is_finite()).collect();
+                if magnitudes.is_empty() {
+                    return [self.lo, self.hi];
+                }
+                magnitudes.sort_by(f64::total_cmp);
+                let k = ((share.clamp(0.0, 1.0) * magnitudes.len() as f64).ceil() as usize).clamp(1, magnitudes.len());
+                let a = magnitudes[k - 1].max(1e-9);
+                [-a, a]
+            }
+        }
+    }
 }
 
 /// The colour bar from `lo` to `hi` nT, in viridis.
@@ -162,4 +196,26 @@ fn draw_colour_bar(
     }))
     .map_err(&err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn raster(values: Vec<f64>) -> Raster {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Raster { cols: values.len(), values, dlon: 1.0, dlat: 1.0, lo, hi }
+    }
+
+    #[test]
+    fn a_few_strong_anomalies_saturate_instead_of_stretching_the_colours() {
+        // 98 values within 50 nT, one at +400 and one at -900: the colours span +-50.
+        let mut values: Vec<f64> = (0..98).map(|k| -49.0 + k as f64).collect();
+        values.extend([400.0, -900.0]);
+        let r = raster(values);
+        assert_eq!(r.span(ColourRange::Full), [-900.0, 400.0]);
+        assert_eq!(r.span(ColourRange::Symmetric { share: 0.98 }), [-49.0, 49.0]);
+        assert_eq!(r.span(ColourRange::Symmetric { share: 1.0 }), [-900.0, 900.0]);
+    }
 }
