@@ -17,7 +17,7 @@ use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
 use crate::level_curves::{LevelPanel, LevelSeries, draw_level_curves};
-use crate::report::{COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, composite_shown, score};
+use crate::report::{CHAIN_LESS_STUDENT_LABEL, COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, composite_shown, score};
 
 /// What to assess.
 #[derive(Clone, Debug)]
@@ -115,11 +115,16 @@ pub fn assess(config: &Config, methods: &Methods, opts: &AssessOptions) -> anyho
             breakdown.extend(score_world(&c, &name, methods, opts)?);
         }
     }
-    let expressions = [(COMPOSITE_LABEL, composite_shown(config)), (MAP_FREE_LABEL, config.report.map_free_policy.clone())]
-        .into_iter()
-        .filter(|(label, _)| methods.iter().any(|(l, _)| l == label))
-        .filter_map(|(label, expression)| Some((label.to_string(), expression?)))
-        .collect();
+    let ablation = config.report.composite_policy.as_deref().and_then(geonav_common::config::without_student);
+    let expressions = [
+        (COMPOSITE_LABEL, composite_shown(config)),
+        (CHAIN_LESS_STUDENT_LABEL, ablation),
+        (MAP_FREE_LABEL, config.report.map_free_policy.clone()),
+    ]
+    .into_iter()
+    .filter(|(label, _)| methods.iter().any(|(l, _)| l == label))
+    .filter_map(|(label, expression)| Some((label.to_string(), expression?)))
+    .collect();
     Ok(Assessment {
         tasks: opts.tasks,
         seed: opts.seed,

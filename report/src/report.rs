@@ -19,7 +19,7 @@ use crate::curves::{Curve, draw_reward_curve_panels, read_episodes_csv};
 use crate::field_map::{LabelledRegion, draw_field_map};
 use crate::trajectories::{TaskPaths, draw_trajectories};
 use anyhow::Context;
-use geonav_common::config::{BaselinesConfig, Sensing, with_student};
+use geonav_common::config::{BaselinesConfig, Sensing, with_student, without_student};
 use geonav_common::evaluate::{evaluate, run_episode};
 use geonav_common::metrics::{EpisodeMetrics, SuiteSummary};
 use geonav_common::policy::Policy;
@@ -49,6 +49,9 @@ pub fn teacher_dirs(run_dir: &Path, config: &Config) -> Vec<(String, PathBuf)> {
 pub const COMPOSITE_LABEL: &str = "TD3-STEPD chain";
 /// The row of `report.map_free_policy` (the map-free bar) in every table.
 pub const MAP_FREE_LABEL: &str = "Map-free bar";
+/// The row of `report.composite_policy` less its student (its map-free stages alone, where they
+/// are all map-free): what the chain scores without its learned part.
+pub const CHAIN_LESS_STUDENT_LABEL: &str = "Chain less student";
 
 /// `report.composite_policy` as the tables show it under [`COMPOSITE_LABEL`]: the student named
 /// as its own row is.
@@ -85,6 +88,11 @@ pub fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Resul
             let composite = policy_by_name(&with_student(expression, student), obs_dim, &config.baselines, config.motion.max_step_km)
                 .with_context(|| format!("report.composite_policy {expression:?}"))?;
             others.push((COMPOSITE_LABEL.to_string(), composite));
+            if let Some(ablation) = without_student(expression) {
+                let p = policy_by_name(&ablation, obs_dim, &config.baselines, config.motion.max_step_km)
+                    .with_context(|| format!("report.composite_policy {expression:?} less its student"))?;
+                others.push((CHAIN_LESS_STUDENT_LABEL.to_string(), p));
+            }
         }
         others.insert(0, ("TD3-STEPD".to_string(), p));
     }
@@ -409,6 +417,13 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
              until its descent stalls (`baselines.parallel_search_stall_steps` readings without F falling below 0.9 of its \
              best, near its best reading) and `B` from there; `P+search` searches around `P` once it stalls; \
              `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md)."
+        );
+    }
+    if let Some(expression) = config.report.composite_policy.as_deref().and_then(without_student) {
+        let _ = writeln!(
+            s,
+            "\n{CHAIN_LESS_STUDENT_LABEL}: `{expression}`, the same chain without its student: its map-free stages alone, which \
+             show what the student adds (a map-free method, counted among the rivals of the disturbed-world targets' leads)."
         );
     }
     if let Some(expression) = &config.report.map_free_policy {

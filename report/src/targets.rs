@@ -17,10 +17,11 @@ use geonav_common::metrics::SuiteSummary;
 use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
-use crate::report::{COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, score};
+use crate::report::{CHAIN_LESS_STUDENT_LABEL, COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, score};
 
-/// Map-free methods whose SR the lead is measured against, by their rows.
-const MAP_FREE_RIVALS: [&str; 2] = [MAP_FREE_LABEL, "Parallel"];
+/// Map-free methods whose SR the lead is measured against, by their rows: the bar, the
+/// controller, and the chain less its student (its map-free stages alone).
+const MAP_FREE_RIVALS: [&str; 3] = [MAP_FREE_LABEL, "Parallel", CHAIN_LESS_STUDENT_LABEL];
 
 /// One target: what it asks, what was measured, and whether that meets it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -142,6 +143,13 @@ mod tests {
         assert!(lead.note.starts_with("1000 against ") && lead.note.ends_with("(Map-free bar)"), "{lead:?}");
         assert_eq!(lead.met, lead.measured >= 50.0);
         assert!(score_targets(&config, &methods[..1].to_vec(), &[], 4, 11).unwrap().is_empty(), "no bar, no targets");
+        // The chain less its student is a rival too: here the oracle stands in for it, so the
+        // lead is over it, and nil.
+        let mut with_ablation = methods.clone();
+        with_ablation.push((CHAIN_LESS_STUDENT_LABEL.into(), named("oracle")));
+        let rows = score_targets(&config, &with_ablation, &[], 4, 11).unwrap();
+        let lead = &rows[5];
+        assert!(lead.note.ends_with(&format!("({CHAIN_LESS_STUDENT_LABEL})")) && lead.measured == 0.0 && !lead.met, "{lead:?}");
     }
 
     #[test]

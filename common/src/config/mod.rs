@@ -45,7 +45,9 @@ pub use motion::{ControllerResidual, MotionConfig, StepReference, YawReference};
 pub use observation::{ObservationConfig, ObservationMode};
 pub use reward::{IntrinsicScale, Potential, RewardConfig, RewardMode, teacher_id};
 pub use roles::{DistillerConfig, TeacherConfig};
-pub use system::{Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity, policy_base, with_student};
+pub use system::{
+    Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity, policy_base, with_student, without_student,
+};
 pub use td3::{OutputInit, Td3Config};
 pub use train::{TeacherChoice, TrainConfig};
 pub use world::{

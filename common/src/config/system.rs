@@ -322,13 +322,16 @@ pub struct ReportConfig {
     /// the word `student` standing for the run's student), in the row `TD3-STEPD chain` of every
     /// table (the expression itself is written under the table); absent: not scored. Not the
     /// paper's. The `robust` preset flies the controller's descent first and the student from
-    /// its first stall on (docs/experiments/2026-12-21-handover.md).
+    /// its first stall on (docs/experiments/2026-12-21-handover.md). Where every other segment
+    /// is map-free, the same expression less its student segments is scored too, in the row
+    /// `Chain less student`: what the chain scores without its learned part, a map-free rival
+    /// for the disturbed-world targets' leads.
     pub composite_policy: Option<String>,
     /// Also score this map-free policy expression (`geonav eval --policy`'s syntax, every
     /// segment `parallel` or a bionic method, flown without a map), in the row `Map-free bar` of
-    /// every table (the expression itself is written under the table): the strongest map-free
-    /// method, which the disturbed-world targets' leads are measured against; absent: not
-    /// scored. Not the paper's. The `robust` preset's is the
+    /// every table (the expression itself is written under the table): a strong map-free
+    /// method, one of the rivals the disturbed-world targets' leads are measured against (with
+    /// the controller and the chain less its student); absent: not scored. Not the paper's. The `robust` preset's is the
     /// jumping controller with its memory a share of the predicted distance, turning while it
     /// flies (docs/experiments/2026-12-22-memory-share.md,
     /// docs/experiments/2026-12-22-wide-turn.md).
@@ -344,6 +347,16 @@ pub fn policy_base(segment: &str) -> &str {
     let end = segment.find('{').unwrap_or(segment.len());
     let base = &segment[..end];
     base.strip_suffix("+search").unwrap_or(base).trim()
+}
+
+/// `expression` without its segments that name `student`: the chain's map-free stages alone,
+/// the ablation that shows what the student adds. `None` if nothing is left, nothing was taken
+/// out, or a segment left is not map-free (one of [`MAP_FREE_POLICIES`]).
+pub fn without_student(expression: &str) -> Option<String> {
+    let segments: Vec<&str> = expression.split('>').collect();
+    let kept: Vec<&str> = segments.iter().copied().filter(|segment| policy_base(segment) != "student").collect();
+    let map_free = kept.iter().all(|segment| MAP_FREE_POLICIES.contains(&policy_base(segment)));
+    (!kept.is_empty() && kept.len() < segments.len() && map_free).then(|| kept.join(">"))
 }
 
 /// `expression` with every segment that names `student` naming `replacement` instead.
@@ -392,6 +405,23 @@ impl ReportConfig {
 #[cfg(test)]
 mod composite_tests {
     use super::*;
+
+    #[test]
+    fn a_chain_less_its_student_keeps_its_map_free_stages_only() {
+        assert_eq!(
+            without_student(
+                "parallel{parallel_trust=0.03}>student{parallel_search_stall_steps=25}>parallel+search{parallel_search_jump_km=25}"
+            )
+            .as_deref(),
+            Some("parallel{parallel_trust=0.03}>parallel+search{parallel_search_jump_km=25}")
+        );
+        assert_eq!(without_student("student>pso+search").as_deref(), Some("pso+search"));
+        // Nothing left, nothing taken out, or a learned stage left: no ablation.
+        assert_eq!(without_student("student"), None);
+        assert_eq!(without_student("parallel>pso"), None);
+        assert_eq!(without_student("parallel>student>results/other/student"), None);
+        assert_eq!(without_student("oracle>student"), None);
+    }
 
     #[test]
     fn the_word_student_names_the_run_s_student_in_every_segment_and_only_there() {
