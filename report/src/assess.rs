@@ -17,7 +17,7 @@ use geonav_common::{Config, World};
 use serde::{Deserialize, Serialize};
 
 use crate::level_curves::{LevelPanel, LevelSeries, draw_level_curves};
-use crate::report::{CHAIN_LESS_STUDENT_LABEL, COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, composite_shown, score};
+use crate::report::{CHAIN_LESS_STUDENT_LABEL, COMPOSITE_LABEL, MAP_FREE_LABEL, Methods, chain_less_student, composite_shown, score};
 
 /// What to assess.
 #[derive(Clone, Debug)]
@@ -115,10 +115,9 @@ pub fn assess(config: &Config, methods: &Methods, opts: &AssessOptions) -> anyho
             breakdown.extend(score_world(&c, &name, methods, opts)?);
         }
     }
-    let ablation = config.report.composite_policy.as_deref().and_then(geonav_common::config::without_student);
     let expressions = [
         (COMPOSITE_LABEL, composite_shown(config)),
-        (CHAIN_LESS_STUDENT_LABEL, ablation),
+        (CHAIN_LESS_STUDENT_LABEL, chain_less_student(config)),
         (MAP_FREE_LABEL, config.report.map_free_policy.clone()),
     ]
     .into_iter()

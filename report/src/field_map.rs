@@ -139,6 +139,11 @@ impl Raster {
                 values.push(value(p));
             }
         }
+        Self::of(values, cols, dlon, dlat)
+    }
+
+    /// A raster of `values`, with their range.
+    fn of(values: Vec<f64>, cols: usize, dlon: f64, dlat: f64) -> Self {
         let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         Self { values, cols, dlon, dlat, lo, hi }
@@ -202,18 +207,12 @@ fn draw_colour_bar(
 mod tests {
     use super::*;
 
-    fn raster(values: Vec<f64>) -> Raster {
-        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Raster { cols: values.len(), values, dlon: 1.0, dlat: 1.0, lo, hi }
-    }
-
     #[test]
     fn a_few_strong_anomalies_saturate_instead_of_stretching_the_colours() {
         // 98 values within 50 nT, one at +400 and one at -900: the colours span +-50.
         let mut values: Vec<f64> = (0..98).map(|k| -49.0 + k as f64).collect();
         values.extend([400.0, -900.0]);
-        let r = raster(values);
+        let r = Raster::of(values.clone(), values.len(), 1.0, 1.0);
         assert_eq!(r.span(ColourRange::Full), [-900.0, 400.0]);
         assert_eq!(r.span(ColourRange::Symmetric { share: 0.98 }), [-49.0, 49.0]);
         assert_eq!(r.span(ColourRange::Symmetric { share: 1.0 }), [-900.0, 900.0]);

@@ -58,6 +58,13 @@ pub const CHAIN_LESS_STUDENT_LABEL: &str = "Chain less student";
 pub fn composite_shown(config: &Config) -> Option<String> {
     config.report.composite_policy.as_ref().map(|e| with_student(e, "TD3-STEPD"))
 }
+
+/// `report.composite_policy` less its student, the row [`CHAIN_LESS_STUDENT_LABEL`] (where its
+/// other stages are all map-free).
+pub fn chain_less_student(config: &Config) -> Option<String> {
+    config.report.composite_policy.as_deref().and_then(without_student)
+}
+
 /// The methods Fig. 5.3 draws (all of them go into `fig5_3_trajectories_all.png`): the
 /// student, the map-free controller, a bionic method without a map, and the oracle.
 const READABLE_PATHS: [&str; 4] = ["TD3-STEPD", "Parallel", "PSO", "Oracle"];
@@ -88,7 +95,7 @@ pub fn methods(run_dir: &Path, config: &Config, obs_dim: usize) -> anyhow::Resul
             let composite = policy_by_name(&with_student(expression, student), obs_dim, &config.baselines, config.motion.max_step_km)
                 .with_context(|| format!("report.composite_policy {expression:?}"))?;
             others.push((COMPOSITE_LABEL.to_string(), composite));
-            if let Some(ablation) = without_student(expression) {
+            if let Some(ablation) = chain_less_student(config) {
                 let p = policy_by_name(&ablation, obs_dim, &config.baselines, config.motion.max_step_km)
                     .with_context(|| format!("report.composite_policy {expression:?} less its student"))?;
                 others.push((CHAIN_LESS_STUDENT_LABEL.to_string(), p));
@@ -419,7 +426,7 @@ fn markdown(r: &ReportResults, config: &Config, run_dir: &Path) -> String {
              `P{{key=value}}` sets `[baselines]` keys for `P` (docs/baselines.md)."
         );
     }
-    if let Some(expression) = config.report.composite_policy.as_deref().and_then(without_student) {
+    if let Some(expression) = chain_less_student(config) {
         let _ = writeln!(
             s,
             "\n{CHAIN_LESS_STUDENT_LABEL}: `{expression}`, the same chain without its student: its map-free stages alone, which \

@@ -331,9 +331,9 @@ pub struct ReportConfig {
     /// segment `parallel` or a bionic method, flown without a map), in the row `Map-free bar` of
     /// every table (the expression itself is written under the table): a strong map-free
     /// method, one of the rivals the disturbed-world targets' leads are measured against (with
-    /// the controller and the chain less its student); absent: not scored. Not the paper's. The `robust` preset's is the
-    /// jumping controller with its memory a share of the predicted distance, turning while it
-    /// flies (docs/experiments/2026-12-22-memory-share.md,
+    /// the controller and the chain less its student); absent: not scored. Not the paper's. The
+    /// `robust` preset's is the jumping controller with its memory a share of the predicted
+    /// distance, turning while it flies (docs/experiments/2026-12-22-memory-share.md,
     /// docs/experiments/2026-12-22-wide-turn.md).
     pub map_free_policy: Option<String>,
 }
@@ -349,13 +349,18 @@ pub fn policy_base(segment: &str) -> &str {
     base.strip_suffix("+search").unwrap_or(base).trim()
 }
 
+/// The first of `segments` that is not map-free (not one of [`MAP_FREE_POLICIES`]), if any.
+fn first_not_map_free<'a>(mut segments: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    segments.find(|segment| !MAP_FREE_POLICIES.contains(&policy_base(segment)))
+}
+
 /// `expression` without its segments that name `student`: the chain's map-free stages alone,
 /// the ablation that shows what the student adds. `None` if nothing is left, nothing was taken
 /// out, or a segment left is not map-free (one of [`MAP_FREE_POLICIES`]).
 pub fn without_student(expression: &str) -> Option<String> {
     let segments: Vec<&str> = expression.split('>').collect();
     let kept: Vec<&str> = segments.iter().copied().filter(|segment| policy_base(segment) != "student").collect();
-    let map_free = kept.iter().all(|segment| MAP_FREE_POLICIES.contains(&policy_base(segment)));
+    let map_free = first_not_map_free(kept.iter().copied()).is_none();
     (!kept.is_empty() && kept.len() < segments.len() && map_free).then(|| kept.join(">"))
 }
 
@@ -391,7 +396,7 @@ impl ReportConfig {
             return Err(ConfigError::Invalid(format!("report.composite_policy {p:?} names no `student` (e.g. \"parallel>student\")")));
         }
         if let Some(p) = &self.map_free_policy
-            && let Some(segment) = p.split('>').find(|segment| !MAP_FREE_POLICIES.contains(&policy_base(segment)))
+            && let Some(segment) = first_not_map_free(p.split('>'))
         {
             return Err(ConfigError::Invalid(format!(
                 "report.map_free_policy {p:?}: {:?} is not map-free (each segment one of {MAP_FREE_POLICIES:?})",
