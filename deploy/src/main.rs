@@ -9,6 +9,12 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args = cli::Cli::parse_keeping_every_layer(std::env::args_os());
     init_logging(args.global.verbose);
+    if let Some((dropped, level)) = geonav_common::config::load::dropped_by_a_later_level(&args.global.overrides) {
+        eprintln!(
+            "error: --set {dropped} comes before --set {level}, which starts the level's sources afresh and would drop it: put it after the level"
+        );
+        return ExitCode::from(2);
+    }
     let result = match args.command {
         cli::Command::Field(a) => commands::field::run(&args.global, a),
         cli::Command::Config(a) => commands::config::run(&args.global, a),

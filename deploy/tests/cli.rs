@@ -245,6 +245,10 @@ fn bad_input_gives_one_line_errors() {
     assert_clean_error(&geonav(&["field", "--lon", "100", "--lat", "-20", "--date", "2031-01-01"]), "2031-01-01");
     assert_clean_error(&geonav(&["field", "--lon", "100"]), "--lat");
     assert_clean_error(&geonav(&["eval", "--policy", "oracle", "--suite", "A", "--set", "reward.alpah=3"]), "alpah");
+    // A source's key that a later world.level would drop without effect is named.
+    let dropped =
+        ["eval", "--policy", "oracle", "--suite", "A", "--tasks", "2", "--set", "world.sq.enabled=false", "--set", "world.level=L2"];
+    assert_clean_error(&geonav(&dropped), "--set world.sq.enabled=false comes before --set world.level=L2");
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("bad.toml");
     std::fs::write(&cfg, "[reward]\nzeta = 0.01\nbogus_key = 1\n").unwrap();

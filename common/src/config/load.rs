@@ -120,10 +120,35 @@ pub fn override_arg<T: Serialize + ?Sized>(key: &str, value: &T) -> String {
 /// not a level's business (`seed`, `goal`, `speed_kmh`, `start_dates`) stay.
 fn forget_level_keys(table: &mut toml::Table) {
     if let Some(toml::Value::Table(world)) = table.get_mut("world") {
-        for source in ["lithosphere", "anomalies", "sq", "storm", "sensor"] {
+        for source in LEVEL_SOURCES {
             world.remove(source);
         }
     }
+}
+
+/// The `[world]` tables a level sets, which a later `world.level` starts afresh.
+pub const LEVEL_SOURCES: [&str; 5] = ["lithosphere", "anomalies", "sq", "storm", "sensor"];
+
+/// The first override of `overrides` (`key=value`, in order) that sets a level's key (under
+/// [`LEVEL_SOURCES`]) and that a later `world.level` override then drops, with that override:
+/// what a command line should refuse, since the key would have no effect.
+pub fn dropped_by_a_later_level(overrides: &[String]) -> Option<(&str, &str)> {
+    let key = |o: &str| o.split_once('=').map_or(o, |(k, _)| k).trim().to_string();
+    let mut earliest: Option<&str> = None;
+    for o in overrides {
+        let k = key(o);
+        if k == "world.level" {
+            if let Some(dropped) = earliest {
+                return Some((dropped, o.as_str()));
+            }
+        } else if LEVEL_SOURCES
+            .iter()
+            .any(|s| k.strip_prefix("world.").and_then(|r| r.strip_prefix(s)).is_some_and(|r| r.is_empty() || r.starts_with('.')))
+        {
+            earliest = earliest.or(Some(o.as_str()));
+        }
+    }
+    None
 }
 
 /// Lays the `[world]` keys that are set over the section `world.level` names, so that a level
@@ -186,6 +211,17 @@ mod tests {
     use std::path::Path;
 
     use super::*;
+
+    #[test]
+    fn a_source_key_before_a_later_world_level_is_named_and_one_after_it_is_not() {
+        let o = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let before = o(&["world.seed=3", "world.sq.enabled=false", "world.level=\"L2\""]);
+        assert_eq!(dropped_by_a_later_level(&before), Some(("world.sq.enabled=false", "world.level=\"L2\"")));
+        assert_eq!(dropped_by_a_later_level(&o(&["world.level=L2", "world.sensor.noise_nt=3"])), None);
+        // Keys that are not a level's, or that only share a prefix, stay.
+        assert_eq!(dropped_by_a_later_level(&o(&["world.seed=4", "world.sqx=1", "world.level=L2"])), None);
+        assert_eq!(dropped_by_a_later_level(&o(&["world.storm.enabled=true"])), None);
+    }
 
     #[test]
     fn a_later_world_level_starts_the_sources_afresh_and_later_keys_still_win() {

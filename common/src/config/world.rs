@@ -126,7 +126,8 @@ pub enum GoalKnowledge {
 pub struct WorldConfig {
     /// A named preset of every key of this section (`"L0"` ... `"L4"`); keys set beside it or in
     /// a later layer replace the level's, and setting it drops the sources' keys of earlier
-    /// layers. `"L0"` is the paper's ideal world.
+    /// layers (so `geonav` refuses a `--set` of a source's key before `--set world.level`, which
+    /// would have no effect). `"L0"` is the paper's ideal world.
     pub level: WorldLevel,
     /// Draws the random anomaly field (the same seed, the same crust for every method and run).
     pub seed: u64,
