@@ -27,9 +27,9 @@ pub struct LevelPanel {
 const LEGEND_WIDTH: u32 = 300;
 
 /// Series colours, well apart for the dozen methods a report has (matplotlib's `tab10`, then
-/// black, a light blue, an indigo and a light green, so that the
-/// thirteenth method, the oracle in an assessment, is not a lighter orange beside the second);
-/// more methods than these take Palette99's.
+/// black, a light blue, an indigo and a light green, so that the thirteenth method, the oracle
+/// in an assessment, is not a lighter orange beside the second); more methods than these take
+/// Palette99's.
 const COLOURS: [(u8, u8, u8); 14] = [
     (31, 119, 180),
     (255, 127, 14),

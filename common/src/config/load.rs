@@ -81,7 +81,7 @@ fn load_layers(layers: &[Layer], overrides: &[String]) -> Result<Config, ConfigE
         merge(&mut table, t);
     }
     for item in overrides {
-        if item.split_once('=').is_some_and(|(k, _)| k.trim() == "world.level") {
+        if override_key(item) == "world.level" {
             forget_level_keys(&mut table);
         }
         // Each override is checked on its own too, so that an unknown key is named as the
@@ -89,7 +89,7 @@ fn load_layers(layers: &[Layer], overrides: &[String]) -> Result<Config, ConfigE
         let mut alone = toml::Table::new();
         apply_override(&mut alone, item)?;
         if let Err(e) = toml::Value::Table(alone).try_into::<Config>() {
-            let key = item.split_once('=').map_or(item.as_str(), |(k, _)| k.trim()).to_string();
+            let key = override_key(item).to_string();
             return Err(ConfigError::OverridePath { key, message: e.to_string().split_whitespace().collect::<Vec<_>>().join(" ") });
         }
         apply_override(&mut table, item)?;
@@ -133,22 +133,23 @@ pub const LEVEL_SOURCES: [&str; 5] = ["lithosphere", "anomalies", "sq", "storm",
 /// [`LEVEL_SOURCES`]) and that a later `world.level` override then drops, with that override:
 /// what a command line should refuse, since the key would have no effect.
 pub fn dropped_by_a_later_level(overrides: &[String]) -> Option<(&str, &str)> {
-    let key = |o: &str| o.split_once('=').map_or(o, |(k, _)| k).trim().to_string();
     let mut earliest: Option<&str> = None;
     for o in overrides {
-        let k = key(o);
-        if k == "world.level" {
+        let key = override_key(o);
+        if key == "world.level" {
             if let Some(dropped) = earliest {
                 return Some((dropped, o.as_str()));
             }
-        } else if LEVEL_SOURCES
-            .iter()
-            .any(|s| k.strip_prefix("world.").and_then(|r| r.strip_prefix(s)).is_some_and(|r| r.is_empty() || r.starts_with('.')))
-        {
+        } else if key.strip_prefix("world.").and_then(|rest| rest.split('.').next()).is_some_and(|table| LEVEL_SOURCES.contains(&table)) {
             earliest = earliest.or(Some(o.as_str()));
         }
     }
     None
+}
+
+/// The key of a `--set` override `key=value` (the whole item when it has no `=`), trimmed.
+fn override_key(item: &str) -> &str {
+    item.split_once('=').map_or(item, |(k, _)| k).trim()
 }
 
 /// Lays the `[world]` keys that are set over the section `world.level` names, so that a level
