@@ -4,6 +4,8 @@
   ``categorical``), and the sweep's own settings beside it.
 - ``objective``: one trial, trained with ``geonav.train`` on K seeds, scored by validation
   SPL on validation tasks of the sweep's seed; the pruner fed by the training's callback.
+- ``eval_objective``: one trial of a sweep over a fixed policy's settings (``[sweep]
+  policy``), scored by ``geonav eval`` on the sweep's suite and seeds; nothing trained.
 - ``worker``: runs trials until the study holds exactly N finished ones, with any number of
   workers on any number of hosts, some of which may die.
 - ``storage``: SQLite or PostgreSQL through Optuna's RDB storage, with a heartbeat and a

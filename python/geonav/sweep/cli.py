@@ -1,8 +1,9 @@
 """``geonav-sweep --space SPACE.toml --trials N --storage URL --study NAME``: an Optuna study
-over geonav's trainer (TPE sampler, median or successive-halving pruner), run by this worker
-until the study holds N finished trials; then ``best.toml``, the trials' table and the
-figures in the sweep's directory. Start the same command on several hosts with one
-PostgreSQL URL and they share the study."""
+over geonav's trainer (TPE sampler, median or successive-halving pruner), or with ``[sweep]
+policy`` over a fixed policy's settings scored by ``geonav eval``, run by this worker until
+the study holds N finished trials; then ``best.toml``, the trials' table and the figures in
+the sweep's directory. Start the same command on several hosts with one PostgreSQL URL and
+they share the study."""
 
 from __future__ import annotations
 
@@ -40,6 +41,7 @@ class Sweep:
     grace_s: int = 30
     max_retry: int = 3
     report_only: bool = False
+    geonav: Optional[str] = None
 
 
 def _parser():
@@ -61,6 +63,7 @@ def _parser():
     p.add_argument("--grace-s", type=int, default=30, help="seconds without a heartbeat before a trial is failed and queued again")
     p.add_argument("--max-retry", type=int, default=3, help="times a trial of a dead worker is queued again")
     p.add_argument("--report-only", action="store_true", help="run no trial: write best.toml, the table and the figures of the study")
+    p.add_argument("--geonav", help="the geonav binary an eval sweep ([sweep] policy) runs (default: $GEONAV_BIN, else geonav on the PATH)")
     return p
 
 
@@ -82,6 +85,10 @@ def _resolve(a: Sweep, log):
         raise SpaceError(f"{a.space}: {clash[0]!r} is both swept and fixed (--set or [sweep].set)")
     corner = {p.key: p.corner() for p in space.params}
     resolved = tomllib.loads(_geonav.config_toml(layers or None, {**fixed, **corner}))
+    study = a.study or a.space.stem
+    out = (a.out or Path("results/sweeps") / study).resolve()
+    if "policy" in st:
+        return _eval_setup(a, st, layers, fixed, out, space.params), study, "none", a.trials or st.get("trials")
     steps = a.steps or st.get("steps") or resolved["train"]["total_timesteps"]
     if resolved["train"]["eval_every"] == 0:
         fixed["train.eval_every"] = max(steps // 10, 1)
@@ -92,8 +99,6 @@ def _resolve(a: Sweep, log):
     pruner = a.pruner or st.get("pruner", "median")
     if pruner not in PRUNERS:
         raise SpaceError(f"{a.space}: [sweep] pruner {pruner!r} is not one of {', '.join(PRUNERS)}")
-    study = a.study or a.space.stem
-    out = (a.out or Path("results/sweeps") / study).resolve()
     setup = TrialSetup(
         region=a.region or st.get("region", "A"),
         steps=int(steps),
@@ -105,6 +110,32 @@ def _resolve(a: Sweep, log):
         params=space.params,
     )
     return setup, study, pruner, a.trials or st.get("trials")
+
+
+def _eval_setup(a: Sweep, st, layers, fixed, out, params):
+    """The setup of a sweep over ``[sweep] policy``'s settings, its ``[sweep]`` keys checked."""
+    from geonav.sweep.eval_objective import METRICS, EvalSetup, geonav_binary
+
+    policy, suite = st["policy"], st.get("suite", "unknown")
+    tasks, seeds, metric = st.get("tasks", 1000), st.get("eval_seeds"), st.get("metric", "sr")
+    if not isinstance(policy, str) or not policy.strip():
+        raise SpaceError(f"{a.space}: [sweep] policy is a geonav eval --policy expression, e.g. \"parallel+search\"")
+    if not isinstance(suite, str):
+        raise SpaceError(f"{a.space}: [sweep] suite is a suite's name, e.g. \"unknown\"")
+    if isinstance(tasks, bool) or not isinstance(tasks, int) or tasks < 1:
+        raise SpaceError(f"{a.space}: [sweep] tasks must be a whole number of at least 1, got {tasks!r}")
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in seeds):
+        raise SpaceError(f"{a.space}: [sweep] eval_seeds must be a non-empty list of suite seeds (whole numbers), got {seeds!r}")
+    if metric not in METRICS:
+        raise SpaceError(f"{a.space}: [sweep] metric {metric!r} is not one of {', '.join(METRICS)}")
+    for key in ("region", "steps", "seeds", "seed", "pruner"):
+        if key in st or getattr(a, key) is not None:
+            raise SpaceError(f"{a.space}: {key} is a training sweep's setting; a sweep over [sweep] policy trains nothing")
+    setup = EvalSetup(policy, suite, tasks, seeds, metric, layers, fixed, out, params, geonav_binary(a.geonav))
+    # The policy and the suite as geonav reads them, at a corner of the space: one task, so that
+    # a typo fails here with geonav's own line rather than in every trial.
+    setup.check({p.key: p.corner() for p in params})
+    return setup
 
 
 def _pruner(name, steps):
@@ -129,6 +160,7 @@ def run(a: Sweep, log=print):
         import optuna
     except ImportError:
         raise SystemExit("geonav-sweep: Optuna is not installed (pip install optuna)") from None
+    from geonav.sweep.eval_objective import EvalObjective, EvalSetup
     from geonav.sweep.objective import Objective
     from geonav.sweep.outputs import best_layer, write_figures, write_trials
     from geonav.sweep.storage import open_storage
@@ -143,31 +175,36 @@ def run(a: Sweep, log=print):
         storage=storage,
         direction="maximize",
         sampler=optuna.samplers.TPESampler(seed=a.sampler_seed, constant_liar=True),
-        pruner=_pruner(pruner_name, setup.steps),
+        pruner=_pruner(pruner_name, getattr(setup, "steps", 0)),
         load_if_exists=True,
     )
-    study.set_user_attr("region", setup.region)
-    study.set_user_attr("steps", setup.steps)
-    study.set_user_attr("seeds", setup.seeds)
-    study.set_user_attr("seed", setup.seed)
+    evaluating = isinstance(setup, EvalSetup)
+    if evaluating:
+        for key in ("policy", "suite", "tasks", "eval_seeds", "metric"):
+            study.set_user_attr(key, getattr(setup, key))
+    else:
+        for key in ("region", "steps", "seeds", "seed"):
+            study.set_user_attr(key, getattr(setup, key))
     if not a.report_only:
         if not n or n < 1:
             raise SpaceError("--trials: how many finished trials the study should end with (at least 1)")
-        log(f"geonav-sweep: study {name!r} at {url}: {n} trials of {setup.steps} env steps in region {setup.region}, {setup.seeds} seed(s) each; runs in {setup.out}")
-        ran = run_worker(study, Objective(setup, surplus_check(study, n)), n, a.heartbeat_s, log)
+        log(f"geonav-sweep: study {name!r} at {url}: {n} trials of {setup.describe()}; runs in {setup.out}")
+        objective = (EvalObjective if evaluating else Objective)(setup, surplus_check(study, n))
+        ran = run_worker(study, objective, n, a.heartbeat_s, log)
         log(f"geonav-sweep: the study has {n} finished trials ({ran} run by this worker)")
     if not any(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials):
         log("geonav-sweep: no complete trial yet: no best.toml")
         return study
     _write_atomic(setup.out / "best.toml", best_layer(study, setup))
     write_trials(study, setup, setup.out)
-    figures = write_figures(study, setup.out, log)
-    log(f"geonav-sweep: best trial {study.best_trial.number}: SPL {study.best_value:.1f}; wrote {setup.out / 'best.toml'}, trials.csv, trials.md, {len(figures)} figures")
+    figures = write_figures(study, setup.out, log, setup.target_name)
+    log(f"geonav-sweep: best trial {study.best_trial.number}: {setup.target_name} {study.best_value:.1f}; wrote {setup.out / 'best.toml'}, trials.csv, trials.md, {len(figures)} figures")
     return study
 
 
 def main(argv=None):
     """The ``geonav-sweep`` console entry point."""
+    from geonav.sweep.eval_objective import EvalError
     from geonav.sweep.storage import StorageError
 
     args = _parser().parse_args(argv)
@@ -175,7 +212,7 @@ def main(argv=None):
         # The options are the settings' fields, by name; only --set needs parsing.
         sweep = Sweep(**{**vars(args), "set": parse_set(args.set)})
         run(sweep, log=lambda m: print(m, file=sys.stderr, flush=True))
-    except (SpaceError, StorageError, ValueError, FileNotFoundError) as e:
+    except (SpaceError, StorageError, EvalError, ValueError, FileNotFoundError) as e:
         message = " ".join(str(e).split())  # one line, whatever the cause printed
         print(message if message.startswith("geonav-sweep") else f"geonav-sweep: {message}", file=sys.stderr)
         return 2

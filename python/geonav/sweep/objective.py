@@ -36,6 +36,23 @@ class TrialSetup:
     def overrides(self, values, training_seed):
         return {**self.fixed, **values, "train.eval_seed": self.seed, "train.seed": training_seed, "train.tensorboard": True}
 
+    @property
+    def target_name(self):
+        """What a trial's value is, for the outputs' headers and figures."""
+        return "validation SPL"
+
+    def best_header(self, study):
+        best = study.best_trial
+        return (
+            f"The best trial ({best.number}) of study {study.study_name!r}: validation SPL {best.value:.1f} per mille,\n"
+            f"mean over {self.seeds} training seed(s) of {self.steps} env steps in region {self.region}.\n"
+            "A config layer: put it after the sweep's base layers, e.g.\n"
+            f"  geonav train {' '.join('--config ' + p for p in self.layers)} --config best.toml --region {self.region}"
+        )
+
+    def describe(self):
+        return f"{self.steps} env steps in region {self.region}, {self.seeds} seed(s) each"
+
 
 class Objective:
     """The callable ``study.optimize`` runs."""

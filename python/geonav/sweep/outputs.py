@@ -13,15 +13,9 @@ from geonav.sweep.layer import layer_toml
 
 
 def best_layer(study, setup):
-    """``best.toml``'s text: the sweep's fixed keys and the best trial's parameters."""
-    best = study.best_trial
-    header = (
-        f"The best trial ({best.number}) of study {study.study_name!r}: validation SPL {best.value:.1f} per mille,\n"
-        f"mean over {setup.seeds} training seed(s) of {setup.steps} env steps in region {setup.region}.\n"
-        "A config layer: put it after the sweep's base layers, e.g.\n"
-        f"  geonav train {' '.join('--config ' + p for p in setup.layers)} --config best.toml --region {setup.region}"
-    )
-    return layer_toml({**setup.fixed, **best.params}, header)
+    """``best.toml``'s text: the sweep's fixed keys and the best trial's parameters, under a
+    header that says what the value is and how to use the layer."""
+    return layer_toml({**setup.fixed, **study.best_trial.params}, setup.best_header(study))
 
 
 def _row(t, keys):
@@ -55,7 +49,7 @@ def write_trials(study, setup, out):
     (out / "trials.md").write_text("\n".join(lines) + "\n")
 
 
-def write_figures(study, out, log=print):
+def write_figures(study, out, log=print, target_name="validation SPL"):
     """The figures (PNG, matplotlib); returns the files written. A figure Optuna cannot draw
     from these trials (importances need two complete trials that differ) is left out with a
     line saying why."""
@@ -84,7 +78,7 @@ def write_figures(study, out, log=print):
         plt.close(fig)
         written.append(out / name)
 
-    save("optimization_history.png", lambda: ovm.plot_optimization_history(study, target_name="validation SPL"))
+    save("optimization_history.png", lambda: ovm.plot_optimization_history(study, target_name=target_name))
     importances = {}
     if len(complete) >= 2 and names:
         try:
@@ -92,11 +86,11 @@ def write_figures(study, out, log=print):
         except (ValueError, RuntimeError) as e:
             log(f"geonav-sweep: parameter importances: not computed ({e})")
     if importances and not any(math.isnan(v) for v in importances.values()):
-        save("param_importances.png", lambda: ovm.plot_param_importances(study, target_name="validation SPL"))
+        save("param_importances.png", lambda: ovm.plot_param_importances(study, target_name=target_name))
     # A slice plot, not a contour: Optuna's matplotlib contour interpolates with scipy, which
     # the package does not otherwise need.
     ranked = list(importances) or names
     if ranked:
         shown = ranked[: min(4, len(ranked))]
-        save("slice.png", lambda: ovm.plot_slice(study, params=shown, target_name="validation SPL"), width=4.5 * len(shown) + 2)
+        save("slice.png", lambda: ovm.plot_slice(study, params=shown, target_name=target_name), width=4.5 * len(shown) + 2)
     return written

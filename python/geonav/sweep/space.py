@@ -11,7 +11,10 @@ Each key has exactly one distribution::
 An optional ``[sweep]`` table holds the sweep's own settings, each of which the command line
 overrides: ``region``, ``steps``, ``seeds``, ``seed``, ``pruner``, ``trials``, ``config`` (base
 config layers, paths relative to the space file) and ``set`` (fixed config keys, as a table of
-dotted keys).
+dotted keys). With ``policy`` (a ``geonav eval --policy`` expression) the sweep trains nothing:
+each trial scores that policy with ``geonav eval`` on ``tasks`` tasks (default 1000) of
+``suite`` (default ``unknown``) for each of ``eval_seeds``, its value the mean ``metric``
+(``sr``, the default, or ``spl``).
 """
 
 from __future__ import annotations
@@ -30,6 +33,9 @@ else:  # pragma: no cover - Python 3.9 and 3.10
 
 KINDS = ("float", "log", "int", "categorical")
 SWEEP_KEYS = ("region", "steps", "seeds", "seed", "pruner", "trials", "config", "set")
+#: The ``[sweep]`` keys of a sweep over a fixed policy's settings, scored by ``geonav eval``
+#: (``policy`` makes a sweep one).
+EVAL_KEYS = ("policy", "suite", "tasks", "eval_seeds", "metric")
 
 
 class SpaceError(ValueError):
@@ -141,9 +147,12 @@ def load_space(path) -> Space:
     if not isinstance(space, dict) or not space:
         raise SpaceError(f"{path}: no [space] table with at least one config key")
     settings = doc.get("sweep", {})
-    bad = [k for k in settings if k not in SWEEP_KEYS]
+    bad = [k for k in settings if k not in SWEEP_KEYS + EVAL_KEYS]
     if bad:
-        raise SpaceError(f"{path}: unknown [sweep] key {bad[0]!r} (keys: {', '.join(SWEEP_KEYS)})")
+        raise SpaceError(f"{path}: unknown [sweep] key {bad[0]!r} (keys: {', '.join(SWEEP_KEYS + EVAL_KEYS)})")
+    if "policy" not in settings and any(k in settings for k in EVAL_KEYS):
+        key = next(k for k in EVAL_KEYS if k in settings)
+        raise SpaceError(f"{path}: [sweep] {key} belongs to a sweep over a policy's settings: give [sweep] policy too")
     if not isinstance(settings.get("set", {}), dict):
         raise SpaceError(f"{path}: [sweep] set is a table of dotted config keys")
     return Space(path, [_param(path, k, v) for k, v in space.items()], settings)
