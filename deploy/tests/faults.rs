@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Output, Stdio};
 use std::sync::Mutex;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use rand::{RngExt, SeedableRng};
 
@@ -75,13 +75,29 @@ fn start_training(results: &Path, name: &str, transport: &str, total: u64, extra
     (child, run_dir)
 }
 
+/// An env-step budget for a run of `extra` that lasts at least `seconds` on this machine:
+/// `base`, or more where the learner trains fast enough to spend `base` sooner (a fault
+/// schedule must fit in the run on the fastest machine as on the slowest). A first run of the
+/// same setting, stopped with SIGINT as Ctrl-C would, measures the pace over two seconds.
+fn budget_lasting(results: &Path, transport: &str, base: u64, extra: &[&str], seconds: f64) -> u64 {
+    let (child, run_dir) = start_training(results, "pace", transport, base, extra, 2000);
+    let (first, since) = (env_steps(&run_dir), Instant::now());
+    std::thread::sleep(Duration::from_secs(2));
+    let per_s = env_steps(&run_dir).saturating_sub(first) as f64 / since.elapsed().as_secs_f64();
+    signal(u64::from(child.id()), libc::SIGINT);
+    // An interrupted run exits with a failure by design; only its pace counts here.
+    let _ = child.wait_with_output();
+    base.max((per_s * seconds / 1000.0).ceil() as u64 * 1000)
+}
+
 #[test]
 fn an_actor_killed_again_and_again_is_restarted_quickly_and_nothing_counts_twice() {
     let _serial = serial();
-    let baseline = iceoryx_resources();
     let dir = common::RunDir::new();
-    // Long enough that the last incarnation trains for a while before the budget is spent.
-    let total = 100_000;
+    // Long enough that the last incarnation trains for a while before the budget is spent:
+    // five kills take some 20 s.
+    let total = budget_lasting(dir.path(), "ipc", 100_000, &[], 45.0);
+    let baseline = iceoryx_resources();
     let (child, run_dir) = start_training(dir.path(), "kill-actor", "ipc", total, &[], 2000);
     let mut restart_times = Vec::new();
     let kills = 5;
@@ -537,8 +553,10 @@ fn the_distiller_killed_mid_run_resumes_without_repeating_a_round_into_the_undis
 fn geonav_chaos_against_a_running_run_leaves_it_finished_with_every_batch_counted_once() {
     let _serial = serial();
     let dir = common::RunDir::new();
-    let total = 40_000;
-    let (child, run_dir) = start_training(dir.path(), "chaos", "ipc", total, &["--set", "train.checkpoint_every=2000"], 2000);
+    let extra = ["--set", "train.checkpoint_every=2000"];
+    // Four faults a second or so apart, a pause and the restarts: some 20 s.
+    let total = budget_lasting(dir.path(), "ipc", 40_000, &extra, 25.0);
+    let (child, run_dir) = start_training(dir.path(), "chaos", "ipc", total, &extra, 2000);
     // A plan paced by the learner's updates, not a time window: on a fast machine the run ends
     // before a 30 s window has room for three faults (it did, with two pauses of up to 10 s).
     let out = ok(geonav()
