@@ -18,12 +18,12 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import socket
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
 from geonav.sweep.layer import toml_value
+from geonav.sweep.objective import start_trial
 
 METRICS = {"sr": "sr_permille", "spl": "spl_permille"}
 
@@ -63,22 +63,19 @@ class EvalSetup:
         """What a trial's value is, for the outputs' headers and figures."""
         return f"mean {self.metric.upper()}"
 
-    def command(self, values, seed):
-        """The ``geonav eval`` command of one seed of a trial with ``values``."""
+    def command(self, values, seed, tasks):
+        """The ``geonav eval`` command of one seed of a trial with ``values``, on ``tasks`` tasks."""
         cmd = [self.geonav]
         for layer in self.layers:
             cmd += ["--config", str(layer)]
         for key, value in {**self.fixed, **values}.items():
             cmd += ["--set", f"{key}={toml_value(value)}"]
-        return cmd + ["eval", "--suite", self.suite, "--tasks", str(self.tasks), "--seed", str(seed), "--json", "--policy", self.policy]
+        return cmd + ["eval", "--suite", self.suite, "--tasks", str(tasks), "--seed", str(seed), "--json", "--policy", self.policy]
 
     def evaluate(self, values, seed, tasks=None):
         """``geonav eval --json``'s summary of one seed (of ``tasks`` tasks, else the sweep's),
         as a dict."""
-        cmd = self.command(values, seed)
-        if tasks is not None:
-            cmd[cmd.index("--tasks") + 1] = str(tasks)
-        out = subprocess.run(cmd, capture_output=True, text=True)
+        out = subprocess.run(self.command(values, seed, tasks or self.tasks), capture_output=True, text=True)
         if out.returncode != 0:
             lines = out.stderr.strip().splitlines()
             raise EvalError(f"geonav-sweep: the eval of [sweep] policy {self.policy!r} failed: {lines[-1] if lines else f'exit {out.returncode}'}")
@@ -113,12 +110,8 @@ class EvalObjective:
 
     def __call__(self, trial):
         s = self.setup
-        self.surplus(trial)
-        values = {p.key: p.suggest(trial) for p in s.params}
-        trial_dir = s.out / f"trial-{trial.number:04d}"
+        values, trial_dir = start_trial(s, self.surplus, trial)
         trial_dir.mkdir(parents=True, exist_ok=True)
-        trial.set_user_attr("run_dir", str(trial_dir))
-        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
         sr, spl = [], []
         for seed in s.eval_seeds:
             summary = s.evaluate(values, seed)

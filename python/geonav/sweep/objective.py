@@ -54,6 +54,18 @@ class TrialSetup:
         return f"{self.steps} env steps in region {self.region}, {self.seeds} seed(s) each"
 
 
+def start_trial(setup, surplus, trial):
+    """What every trial of a sweep does first, whatever scores it: the surplus check, the
+    trial's values of the swept keys, and its directory (``<out>/trial-NNNN``), recorded with
+    the worker in the trial's user attributes. Returns ``(values, trial_dir)``."""
+    surplus(trial)
+    values = {p.key: p.suggest(trial) for p in setup.params}
+    trial_dir = setup.out / f"trial-{trial.number:04d}"
+    trial.set_user_attr("run_dir", str(trial_dir))
+    trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+    return values, trial_dir
+
+
 class Objective:
     """The callable ``study.optimize`` runs."""
 
@@ -65,11 +77,7 @@ class Objective:
         import optuna
 
         s = self.setup
-        self.surplus(trial)
-        values = {p.key: p.suggest(trial) for p in s.params}
-        trial_dir = s.out / f"trial-{trial.number:04d}"
-        trial.set_user_attr("run_dir", str(trial_dir))
-        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+        values, trial_dir = start_trial(s, self.surplus, trial)
         pruned = []
 
         def report(env_steps, metrics):
