@@ -110,6 +110,12 @@ fn actors_alive(run_dir: &Path) -> u64 {
     learner_status(run_dir).map_or(0, |s| s["actors_alive"].as_u64().unwrap_or(0))
 }
 
+/// The partition test's budget, env steps. Training moves only while the learner's host is
+/// connected: some 8,000 steps in each connected stretch on a 2-core AVX-512 machine whose
+/// smoke learner trains 8,150 steps/s (three stretches before the last cut), so 60,000 leaves
+/// room for a machine 2.5 times faster; a slow one trains the rest after the last heal.
+const PARTITIONS_TOTAL: u64 = 60_000;
+
 /// Cuts the learner's host off for each of `seconds`, then heals it and waits until both
 /// actors are back and training has moved on; prints how long reconnection took.
 fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
@@ -118,7 +124,7 @@ fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
         lab.cut("h1").unwrap();
         std::thread::sleep(Duration::from_secs(s));
         let before = env_steps(run_dir);
-        assert!(before < 20_000, "the budget was spent before the partition of {s} s healed (cut at {at_cut})");
+        assert!(before < PARTITIONS_TOTAL, "the budget was spent before the partition of {s} s healed (cut at {at_cut})");
         println!("partition of {s} s: env steps {at_cut} when cut, {before} when healed");
         lab.heal("h1").unwrap();
         let healed = Instant::now();
@@ -142,7 +148,7 @@ fn partitions(lab: &Lab, run_dir: &Path, seconds: &[u64]) -> u32 {
 
 #[test]
 fn three_hosts_train_and_survive_partitions_of_5_15_and_60_s() {
-    three_host_run(20_000, Setup::Peers, |_| Vec::new(), |lab, run_dir| partitions(lab, run_dir, &[5, 15, 60]));
+    three_host_run(PARTITIONS_TOTAL, Setup::Peers, |_| Vec::new(), |lab, run_dir| partitions(lab, run_dir, &[5, 15, 60]));
 }
 
 #[test]
