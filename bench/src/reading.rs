@@ -9,12 +9,14 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use geonav_common::config::ConfigSource;
+use geonav_common::config::{ConfigSource, WorldEvaluation};
 use geonav_common::disturbance::episode::mjd2000_of;
-use geonav_common::disturbance::sensor::{components, counter_gaussian, parameters};
+use geonav_common::disturbance::geomagnetic::GeomagneticTable;
+use geonav_common::disturbance::sensor::{components, parameters, reading_noise};
 use geonav_common::disturbance::sq_lattice::{SqCalendar, SqLattice};
+use geonav_common::disturbance::sq_modes::SqModes;
 use geonav_common::disturbance::storm::{StormDraw, StormNow, StormSite};
-use geonav_common::geo::LonLat;
+use geonav_common::geo::{Fix, LonLat};
 use geonav_common::grid::Cell;
 use geonav_common::task::Task;
 use rand::{RngExt, SeedableRng};
@@ -96,6 +98,15 @@ pub fn reading(source: &ConfigSource, calls: u64, json: bool) -> anyhow::Result<
         // The same at one place, whose four nodes stay in the nearest cache: what the field's
         // arithmetic costs without its memory.
         part("sq_field_one_place", time(calls, |k| lattice.field_at(&nows[k % nows.len()], places[0].lon, places[0].lat)));
+        if w.sq.modes > 0 && w.evaluation == WorldEvaluation::Fast {
+            // The same field as the env reads it with `world.sq.modes`: the modes' series from
+            // their table, then the field from the nodes' coefficients.
+            let modes = SqModes::over(lattice.clone(), map.lon, map.lat, w.sq.modes, w.sq.f107, [first, last + 366.0]);
+            part("sq_modes_time", time(calls, |k| modes.now(times[k])));
+            let nows: Vec<_> = times.iter().take(64).map(|&t| modes.now(t)).collect();
+            part("sq_modes_field", time(calls, |k| modes.field_at(&nows[k % nows.len()], places[k].lon, places[k].lat)));
+            part("sq_modes_field_one_place", time(calls, |k| modes.field_at(&nows[k % nows.len()], places[0].lon, places[0].lat)));
+        }
     }
     if w.storm.enabled {
         let draw = StormDraw::draw(&w.storm, &mut rng);
@@ -104,9 +115,12 @@ pub fn reading(source: &ConfigSource, calls: u64, json: bool) -> anyhow::Result<
         let site = StormSite::of(&w.storm, frame, places[0].lon, places[0].lat);
         part("storm_time", time(calls, |k| StormNow::of(&w.storm, &draw, hours[k]).map(|s| s.at(&site))));
         part("storm_place", time(calls, |k| StormSite::of(&w.storm, frame, places[k].lon, places[k].lat)));
+        let table = GeomagneticTable::of(frame);
+        let fixes: Vec<Fix> = places.iter().map(|&p| Fix::new(p)).collect();
+        part("storm_place_table", time(calls, |k| StormSite::from_table(&w.storm, &table, &fixes[k])));
     }
     if w.sensor.noise_nt > 0.0 {
-        part("noise", time(calls, |k| (0..3).map(|c| counter_gaussian(k as u64, c)).sum::<f64>()));
+        part("noise", time(calls, |k| reading_noise(w.evaluation, 7, k as u64)));
     }
     part(
         "components_and_back",
@@ -115,7 +129,7 @@ pub fn reading(source: &ConfigSource, calls: u64, json: bool) -> anyhow::Result<
     let mut episodes: Vec<_> = (0..40)
         .map(|k| {
             let task = Task { start: places[100 * k], goal: places[100 * k + 1], heading: k as f64 };
-            let mut ep = disturbances.episode(&task);
+            let mut ep = disturbances.episode_over(&task, Some((map.lon, map.lat)));
             ep.elapsed_h = (k % 12) as f64;
             ep
         })

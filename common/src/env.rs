@@ -258,7 +258,7 @@ impl NavEnv {
         let (values, objective, disturbance) = match &spec.disturbances {
             None => (static_values, truth, None),
             Some(d) => {
-                let mut ep = d.episode(&task);
+                let mut ep = d.episode_over(&task, Some((spec.map.lon, spec.map.lat)));
                 d.calibrate(&mut ep, task.start, grid.cell(cell));
                 let values = d.read(&mut ep, task.start, grid.cell(cell));
                 (values, Objective::or_unit_gaps(values, d.told_goal(surveyed, task.goal)), Some(ep))
@@ -505,6 +505,9 @@ impl NavEnv {
             _ => heading_sin_cos,
         };
         let fix = s.fix.advance(track_sin_cos, flown_km, spec.earth_radius_km);
+        if let (Some(d), Some(ep)) = (&spec.disturbances, &s.disturbance) {
+            d.prefetch_reading(ep, flown_km, &fix);
+        }
         let position = fix.pos;
         let cell = if spec.map.contains(position) { spec.grid.locate(position) } else { None };
         let st = &mut self.state;

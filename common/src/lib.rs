@@ -23,6 +23,8 @@
 //! - [`resumed_log`]: a CSV log cut back to its checkpoint for a resumed process to append to.
 //! - [`world`]: config + shared grids + suites: where envs come from.
 //! - [`excess_path`]: where a path's length beyond the straight line goes (heading, overshoot).
+//! - [`principal_components`]: the mean and leading principal directions of a set of vectors
+//!   (Jacobi's method), for Sq's spatial modes.
 //! - [`metrics`]: SR, SPL, heading MAE/RMSE, TNT, NE, first success.
 //! - [`policy`]: the `Policy` trait and the straight-line oracle.
 //! - [`evaluate`]: scoring a policy on a suite.
@@ -59,6 +61,7 @@ pub mod objective;
 pub mod observation;
 pub mod parallel_rule;
 pub mod policy;
+pub mod principal_components;
 pub mod region;
 pub mod resumed_log;
 pub mod reward;

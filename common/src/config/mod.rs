@@ -51,7 +51,8 @@ pub use system::{
 pub use td3::{OutputInit, Td3Config};
 pub use train::{TeacherChoice, TrainConfig};
 pub use world::{
-    AnomalyConfig, CalibrationConfig, GoalKnowledge, LithosphereConfig, SensorConfig, SqConfig, StormConfig, WorldConfig, WorldLevel,
+    AnomalyConfig, CalibrationConfig, GoalKnowledge, LithosphereConfig, SensorConfig, SqConfig, StormConfig, WorldConfig, WorldEvaluation,
+    WorldLevel,
 };
 
 /// Errors from reading or checking a configuration.

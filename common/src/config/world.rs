@@ -59,7 +59,7 @@ impl WorldLevel {
             heading_bias_deg: heading_deg,
             drift_percent,
         };
-        let sq = |f107: f64| SqConfig { enabled: true, f107 };
+        let sq = |f107: f64| SqConfig { enabled: true, f107, ..SqConfig::default() };
         let anomalies = |amplitude_nt: f64| AnomalyConfig { amplitude_nt, ..AnomalyConfig::default() };
         match self {
             WorldLevel::L0 => base,
@@ -151,6 +151,27 @@ pub struct WorldConfig {
     pub sensor: SensorConfig,
     /// What the vehicle does about them at its launch point (off by default, and in every level).
     pub calibration: CalibrationConfig,
+    /// How the external field and the noise are computed at each reading: `"fast"` (the
+    /// default) or `"reference"`, the arithmetic of geonav before 2026-12-24 (docs/disturbed-world.md,
+    /// Speed). A level leaves it as it is.
+    pub evaluation: WorldEvaluation,
+}
+
+/// How a disturbed world computes each reading (`world.evaluation`). Both read the same
+/// sources with the same draws per task; they differ in the last digits of Sq and the storm,
+/// and in the noise's numbers (the same distribution).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WorldEvaluation {
+    /// Sq from `world.sq.modes` time modes over each map, the storm's geomagnetic frame from a
+    /// one-degree table, the noise by `rand_distr`'s ziggurat on a generator seeded per reading:
+    /// an L2 step some 40% cheaper than `"reference"`.
+    #[default]
+    Fast,
+    /// Sq from the full lattice of DIFI-8's spatial terms, the storm's frame by its own
+    /// trigonometry, the noise by Box-Muller on counter-based uniforms: every figure geonav
+    /// measured before 2026-12-24 reproduces with it, to the bit.
+    Reference,
 }
 
 impl Default for WorldConfig {
@@ -167,6 +188,7 @@ impl Default for WorldConfig {
             storm: StormConfig::default(),
             sensor: SensorConfig::default(),
             calibration: CalibrationConfig::default(),
+            evaluation: WorldEvaluation::Fast,
         }
     }
 }
@@ -224,11 +246,22 @@ pub struct SqConfig {
     /// The solar flux F10.7 (81-day mean, sfu) that drives it: about 70 at solar minimum, 150-200
     /// at maximum.
     pub f107: f64,
+    /// With `world.evaluation = "fast"`, how many time modes an env reads it as over a map
+    /// (1 to 63): DIFI-8's mean over the map's lattice nodes plus that many principal
+    /// directions in the space of its 50 time terms, each direction's series tabulated hourly.
+    /// The default, 15, is within some 0.3 nT RMS and 3 nT at most of the full lattice at
+    /// F10.7 = 150 (docs/disturbed-world.md, Daily variation). 0, or `world.evaluation = "reference"`:
+    /// the full lattice itself (within 0.15 nT of DIFI-8). `geonav field` prints DIFI-8 itself
+    /// either way.
+    pub modes: usize,
 }
+
+/// `world.sq.modes` unless set: see [`SqConfig::modes`].
+pub const DEFAULT_SQ_MODES: usize = 15;
 
 impl Default for SqConfig {
     fn default() -> Self {
-        Self { enabled: false, f107: 70.0 }
+        Self { enabled: false, f107: 70.0, modes: DEFAULT_SQ_MODES }
     }
 }
 
@@ -402,6 +435,13 @@ impl WorldConfig {
         }
         if !(self.sq.f107.is_finite() && (50.0..=400.0).contains(&self.sq.f107)) {
             return bad(format!("world.sq.f107 must be within 50..=400 sfu, got {}", self.sq.f107));
+        }
+        if self.sq.modes > crate::disturbance::sq_modes::MAX_MODES {
+            return bad(format!(
+                "world.sq.modes must be within 0..={} (0: the full lattice), got {}",
+                crate::disturbance::sq_modes::MAX_MODES,
+                self.sq.modes
+            ));
         }
         self.storm.validate()?;
         let s = &self.sensor;

@@ -6,16 +6,17 @@
 //! method flown on the same task meets the same start time, storm and biases, and reads the
 //! same noise at the same reading.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use super::geomagnetic::GeomagneticFrame;
-use super::sensor::{components_and_trig, counter_gaussian, parameters_near};
+use super::geomagnetic::{GeomagneticFrame, GeomagneticTable};
+use super::sensor::{components_and_trig, parameters_near, reading_noise};
 use super::sq_lattice::{SqCalendar, SqLattice, SqNow, SqPlace};
+use super::sq_modes::{SqModes, SqModesNow};
 use super::storm::{StormDraw, StormNow, StormSite};
-use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig};
+use crate::config::{ConfigError, FieldConfig, GoalKnowledge, WorldConfig, WorldEvaluation};
 use crate::exploration::gaussian;
 use crate::field::{FieldModel, parse_date};
 use crate::geo::{Fix, LonLat, add_angles};
@@ -26,6 +27,8 @@ use crate::task::{Task, derive_seed};
 pub struct Disturbances {
     cfg: WorldConfig,
     frame: GeomagneticFrame,
+    /// The frame's sines tabulated, for the storm at every reading (when the storm is on).
+    frame_table: Option<GeomagneticTable>,
     /// The start times' span, days since 2000-01-01 00:00 UT: `[first, last + 1)`.
     start_mjd2000: [f64; 2],
     /// The main field alone, for `world.goal = "model"`.
@@ -33,12 +36,22 @@ pub struct Disturbances {
     /// DIFI-8 as readings need it (when Sq is on), and its calendar over the start dates and
     /// a year after them.
     sq: Option<(Arc<SqLattice>, SqCalendar)>,
+    /// With `world.sq.modes` above 0, DIFI-8 as modes over each map prepared, up to
+    /// [`MAX_MODE_MAPS`] of them (a map past them reads the lattice), and the maps' bounds in
+    /// the order of their slots.
+    sq_modes: [OnceLock<SqModes>; MAX_MODE_MAPS],
+    mode_maps: Mutex<Vec<([f64; 2], [f64; 2])>>,
 }
+
+/// The most maps a world keeps Sq's modes for.
+const MAX_MODE_MAPS: usize = 8;
 
 /// One task's draws and its clock.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EpisodeDisturbance {
     seed: u64,
+    /// The slot of the Sq modes of the map the task starts in, if any.
+    sq_modes: Option<usize>,
     /// UT at the start, days since 2000-01-01 00:00.
     pub start_mjd2000: f64,
     /// Hours since the start.
@@ -80,11 +93,20 @@ struct StationSite {
     sq: Option<SqPlace>,
 }
 
-/// The external field's parts that depend on the time alone, at one reading's time: shared by
-/// the vehicle and the reference station.
-struct ExternalNow {
-    sq: Option<SqNow>,
+/// The external field's parts that depend on the time alone, at one reading's time (days since
+/// 2000-01-01 00:00 UT): shared by the vehicle and the reference station.
+struct ExternalNow<'a> {
+    mjd2000: f64,
+    sq: Option<SqTime<'a>>,
     storm: Option<StormNow>,
+}
+
+/// Sq's part of [`ExternalNow`]: the lattice's time terms, or one map's modes' series.
+// Both variants live on the stack for one reading; boxing the larger would allocate at each.
+#[allow(clippy::large_enum_variant)]
+enum SqTime<'a> {
+    Lattice(SqNow),
+    Modes(&'a SqModes, SqModesNow),
 }
 
 impl EpisodeDisturbance {
@@ -114,15 +136,32 @@ impl Disturbances {
             let [a, b] = start_mjd2000;
             (SqLattice::shared_difi8(field.altitude_km), SqCalendar::covering(a, b + 366.0))
         });
-        Ok(Some(Self { cfg: cfg.clone(), frame, start_mjd2000, model, sq }))
+        Ok(Some(Self {
+            cfg: cfg.clone(),
+            frame_table: (cfg.storm.enabled && cfg.evaluation == WorldEvaluation::Fast).then(|| GeomagneticTable::of(&frame)),
+            frame,
+            start_mjd2000,
+            model,
+            sq,
+            sq_modes: std::array::from_fn(|_| OnceLock::new()),
+            mode_maps: Mutex::new(Vec::new()),
+        }))
     }
 
     pub fn config(&self) -> &WorldConfig {
         &self.cfg
     }
 
-    /// The draws of `task`.
+    /// The draws of `task`, its Sq read from the lattice (see [`Self::episode_over`]).
     pub fn episode(&self, task: &Task) -> EpisodeDisturbance {
+        self.episode_over(task, None)
+    }
+
+    /// The draws of `task` on the map `lon` x `lat` (degrees): with `world.sq.modes`, its Sq is
+    /// read from the modes over that map if [`Self::prepare`] made them, whatever other maps
+    /// the process prepared and in whatever order, so that a task reads the same field in every
+    /// command that flies it on its suite's map.
+    pub fn episode_over(&self, task: &Task, map: Option<([f64; 2], [f64; 2])>) -> EpisodeDisturbance {
         let mut seed = derive_seed(self.cfg.seed, 0xD157_0EB5);
         for bits in [task.start.lon, task.start.lat, task.goal.lon, task.goal.lat, task.heading].map(f64::to_bits) {
             seed = derive_seed(seed, bits);
@@ -135,8 +174,10 @@ impl Disturbances {
         let heading_bias = gaussian(&mut rng) * s.heading_bias_deg.to_radians();
         let drift = gaussian(&mut rng) * s.drift_percent / 100.0;
         let storm = self.cfg.storm.enabled.then(|| StormDraw::draw(&self.cfg.storm, &mut rng));
+        let sq_modes = map.and_then(|map| self.mode_maps.lock().unwrap_or_else(|e| e.into_inner()).iter().position(|m| *m == map));
         EpisodeDisturbance {
             seed,
+            sq_modes,
             start_mjd2000,
             elapsed_h: 0.0,
             readings: 0,
@@ -151,20 +192,34 @@ impl Disturbances {
         }
     }
 
-    /// Makes ready what readings over `lon` x `lat` (degrees) will need, so that none waits for
-    /// it: the Sq lattice's tiles there.
+    /// Makes ready what readings over `lon` x `lat` (degrees, a map) will need, so that none
+    /// waits for it: the Sq lattice's tiles there, and with `world.sq.modes` the modes over it.
     pub fn prepare(&self, lon: [f64; 2], lat: [f64; 2]) {
-        if let Some((sq, _)) = &self.sq {
-            sq.prepare(lon, lat);
+        let Some((sq, _)) = &self.sq else { return };
+        sq.prepare(lon, lat);
+        if self.cfg.sq.modes == 0 || self.cfg.evaluation == WorldEvaluation::Reference {
+            return;
+        }
+        let mut maps = self.mode_maps.lock().unwrap_or_else(|e| e.into_inner());
+        if maps.contains(&(lon, lat)) || maps.len() == MAX_MODE_MAPS {
+            return;
+        }
+        let [a, b] = self.start_mjd2000;
+        let modes = SqModes::over(sq.clone(), lon, lat, self.cfg.sq.modes, self.cfg.sq.f107, [a, b + 366.0]);
+        if self.sq_modes[maps.len()].set(modes).is_ok() {
+            maps.push((lon, lat));
         }
     }
 
     /// The external field's time parts now.
-    fn external_now(&self, ep: &EpisodeDisturbance) -> ExternalNow {
+    fn external_now(&self, ep: &EpisodeDisturbance) -> ExternalNow<'_> {
         let t = ep.now_mjd2000();
-        let sq = self.sq.as_ref().map(|(sq, calendar)| sq.now(calendar, t, self.cfg.sq.f107));
+        let sq = self.sq.as_ref().map(|(sq, calendar)| match ep.sq_modes.and_then(|k| self.sq_modes[k].get()) {
+            Some(modes) => SqTime::Modes(modes, modes.now(t)),
+            None => SqTime::Lattice(sq.now(calendar, t, self.cfg.sq.f107)),
+        });
         let storm = ep.storm.as_ref().and_then(|draw| StormNow::of(&self.cfg.storm, draw, ep.elapsed_h - draw.onset_h));
-        ExternalNow { sq, storm }
+        ExternalNow { mjd2000: t, sq, storm }
     }
 
     /// The external field (daily variation and storm) at `p` at the time of `now`,
@@ -172,13 +227,19 @@ impl Disturbances {
     fn external_at(&self, now: &ExternalNow, fix: &Fix, site: &StationSite) -> [f64; 3] {
         let p = fix.pos;
         let sq = match (&self.sq, &now.sq, &site.sq) {
-            (Some((lattice, _)), Some(t), Some(place)) => lattice.field_of(t, place),
-            (Some((lattice, _)), Some(t), None) => lattice.field_at(t, p.lon, p.lat),
+            (Some((lattice, _)), Some(SqTime::Lattice(t)), Some(place)) => lattice.field_of(t, place),
+            (Some((lattice, _)), Some(SqTime::Lattice(t)), None) => lattice.field_at(t, p.lon, p.lat),
+            (Some((lattice, calendar)), Some(SqTime::Modes(modes, t)), _) => modes
+                .field_at(t, p.lon, p.lat)
+                .unwrap_or_else(|| lattice.field_at(&lattice.now(calendar, now.mjd2000, self.cfg.sq.f107), p.lon, p.lat)),
             _ => [0.0; 3],
         };
         let storm = match (&now.storm, site.storm.as_ref()) {
             (Some(s), Some(site)) => s.at(site),
-            (Some(s), None) => s.at(&StormSite::at_fix(&self.cfg.storm, &self.frame, fix)),
+            (Some(s), None) => s.at(&match &self.frame_table {
+                Some(table) => StormSite::from_table(&self.cfg.storm, table, fix),
+                None => StormSite::at_fix(&self.cfg.storm, &self.frame, fix),
+            }),
             (None, _) => [0.0; 3],
         };
         std::array::from_fn(|k| sq[k] + storm[k])
@@ -194,7 +255,8 @@ impl Disturbances {
         if c.reference_station {
             let site = StationSite {
                 storm: ep.storm.is_some().then(|| StormSite::at_fix(&self.cfg.storm, &self.frame, &at)),
-                sq: self.sq.as_ref().map(|(lattice, _)| lattice.place(p.lon, p.lat)),
+                // The modes need no place kept; the lattice's terms are blended once.
+                sq: self.sq.as_ref().filter(|_| ep.sq_modes.is_none()).map(|(lattice, _)| lattice.place(p.lon, p.lat)),
             };
             let now = self.external_now(ep);
             let start_nt = self.external_at(&now, &at, &site);
@@ -240,9 +302,9 @@ impl Disturbances {
             None => [0.0; 3],
         };
         let noise = self.cfg.sensor.noise_nt;
+        let n = if noise > 0.0 { reading_noise(self.cfg.evaluation, ep.seed, ep.readings).map(|z| noise * z) } else { [0.0; 3] };
         for k in 0..3 {
-            let n = if noise > 0.0 { noise * counter_gaussian(ep.seed, 3 * ep.readings + k as u64) } else { 0.0 };
-            b[k] += external[k] - station[k] + ep.bias_nt[k] + n;
+            b[k] += external[k] - station[k] + ep.bias_nt[k] + n[k];
         }
         ep.readings += 1;
         let mut v = parameters_near(b, [d, i], d_sin_cos, tan_i);
@@ -275,6 +337,14 @@ impl Disturbances {
         add_angles(heading_sin_cos, ep.heading_bias_sin_cos)
     }
 
+    /// Asks the CPU to fetch what the reading at `fix` after flying `km` will need of Sq's
+    /// modes, so that its loads overlap the step's other work. Changes nothing else.
+    pub fn prefetch_reading(&self, ep: &EpisodeDisturbance, km: f64, fix: &Fix) {
+        if let Some(modes) = ep.sq_modes.and_then(|k| self.sq_modes[k].get()) {
+            modes.prefetch(ep.start_mjd2000 + (ep.elapsed_h + km / self.cfg.speed_kmh) / 24.0, fix.pos.lon, fix.pos.lat);
+        }
+    }
+
     /// The clock after flying `km`.
     pub fn advance(&self, ep: &mut EpisodeDisturbance, km: f64) {
         ep.elapsed_h += km / self.cfg.speed_kmh;
@@ -289,7 +359,7 @@ impl Disturbances {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{CalibrationConfig, SensorConfig, WorldLevel};
+    use crate::config::{CalibrationConfig, SensorConfig, WorldEvaluation, WorldLevel};
 
     fn task() -> Task {
         Task { start: LonLat::new(112.0, -22.0), goal: LonLat::new(112.3, -22.2), heading: 0.3 }
@@ -382,6 +452,37 @@ mod tests {
         assert!(error_nt(read_later(true, task().start)) < 1e-6, "{:?}", read_later(true, task().start));
         assert!(error_nt(read_later(true, off)) < 1.0, "{:?}", read_later(true, off));
         assert!(error_nt(read_later(false, off)) > 5.0, "{:?}", read_later(false, off));
+    }
+
+    #[test]
+    fn the_fast_evaluation_reads_the_reference_world_within_its_modes_error() {
+        // L3 without noise (whose numbers differ by design): Sq and the storm from the modes and
+        // the table against the lattice and the frame, over a map both prepared, at many times.
+        let (lon, lat) = ([105.0, 125.0], [-35.0, -10.0]);
+        let world = |evaluation| {
+            let mut w = WorldLevel::L3.config();
+            w.sensor.noise_nt = 0.0;
+            w.evaluation = evaluation;
+            let d = Disturbances::new(&w, &FieldConfig::default()).unwrap().unwrap();
+            d.prepare(lon, lat);
+            d
+        };
+        let (fast, reference) = (world(WorldEvaluation::Fast), world(WorldEvaluation::Reference));
+        let cell = Cell { d_deg: -1.0, i_deg: -50.0, bh_nt: 30_000.0, f_nt: 0.0 };
+        let (mut worst, mut largest): (f64, f64) = (0.0, 0.0);
+        for h in 0..200 {
+            let task = Task { heading: h as f64 * 0.1, ..task() };
+            let (mut a, mut b) = (fast.episode_over(&task, Some((lon, lat))), reference.episode_over(&task, Some((lon, lat))));
+            assert!(a.sq_modes.is_some() && b.sq_modes.is_none(), "the fast world reads the modes, the reference the lattice");
+            a.elapsed_h = h as f64 * 0.37;
+            b.elapsed_h = a.elapsed_h;
+            let p = LonLat::new(106.0 + h as f64 * 0.09, -34.0 + h as f64 * 0.12);
+            let (x, y) = (fast.read(&mut a, p, cell), reference.read(&mut b, p, cell));
+            worst = worst.max((x[2] - y[2]).abs()).max((x[1] - y[1]).abs() * 500.0);
+            largest = largest.max((y[2] - 30_000.0).abs());
+        }
+        assert!(largest > 20.0, "the external field is tens of nT ({largest})");
+        assert!(worst < 4.0, "the two evaluations differ by {worst} nT");
     }
 
     #[test]

@@ -58,9 +58,76 @@ impl GeomagneticFrame {
     }
 }
 
+/// [`GeomagneticFrame::latitude_and_north_sines`] on a global lattice one degree apart, read by
+/// bilinear interpolation: what a storm's ground field needs at every reading, some four times
+/// cheaper than the frame's own trigonometry. The four numbers vary over thousands of km, so the
+/// interpolation's error is under 1e-4 (0.01 nT of a 75 nT storm; single precision adds 1e-7)
+/// wherever the magnetic latitude is within 60 degrees of the equator; closer to the poles,
+/// where magnetic north turns fast, the frame itself is read.
+pub struct GeomagneticTable {
+    frame: GeomagneticFrame,
+    /// Per node (latitude outer, from 90 S; longitude from 180 W, one more column than the
+    /// circle), the four numbers.
+    nodes: Box<[[f32; 4]]>,
+}
+
+const TABLE_COLUMNS: usize = 361;
+const TABLE_ROWS: usize = 181;
+
+impl GeomagneticTable {
+    /// The table of `frame`.
+    pub fn of(frame: &GeomagneticFrame) -> Self {
+        let nodes = (0..TABLE_ROWS * TABLE_COLUMNS)
+            .map(|k| {
+                let (lon, lat) = ((k % TABLE_COLUMNS) as f64 - 180.0, ((k / TABLE_COLUMNS) as f64 - 90.0).clamp(-89.999, 89.999));
+                frame.latitude_and_north_sines(lon, lat).map(|v| v as f32)
+            })
+            .collect();
+        Self { frame: *frame, nodes }
+    }
+
+    /// The sines of [`GeomagneticFrame::latitude_and_north_sines`] at `lon`, `lat` (degrees),
+    /// interpolated.
+    pub fn sines(&self, lon: f64, lat: f64) -> [f64; 4] {
+        let east = match lon + 180.0 {
+            east if (0.0..360.0).contains(&east) => east,
+            east => east.rem_euclid(360.0),
+        };
+        let north = (lat + 90.0).clamp(0.0, 180.0 - 1e-9);
+        let (i, j) = ((east as usize).min(TABLE_COLUMNS - 2), (north as usize).min(TABLE_ROWS - 2));
+        let (fu, fv) = ((east - i as f64) as f32, (north - j as f64) as f32);
+        let at = |a: usize, b: usize| &self.nodes[b * TABLE_COLUMNS + a];
+        let (p, q, r, t) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+        let sines: [f64; 4] = std::array::from_fn(|k| {
+            let south = p[k] + fu * (q[k] - p[k]);
+            let north = r[k] + fu * (t[k] - r[k]);
+            f64::from(south + fv * (north - south))
+        });
+        // sin 60 degrees.
+        if sines[0].abs() > 0.866 { self.frame.latitude_and_north_sines(lon, lat) } else { sines }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_reads_the_frame_within_1e_4() {
+        let frame = GeomagneticFrame::of(&crate::field::shc::igrf14().at(2025.0));
+        let table = GeomagneticTable::of(&frame);
+        let mut worst: f64 = 0.0;
+        for k in 0..20_000 {
+            let (lon, lat) = (-180.0 + (k as f64 * 7.31) % 360.0, -89.0 + (k as f64 * 3.17) % 178.0);
+            let (a, b) = (table.sines(lon, lat), frame.latitude_and_north_sines(lon, lat));
+            for c in 0..4 {
+                worst = worst.max((a[c] - b[c]).abs());
+            }
+        }
+        assert!(worst < 1e-4, "{worst}");
+        let (a, b) = (table.sines(179.999, -20.0), table.sines(-180.0, -20.0));
+        assert!((0..4).all(|c| (a[c] - b[c]).abs() < 1e-4), "wraps: {a:?} {b:?}");
+    }
 
     #[test]
     fn the_igrf_pole_is_in_the_canadian_arctic_and_the_map_is_south_of_the_magnetic_equator() {

@@ -7,6 +7,7 @@
 //! - [`anomalies`]: a seeded random field of buried dipoles (the short wavelengths).
 //! - [`sq`]: the daily variation, DIFI-8 ported.
 //! - [`sq_lattice`]: DIFI-8 fast, its spatial part on lattice nodes, as the env reads it.
+//! - [`sq_modes`]: DIFI-8 faster still, over one map as a few spatial modes, their series tabulated.
 //! - [`storm`]: a Dst profile and its ground field (ring-current approximation), bays, Pc5.
 //! - [`geomagnetic`]: the centred-dipole frame storms are mapped in.
 //! - [`sensor`]: the magnetometer's noise and bias, the heading reference, dead-reckoning drift.
@@ -24,6 +25,7 @@ pub mod parts;
 pub mod sensor;
 pub mod sq;
 pub mod sq_lattice;
+pub mod sq_modes;
 pub mod storm;
 
 pub use crust::Crust;

@@ -6,6 +6,11 @@
 //! (a counter-based stream), so the env's state stays `Copy` and two methods flying the same
 //! task read the same noise at their `k`-th reading.
 
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+
+use crate::config::WorldEvaluation;
 use crate::task::derive_seed;
 
 /// A standard normal number from a seed and a counter (SplitMix64 twice, then Box-Muller).
@@ -14,6 +19,19 @@ pub fn counter_gaussian(seed: u64, counter: u64) -> f64 {
     let u1 = unit(derive_seed(seed, counter));
     let u2 = unit(derive_seed(seed ^ 0x5DEE_CE66_D1CE_5EED, counter));
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The three standard normal numbers of reading `reading` of the episode seeded `seed`, drawn as
+/// `world.evaluation` says: `fast` by `rand_distr`'s ziggurat on a generator seeded from both,
+/// `reference` by [`counter_gaussian`] of counters `3 reading`, `3 reading + 1`, `3 reading + 2`.
+pub fn reading_noise(evaluation: WorldEvaluation, seed: u64, reading: u64) -> [f64; 3] {
+    match evaluation {
+        WorldEvaluation::Fast => {
+            let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(seed, reading));
+            std::array::from_fn(|_| rng.sample::<f64, _>(StandardNormal))
+        }
+        WorldEvaluation::Reference => std::array::from_fn(|k| counter_gaussian(seed, 3 * reading + k as u64)),
+    }
 }
 
 /// The field components north, east, down of a grid cell's D (deg), I (deg) and B_H (nT).
@@ -104,5 +122,20 @@ mod tests {
         assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "mean {mean} var {var}");
         assert_eq!(counter_gaussian(42, 7), counter_gaussian(42, 7));
         assert_ne!(counter_gaussian(42, 7), counter_gaussian(43, 7));
+    }
+
+    #[test]
+    fn both_noise_draws_are_standard_normal_and_repeatable() {
+        for evaluation in [WorldEvaluation::Fast, WorldEvaluation::Reference] {
+            let xs: Vec<f64> = (0..10_000).flat_map(|k| reading_noise(evaluation, 42, k)).collect();
+            let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+            let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
+            let tail = xs.iter().filter(|x| x.abs() > 2.0).count() as f64 / xs.len() as f64;
+            assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "{evaluation:?}: mean {mean} var {var}");
+            assert!((tail - 0.0455).abs() < 0.01, "{evaluation:?}: {tail} beyond 2 sigma");
+            assert_eq!(reading_noise(evaluation, 42, 7), reading_noise(evaluation, 42, 7));
+            assert_ne!(reading_noise(evaluation, 42, 7), reading_noise(evaluation, 43, 7));
+        }
+        assert_eq!(reading_noise(WorldEvaluation::Reference, 42, 7)[1], counter_gaussian(42, 22), "the counters of before");
     }
 }

@@ -21,7 +21,7 @@ use super::sq::{SqModel, SqPhase, sun_declination, year_of};
 use crate::geo::add_angles;
 
 /// Node spacing, degrees.
-const CELL_DEG: f64 = 0.5;
+pub(super) const CELL_DEG: f64 = 0.5;
 /// Nodes along a tile's side, less one: a tile spans `TILE * CELL_DEG` degrees.
 const TILE: usize = 10;
 const TILE_DEG: f64 = TILE as f64 * CELL_DEG;
@@ -133,6 +133,13 @@ pub struct SqNow {
     terms: [f64; MAX_TERMS],
 }
 
+impl SqNow {
+    /// The terms, as many as a node's terms of one component ([`SqLattice::padded`]).
+    pub(super) fn terms(&self, padded: usize) -> &[f64] {
+        &self.terms[..padded]
+    }
+}
+
 impl SqLattice {
     /// An empty lattice of DIFI-8 at `altitude_km`.
     pub fn difi8(altitude_km: f64) -> Self {
@@ -196,6 +203,21 @@ impl SqLattice {
     /// The Sq field at a [`SqPlace`] at the time of `now`.
     pub fn field_of(&self, now: &SqNow, place: &SqPlace) -> [f64; 3] {
         sum_against(&place.blended, &now.terms[..self.padded])
+    }
+
+    /// How many terms a node keeps per component: the model's time terms, padded.
+    pub(super) fn padded(&self) -> usize {
+        self.padded
+    }
+
+    /// The terms of node `(i, j)`: `i` nodes east of 180 W (modulo the circle), `j` nodes north
+    /// of 90 S (at most `180 / CELL_DEG`), each component's [`Self::padded`] terms in turn.
+    pub(super) fn node(&self, i: usize, j: usize) -> &[f32] {
+        let i = i % (TILES_LON * TILE);
+        let (tx, ty) = (i / TILE, (j / TILE).min(TILES_LAT - 1));
+        let (a, b) = (i - tx * TILE, j - ty * TILE);
+        let n3 = 3 * self.padded;
+        &self.tile(tx, ty)[((b * (TILE + 1)) + a) * n3..][..n3]
     }
 
     /// The four nodes' terms around a point, blended bilinearly, into `out` (each component's

@@ -14,7 +14,7 @@
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
-use super::geomagnetic::GeomagneticFrame;
+use super::geomagnetic::{GeomagneticFrame, GeomagneticTable};
 use crate::config::StormConfig;
 use crate::geo::Fix;
 
@@ -102,6 +102,11 @@ impl StormSite {
     /// The site of a vehicle's fix, from the sine and cosine of its latitude that the fix keeps.
     pub fn at_fix(cfg: &StormConfig, frame: &GeomagneticFrame, fix: &Fix) -> Self {
         Self::from_sines(cfg, frame.latitude_and_north_sines_at(fix.pos.lon, fix.sin_lat, fix.cos_lat))
+    }
+
+    /// [`Self::at_fix`] from the frame's `table`.
+    pub fn from_table(cfg: &StormConfig, table: &GeomagneticTable, fix: &Fix) -> Self {
+        Self::from_sines(cfg, table.sines(fix.pos.lon, fix.pos.lat))
     }
 
     fn from_sines(cfg: &StormConfig, [sin_lat_m, cos_lat_m, sin_bearing, cos_bearing]: [f64; 4]) -> Self {
