@@ -31,6 +31,13 @@ pub fn add_angles((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
     (sa * cb + ca * sb, ca * cb - sa * sb)
 }
 
+/// `deg` wrapped into [0, 360): itself when it already lies there, else its `rem_euclid` (a
+/// division, only where it changes something).
+#[inline]
+pub fn within_circle_deg(deg: f64) -> f64 {
+    if (0.0..360.0).contains(&deg) { deg } else { deg.rem_euclid(360.0) }
+}
+
 /// Wraps an angle in radians to (-pi, pi].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {

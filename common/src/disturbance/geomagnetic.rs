@@ -2,6 +2,7 @@
 //! and the bearing of magnetic north there, from the degree-1 Gauss coefficients.
 
 use crate::field::shc::Gauss;
+use crate::geo::within_circle_deg;
 
 /// The geomagnetic north pole, as geographic colatitude and longitude (radians).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,10 +90,7 @@ impl GeomagneticTable {
     /// The sines of [`GeomagneticFrame::latitude_and_north_sines`] at `lon`, `lat` (degrees),
     /// interpolated.
     pub fn sines(&self, lon: f64, lat: f64) -> [f64; 4] {
-        let east = match lon + 180.0 {
-            east if (0.0..360.0).contains(&east) => east,
-            east => east.rem_euclid(360.0),
-        };
+        let east = within_circle_deg(lon + 180.0);
         let north = (lat + 90.0).clamp(0.0, 180.0 - 1e-9);
         let (i, j) = ((east as usize).min(TABLE_COLUMNS - 2), (north as usize).min(TABLE_ROWS - 2));
         let (fu, fv) = ((east - i as f64) as f32, (north - j as f64) as f32);

@@ -18,7 +18,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rayon::prelude::*;
 
 use super::sq::{SqModel, SqPhase, sun_declination, year_of};
-use crate::geo::add_angles;
+use crate::geo::{add_angles, within_circle_deg};
 
 /// Node spacing, degrees.
 pub(super) const CELL_DEG: f64 = 0.5;
@@ -242,11 +242,7 @@ impl SqLattice {
 
     /// A point as degrees east of 180 W and north of 90 S, and the tile holding it.
     fn locate(lon_deg: f64, lat_deg: f64) -> ((f64, f64), (usize, usize)) {
-        // `rem_euclid` (a division) only where it changes something.
-        let lon = match lon_deg + 180.0 {
-            east if (0.0..360.0).contains(&east) => east,
-            east => east.rem_euclid(360.0),
-        };
+        let lon = within_circle_deg(lon_deg + 180.0);
         let lat = (lat_deg + 90.0).clamp(0.0, 180.0 - 1e-9);
         ((lon, lat), (((lon / TILE_DEG) as usize).min(TILES_LON - 1), ((lat / TILE_DEG) as usize).min(TILES_LAT - 1)))
     }

@@ -22,6 +22,7 @@
 use std::sync::{Arc, OnceLock};
 
 use super::sq_lattice::{CELL_DEG, SqCalendar, SqLattice};
+use crate::geo::within_circle_deg;
 use crate::principal_components::PrincipalComponents;
 
 /// Knots a day (hourly), and the spacing, days.
@@ -128,11 +129,7 @@ impl SqModes {
     /// A point's place on the nodes (fractional node indices east and north of the south-west
     /// node), or `None` outside them.
     fn grid_place(&self, lon_deg: f64, lat_deg: f64) -> Option<(f64, f64)> {
-        // `rem_euclid` (a division) only where it changes something.
-        let east = match lon_deg + 180.0 - self.west_deg {
-            east if (0.0..360.0).contains(&east) => east,
-            east => east.rem_euclid(360.0),
-        };
+        let east = within_circle_deg(lon_deg + 180.0 - self.west_deg);
         let (u, v) = (east / CELL_DEG, (lat_deg - self.south_deg) / CELL_DEG);
         let inside = (0.0..(self.nodes_lon - 1) as f64).contains(&u) && (0.0..(self.nodes_lat - 1) as f64).contains(&v);
         inside.then_some((u, v))
