@@ -6,7 +6,8 @@
 //! CLOCK_MONOTONIC, same host): under full load, and at rest (another `PACED` batches, one
 //! every 200 µs, as an actor sends them in training). `--secured` runs zenoh with everything
 //! of `[transport.zenoh.security]` on (TLS, mutual TLS, passwords, the access rules enforced by
-//! the receiving learner), with a test CA made for the run.
+//! the receiving learner), with a test CA made for the run, over QUIC or (`--link tls`) TLS on
+//! TCP.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -14,7 +15,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use geonav_common::config::{Backend, TransportConfig};
+use geonav_common::config::{Backend, SecureLink, TransportConfig, ZenohSecurity};
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::wire::codec::Expectation;
 use geonav_common::wire::keys::Channel;
@@ -38,6 +39,9 @@ pub struct TransportBench {
     /// zenoh with TLS, mutual TLS, passwords and access rules.
     #[serde(default)]
     pub secured: bool,
+    /// The endpoint scheme: `tcp`, `quic` or `tls`.
+    #[serde(default)]
+    pub scheme: String,
     pub batches: u64,
     pub batch: u64,
     pub transitions_per_s: f64,
@@ -63,13 +67,19 @@ fn expectation(run: &str) -> Expectation {
     }
 }
 
+/// The link of a secured endpoint, by its scheme.
+fn link_of(endpoint: &str) -> SecureLink {
+    if endpoint.starts_with("tls/") { SecureLink::Tls } else { SecureLink::Quic }
+}
+
 fn transport_config(backend: Backend, listen: Option<String>, connect_to: Option<String>, credentials: Option<&Path>) -> TransportConfig {
     let mut t = TransportConfig { backend, ..TransportConfig::default() };
+    if let Some(dir) = credentials {
+        let endpoint = listen.as_deref().or(connect_to.as_deref()).unwrap_or_default();
+        t.zenoh.security = ZenohSecurity { link: link_of(endpoint), ..security_for(dir) };
+    }
     t.zenoh.listen = listen.into_iter().collect();
     t.zenoh.connect = connect_to.into_iter().collect();
-    if let Some(dir) = credentials {
-        t.zenoh.security = security_for(dir);
-    }
     t
 }
 
@@ -78,7 +88,8 @@ pub fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
-pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -> anyhow::Result<()> {
+/// `link` is the protocol of a `secured` run's links.
+pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, link: SecureLink, json: bool) -> anyhow::Result<()> {
     let backend: Backend = backend.parse().map_err(anyhow::Error::msg)?;
     anyhow::ensure!((1..=256).contains(&batch), "--batch must be 1..=256, got {batch}");
     anyhow::ensure!(batches >= 1, "--batches must be positive");
@@ -88,7 +99,7 @@ pub fn run(backend: &str, batches: u64, batch: u32, secured: bool, json: bool) -
     if let Some(dir) = &credentials {
         make_test_credentials(dir.path(), &users_of_run(&[REGION.to_string()]), &[])?;
     }
-    let scheme = if secured { "tls" } else { "tcp" };
+    let scheme = ZenohSecurity { tls: secured, link, ..ZenohSecurity::default() }.scheme();
     let endpoint = (backend == Backend::Zenoh).then(|| free_port().map(|p| format!("{scheme}/127.0.0.1:{p}"))).transpose()?;
     let mut child = spawn_peer(backend, &run, batches, endpoint.as_deref(), credentials.as_ref().map(|d| d.path()))?;
 
@@ -169,8 +180,9 @@ fn print_result(r: &TransportBench, json: bool) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(r)?);
     } else {
         println!(
-            "transport {:?}{}: {:.2} M transitions/s ({:.0} batches/s of {}, {:.0} MB/s); latency at rest p50 {:.1} us, p99 {:.1} us; under full load p50 {:.1} us, p99 {:.1} us; {} gaps, {} rejected",
+            "transport {:?}{}{}: {:.2} M transitions/s ({:.0} batches/s of {}, {:.0} MB/s); latency at rest p50 {:.1} us, p99 {:.1} us; under full load p50 {:.1} us, p99 {:.1} us; {} gaps, {} rejected",
             r.backend,
+            if r.scheme.is_empty() { String::new() } else { format!(" over {}", r.scheme) },
             if r.secured { " (TLS, mutual TLS, passwords, access rules)" } else { "" },
             r.transitions_per_s / 1e6,
             r.batches_per_s,
@@ -190,6 +202,7 @@ fn print_result(r: &TransportBench, json: bool) -> anyhow::Result<()> {
 pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>, credentials: Option<PathBuf>) -> anyhow::Result<()> {
     let backend: Backend = backend.parse().map_err(anyhow::Error::msg)?;
     let identity = Identity::new(run, Role::Learner, REGION, 0)?;
+    let scheme = endpoint.as_deref().and_then(|e| e.split('/').next()).unwrap_or_default().to_string();
     let t = connect(&transport_config(backend, endpoint, None, credentials.as_deref()), identity)?;
     let mut exp = t.experience_subscriber(expectation(run))?;
     let mut ctl_sub = t.subscriber(Channel::Ctl, expectation(run))?;
@@ -248,6 +261,7 @@ pub fn peer(backend: &str, run: &str, batches: u64, endpoint: Option<String>, cr
     let r = TransportBench {
         backend,
         secured: credentials.is_some(),
+        scheme,
         batches: received,
         batch: transitions / received.max(1),
         transitions_per_s: transitions as f64 / secs,

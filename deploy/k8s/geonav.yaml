@@ -1,7 +1,7 @@
 # geonav on Kubernetes: one trainer pod (the four learners, then the distiller and the
 # report, on one volume), and per region a StatefulSet of actor pods, each pod one host of the
 # topology (`geonav up --host <pod name>`). zenoh in peer mode: the learners listen on
-# trainer:7450-7453 and only the actors dial, over mutual TLS with passwords, and the learners
+# trainer:7450-7453 (UDP) and only the actors dial, over mutual TLS in QUIC with passwords, and the learners
 # enforce the run's access rules (docs/security.md). Config and topology as a ConfigMap;
 # certificates and passwords as one Secret per StatefulSet, so an actor pod holds only its own
 # region's actor credentials (made by `geonav credentials` and `kubectl create secret`, see
@@ -111,10 +111,10 @@ spec:
     app.kubernetes.io/name: geonav
     geonav/host: trainer
   ports:
-    - {name: learner-a, port: 7450}
-    - {name: learner-b, port: 7451}
-    - {name: learner-c, port: 7452}
-    - {name: learner-d, port: 7453}
+    - {name: learner-a, port: 7450, protocol: UDP}
+    - {name: learner-b, port: 7451, protocol: UDP}
+    - {name: learner-c, port: 7452, protocol: UDP}
+    - {name: learner-d, port: 7453, protocol: UDP}
 ---
 apiVersion: apps/v1
 kind: StatefulSet
@@ -141,10 +141,10 @@ spec:
           image: geonav:0.1.0
           args: ["--config", "/etc/geonav/config.toml", "up", "--topology", "/etc/geonav/topology.toml", "--host", "trainer", "--results", "/var/lib/geonav/results", "--json"]
           ports:
-            - {containerPort: 7450}
-            - {containerPort: 7451}
-            - {containerPort: 7452}
-            - {containerPort: 7453}
+            - {containerPort: 7450, protocol: UDP}
+            - {containerPort: 7451, protocol: UDP}
+            - {containerPort: 7452, protocol: UDP}
+            - {containerPort: 7453, protocol: UDP}
           resources:
             requests: {cpu: "4", memory: 8Gi}
           env:

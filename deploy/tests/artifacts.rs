@@ -80,11 +80,11 @@ fn the_configmap_and_the_example_topologies_start_the_right_processes_on_every_h
     std::fs::write(&topology, configmap_file(&manifest, "topology.toml")).unwrap();
     let trainer = dry_run(Some(&config), &topology, "trainer");
     assert_eq!(trainer.lines().filter(|l| l.starts_with("learner-")).count(), 4, "{trainer}");
-    assert!(trainer.contains("transport.zenoh.listen=[\"tls/trainer.geonav.svc.cluster.local:7450\"]"), "{trainer}");
+    assert!(trainer.contains("transport.zenoh.listen=[\"quic/trainer.geonav.svc.cluster.local:7450\"]"), "{trainer}");
     for pod in ["actors-a-0", "actors-d-1"] {
         let out = dry_run(Some(&config), &topology, pod);
         assert_eq!(out.lines().count(), 1, "{out}");
-        assert!(out.contains("connect=[\"tls/trainer.geonav.svc.cluster.local:745"), "{out}");
+        assert!(out.contains("connect=[\"quic/trainer.geonav.svc.cluster.local:745"), "{out}");
     }
     let examples = repo().join("deploy/topologies");
     assert_eq!(dry_run(None, &examples.join("one-machine.toml"), "localhost").lines().count(), 8);

@@ -308,7 +308,7 @@ fn bad_input_gives_one_line_errors() {
             "--set",
             "transport.zenoh.connect=[\"tcp/10.0.0.1:7447\"]",
         ]),
-        "must look like tls/HOST:PORT",
+        "must look like quic/HOST:PORT",
     );
     let certs = dir.path().join("empty-certs");
     std::fs::create_dir_all(&certs).unwrap();

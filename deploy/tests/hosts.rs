@@ -48,6 +48,13 @@ fn three_host_run(
     let injected = faults(&lab, &run_dir);
     let summaries: Vec<Value> = children.into_iter().map(|(c, h)| finish(c, h)).collect();
     assert_eq!(summaries[0]["ending"], "Finished", "{}", summaries[0]);
+    // No process crashed: the faults are the network's, and a restart would also break the
+    // account below (an actor's log ends with its last life's summary).
+    for (s, h) in summaries.iter().zip(["h1", "h2", "h3"]) {
+        let crashed: Vec<&Value> =
+            s["restarts"].as_array().unwrap_or_else(|| panic!("no restarts in {s}")).iter().filter(|r| r[1].as_u64() != Some(0)).collect();
+        assert!(crashed.is_empty(), "a process on {h} restarted: {crashed:?}\n{}", logs(dir.path()));
+    }
 
     let s = json(&run_dir.join("A/summary.json"));
     assert_eq!(s["finished"], true, "{s}");

@@ -389,6 +389,7 @@ pub fn zenoh_port(config: &Config, run: &str, i: usize) -> u16 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use geonav_common::config::SecureLink;
 
     #[test]
     fn a_topology_file_expands_and_is_checked() {
@@ -459,6 +460,7 @@ mod tests {
         let mut t: Topology = toml::from_str(include_str!("../../deploy/topologies/three-hosts.toml")).unwrap();
         t.security = Some(ZenohSecurity {
             tls: true,
+            link: SecureLink::Quic,
             mtls: true,
             root_ca: "secrets/ca.crt".into(),
             certificates: "/etc/geonav".into(),
@@ -473,6 +475,9 @@ mod tests {
         assert_eq!((s.root_ca.clone(), s.certificates.as_str()), (here.join("secrets/ca.crt").display().to_string(), "/etc/geonav"));
         assert_eq!(t.security.as_ref(), Some(s));
         let actor = t.processes_of("rollout-1").into_iter().find(|p| p.region == "B").unwrap();
+        assert_eq!(t.process_overrides(&c, "r", &actor), ["--set", "transport.zenoh.connect=[\"quic/10.0.0.1:7451\"]"]);
+        // TLS over TCP where asked.
+        c.transport.zenoh.security.link = SecureLink::Tls;
         assert_eq!(t.process_overrides(&c, "r", &actor), ["--set", "transport.zenoh.connect=[\"tls/10.0.0.1:7451\"]"]);
     }
 }

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use rand::RngExt;
 use rcgen::{BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair, KeyUsagePurpose};
 
-use geonav_common::config::ZenohSecurity;
+use geonav_common::config::{SecureLink, ZenohSecurity};
 
 use crate::TransportError;
 
@@ -37,6 +37,7 @@ const USERS_FILE: &str = "users.txt";
 pub fn security_for(dir: &Path) -> ZenohSecurity {
     ZenohSecurity {
         tls: true,
+        link: SecureLink::Quic,
         mtls: true,
         root_ca: dir.join(ROOT_CA_FILE).display().to_string(),
         certificates: dir.display().to_string(),
@@ -55,8 +56,14 @@ impl CredentialSet {
     pub fn security_toml(&self) -> String {
         let s = self.security();
         format!(
-            "[transport.zenoh.security]\ntls = {}\nmtls = {}\nroot_ca = {:?}\ncertificates = {:?}\nusers_file = {:?}\naccess_control = {}\n",
-            s.tls, s.mtls, s.root_ca, s.certificates, s.users_file, s.access_control
+            "[transport.zenoh.security]\ntls = {}\nlink = \"{}\"\nmtls = {}\nroot_ca = {:?}\ncertificates = {:?}\nusers_file = {:?}\naccess_control = {}\n",
+            s.tls,
+            s.scheme(),
+            s.mtls,
+            s.root_ca,
+            s.certificates,
+            s.users_file,
+            s.access_control
         )
     }
 }

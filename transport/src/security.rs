@@ -18,7 +18,7 @@
 
 use std::path::Path;
 
-use geonav_common::config::ZenohSecurity;
+use geonav_common::config::{SecureLink, ZenohSecurity};
 use geonav_common::wire::message::Role;
 use serde_json::{Value, json};
 
@@ -101,6 +101,13 @@ pub fn secure(config: &mut zenoh::Config, security: &ZenohSecurity, owner: &Sess
         config.insert_json5(key, &text).map_err(|e| TransportError::setup(format!("zenoh config {key}"), e))
     };
     if let Some([root_ca, cert, key]) = credentials.tls {
+        if security.link == SecureLink::Tls {
+            tracing::warn!(
+                "transport.zenoh.security.link = \"tls\": zenoh 1.10's TLS-over-TCP link is unsound under concurrent reading and \
+                 writing (zenoh issue 2557) and can crash this process; \"quic\" is the safe choice where UDP passes"
+            );
+        }
+        // zenoh's QUIC link reads the same TLS settings.
         set("transport/link/tls/root_ca_certificate", json!(root_ca))?;
         set("transport/link/tls/listen_certificate", json!(cert))?;
         set("transport/link/tls/listen_private_key", json!(key))?;

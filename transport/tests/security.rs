@@ -16,7 +16,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use geonav_common::config::{Backend, TransportConfig, ZenohMode, ZenohSecurity};
+use geonav_common::config::{Backend, SecureLink, TransportConfig, ZenohMode, ZenohSecurity};
 use geonav_common::nn::policy::PolicyShape;
 use geonav_common::wire::codec::{Expectation, encode};
 use geonav_common::wire::keys::Channel;
@@ -27,8 +27,14 @@ use geonav_transport::zenoh_net::{serve_router, zenoh_config};
 use geonav_transport::{Identity, Transport, connect};
 use zenoh::Wait;
 
+/// A port free for TCP and for UDP (QUIC links are UDP).
 fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    loop {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
+            return port;
+        }
+    }
 }
 
 fn credentials(dir: &Path) -> CredentialSet {
@@ -133,13 +139,21 @@ fn dial(endpoint: &str, settings: &[(&str, String)]) -> Option<zenoh::Session> {
 
 #[test]
 fn a_peer_without_credentials_gets_no_session() {
+    // Over QUIC (the default) and over TLS on TCP (`transport.zenoh.security.link`).
+    for link in [SecureLink::Quic, SecureLink::Tls] {
+        dials_without_credentials_get_no_session(link);
+    }
+}
+
+fn dials_without_credentials_get_no_session(link: SecureLink) {
     let dir = tempfile::tempdir().unwrap();
     let set = credentials(dir.path());
     let other_ca = credentials(&dir.path().join("other"));
-    let run = format!("sec-auth-{}", std::process::id());
+    let run = format!("sec-auth-{}-{link:?}", std::process::id());
     let port = free_port();
-    let endpoint = format!("tls/127.0.0.1:{port}");
-    let learner_cfg = zenoh_cfg(&set.security(), ZenohMode::Peer, std::slice::from_ref(&endpoint), &[]);
+    let security = ZenohSecurity { link, ..set.security() };
+    let endpoint = format!("{}/127.0.0.1:{port}", security.scheme());
+    let learner_cfg = zenoh_cfg(&security, ZenohMode::Peer, std::slice::from_ref(&endpoint), &[]);
     let _learner = connect(&learner_cfg, Identity::new(&run, Role::Learner, "A", 0).unwrap()).unwrap();
 
     let q = |p: &Path| format!("{:?}", p.display().to_string());
@@ -160,7 +174,7 @@ fn a_peer_without_credentials_gets_no_session() {
     // (what is tried, the endpoint dialled, the dialler's security settings)
     type Attempt<'a> = (&'a str, String, Vec<(&'a str, String)>);
     let attempts: Vec<Attempt> = vec![
-        ("plain TCP to the TLS port, no credentials", format!("tcp/127.0.0.1:{port}"), vec![]),
+        ("plain TCP to the port, no credentials", format!("tcp/127.0.0.1:{port}"), vec![]),
         ("TLS without a client certificate", endpoint.clone(), vec![ca.clone(), user[0].clone(), user[1].clone()]),
         ("a client certificate of another CA", endpoint.clone(), vec![ca.clone(), o0, o1, o2, user[0].clone(), user[1].clone()]),
         ("a valid certificate without a password", endpoint.clone(), vec![ca.clone(), c0.clone(), c1.clone(), c2.clone()]),
@@ -171,12 +185,12 @@ fn a_peer_without_credentials_gets_no_session() {
         ),
     ];
     for (what, e, settings) in &attempts {
-        assert!(dial(e, settings).is_none(), "{what}: got a session");
+        assert!(dial(e, settings).is_none(), "{link:?}, {what}: got a session");
     }
     // The same harness with valid credentials gets one.
     let ok = dial(&endpoint, &[ca, c0, c1, c2, user[0].clone(), user[1].clone()]);
-    assert!(ok.is_some(), "valid credentials were refused");
-    println!("unauthenticated dials refused {} of {}, valid credentials accepted 1 of 1", attempts.len(), attempts.len());
+    assert!(ok.is_some(), "{link:?}: valid credentials were refused");
+    println!("{link:?}: unauthenticated dials refused {} of {}, valid credentials accepted 1 of 1", attempts.len(), attempts.len());
 }
 
 /// Counts what reaches learner B (stats and experience), learner A (stats) and an honest
@@ -277,7 +291,7 @@ fn a_credentialed_actor_cannot_publish_into_another_region_through_the_router() 
     let set = credentials(dir.path());
     let security = set.security();
     let run = format!("sec-router-{}", std::process::id());
-    let endpoint = format!("tls/127.0.0.1:{}", free_port());
+    let endpoint = format!("{}/127.0.0.1:{}", security.scheme(), free_port());
     let stop = Arc::new(AtomicBool::new(false));
     let router_cfg = zenoh_cfg(&security, ZenohMode::Router, std::slice::from_ref(&endpoint), &[]);
     let (r, s) = (run.clone(), stop.clone());
@@ -307,7 +321,8 @@ fn a_credentialed_actor_dialling_another_regions_learner_is_denied_everything() 
     let set = credentials(dir.path());
     let security = set.security();
     let run = format!("sec-peer-{}", std::process::id());
-    let (ea, eb) = (format!("tls/127.0.0.1:{}", free_port()), format!("tls/127.0.0.1:{}", free_port()));
+    let scheme = security.scheme();
+    let (ea, eb) = (format!("{scheme}/127.0.0.1:{}", free_port()), format!("{scheme}/127.0.0.1:{}", free_port()));
     let learner_a = connect(
         &zenoh_cfg(&security, ZenohMode::Peer, std::slice::from_ref(&ea), &[]),
         Identity::new(&run, Role::Learner, "A", 0).unwrap(),

@@ -46,7 +46,8 @@ pub use observation::{ObservationConfig, ObservationMode};
 pub use reward::{IntrinsicScale, Potential, RewardConfig, RewardMode, teacher_id};
 pub use roles::{DistillerConfig, TeacherConfig};
 pub use system::{
-    Backend, ReportConfig, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity, policy_base, with_student, without_student,
+    Backend, ReportConfig, SecureLink, SystemConfig, TransportConfig, ZenohConfig, ZenohMode, ZenohSecurity, policy_base, with_student,
+    without_student,
 };
 pub use td3::{OutputInit, Td3Config};
 pub use train::{TeacherChoice, TrainConfig};

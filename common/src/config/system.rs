@@ -176,9 +176,15 @@ pub struct ZenohConfig {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ZenohSecurity {
-    /// Every link is TLS (`tls/` endpoints), its server certificate checked against `root_ca`
-    /// and the address dialled.
+    /// Every link is encrypted and authenticated by TLS 1.3, its server certificate checked
+    /// against `root_ca` and the address dialled. `link` says over which protocol.
     pub tls: bool,
+    /// The protocol of the TLS links: `"quic"` (the default, `quic/` endpoints, UDP) or
+    /// `"tls"` (TLS over TCP, `tls/` endpoints). zenoh 1.10's TLS-over-TCP link reads and
+    /// writes one rustls connection from two tasks at once (zenoh issue 2557), which can
+    /// corrupt memory and crash a process under load; its QUIC link keeps the two directions
+    /// on separate streams. Choose `"tls"` only where UDP cannot pass (docs/security.md).
+    pub link: SecureLink,
     /// Listeners also require a client certificate signed by `root_ca` (mutual TLS); its
     /// common name identifies the dialler to the access rules.
     pub mtls: bool,
@@ -196,10 +202,26 @@ pub struct ZenohSecurity {
     pub access_control: bool,
 }
 
+/// The protocol of TLS links (`transport.zenoh.security.link`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SecureLink {
+    /// TLS 1.3 inside QUIC (UDP): each direction of a link is a stream of its own.
+    #[default]
+    Quic,
+    /// TLS over TCP, for networks that do not pass UDP.
+    Tls,
+}
+
 impl ZenohSecurity {
-    /// The endpoint scheme of this run's links: `tls` or `tcp`.
+    /// The endpoint scheme of this run's links: `quic` or `tls` (by `link`) with `tls`, else
+    /// `tcp`.
     pub fn scheme(&self) -> &'static str {
-        if self.tls { "tls" } else { "tcp" }
+        match (self.tls, self.link) {
+            (false, _) => "tcp",
+            (true, SecureLink::Quic) => "quic",
+            (true, SecureLink::Tls) => "tls",
+        }
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -287,8 +309,9 @@ impl TransportConfig {
         for e in z.listen.iter().chain(&z.connect) {
             if !e.starts_with(&format!("{scheme}/")) {
                 return Err(ConfigError::Invalid(format!(
-                    "transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {})",
-                    z.security.tls
+                    "transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {}, link = {:?})",
+                    z.security.tls,
+                    z.security.scheme()
                 )));
             }
         }

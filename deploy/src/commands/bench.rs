@@ -4,7 +4,18 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
+use geonav_common::config::SecureLink;
+
 use crate::cli::GlobalArgs;
+
+/// `--link`: quic or tls.
+fn parse_link(s: &str) -> Result<SecureLink, String> {
+    match s {
+        "quic" => Ok(SecureLink::Quic),
+        "tls" => Ok(SecureLink::Tls),
+        _ => Err(format!("expected quic or tls, got {s:?}")),
+    }
+}
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -121,6 +132,10 @@ pub enum BenchCommand {
         /// zenoh with TLS, mutual TLS, passwords and access rules (a test CA made for the run).
         #[arg(long)]
         secured: bool,
+        /// The protocol of `--secured` links: quic or tls (TLS over TCP), as
+        /// `transport.zenoh.security.link`.
+        #[arg(long, default_value = "quic", value_parser = parse_link)]
+        link: SecureLink,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -241,8 +256,8 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> anyhow::Result<()> {
         }
         BenchCommand::Td3 { threads, updates, from, json } => geonav_bench::td3::td3(&source, threads, updates, from.as_deref(), json),
         BenchCommand::Pendulum { steps, seed, out, json } => geonav_bench::pendulum::pendulum(steps, seed, out, json),
-        BenchCommand::Transport { backend, batches, batch, secured, json } => {
-            geonav_bench::transport::run(&backend, batches, batch, secured, json)
+        BenchCommand::Transport { backend, batches, batch, secured, link, json } => {
+            geonav_bench::transport::run(&backend, batches, batch, secured, link, json)
         }
         BenchCommand::TransportPeer { backend, run, batches, endpoint, credentials } => {
             geonav_bench::transport::peer(&backend, &run, batches, endpoint, credentials)
