@@ -245,7 +245,7 @@ fn with_probes_scaled_by_the_launch_spread_the_zero_action_still_flies_the_paral
     config.baselines.parallel_probe_km_per_nt = 0.5;
     config.world = WorldConfig {
         sensor: SensorConfig { noise_nt: 15.0, ..SensorConfig::default() },
-        calibration: CalibrationConfig { at_start: true, readings: 16, reference_station: false },
+        calibration: CalibrationConfig { at_start: true, readings: 16, reference_station: false, ..Default::default() },
         ..WorldConfig::default()
     };
     config.validate().unwrap();

@@ -261,7 +261,7 @@ impl NavEnv {
                 let mut ep = d.episode_over(&task, Some((spec.map.lon, spec.map.lat)));
                 d.calibrate(&mut ep, task.start, grid.cell(cell));
                 let values = d.read(&mut ep, task.start, grid.cell(cell));
-                (values, Objective::or_unit_gaps(values, d.told_goal(surveyed, task.goal)), Some(ep))
+                (values, d.vehicle_objective(values, d.told_goal(surveyed, task.goal)), Some(ep))
             }
         };
         let (fix, goal) = (Fix::new(task.start), Fix::new(task.goal));

@@ -55,6 +55,20 @@ impl Objective {
         ]
     }
 
+    /// The same objective with each gap `g` taken as `sqrt(g^2 + floor^2)` (its sign kept): a
+    /// parameter whose start-goal gap is small against what the field's anomalies move it by
+    /// no longer dominates F. F is 0 at the goal as before, and below 3 at the start. A
+    /// zero floor leaves the gap as it is, bit for bit.
+    pub fn with_gap_floor(mut self, floor: [f64; 3]) -> Self {
+        for (inv, floor) in self.inv_gap.iter_mut().zip(floor) {
+            if floor > 0.0 {
+                let gap = 1.0 / *inv;
+                *inv = gap.signum() / gap.hypot(floor);
+            }
+        }
+        self
+    }
+
     /// F at a point with parameter values `values`.
     #[inline]
     pub fn value(&self, values: [f64; 3]) -> f64 {
@@ -130,6 +144,22 @@ mod tests {
         assert!((o.value(start) - 3.0).abs() < 1e-12);
         assert_eq!(o.value(goal), 0.0);
         assert!(Objective::new(start, [1.2, -50.0, 31_200.0]).is_none());
+    }
+
+    #[test]
+    fn a_gap_floor_weighs_small_gaps_down_keeps_the_goal_at_zero_and_a_zero_floor_changes_nothing() {
+        let start = [1.0, -50.0, 31_000.0];
+        let goal = [1.02, -50.4, 31_200.0];
+        let o = Objective::new(start, goal).unwrap();
+        assert_eq!(o.with_gap_floor([0.0; 3]), o);
+        let f = o.with_gap_floor([0.1, 0.05, 50.0]);
+        assert_eq!(f.value(goal), 0.0);
+        // D's gap of 0.02 deg is small against its floor of 0.1: its share of F at the start
+        // falls from 1 to 0.02^2 / (0.02^2 + 0.1^2); B_H's 200 nT against 50 nT barely moves.
+        let s = f.scaled_gaps(start);
+        assert!((s[0] - 0.02 / 0.02f64.hypot(0.1)).abs() < 1e-9, "{s:?}");
+        assert!((s[2] - 200.0 / 200.0f64.hypot(50.0)).abs() < 1e-9, "{s:?}");
+        assert!(f.value(start) < 3.0);
     }
 
     #[test]

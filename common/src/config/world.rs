@@ -354,11 +354,16 @@ pub struct CalibrationConfig {
     /// is the external field's difference between the station and the vehicle. Off: the
     /// paper's setting.
     pub reference_station: bool,
+    /// What the vehicle adds, in quadrature, to each start-goal gap of [D deg, I deg, B_H nT]
+    /// before it divides by it in its objective F: about what the crust's anomalies move each
+    /// parameter by, so that a parameter whose gap is small against them does not make F's
+    /// shape. Zero: the paper's F, every gap as it is.
+    pub gap_floor: [f64; 3],
 }
 
 impl Default for CalibrationConfig {
     fn default() -> Self {
-        Self { at_start: false, readings: 16, reference_station: false }
+        Self { at_start: false, readings: 16, reference_station: false, gap_floor: [0.0; 3] }
     }
 }
 
@@ -444,6 +449,10 @@ impl WorldConfig {
             ));
         }
         self.storm.validate()?;
+        let g = self.calibration.gap_floor;
+        if !g.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            return bad(format!("world.calibration.gap_floor must be three finite values >= 0 [D deg, I deg, B_H nT], got {g:?}"));
+        }
         let s = &self.sensor;
         for (name, v) in
             [("noise_nt", s.noise_nt), ("bias_nt", s.bias_nt), ("heading_bias_deg", s.heading_bias_deg), ("drift_percent", s.drift_percent)]
@@ -524,15 +533,20 @@ mod tests {
         let c = WorldConfig { start_dates: ["2025-02-01".into(), "2025-01-01".into()], ..WorldConfig::default() };
         assert!(c.validate().unwrap_err().to_string().contains("world.start_dates"));
         let c = WorldConfig {
-            calibration: CalibrationConfig { at_start: true, readings: 0, reference_station: false },
+            calibration: CalibrationConfig { at_start: true, readings: 0, reference_station: false, ..Default::default() },
             ..WorldConfig::default()
         };
         assert!(c.validate().unwrap_err().to_string().contains("world.calibration.readings"));
+        let c = WorldConfig {
+            calibration: CalibrationConfig { gap_floor: [0.8, f64::NAN, 400.0], ..Default::default() },
+            ..WorldConfig::default()
+        };
+        assert!(c.validate().unwrap_err().to_string().contains("world.calibration.gap_floor"));
     }
 
     #[test]
     fn a_level_keeps_the_calibration_and_calibration_alone_disturbs_nothing() {
-        let calibration = CalibrationConfig { at_start: true, readings: 4, reference_station: true };
+        let calibration = CalibrationConfig { at_start: true, readings: 4, reference_station: true, ..Default::default() };
         let c = WorldConfig { calibration: calibration.clone(), ..WorldConfig::default() };
         assert!(!c.disturbed(), "with no source on there is nothing to calibrate away");
         assert_eq!(c.at_level(WorldLevel::L2).calibration, calibration);

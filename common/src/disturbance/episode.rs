@@ -21,6 +21,7 @@ use crate::exploration::gaussian;
 use crate::field::{FieldModel, parse_date};
 use crate::geo::{Fix, LonLat, add_angles};
 use crate::grid::Cell;
+use crate::objective::Objective;
 use crate::task::{Task, derive_seed};
 
 /// What every env of a disturbed world shares.
@@ -312,6 +313,12 @@ impl Disturbances {
         std::array::from_fn(|k| v[k] - ep.calibration[k])
     }
 
+    /// The vehicle's objective from its first reading `start` and the goal's told values:
+    /// each gap floored by `world.calibration.gap_floor`.
+    pub fn vehicle_objective(&self, start: [f64; 3], told_goal: [f64; 3]) -> Objective {
+        Objective::or_unit_gaps(start, told_goal).with_gap_floor(self.cfg.calibration.gap_floor)
+    }
+
     /// The goal's values the vehicle is told: the survey's (the grid's static field at the goal)
     /// or the main field's prediction there.
     pub fn told_goal(&self, surveyed: [f64; 3], goal: LonLat) -> [f64; 3] {
@@ -419,7 +426,7 @@ mod tests {
         world.sensor = SensorConfig { noise_nt: 15.0, ..SensorConfig::default() };
         let cell = Cell { d_deg: -1.0, i_deg: -50.0, bh_nt: 30_000.0, f_nt: 0.0 };
         let mut spread = |readings: u32| {
-            world.calibration = CalibrationConfig { at_start: true, readings, reference_station: false };
+            world.calibration = CalibrationConfig { at_start: true, readings, reference_station: false, ..Default::default() };
             let d = Disturbances::new(&world, &FieldConfig::default()).unwrap().unwrap();
             let mut ep = d.episode(&task());
             d.calibrate(&mut ep, task().start, cell);
@@ -441,7 +448,7 @@ mod tests {
         let read_later = |reference_station: bool, at: LonLat| {
             let mut world = WorldLevel::L3.config();
             world.sensor = SensorConfig::default();
-            world.calibration = CalibrationConfig { at_start: true, readings: 1, reference_station };
+            world.calibration = CalibrationConfig { at_start: true, readings: 1, reference_station, ..Default::default() };
             let d = Disturbances::new(&world, &FieldConfig::default()).unwrap().unwrap();
             let mut ep = d.episode(&task());
             d.calibrate(&mut ep, task().start, cell);
