@@ -67,9 +67,9 @@ fn expectation(run: &str) -> Expectation {
     }
 }
 
-/// The link of a secured endpoint, by its scheme.
+/// The link of a secured endpoint, by its scheme (QUIC unless it names another).
 fn link_of(endpoint: &str) -> SecureLink {
-    if endpoint.starts_with("tls/") { SecureLink::Tls } else { SecureLink::Quic }
+    endpoint.split('/').next().and_then(|scheme| scheme.parse().ok()).unwrap_or_default()
 }
 
 fn transport_config(backend: Backend, listen: Option<String>, connect_to: Option<String>, credentials: Option<&Path>) -> TransportConfig {

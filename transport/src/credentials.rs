@@ -58,7 +58,7 @@ impl CredentialSet {
         format!(
             "[transport.zenoh.security]\ntls = {}\nlink = \"{}\"\nmtls = {}\nroot_ca = {:?}\ncertificates = {:?}\nusers_file = {:?}\naccess_control = {}\n",
             s.tls,
-            s.scheme(),
+            s.link.name(),
             s.mtls,
             s.root_ca,
             s.certificates,

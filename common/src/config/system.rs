@@ -213,15 +213,32 @@ pub enum SecureLink {
     Tls,
 }
 
+impl SecureLink {
+    /// The key's value, which is also the endpoint scheme of such links.
+    pub fn name(self) -> &'static str {
+        match self {
+            SecureLink::Quic => "quic",
+            SecureLink::Tls => "tls",
+        }
+    }
+}
+
+impl std::str::FromStr for SecureLink {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "quic" => Ok(SecureLink::Quic),
+            "tls" => Ok(SecureLink::Tls),
+            other => Err(ConfigError::Invalid(format!("unknown secure link {other:?}: expected quic or tls"))),
+        }
+    }
+}
+
 impl ZenohSecurity {
     /// The endpoint scheme of this run's links: `quic` or `tls` (by `link`) with `tls`, else
     /// `tcp`.
     pub fn scheme(&self) -> &'static str {
-        match (self.tls, self.link) {
-            (false, _) => "tcp",
-            (true, SecureLink::Quic) => "quic",
-            (true, SecureLink::Tls) => "tls",
-        }
+        if self.tls { self.link.name() } else { "tcp" }
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -311,7 +328,7 @@ impl TransportConfig {
                 return Err(ConfigError::Invalid(format!(
                     "transport.zenoh endpoint {e:?} must look like {scheme}/HOST:PORT (transport.zenoh.security.tls = {}, link = {:?})",
                     z.security.tls,
-                    z.security.scheme()
+                    z.security.link.name()
                 )));
             }
         }

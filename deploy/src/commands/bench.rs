@@ -8,15 +8,6 @@ use geonav_common::config::SecureLink;
 
 use crate::cli::GlobalArgs;
 
-/// `--link`: quic or tls.
-fn parse_link(s: &str) -> Result<SecureLink, String> {
-    match s {
-        "quic" => Ok(SecureLink::Quic),
-        "tls" => Ok(SecureLink::Tls),
-        _ => Err(format!("expected quic or tls, got {s:?}")),
-    }
-}
-
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     #[command(subcommand)]
@@ -134,7 +125,7 @@ pub enum BenchCommand {
         secured: bool,
         /// The protocol of `--secured` links: quic or tls (TLS over TCP), as
         /// `transport.zenoh.security.link`.
-        #[arg(long, default_value = "quic", value_parser = parse_link)]
+        #[arg(long, default_value = "quic")]
         link: SecureLink,
         /// Print one JSON object.
         #[arg(long)]
