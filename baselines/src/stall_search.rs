@@ -95,6 +95,8 @@ pub struct StallSearch {
     /// The stall test now: `Settings::stall_steps`, or shorter by the episode's launch spread
     /// ([`Self::watch`]).
     stall_steps: u32,
+    /// Whether the last reading was farther from the goal's field than `stall_within_nt`.
+    far: bool,
     spiral: Option<Spiral>,
 }
 
@@ -106,6 +108,8 @@ struct Settings {
     stall_nt_steps: f64,
     /// The shortest stall test the launch spread makes (at least 1).
     stall_min_steps: u32,
+    /// The stall test counts only within this many nT of the goal's field (0: everywhere).
+    stall_within_nt: f64,
     spacing_km: f64,
     /// Readings F as read is the mean of (at least 1).
     window: usize,
@@ -150,6 +154,14 @@ impl StallSearch {
             .jumping_from(cfg.parallel_search_jump_from)
             .jumping_on_take_over(cfg.parallel_search_jump_on_take_over)
             .stalling_by_noise(cfg.parallel_search_stall_nt_steps, cfg.parallel_search_stall_min_steps)
+            .stalling_within(cfg.parallel_search_stall_within_nt)
+    }
+
+    /// This search, its stall test counting only while the field read is within `nt` of the
+    /// goal's (0: everywhere).
+    pub fn stalling_within(mut self, nt: f64) -> Self {
+        self.settings.stall_within_nt = nt;
+        self
     }
 
     /// This search, its stall test `nt_steps` over the launch calibration's B_H spread (nT)
@@ -202,6 +214,7 @@ impl StallSearch {
             stall_steps,
             stall_nt_steps: 0.0,
             stall_min_steps: 1,
+            stall_within_nt: 0.0,
             spacing_km,
             window,
             found: FOUND,
@@ -227,6 +240,7 @@ impl StallSearch {
             best_at: [0.0; 2],
             since_progress: 0,
             stall_steps: settings.stall_steps,
+            far: false,
             spiral: None,
         }
     }
@@ -298,6 +312,7 @@ impl StallSearch {
         }
         // Set at every reading: a stage that takes over mid-episode watches from there on.
         self.stall_steps = Self::stall_steps_for(&self.settings, m.launch_spread);
+        self.far = self.settings.stall_within_nt > 0.0 && m.objective.field_distance_nt(m.values) > self.settings.stall_within_nt;
         self.observe(m.objective.value(m.values), m.heading, env.spec().max_yaw)
     }
 
@@ -331,6 +346,9 @@ impl StallSearch {
         }
         if f < self.best_f {
             (self.best_f, self.best_at) = (f, at);
+        }
+        if self.far {
+            self.since_progress = 0;
         }
         // A stall is also a place: a descent still under way (whose progress the noise may
         // hide) has left its best reading far behind.
@@ -414,6 +432,20 @@ mod tests {
         let advice: Vec<_> = (0..7).map(|_| s.observe(100.0, 0.0, 0.5)).collect();
         assert!(advice[..5].iter().all(|a| *a == SearchAdvice::Descend), "{advice:?}");
         assert!(advice[5..].iter().any(|a| *a != SearchAdvice::Descend), "{advice:?}");
+    }
+
+    #[test]
+    fn far_from_the_goal_a_flat_f_does_not_stall_and_the_count_starts_again_within_reach() {
+        let mut s = StallSearch::new(3, 2.0, 1).stalling_within(500.0);
+        s.far = true;
+        for _ in 0..20 {
+            assert_eq!(s.observe(1.0, 0.0, 1.0), SearchAdvice::Descend, "held while far");
+        }
+        s.far = false;
+        // Within reach the count starts from zero: the third reading without progress stalls.
+        let advice: Vec<_> = (0..3).map(|_| s.observe(1.0, 0.0, 1.0)).collect();
+        assert!(advice[..2].iter().all(|a| *a == SearchAdvice::Descend), "a full test within reach: {advice:?}");
+        assert_ne!(advice[2], SearchAdvice::Descend, "then the stall: {advice:?}");
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //! ill-conditioned. When the 2x2 normal matrix is near-singular, lambda' falls back to the
 //! steepest-descent direction of the linearised F.
 
+use crate::disturbance::sensor::components;
 use crate::grid::Gradient;
 
 /// The start-goal gaps of a task, as the reciprocals F divides by.
@@ -67,6 +68,15 @@ impl Objective {
             }
         }
         self
+    }
+
+    /// How far the field of `values` [D deg, I deg, B_H nT] is from the goal's, nT: the length
+    /// of the difference of their vectors. Unlike F it is not scaled by the task's own gaps,
+    /// so it tells a far goal from a near one (over the default map the main field's vector
+    /// changes by some 1-3 nT per km eastward and 10-13 northward).
+    pub fn field_distance_nt(&self, values: [f64; 3]) -> f64 {
+        let (a, b) = (components(values[0], values[1], values[2]), components(self.target[0], self.target[1], self.target[2]));
+        (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
     }
 
     /// F at a point with parameter values `values`.
@@ -135,6 +145,17 @@ struct Descent {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_field_distance_is_the_length_of_the_vectors_difference() {
+        let o = Objective::or_unit_gaps([0.0, 30.0, 25_000.0], [0.0, 0.0, 20_000.0]);
+        assert_eq!(o.field_distance_nt([0.0, 0.0, 20_000.0]), 0.0);
+        assert!((o.field_distance_nt([0.0, 0.0, 20_100.0]) - 100.0).abs() < 1e-9);
+        // A quarter turn of D at the same B_H: the chord of a right angle.
+        assert!((o.field_distance_nt([90.0, 0.0, 20_000.0]) - 20_000.0 * 2f64.sqrt()).abs() < 1e-6);
+        // Inclination adds the vertical: I of 45 degrees at B_H 20 000 is 20 000 nT down.
+        assert!((o.field_distance_nt([0.0, 45.0, 20_000.0]) - 20_000.0).abs() < 1e-6);
+    }
 
     #[test]
     fn f_is_three_at_the_start_and_zero_at_the_goal() {

@@ -112,6 +112,16 @@ pub struct BaselinesConfig {
     /// 35 readings and one of 2.4 nT or more (L2's 5 nT, L3's 15) 25. At most
     /// `parallel_search_stall_steps`. Not the paper's.
     pub parallel_search_stall_min_steps: u32,
+    /// Parallel-approach controller, `--policy P+search` and a chain's stages (`A>B`): if
+    /// positive, the stall test counts only while the field read is within this many nT of the
+    /// goal's (the length of the difference of their vectors, [`Objective::field_distance_nt`]);
+    /// farther out the descent goes on whatever F does, and its count of readings without
+    /// progress starts again. A search's jumps and a chain's handover are for the traps near a
+    /// goal; on a long task they would spend the steps its descent needs. 0, the default: off
+    /// (every reading counts). Not the paper's.
+    ///
+    /// [`Objective::field_distance_nt`]: crate::objective::Objective::field_distance_nt
+    pub parallel_search_stall_within_nt: f64,
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).
     pub parallel_search_spacing_km: f64,
@@ -185,6 +195,7 @@ impl Default for BaselinesConfig {
             parallel_search_stall_steps: 45,
             parallel_search_stall_nt_steps: 0.0,
             parallel_search_stall_min_steps: 1,
+            parallel_search_stall_within_nt: 0.0,
             parallel_search_spacing_km: 6.0,
             parallel_search_window: 1,
             parallel_search_found: 0.5,
@@ -354,6 +365,7 @@ impl BaselinesConfig {
             )));
         }
         off_or_positive("parallel_search_stall_nt_steps", self.parallel_search_stall_nt_steps)?;
+        off_or_positive("parallel_search_stall_within_nt", self.parallel_search_stall_within_nt)?;
         if !(1..=self.parallel_search_stall_steps).contains(&self.parallel_search_stall_min_steps) {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_search_stall_min_steps must be within 1..=baselines.parallel_search_stall_steps ({}), got {}",

@@ -262,6 +262,7 @@ mod tests {
             "baselines.parallel_memory_share=-1.0",
             "baselines.parallel_probe_km_per_nt=-1.0",
             "baselines.parallel_search_stall_nt_steps=-2.0",
+            "baselines.parallel_search_stall_within_nt=-300.0",
             "baselines.parallel_search_stall_min_steps=0",
             "baselines.parallel_search_stall_min_steps=46",
             "baselines.parallel_memory_min_km=0.0",
