@@ -203,7 +203,9 @@ fn a_stopped_actor_never_stalls_its_learner() {
     let _serial = serial();
     for transport in ["ipc", "zenoh"] {
         let dir = common::RunDir::new();
-        let total = 8000;
+        // Long enough that actor 1 is stopped while the budget is still being spent: the smoke
+        // preset's learner can spend 8000 env steps within a second of the 1000th.
+        let total = budget_lasting(dir.path(), transport, 8000, &[], 20.0);
         let (child, run_dir) = start_training(dir.path(), "stop-actor", transport, total, &[], 1000);
         let actor = pid_of(&run_dir, "actor-A-1").unwrap();
         signal(actor, libc::SIGSTOP);
