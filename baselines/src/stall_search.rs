@@ -37,6 +37,11 @@
 //! much lower an earlier stage read. `baselines.parallel_search_jump_on_take_over` makes a
 //! search that takes over in a chain jump at its first reading ([`StallSearch::jump_at_once`]):
 //! the stage before it has just stalled there.
+//!
+//! Two keys gate the stall test by the sensor's noise that the launch calibration measured (its
+//! B_H spread): above `baselines.parallel_search_stall_at_once_above_nt` it finds a stall at the
+//! first reading it watches (a chain passes the stage by), above
+//! `baselines.parallel_search_stall_never_above_nt` it never finds one (the stage flies on).
 
 use std::collections::VecDeque;
 
@@ -97,6 +102,12 @@ pub struct StallSearch {
     stall_steps: u32,
     /// Whether the last reading was farther from the goal's field than `stall_within_nt`.
     far: bool,
+    /// Whether the launch spread is above `stall_never_above_nt`: no stall this episode.
+    never: bool,
+    /// Whether no reading has been watched yet since the last reset.
+    first_reading: bool,
+    /// The next reading is a stall, whatever F does (`stall_at_once_above_nt`).
+    stall_next: bool,
     spiral: Option<Spiral>,
 }
 
@@ -110,6 +121,10 @@ struct Settings {
     stall_min_steps: u32,
     /// The stall test counts only within this many nT of the goal's field (0: everywhere).
     stall_within_nt: f64,
+    /// Above this launch B_H spread (nT) the first reading watched is a stall (0: off).
+    stall_at_once_above_nt: f64,
+    /// Above this launch B_H spread (nT) nothing is a stall (0: off).
+    stall_never_above_nt: f64,
     spacing_km: f64,
     /// Readings F as read is the mean of (at least 1).
     window: usize,
@@ -155,6 +170,21 @@ impl StallSearch {
             .jumping_on_take_over(cfg.parallel_search_jump_on_take_over)
             .stalling_by_noise(cfg.parallel_search_stall_nt_steps, cfg.parallel_search_stall_min_steps)
             .stalling_within(cfg.parallel_search_stall_within_nt)
+            .gated_by_noise(cfg.parallel_search_stall_at_once_above_nt, cfg.parallel_search_stall_never_above_nt)
+    }
+
+    /// This search, its stall test finding a stall at its first reading when the launch
+    /// calibration's B_H spread is above `at_once_nt`, and none when it is above `never_nt`
+    /// (0: off).
+    pub fn gated_by_noise(mut self, at_once_nt: f64, never_nt: f64) -> Self {
+        self.settings.stall_at_once_above_nt = at_once_nt;
+        self.settings.stall_never_above_nt = never_nt;
+        self
+    }
+
+    /// Whether a launch calibration's `spread` has a B_H spread above `nt` (0: off).
+    fn spread_above(spread: Option<[f64; 3]>, nt: f64) -> bool {
+        matches!(spread, Some([_, _, bh_nt]) if nt > 0.0 && bh_nt > nt)
     }
 
     /// This search, its stall test counting only while the field read is within `nt` of the
@@ -215,6 +245,8 @@ impl StallSearch {
             stall_nt_steps: 0.0,
             stall_min_steps: 1,
             stall_within_nt: 0.0,
+            stall_at_once_above_nt: 0.0,
+            stall_never_above_nt: 0.0,
             spacing_km,
             window,
             found: FOUND,
@@ -241,6 +273,9 @@ impl StallSearch {
             since_progress: 0,
             stall_steps: settings.stall_steps,
             far: false,
+            never: false,
+            first_reading: true,
+            stall_next: false,
             spiral: None,
         }
     }
@@ -313,6 +348,10 @@ impl StallSearch {
         // Set at every reading: a stage that takes over mid-episode watches from there on.
         self.stall_steps = Self::stall_steps_for(&self.settings, m.launch_spread);
         self.far = self.settings.stall_within_nt > 0.0 && m.objective.field_distance_nt(m.values) > self.settings.stall_within_nt;
+        self.never = Self::spread_above(m.launch_spread, self.settings.stall_never_above_nt);
+        if std::mem::take(&mut self.first_reading) && Self::spread_above(m.launch_spread, self.settings.stall_at_once_above_nt) {
+            self.stall_next = true;
+        }
         self.observe(m.objective.value(m.values), m.heading, env.spec().max_yaw)
     }
 
@@ -356,7 +395,8 @@ impl StallSearch {
             (self.position[0] - self.best_at[0]).hypot(self.position[1] - self.best_at[1]) < STALL_RADIUS * self.settings.spacing_km;
         // `jump_at_once` sets it only for a search that jumps.
         let jump_now = std::mem::take(&mut self.jump_next);
-        if !jump_now && (self.since_progress < self.stall_steps || !near_best) {
+        let stall_now = std::mem::take(&mut self.stall_next);
+        if self.never || (!jump_now && !stall_now && (self.since_progress < self.stall_steps || !near_best)) {
             return SearchAdvice::Descend;
         }
         self.since_progress = 0;

@@ -129,3 +129,36 @@ fn the_policy_taking_over_is_told_the_lowest_reading_so_far_and_where_it_was() {
     }
     assert!(handed_over >= 5, "the descent stalls on some tasks ({handed_over} of 40)");
 }
+
+/// The noise gate (`parallel_search_stall_at_once_above_nt`, `..._never_above_nt`) reads the
+/// launch calibration's spread: with 60 nT of sensor noise, a gate at 30 nT passes the first
+/// policy by (the oracle flies every episode from its first step) or keeps it flying (the
+/// controller alone), and one at 240 nT changes nothing.
+#[test]
+fn a_noisy_launch_passes_the_first_policy_by_or_keeps_it_as_the_gate_says() {
+    let mut config = common::l2_read_exactly();
+    config.world.sensor.noise_nt = 60.0;
+    config.world.calibration.at_start = true;
+    let world = World::new(config.clone()).unwrap();
+    let spec = world.env_spec_for("unknown", true).unwrap();
+    // Development tasks (seed 78), not the report's.
+    let tasks = world.tasks(&spec, 78, 100).unwrap();
+    let b = config.baselines.clone();
+    let gated = |at_once: f64, never: f64| geonav_common::config::BaselinesConfig {
+        parallel_search_stall_at_once_above_nt: at_once,
+        parallel_search_stall_never_above_nt: never,
+        ..b.clone()
+    };
+    let score = |name: &str, cfg: &geonav_common::config::BaselinesConfig| {
+        let s = SuiteSummary::new("unknown", name, &evaluate(&spec, &tasks, || Handover::new(ParallelApproach::new(&b), Oracle, cfg)));
+        eprintln!("{name}: SR {} SPL {:.0} NE {:.1} km, {:.1} steps", s.sr_permille, s.spl_permille, s.ne_km, s.tnt_steps);
+        (s.sr_permille, s.spl_permille, s.tnt_steps)
+    };
+    let oracle = SuiteSummary::new("unknown", "oracle", &evaluate(&spec, &tasks, || Oracle));
+    let plain = SuiteSummary::new("unknown", "parallel", &evaluate(&spec, &tasks, || ParallelApproach::new(&b)));
+    let handed = score("parallel>oracle", &b);
+    assert!(plain.sr_permille + 50.0 < handed.0, "the handover matters here: {} against {}", plain.sr_permille, handed.0);
+    assert_eq!(score("passed by above 30 nT", &gated(30.0, 0.0)), (oracle.sr_permille, oracle.spl_permille, oracle.tnt_steps));
+    assert_eq!(score("kept above 30 nT", &gated(0.0, 30.0)), (plain.sr_permille, plain.spl_permille, plain.tnt_steps));
+    assert_eq!(score("gates at 240 nT", &gated(240.0, 240.0)), handed, "a quieter launch than either gate");
+}

@@ -122,6 +122,19 @@ pub struct BaselinesConfig {
     ///
     /// [`Objective::field_distance_nt`]: crate::objective::Objective::field_distance_nt
     pub parallel_search_stall_within_nt: f64,
+    /// Parallel-approach controller, `--policy P+search` and a chain's stages (`A>B`): if
+    /// positive, when the launch calibration's B_H spread is above this many nT the stall test
+    /// finds a stall at the first reading it watches: a chain's stage hands over before its
+    /// first step, a search begins at once. A sensor that noisy makes a descent of F, read
+    /// without a map, worse than a learned policy's course (docs/disturbed-world.md). Without a
+    /// spread (no `world.calibration.at_start`, or one reading) it has no effect. 0, the
+    /// default: off. Not the paper's.
+    pub parallel_search_stall_at_once_above_nt: f64,
+    /// Parallel-approach controller, `--policy P+search` and a chain's stages (`A>B`): if
+    /// positive, when the launch calibration's B_H spread is above this many nT the stall test
+    /// never finds a stall: a chain's stage flies to the episode's end, a search never begins.
+    /// Without a spread it has no effect. 0, the default: off. Not the paper's.
+    pub parallel_search_stall_never_above_nt: f64,
     /// Parallel-approach controller: the search spiral's spacing between turns and between its
     /// waypoints, km (`parallel_search` only).
     pub parallel_search_spacing_km: f64,
@@ -196,6 +209,8 @@ impl Default for BaselinesConfig {
             parallel_search_stall_nt_steps: 0.0,
             parallel_search_stall_min_steps: 1,
             parallel_search_stall_within_nt: 0.0,
+            parallel_search_stall_at_once_above_nt: 0.0,
+            parallel_search_stall_never_above_nt: 0.0,
             parallel_search_spacing_km: 6.0,
             parallel_search_window: 1,
             parallel_search_found: 0.5,
@@ -366,6 +381,8 @@ impl BaselinesConfig {
         }
         off_or_positive("parallel_search_stall_nt_steps", self.parallel_search_stall_nt_steps)?;
         off_or_positive("parallel_search_stall_within_nt", self.parallel_search_stall_within_nt)?;
+        off_or_positive("parallel_search_stall_at_once_above_nt", self.parallel_search_stall_at_once_above_nt)?;
+        off_or_positive("parallel_search_stall_never_above_nt", self.parallel_search_stall_never_above_nt)?;
         if !(1..=self.parallel_search_stall_steps).contains(&self.parallel_search_stall_min_steps) {
             return Err(ConfigError::Invalid(format!(
                 "baselines.parallel_search_stall_min_steps must be within 1..=baselines.parallel_search_stall_steps ({}), got {}",

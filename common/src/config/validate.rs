@@ -263,6 +263,8 @@ mod tests {
             "baselines.parallel_probe_km_per_nt=-1.0",
             "baselines.parallel_search_stall_nt_steps=-2.0",
             "baselines.parallel_search_stall_within_nt=-300.0",
+            "baselines.parallel_search_stall_at_once_above_nt=-40.0",
+            "baselines.parallel_search_stall_never_above_nt=-40.0",
             "baselines.parallel_search_stall_min_steps=0",
             "baselines.parallel_search_stall_min_steps=46",
             "baselines.parallel_memory_min_km=0.0",
