@@ -3,8 +3,8 @@
 //! the `robust` preset does: the student's chain at L1 (unknown SR >= 990 and SPL >= 900, long
 //! SR >= 950) and at L2 (unknown SR >= 950, long SR >= 850), and its lead on unknown-region SR
 //! over the strongest map-free method scored here (the bar and the parallel controller) at L2
-//! and L3 (at least 50 per mille). The bionic methods without a map are far behind both and are
-//! not scored again. Each level is the config's world at that level (`Config::at_world_level`,
+//! and L3 (at least 50 per mille), with the most any method could lead by (1000 less the
+//! rival's SR). The bionic methods without a map are far behind both and are not scored again. Each level is the config's world at that level (`Config::at_world_level`,
 //! which keeps its calibration), on the report's tasks and seed; the level that is the config's
 //! own world takes the report's tables as they are. docs/disturbed-world.md says where the
 //! numbers come from.
@@ -83,7 +83,9 @@ pub fn score_targets(config: &Config, methods: &Methods, known: &[SuiteSummary],
                 }
             }
             if let Some((rival_sr, rival)) = best {
-                let note = format!("{unknown_sr:.0} against {rival_sr:.0} ({rival})");
+                // No method scores more than every task, so no lead exceeds 1000 less the rival's SR.
+                let note =
+                    format!("{unknown_sr:.0} against {rival_sr:.0} ({rival}); no method could lead by more than {:+.0}", 1000.0 - rival_sr);
                 rows.push(TargetRow::new(&format!("{l} lead over every map-free method"), unknown_sr - rival_sr, 50.0, note));
             }
         }
@@ -140,7 +142,9 @@ mod tests {
         // The referee judges by the truth, so the oracle arrives at every level.
         assert!(rows.iter().filter(|r| r.target.ends_with("SR")).all(|r| r.measured == 1000.0 && r.met), "{rows:?}");
         let lead = &rows[5];
-        assert!(lead.note.starts_with("1000 against ") && lead.note.ends_with("(Map-free bar)"), "{lead:?}");
+        assert!(lead.note.starts_with("1000 against ") && lead.note.contains("(Map-free bar)"), "{lead:?}");
+        // The oracle ends every task, so its lead is the most any method could have.
+        assert!(lead.note.ends_with(&format!("no method could lead by more than {:+.0}", lead.measured)), "{lead:?}");
         assert_eq!(lead.met, lead.measured >= 50.0);
         assert!(score_targets(&config, &methods[..1].to_vec(), &[], 4, 11).unwrap().is_empty(), "no bar, no targets");
         // The chain less its student is a rival too: here the oracle stands in for it, so the
@@ -149,7 +153,8 @@ mod tests {
         with_ablation.push((CHAIN_LESS_STUDENT_LABEL.into(), named("oracle")));
         let rows = score_targets(&config, &with_ablation, &[], 4, 11).unwrap();
         let lead = &rows[5];
-        assert!(lead.note.ends_with(&format!("({CHAIN_LESS_STUDENT_LABEL})")) && lead.measured == 0.0 && !lead.met, "{lead:?}");
+        assert!(lead.note.contains(&format!("({CHAIN_LESS_STUDENT_LABEL})")) && lead.measured == 0.0 && !lead.met, "{lead:?}");
+        assert!(lead.note.ends_with("no method could lead by more than +0"), "the oracle's rival leaves no room: {lead:?}");
     }
 
     #[test]
