@@ -113,8 +113,12 @@ def test_ctrl_c_stops_the_training_at_a_checkpoint_and_raises_keyboard_interrupt
     import sys
 
     out = tmp_path / "run"
+    # Python turns SIGINT into KeyboardInterrupt only if its parent did not ignore the signal,
+    # and a shell's background job (a CI runner's, say) starts with it ignored: the child
+    # restores Python's own handler first, so the test reads geonav's handling, not the runner's.
     script = (
-        "import sys, geonav\n"
+        "import signal, sys, geonav\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "try:\n"
         f"    geonav.train('A', 200_000, seed=3, config={LAYERS!r}, out=sys.argv[1])\n"
         "except KeyboardInterrupt:\n"
