@@ -9,6 +9,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use geonav_baselines::{Handover, ParallelApproach};
+use geonav_common::config::BaselinesConfig;
 use geonav_common::evaluate::evaluate;
 use geonav_common::geo::{LonLat, distance_and_heading};
 use geonav_common::metrics::SuiteSummary;
@@ -29,7 +30,7 @@ fn the_second_policy_takes_over_where_the_first_stalls_and_only_there() {
         SuiteSummary::new("unknown", "parallel>oracle", &evaluate(&spec, &tasks, || Handover::new(ParallelApproach::new(&b), Oracle, &b)));
     // A stall needs more steps than an episode has: the oracle never flies.
     let never = config.task.max_steps + 1;
-    let b_never = geonav_common::config::BaselinesConfig { parallel_search_stall_steps: never, ..b.clone() };
+    let b_never = BaselinesConfig { parallel_search_stall_steps: never, ..b.clone() };
     let kept = SuiteSummary::new(
         "unknown",
         "parallel>oracle",
@@ -144,12 +145,12 @@ fn a_noisy_launch_passes_the_first_policy_by_or_keeps_it_as_the_gate_says() {
     // Development tasks (seed 78), not the report's.
     let tasks = world.tasks(&spec, 78, 100).unwrap();
     let b = config.baselines.clone();
-    let gated = |at_once: f64, never: f64| geonav_common::config::BaselinesConfig {
+    let gated = |at_once: f64, never: f64| BaselinesConfig {
         parallel_search_stall_at_once_above_nt: at_once,
         parallel_search_stall_never_above_nt: never,
         ..b.clone()
     };
-    let score = |name: &str, cfg: &geonav_common::config::BaselinesConfig| {
+    let score = |name: &str, cfg: &BaselinesConfig| {
         let s = SuiteSummary::new("unknown", name, &evaluate(&spec, &tasks, || Handover::new(ParallelApproach::new(&b), Oracle, cfg)));
         eprintln!("{name}: SR {} SPL {:.0} NE {:.1} km, {:.1} steps", s.sr_permille, s.spl_permille, s.ne_km, s.tnt_steps);
         (s.sr_permille, s.spl_permille, s.tnt_steps)

@@ -4,10 +4,10 @@
 //! SR >= 950) and at L2 (unknown SR >= 950, long SR >= 850), and its lead on unknown-region SR
 //! over the strongest map-free method scored here (the bar and the parallel controller) at L2
 //! and L3 (at least 50 per mille), with the most any method could lead by (1000 less the
-//! rival's SR). The bionic methods without a map are far behind both and are not scored again. Each level is the config's world at that level (`Config::at_world_level`,
-//! which keeps its calibration), on the report's tasks and seed; the level that is the config's
-//! own world takes the report's tables as they are. docs/disturbed-world.md says where the
-//! numbers come from.
+//! rival's SR). The bionic methods without a map are far behind both and are not scored again.
+//! Each level is the config's world at that level (`Config::at_world_level`, which keeps its
+//! calibration), on the report's tasks and seed; the level that is the config's own world takes
+//! the report's tables as they are. docs/disturbed-world.md says where the numbers come from.
 
 use std::fmt::Write as _;
 
